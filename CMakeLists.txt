@@ -1,0 +1,57 @@
+cmake_minimum_required(VERSION 3.22)
+project(cablepath VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(CABLEPATH_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(CABLEPATH_BUILD_BENCH "Build the Google Benchmark microbenchmarks" ON)
+
+# Determinism contract (docs/DETERMINISM.md): no FMA contraction, no fast-math.
+add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra)
+
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+
+include(GNUInstallDirs)
+set(CABLEPATH_INSTALL_INCLUDE ${CMAKE_INSTALL_INCLUDEDIR}/cablepath)
+
+# cablepath_module(NAME SOURCES... ) declares cablepath_NAME with alias cablepath::NAME.
+function(cablepath_module name)
+  add_library(cablepath_${name} ${ARGN})
+  add_library(cablepath::${name} ALIAS cablepath_${name})
+  set_target_properties(cablepath_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+  target_include_directories(cablepath_${name} PUBLIC
+    $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
+    $<INSTALL_INTERFACE:${CABLEPATH_INSTALL_INCLUDE}>)
+endfunction()
+
+add_subdirectory(engine)
+add_subdirectory(cable)
+add_subdirectory(robot)
+add_subdirectory(collision)
+add_subdirectory(optimize)
+add_subdirectory(cli)
+
+if(CABLEPATH_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+if(CABLEPATH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+# Installable, exported package: find_package(cablepath) gives cablepath::engine, cablepath::cable, ...
+include(CMakePackageConfigHelpers)
+install(EXPORT cablepathTargets NAMESPACE cablepath:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cablepath)
+configure_package_config_file(cmake/cablepathConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/cablepathConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cablepath)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/cablepathConfigVersion.cmake
+  COMPATIBILITY SameMajorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cablepathConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/cablepathConfigVersion.cmake
+  DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cablepath)

@@ -1,0 +1,51 @@
+#include "cable/cantilever.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include "cable/elastica.h"
+#include "cable/segment.h"
+
+namespace cablepath {
+
+void CantileverRun::Validate(const CableProperties& props) const {
+  auto bad = [](const std::string& name, double v, const char* why) {
+    std::ostringstream os;
+    os << "invalid cantilever " << name << " = " << v << " (" << why << ")";
+    throw std::invalid_argument(os.str());
+  };
+  props.Validate();
+  step.Validate();
+  if (!(std::isfinite(length) && length > 0)) bad("length [m]", length, "must be > 0");
+  const double n = length / props.pitch;
+  if (std::abs(n - std::round(n)) > 1e-6 || std::round(n) < 2)
+    bad("length [m]", length, "must be a multiple of the sub-segment pitch, at least 2 pitches");
+  if (!(std::isfinite(tip_load) && tip_load >= 0)) bad("tip load [N]", tip_load, "must be >= 0");
+  if (!(std::isfinite(gravity) && gravity >= 0)) bad("gravity [m/s^2]", gravity, "must be >= 0");
+  if (!(std::isfinite(max_time) && max_time > 0)) bad("max_time [s]", max_time, "must be > 0");
+}
+
+CantileverResult RunCantilever(const CableProperties& props, const CantileverRun& run) {
+  run.Validate(props);
+  CantileverResult r;
+  r.sub_segments = static_cast<int>(std::lround(run.length / props.pitch));
+  const CableSegment seg = CableSegment::Cantilever(props, r.sub_segments, Vec3(0, 0, -run.gravity),
+                                                    Vec3(0, 0, -run.tip_load));
+  ChainState state = ChainState::AtRest(seg.StraightPoses(Pose{}));
+  ChainWorkspace ws(seg.model());
+  r.settled = Settle(seg.model(), state, run.step, ws, run.max_time, run.speed_tol);
+  r.settle_time = state.time;
+  r.status = state.status;
+  const int last = CableSegment::BodyOf(r.sub_segments - 1);
+  const Vec3 tip = state.p[last] + state.q[last] * Vec3(0.5 * props.pitch, 0, 0);
+  r.tip_drop = -tip.z();
+  r.tip_reach = tip.x();
+  const ElasticaSolution ref = SolveCantileverElastica(
+      run.length, props.BendingRigidity(), props.mass_per_length * run.gravity, run.tip_load);
+  r.reference_drop = ref.tip_drop;
+  r.reference_reach = ref.tip_reach;
+  return r;
+}
+
+}  // namespace cablepath

@@ -1,0 +1,281 @@
+#include "cable/segment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+#include <string>
+
+namespace cablepath {
+namespace {
+
+// A sub-segment as a rigid body: mass of one pitch, inertia of a solid cylinder of the cable's
+// diameter and one pitch long (the pitch's mass, gap included, is lumped in the body).
+BodySpec SubSegmentBody(const CableProperties& p) {
+  BodySpec b;
+  b.mass = p.mass_per_length * p.pitch;
+  const double r = 0.5 * p.diameter;
+  const double l = p.pitch;
+  b.inertia = Vec3(0.5 * b.mass * r * r, b.mass * (3 * r * r + l * l) / 12.0,
+                   b.mass * (3 * r * r + l * l) / 12.0);
+  return b;
+}
+
+// Joint springs of Eq. 1; `factor` = 2 for a joint at a clamp face (it lumps half a pitch).
+JointSpec CableJoint(const CableProperties& p, double factor, const Vec3& anchor_a,
+                     const Vec3& anchor_b) {
+  JointSpec j;
+  j.anchor_a = anchor_a;
+  j.anchor_b = anchor_b;
+  j.stiffness << p.stiffness_xyz, p.stiffness_xyz, p.stiffness_xyz, p.stiffness_twist,
+      p.stiffness_bend, p.stiffness_bend;
+  j.damping << p.damping_xyz, p.damping_xyz, p.damping_xyz, p.damping_rot, p.damping_rot,
+      p.damping_rot;
+  j.stiffness *= factor;
+  j.damping *= factor;
+  return j;
+}
+
+void CheckCount(int s) {
+  if (s < 2)
+    throw std::invalid_argument("invalid sub_segments = " + std::to_string(s) +
+                                " (a cable segment needs at least 2)");
+}
+
+// Cubic Hermite curve from p0 (tangent t0) to p1 (tangent t1), tangents scaled by k.
+struct Hermite {
+  Vec3 p0, p1, t0, t1;
+  double k;
+  Vec3 At(double u) const {
+    const double u2 = u * u, u3 = u2 * u;
+    return (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * k * t0 + (-2 * u3 + 3 * u2) * p1 +
+           (u3 - u2) * k * t1;
+  }
+};
+
+constexpr int kCurveSamples = 512;
+
+double ArcLength(const Hermite& h) {
+  double len = 0.0;
+  Vec3 prev = h.At(0.0);
+  for (int i = 1; i <= kCurveSamples; ++i) {
+    const Vec3 x = h.At(static_cast<double>(i) / kCurveSamples);
+    len += (x - prev).norm();
+    prev = x;
+  }
+  return len;
+}
+
+// Minimal rotation taking unit vector a to unit vector b.
+Quat AlignAxis(const Vec3& a, const Vec3& b) {
+  return Quat::FromTwoVectors(a, b).normalized();
+}
+
+}  // namespace
+
+CableSegment::CableSegment(const CableProperties& props, int s, bool end_guide, ChainModel model,
+                           std::vector<double> rest, std::vector<double> lumped)
+    : props_(props),
+      sub_segments_(s),
+      has_end_guide_(end_guide),
+      model_(std::move(model)),
+      rest_distance_(std::move(rest)),
+      lumped_length_(std::move(lumped)) {}
+
+CableSegment CableSegment::BetweenGuides(const CableProperties& p, int s, const Vec3& gravity) {
+  p.Validate();
+  CheckCount(s);
+  const double h = p.pitch;
+  std::vector<BodySpec> bodies;
+  BodySpec guide;
+  guide.kinematic = true;
+  bodies.push_back(guide);
+  for (int k = 0; k < s; ++k) bodies.push_back(SubSegmentBody(p));
+  bodies.push_back(guide);
+  std::vector<JointSpec> joints;
+  std::vector<double> rest, lumped;
+  const Vec3 half(0.5 * h, 0, 0);
+  joints.push_back(CableJoint(p, 2.0, Vec3::Zero(), -half));
+  rest.push_back(0.5 * h);
+  lumped.push_back(0.5 * h);
+  for (int k = 0; k + 1 < s; ++k) {
+    joints.push_back(CableJoint(p, 1.0, half, -half));
+    rest.push_back(h);
+    lumped.push_back(h);
+  }
+  joints.push_back(CableJoint(p, 2.0, half, Vec3::Zero()));
+  rest.push_back(0.5 * h);
+  lumped.push_back(0.5 * h);
+  return CableSegment(p, s, true, ChainModel(bodies, joints, gravity), rest, lumped);
+}
+
+CableSegment CableSegment::Cantilever(const CableProperties& p, int s, const Vec3& gravity,
+                                      const Vec3& tip_force, const Vec3& tip_torque) {
+  p.Validate();
+  CheckCount(s);
+  if (!tip_force.allFinite() || !tip_torque.allFinite())
+    throw std::invalid_argument("invalid tip load: non-finite force or torque");
+  const double h = p.pitch;
+  std::vector<BodySpec> bodies;
+  BodySpec clamp;
+  clamp.kinematic = true;
+  bodies.push_back(clamp);
+  for (int k = 0; k < s; ++k) bodies.push_back(SubSegmentBody(p));
+  bodies.back().force = tip_force;
+  bodies.back().force_point = Vec3(0.5 * h, 0, 0);  // at the free end
+  bodies.back().torque = tip_torque;
+  std::vector<JointSpec> joints;
+  std::vector<double> rest, lumped;
+  const Vec3 half(0.5 * h, 0, 0);
+  joints.push_back(CableJoint(p, 2.0, Vec3::Zero(), -half));
+  rest.push_back(0.5 * h);
+  lumped.push_back(0.5 * h);
+  for (int k = 0; k + 1 < s; ++k) {
+    joints.push_back(CableJoint(p, 1.0, half, -half));
+    rest.push_back(h);
+    lumped.push_back(h);
+  }
+  return CableSegment(p, s, false, ChainModel(bodies, joints, gravity), rest, lumped);
+}
+
+std::vector<Pose> CableSegment::StraightPoses(const Pose& X_WC) const {
+  std::vector<Pose> poses(model_.num_bodies());
+  poses[0] = X_WC;
+  for (int k = 0; k < sub_segments_; ++k)
+    poses[k + 1] = Pose{X_WC * Vec3((k + 0.5) * props_.pitch, 0, 0), X_WC.q};
+  return poses;
+}
+
+std::vector<Pose> CableSegment::InitialPoses(const Pose& X_WA, const Pose& X_WB) const {
+  const double h = props_.pitch;
+  const double length = sub_segments_ * h;
+  const int nb = model_.num_bodies();
+  std::vector<Pose> poses(nb);
+  poses.front() = X_WA;
+  poses.back() = X_WB;
+  const Vec3 t0 = X_WA.q * Vec3::UnitX();
+  const Vec3 t1 = X_WB.q * Vec3::UnitX();
+  const double chord = (X_WB.p - X_WA.p).norm();
+  std::vector<Vec3> centres(sub_segments_);
+  std::vector<Vec3> tangents(sub_segments_);
+  if (chord >= length * (1.0 - 1e-9)) {
+    // Too short to reach: straight and stretched between the guides.
+    const Vec3 dir = chord > 0 ? Vec3((X_WB.p - X_WA.p) / chord) : t0;
+    for (int k = 0; k < sub_segments_; ++k) {
+      centres[k] = X_WA.p + (X_WB.p - X_WA.p) * ((k + 0.5) / sub_segments_);
+      tangents[k] = dir;
+    }
+  } else {
+    // Tangent scale k chosen by bisection so that the curve's arc length equals the cable length.
+    Hermite c{X_WA.p, X_WB.p, t0, t1, 0.0};
+    double lo = 0.0, hi = std::max(length, 1e-3);
+    c.k = hi;
+    while (ArcLength(c) < length && hi < 1e3) {
+      hi *= 2.0;
+      c.k = hi;
+    }
+    for (int it = 0; it < 60; ++it) {
+      c.k = 0.5 * (lo + hi);
+      (ArcLength(c) < length ? lo : hi) = c.k;
+    }
+    c.k = 0.5 * (lo + hi);
+    // Cumulative arc length table, then sample sub-segment centres at (k + 1/2) h.
+    std::vector<double> s_tab(kCurveSamples + 1, 0.0);
+    std::vector<Vec3> x_tab(kCurveSamples + 1);
+    x_tab[0] = c.At(0.0);
+    for (int i = 1; i <= kCurveSamples; ++i) {
+      x_tab[i] = c.At(static_cast<double>(i) / kCurveSamples);
+      s_tab[i] = s_tab[i - 1] + (x_tab[i] - x_tab[i - 1]).norm();
+    }
+    const double scale = s_tab.back() / length;
+    auto point_at = [&](double s) {
+      s *= scale;
+      const auto it = std::lower_bound(s_tab.begin(), s_tab.end(), s);
+      const int i = std::clamp(static_cast<int>(it - s_tab.begin()), 1, kCurveSamples);
+      const double f = (s - s_tab[i - 1]) / std::max(s_tab[i] - s_tab[i - 1], 1e-300);
+      return Vec3(x_tab[i - 1] + f * (x_tab[i] - x_tab[i - 1]));
+    };
+    for (int k = 0; k < sub_segments_; ++k) {
+      const Vec3 a = point_at(k * h), b = point_at((k + 1) * h);
+      centres[k] = 0.5 * (a + b);
+      const Vec3 d = b - a;
+      tangents[k] = d.norm() > 0 ? Vec3(d.normalized()) : t0;
+    }
+  }
+  // Frames: parallel transport of guide A's frame along the tangents, then the remaining roll
+  // about the cable axis (to meet guide B's frame) spread evenly along the segment.
+  std::vector<Quat> frames(sub_segments_);
+  Quat f = X_WA.q;
+  Vec3 t_prev = t0;
+  for (int k = 0; k < sub_segments_; ++k) {
+    f = (AlignAxis(t_prev, tangents[k]) * f).normalized();
+    frames[k] = f;
+    t_prev = tangents[k];
+  }
+  const Quat f_end = (AlignAxis(t_prev, t1) * f).normalized();
+  const Quat mismatch = f_end.conjugate() * X_WB.q;  // about x, in the end frame
+  const double roll = 2.0 * std::atan2(mismatch.vec().x(), mismatch.w());
+  for (int k = 0; k < sub_segments_; ++k) {
+    const double frac = (k + 0.5) / sub_segments_;
+    frames[k] = (frames[k] * Quat(Eigen::AngleAxisd(frac * roll, Vec3::UnitX()))).normalized();
+    poses[k + 1] = Pose{centres[k], frames[k]};
+  }
+  return poses;
+}
+
+double JointStretch(const CableSegment& seg, const ChainState& s, int j) {
+  return (s.p[j + 1] - s.p[j]).norm() / seg.joint_rest_distance(j);
+}
+
+double JointCurvatureRadius(const CableSegment& seg, const ChainState& s, int j) {
+  const Vec3 ta = s.q[j] * Vec3::UnitX();
+  const Vec3 tb = s.q[j + 1] * Vec3::UnitX();
+  const double angle = std::atan2(ta.cross(tb).norm(), ta.dot(tb));
+  if (angle <= 0.0) return std::numeric_limits<double>::infinity();
+  return seg.joint_lumped_length(j) / angle;
+}
+
+CableMetrics MeasureCable(const CableSegment& seg, const ChainState& s, const ChainWorkspace& ws) {
+  CableMetrics m;
+  m.min_curvature_radius = std::numeric_limits<double>::infinity();
+  const int nj = seg.model().num_joints();
+  for (int j = 0; j < nj; ++j) {
+    const double st = JointStretch(seg, s, j);
+    if (st > m.max_stretch || m.max_stretch_joint < 0) {
+      m.max_stretch = st;
+      m.max_stretch_joint = j;
+    }
+    const double r = JointCurvatureRadius(seg, s, j);
+    if (r < m.min_curvature_radius || m.min_curvature_joint < 0) {
+      m.min_curvature_radius = r;
+      m.min_curvature_joint = j;
+    }
+  }
+  for (int k = 0; k < seg.sub_segments(); ++k) {
+    const double imp = ws.impulse[CableSegment::BodyOf(k)];
+    if (imp > m.max_impulse || m.max_impulse_sub_segment < 0) {
+      m.max_impulse = imp;
+      m.max_impulse_sub_segment = k;
+    }
+  }
+  return m;
+}
+
+bool Settle(const ChainModel& model, ChainState& state, const StepOptions& options,
+            ChainWorkspace& ws, double max_time, double speed_tol, int calm_steps,
+            ContactSource* contacts) {
+  int calm = 0;
+  const double t_end = state.time + max_time;
+  while (state.time < t_end) {
+    for (int i = 0; i < model.num_bodies(); ++i)
+      if (model.kinematic(i)) state.kinematic_target[i] = Pose{state.p[i], state.q[i]};
+    if (!Step(model, state, options, ws, contacts).ok()) return false;
+    double vmax = 0.0;
+    for (int i = 0; i < model.num_bodies(); ++i) vmax = std::max(vmax, state.v[i].norm());
+    calm = vmax < speed_tol ? calm + 1 : 0;
+    if (calm >= calm_steps) return true;
+  }
+  return false;
+}
+
+}  // namespace cablepath

@@ -1,0 +1,87 @@
+// cablepath cable: a cable segment as a chain model, its initial geometry, and its metrics.
+//
+// Discretisation (docs/MODEL.md, "Where the clamps sit"): a segment of S sub-segments spans the
+// cable length S * l_ss between two clamp faces (the guide frames). The S sub-segments are
+// dynamic bodies tiling that length; the guides are kinematic bodies at the clamp faces. Each
+// internal joint lumps the compliance of one pitch of cable; a joint at a clamp face lumps half a
+// pitch (the other half is held), so its springs and dampers are twice as stiff. This makes the
+// chain a trapezoid-rule discretisation of the rod: its error against the continuum falls as 1/S^2.
+//
+// Frames: a sub-segment's x-axis runs along the cable; a guide's x-axis is the direction in which
+// the cable passes through it (leaving guide A into the segment, arriving at guide B from it).
+#pragma once
+
+#include <vector>
+
+#include "cable/properties.h"
+#include "engine/chain.h"
+#include "engine/solver.h"
+
+namespace cablepath {
+
+class CableSegment {
+ public:
+  // Between two guides (bodies 0 and S+1 kinematic). Throws std::invalid_argument for S < 2.
+  static CableSegment BetweenGuides(const CableProperties& props, int sub_segments,
+                                    const Vec3& gravity);
+  // Cantilever: a clamp (body 0) and S free sub-segments; an optional tip force (N, world) at
+  // the free end and a tip torque (N m, world) on the last sub-segment.
+  static CableSegment Cantilever(const CableProperties& props, int sub_segments,
+                                 const Vec3& gravity, const Vec3& tip_force = Vec3::Zero(),
+                                 const Vec3& tip_torque = Vec3::Zero());
+
+  const ChainModel& model() const { return model_; }
+  const CableProperties& properties() const { return props_; }
+  int sub_segments() const { return sub_segments_; }
+  bool has_end_guide() const { return has_end_guide_; }
+  // Body index of sub-segment k (0-based) is k + 1.
+  static int BodyOf(int sub_segment) { return sub_segment + 1; }
+  // Rest centre distance and lumped cable length of joint j (m).
+  double joint_rest_distance(int j) const { return rest_distance_[j]; }
+  double joint_lumped_length(int j) const { return lumped_length_[j]; }
+
+  // Initial poses of all bodies for guide poses X_WA and X_WB (between guides): a smooth curve of
+  // the segment's arc length leaving A along +x_A and reaching B along +x_B, twist spread evenly.
+  // If the guides are farther apart than the cable length, the cable is laid straight and
+  // stretched (the stretch metric then reports it).
+  std::vector<Pose> InitialPoses(const Pose& X_WA, const Pose& X_WB) const;
+  // Initial poses of a cantilever clamped at X_WC: straight along +x_C.
+  std::vector<Pose> StraightPoses(const Pose& X_WC) const;
+
+ private:
+  CableSegment(const CableProperties& props, int s, bool end_guide, ChainModel model,
+               std::vector<double> rest, std::vector<double> lumped);
+  CableProperties props_;
+  int sub_segments_;
+  bool has_end_guide_;
+  ChainModel model_;
+  std::vector<double> rest_distance_;
+  std::vector<double> lumped_length_;
+};
+
+// Per-step measurements along a cable (paper, Conditions 1-3).
+struct CableMetrics {
+  double max_stretch = 0.0;        // ratio (1 = rest), max over joints: centre distance / rest
+  int max_stretch_joint = -1;
+  double min_curvature_radius = 0.0;  // m, min over joints (infinity when straight)
+  int min_curvature_joint = -1;
+  double max_impulse = 0.0;        // N s, max over sub-segments of the normal contact impulse
+  int max_impulse_sub_segment = -1;
+};
+
+// Stretch rate of joint j: |c_b - c_a| / rest distance (Condition 2).
+double JointStretch(const CableSegment& seg, const ChainState& s, int j);
+// Curvature radius at joint j: lumped length / turning angle between the x-axes of its two bodies
+// (Condition 3); +infinity for a straight joint.
+double JointCurvatureRadius(const CableSegment& seg, const ChainState& s, int j);
+// All three conditions' quantities for the current state; impulses from the last step's workspace.
+CableMetrics MeasureCable(const CableSegment& seg, const ChainState& s, const ChainWorkspace& ws);
+
+// Runs steps with every kinematic body held at its target until the fastest body is slower than
+// `speed_tol` (m/s) for `calm_steps` steps in a row, or `max_time` (s) has passed. Returns whether
+// it settled; the state's status tells a divergence.
+bool Settle(const ChainModel& model, ChainState& state, const StepOptions& options,
+            ChainWorkspace& ws, double max_time, double speed_tol = 1e-5, int calm_steps = 20,
+            ContactSource* contacts = nullptr);
+
+}  // namespace cablepath

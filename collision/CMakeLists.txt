@@ -1,0 +1,1 @@
+# collision: filled in by its issue

@@ -1,0 +1,88 @@
+// cablepath engine: the XPBD step of a chain with a direct (linear-time) joint solve.
+//
+// Step(model, state, options, workspace) advances one time step dt as `substeps` substeps, each
+// a fixed sequence of named stages (docs/MODEL.md, "The step"):
+//   1. Predict          explicit velocity/position update under gravity and constant loads;
+//                       kinematic bodies move toward their targets.
+//   2. DetectContacts   the optional ContactSource fills contact planes (collision module).
+//   3. SolveJoints      all joint rows at once: the block-tridiagonal system of XPBD
+//                       (J W J^T + alpha~) dlambda = rhs solved directly (Deul et al. 2018),
+//   4. SolveContacts    non-penetration and Coulomb friction, projected per contact;
+//                       stages 3 and 4 repeated `iterations` times.
+//   5. UpdateVelocities v = (x - x_prev) / h.
+//   6. CheckState       finite and bounded, else a status naming step and body.
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Cholesky>
+
+#include "engine/chain.h"
+
+namespace cablepath {
+
+// Options of a step. Units in comments; Validate() throws std::invalid_argument naming the field.
+struct StepOptions {
+  double dt = 1e-3;          // s, one step
+  int substeps = 1;          // substeps per step, >= 1
+  int iterations = 2;        // joint+contact iterations per substep, >= 1
+  double max_speed = 50.0;   // m/s, a body faster than this is reported as diverged
+  double max_distance = 100.0;  // m, a body farther than this from the origin is diverged
+  void Validate() const;
+};
+
+// One contact against a static or moving obstacle, linearised as a plane for one substep.
+struct ContactPlane {
+  int body = -1;                     // dynamic body index
+  Vec3 r_local = Vec3::Zero();       // m, contact point on the body, body frame
+  Vec3 point = Vec3::Zero();         // m, closest point on the obstacle surface, world
+  Vec3 normal = Vec3::UnitZ();       // unit, world, pointing from the obstacle to the body
+  Vec3 obstacle_velocity = Vec3::Zero();  // m/s, world, of the obstacle surface point
+  double friction = 0.0;             // Coulomb coefficient mu
+  // Filled by the solver:
+  double lambda_n = 0.0;             // kg m, accumulated normal multiplier this substep
+};
+
+// Supplies contacts for the predicted state of a substep (implemented by collision/).
+class ContactSource {
+ public:
+  virtual ~ContactSource() = default;
+  // Appends the contacts of `state` to `out` (which the caller has cleared). Must not allocate
+  // once warmed up if the step is to stay allocation-free.
+  virtual void Detect(const ChainModel& model, const ChainState& state,
+                      std::vector<ContactPlane>& out) = 0;
+};
+
+// Scratch memory of one simulation, sized once for a model; no allocation inside Step.
+struct ChainWorkspace {
+  explicit ChainWorkspace(const ChainModel& model);
+
+  // Per body.
+  std::vector<Vec3> p_prev;
+  std::vector<Quat> q_prev;
+  std::vector<Pose> kin_start;        // kinematic body pose at the start of the step
+  std::vector<Mat3> inv_inertia_world;  // 1/(kg m^2), refreshed each joint solve
+  std::vector<double> impulse;        // N s, normal contact impulse received in the last step
+  // Per joint.
+  std::vector<Vec6> lambda;           // accumulated multipliers this substep
+  std::vector<Vec6> constraint;       // C(x)
+  std::vector<Mat6> jac_a, jac_b;     // dC/d(x_a), dC/d(x_b), rows 6, cols (dp, dtheta)
+  std::vector<Mat6> diag, off;        // block-tridiagonal system
+  std::vector<Mat6> schur_solve;      // S_{j}^{-1} E_{j}
+  std::vector<Eigen::LLT<Mat6>> factor;
+  std::vector<Vec6> rhs, y, dlambda;
+  std::vector<Vec6> force;            // N and N m: joint reaction of the last substep, frame a
+  // Contacts.
+  std::vector<ContactPlane> contacts;
+};
+
+// Advances `state` by options.dt. Returns state.status (also stored in the state). Once the status
+// is not ok, further calls do nothing.
+const SimStatus& Step(const ChainModel& model, ChainState& state, const StepOptions& options,
+                      ChainWorkspace& work, ContactSource* contacts = nullptr);
+
+// Joint constraint C_j (6) and its Jacobians for the current poses (exposed for metrics/tests).
+void EvaluateJoint(const ChainModel& model, const ChainState& state, int j, Vec6& c, Mat6* jac_a,
+                   Mat6* jac_b);
+
+}  // namespace cablepath
