@@ -197,7 +197,7 @@ std::vector<Pose> CableSegment::InitialPoses(const Pose& X_WA, const Pose& X_WB)
     };
     for (int k = 0; k < sub_segments_; ++k) {
       const Vec3 a = point_at(k * h), b = point_at((k + 1) * h);
-      centres[k] = 0.5 * (a + b);
+      centres[k] = point_at((k + 0.5) * h);
       const Vec3 d = b - a;
       tangents[k] = d.norm() > 0 ? Vec3(d.normalized()) : t0;
     }
@@ -263,15 +263,17 @@ CableMetrics MeasureCable(const CableSegment& seg, const ChainState& s, const Ch
 
 bool Settle(const ChainModel& model, ChainState& state, const StepOptions& options,
             ChainWorkspace& ws, double max_time, double speed_tol, int calm_steps,
-            ContactSource* contacts) {
+            ContactSource* contacts, double spin_radius) {
   int calm = 0;
   const double t_end = state.time + max_time;
   while (state.time < t_end) {
     for (int i = 0; i < model.num_bodies(); ++i)
       if (model.kinematic(i)) state.kinematic_target[i] = Pose{state.p[i], state.q[i]};
     if (!Step(model, state, options, ws, contacts).ok()) return false;
+    // Speed of a body: its centre's, or a point one body radius off its axis spinning, if larger.
     double vmax = 0.0;
-    for (int i = 0; i < model.num_bodies(); ++i) vmax = std::max(vmax, state.v[i].norm());
+    for (int i = 0; i < model.num_bodies(); ++i)
+      vmax = std::max({vmax, state.v[i].norm(), state.w[i].norm() * spin_radius});
     calm = vmax < speed_tol ? calm + 1 : 0;
     if (calm >= calm_steps) return true;
   }

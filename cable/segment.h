@@ -78,10 +78,11 @@ double JointCurvatureRadius(const CableSegment& seg, const ChainState& s, int j)
 CableMetrics MeasureCable(const CableSegment& seg, const ChainState& s, const ChainWorkspace& ws);
 
 // Runs steps with every kinematic body held at its target until the fastest body is slower than
-// `speed_tol` (m/s) for `calm_steps` steps in a row, or `max_time` (s) has passed. Returns whether
-// it settled; the state's status tells a divergence.
+// `speed_tol` (m/s) for `calm_steps` steps in a row, or `max_time` (s) has passed. A body's speed
+// is the larger of its centre's and |omega| * spin_radius (m). Returns whether it settled; the
+// state's status tells a divergence.
 bool Settle(const ChainModel& model, ChainState& state, const StepOptions& options,
             ChainWorkspace& ws, double max_time, double speed_tol = 1e-5, int calm_steps = 20,
-            ContactSource* contacts = nullptr);
+            ContactSource* contacts = nullptr, double spin_radius = 0.005);
 
 }  // namespace cablepath

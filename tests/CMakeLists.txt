@@ -1,1 +1,33 @@
+# Tests mirror sources: tests/<module>/<file>_test.cpp for <module>/<file>.cpp.
+find_package(GTest REQUIRED)
+include(GoogleTest)
 
+function(cablepath_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE ${CABLEPATH_TEST_LIBS} GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_compile_definitions(${name} PRIVATE CABLEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+    CABLEPATH_BINARY_DIR="${PROJECT_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+set(CABLEPATH_TEST_LIBS cablepath::engine cablepath::cable)
+cablepath_test(engine_tests engine/solver_test.cpp engine/chain_test.cpp)
+cablepath_test(cable_tests cable/cantilever_test.cpp cable/segment_test.cpp cable/elastica_test.cpp)
+
+# A tiny consumer built against the installed package (find_package(cablepath)).
+add_test(NAME install.consumer
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run_consumer.sh ${PROJECT_BINARY_DIR}
+          ${CMAKE_CURRENT_SOURCE_DIR}/install/consumer)
+set_tests_properties(install.consumer PROPERTIES TIMEOUT 300)
+
+# The command line, end to end.
+add_test(NAME cli.cantilever_json
+  COMMAND bash -c "$<TARGET_FILE:cablepath> cantilever --length-mm 100 --mass-per-m 0.08 --bend-stiffness 0.071 --json | grep -q '\"settled\": true'")
+set(EXPECT_ERROR bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/expect_error.sh)
+add_test(NAME cli.cantilever_bad_length
+  COMMAND ${EXPECT_ERROR} "length [m] = -0.005" $<TARGET_FILE:cablepath> cantilever
+          --length-mm -5 --mass-per-m 0.08 --bend-stiffness 0.071)
+add_test(NAME cli.cantilever_bad_number
+  COMMAND ${EXPECT_ERROR} "--mass-per-m: not a finite number: 'nan'" $<TARGET_FILE:cablepath>
+          cantilever --length-mm 100 --mass-per-m nan --bend-stiffness 0.071)

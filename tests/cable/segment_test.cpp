@@ -1,0 +1,142 @@
+// Cable segments: torsion against the closed form, stretch between guides, initial geometry,
+// and the metrics of Conditions 2 and 3 on hand-made shapes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "cable/segment.h"
+
+namespace cablepath {
+namespace {
+
+TEST(Torsion, EndMomentTwistMatchesClosedFormWithin1Percent) {
+  CableProperties p;
+  const int n = 20;
+  // N m about the cable axis, below the Greenhill buckling moment pi EI / L = 0.011 N m.
+  const double moment = 0.004;
+  const CableSegment seg =
+      CableSegment::Cantilever(p, n, Vec3::Zero(), Vec3::Zero(), Vec3(moment, 0, 0));
+  ChainState s = ChainState::AtRest(seg.StraightPoses(Pose{}));
+  ChainWorkspace ws(seg.model());
+  // A sub-segment's axial inertia m r^2 / 2 is tiny: a 1 ms step would let the applied moment spin
+  // it by over a radian before the joints answer, beyond what two linearised iterations undo.
+  // 0.1 ms keeps that predicted rotation to about 0.01 rad.
+  ASSERT_TRUE(Settle(seg.model(), s, StepOptions{1e-4, 1, 2}, ws, 20.0, 1e-7));
+  // Closed form: phi(s) = M s / GJ, GJ = kappa_phi l_ss, at the last sub-segment's centre.
+  const double s_tip = (n - 0.5) * p.pitch;
+  const double expected = moment * s_tip / p.TorsionalRigidity();
+  const Vec3 twist = LogMap(s.q[CableSegment::BodyOf(n - 1)]);
+  EXPECT_NEAR(twist.x(), expected, 0.01 * expected);
+}
+
+TEST(Torsion, TwoGuideTwistGivesWholeCableStiffnessKappaPhiOverN) {
+  // The Appendix experiment: 300 mm, 60 sub-segments, one end twisted by phi; the moment is
+  // kappa'_phi phi with kappa'_phi = kappa_phi / N.
+  CableProperties p;
+  const int n = 60;
+  const double L = n * p.pitch, phi = 0.6;
+  const CableSegment seg = CableSegment::BetweenGuides(p, n, Vec3::Zero());
+  const Pose A{}, B{Vec3(L, 0, 0), Quat::Identity()};
+  ChainState s = ChainState::AtRest(seg.InitialPoses(A, B));
+  ChainWorkspace ws(seg.model());
+  StepOptions opt{1e-3, 1, 2};
+  // Twist guide B gradually over 0.5 s, then hold.
+  for (int k = 1; k <= 500; ++k) {
+    s.kinematic_target.back() = Pose{B.p, Quat(Eigen::AngleAxisd(phi * k / 500.0, Vec3::UnitX()))};
+    ASSERT_TRUE(Step(seg.model(), s, opt, ws).ok());
+  }
+  ASSERT_TRUE(Settle(seg.model(), s, opt, ws, 20.0, 1e-7));
+  const double expected = p.stiffness_twist / n * phi;
+  for (int j : {1, 30, 59}) EXPECT_NEAR(std::abs(ws.force[j][3]), expected, 0.01 * expected) << j;
+}
+
+TEST(Stretch, HangingCableStretchesLessThanTenthPercent) {
+  // 300 mm hanging between guides 200 mm apart: the physical strain T / EA is below 1e-5
+  // (T < total weight 0.24 N, EA = 5e4 N), so the stretch rate measures the solver's error.
+  CableProperties p;
+  const CableSegment seg = CableSegment::BetweenGuides(p, 60, Vec3(0, 0, -9.8));
+  const Pose A{}, B{Vec3(0.2, 0, 0), Quat::Identity()};
+  ChainState s = ChainState::AtRest(seg.InitialPoses(A, B));
+  ChainWorkspace ws(seg.model());
+  // Gravity-stiffened modes creep slowly under the paper's joint damping: 1e-4 m/s is settled here.
+  ASSERT_TRUE(Settle(seg.model(), s, StepOptions{}, ws, 30.0, 1e-4));
+  const CableMetrics m = MeasureCable(seg, s, ws);
+  EXPECT_LT(m.max_stretch - 1.0, 1e-3);
+  EXPECT_GT(m.max_stretch, 1.0 - 1e-3);
+  // It sags: the middle hangs below the guides.
+  EXPECT_LT(s.p[30].z(), -0.05);
+}
+
+TEST(InitialGeometry, CurveHasTheCableLengthAndLeavesAlongGuideAxes) {
+  CableProperties p;
+  const int n = 30;  // 150 mm between guides 113 mm apart
+  const CableSegment seg = CableSegment::BetweenGuides(p, n, Vec3::Zero());
+  const Pose A{Vec3(0, 0, 0), Quat(Eigen::AngleAxisd(0.3, Vec3::UnitZ()))};
+  const Pose B{Vec3(0.1, 0.05, 0.02), Quat(Eigen::AngleAxisd(-1.0, Vec3::UnitY()))};
+  const auto poses = seg.InitialPoses(A, B);
+  // Centre spacing one pitch (half at the guides): chords of an arc-length parametrised curve,
+  // within 5% where it bends most.
+  EXPECT_NEAR((poses[1].p - A.p).norm(), 0.5 * p.pitch, 0.03 * p.pitch);
+  for (int k = 1; k < n; ++k)
+    EXPECT_NEAR((poses[k + 1].p - poses[k].p).norm(), p.pitch, 0.05 * p.pitch) << k;
+  EXPECT_NEAR((B.p - poses[n].p).norm(), 0.5 * p.pitch, 0.03 * p.pitch);
+  // Leaves A along x_A and arrives at B along x_B.
+  EXPECT_GT((poses[1].q * Vec3::UnitX()).dot(A.q * Vec3::UnitX()), 0.99);
+  EXPECT_GT((poses[n].q * Vec3::UnitX()).dot(B.q * Vec3::UnitX()), 0.99);
+}
+
+TEST(Metrics, CurvatureRadiusOfACircularArc) {
+  CableProperties p;
+  const int n = 10;
+  const CableSegment seg = CableSegment::Cantilever(p, n, Vec3::Zero());
+  const double radius = 0.05;
+  // Bodies on a circle of radius R in the x-z plane: each turns by pitch / R.
+  std::vector<Pose> poses(n + 1);
+  for (int k = 0; k < n; ++k) {
+    const double a = (k + 0.5) * p.pitch / radius;
+    poses[k + 1] = Pose{Vec3(radius * std::sin(a), 0, radius * (1 - std::cos(a))),
+                        Quat(Eigen::AngleAxisd(-a, Vec3::UnitY()))};
+  }
+  const ChainState s = ChainState::AtRest(poses);
+  for (int j = 1; j < n; ++j) EXPECT_NEAR(JointCurvatureRadius(seg, s, j), radius, 1e-9) << j;
+  // The clamp joint lumps half a pitch and turns by half the angle: the same radius.
+  EXPECT_NEAR(JointCurvatureRadius(seg, s, 0), radius, 1e-9);
+}
+
+TEST(Metrics, StretchRateOfUniformlyScaledChain) {
+  CableProperties p;
+  const CableSegment seg = CableSegment::Cantilever(p, 8, Vec3::Zero());
+  auto poses = seg.StraightPoses(Pose{});
+  for (auto& x : poses) x.p *= 1.03;
+  const ChainState s = ChainState::AtRest(poses);
+  for (int j = 0; j < 8; ++j) EXPECT_NEAR(JointStretch(seg, s, j), 1.03, 1e-12);
+}
+
+TEST(BadInput, FewerThanTwoSubSegmentsNamed) {
+  try {
+    CableSegment::BetweenGuides(CableProperties{}, 1, Vec3::Zero());
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("sub_segments = 1"), std::string::npos) << e.what();
+  }
+}
+
+TEST(BadInput, NonPositiveOrNaNPropertiesNamed) {
+  CableProperties p;
+  p.mass_per_length = -1.0;
+  try {
+    p.Validate();
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("mass_per_length [kg/m] = -1"), std::string::npos);
+  }
+  p = CableProperties{};
+  p.stiffness_bend = std::nan("");
+  EXPECT_THROW(p.Validate(), std::invalid_argument);
+  p = CableProperties{};
+  p.pitch = 0.0;
+  EXPECT_THROW(CableSegment::Cantilever(p, 4, Vec3::Zero()), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace cablepath
