@@ -2,4 +2,4 @@
 cablepath_module(engine chain.cpp solver.cpp)
 target_link_libraries(cablepath_engine PUBLIC Eigen3::Eigen)
 install(TARGETS cablepath_engine EXPORT cablepathTargets)
-install(FILES math.h chain.h solver.h DESTINATION ${CABLEPATH_INSTALL_INCLUDE}/engine)
+install(FILES math.h chain.h solver.h cholesky6.h DESTINATION ${CABLEPATH_INSTALL_INCLUDE}/engine)

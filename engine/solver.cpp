@@ -29,8 +29,10 @@ ChainWorkspace::ChainWorkspace(const ChainModel& model) {
   impulse.assign(nb, 0.0);
   lambda.resize(nj);
   constraint.resize(nj);
-  jac_a.resize(nj);
-  jac_b.resize(nj);
+  body_delta.resize(nb);
+  rows.resize(nj);
+  bw_b.resize(nj);
+  gw_b.resize(nj);
   diag.resize(nj);
   off.resize(nj);
   schur_solve.resize(nj);
@@ -77,8 +79,9 @@ void Predict(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, d
 }  // namespace
 
 // Eq. 1's relative configuration: C_pos = R_a^T (x_b - x_a), C_rot = 2 vec(q_rest^* q_a^* q_b).
-void EvaluateJoint(const ChainModel& m, const ChainState& s, int j, Vec6& c, Mat6* jac_a,
-                   Mat6* jac_b) {
+// Its Jacobian has the block structure J_a = [[-R_a^T, B_a], [0, -G]], J_b = [[R_a^T, B_b], [0, G]]
+// (columns: dp, dtheta in world frame), which the assembly below exploits.
+void EvaluateJointRows(const ChainModel& m, const ChainState& s, int j, Vec6& c, JointRows* rows) {
   const int a = j, b = j + 1;
   const Mat3 ra = s.q[a].toRotationMatrix();
   const Mat3 rat = ra.transpose();
@@ -90,32 +93,20 @@ void EvaluateJoint(const ChainModel& m, const ChainState& s, int j, Vec6& c, Mat
   Quat qrel = m.rest_rotation_conj_[j] * s.q[a].conjugate() * s.q[b];
   if (qrel.w() < 0.0) qrel.coeffs() = -qrel.coeffs();
   c.tail<3>() = 2.0 * qrel.vec();
-  if (jac_a == nullptr) return;
+  if (rows == nullptr) return;
   // d(2 vec(q))/d(left perturbation in the rest frame) = w I - [v]x (exact for this measure).
   const Mat3 g = qrel.w() * Mat3::Identity() - Skew(qrel.vec());
-  const Mat3 rrest = m.rest_rotation_conj_[j].toRotationMatrix();
-  const Mat3 grot = g * rrest * rat;
-  Mat6& ja = *jac_a;
-  Mat6& jb = *jac_b;
-  ja.block<3, 3>(0, 0) = -rat;
-  ja.block<3, 3>(0, 3) = rat * Skew(xb - s.p[a]);
-  ja.block<3, 3>(3, 0).setZero();
-  ja.block<3, 3>(3, 3) = -grot;
-  jb.block<3, 3>(0, 0) = rat;
-  jb.block<3, 3>(0, 3) = -rat * Skew(arm_b);
-  jb.block<3, 3>(3, 0).setZero();
-  jb.block<3, 3>(3, 3) = grot;
+  rows->rt = rat;
+  rows->ba.noalias() = rat * Skew(xb - s.p[a]);
+  rows->bb.noalias() = -rat * Skew(arm_b);
+  rows->g.noalias() = g * (m.rest_rotation_conj_[j].toRotationMatrix() * rat);
+}
+
+void EvaluateJoint(const ChainModel& model, const ChainState& state, int j, Vec6& c) {
+  EvaluateJointRows(model, state, j, c, nullptr);
 }
 
 namespace {
-
-// J * W for a body's block-diagonal inverse mass W = diag(w I, I_world^-1).
-inline Mat6 TimesInvMass(const Mat6& jac, double w, const Mat3& iinv) {
-  Mat6 out;
-  out.leftCols<3>() = jac.leftCols<3>() * w;
-  out.rightCols<3>() = jac.rightCols<3>() * iinv;
-  return out;
-}
 
 inline Vec6 BodyDelta(const ChainState& s, const ChainWorkspace& ws, int i) {
   Vec6 d;
@@ -125,74 +116,128 @@ inline Vec6 BodyDelta(const ChainState& s, const ChainWorkspace& ws, int i) {
 }
 
 // --- Stage 3: all joints at once, direct block-tridiagonal solve ----------------------------
+// XPBD (Macklin et al. 2016) with all six rows of every joint solved together, as in the direct
+// solver for stiff rods of Deul et al. 2018: (J W J^T + alpha~') dlambda = rhs is block
+// tridiagonal along the chain (6x6 blocks), factorised by block Cholesky in linear time.
 void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h) {
   const int nj = m.num_joints();
   const int nb = m.num_bodies();
-  std::vector<Mat3>& iinv = ws.inv_inertia_world;
-  for (int i = 0; i < nb; ++i) iinv[i] = InvInertiaWorld(m, s, i);
   const double inv_h2 = 1.0 / (h * h);
-  // Assemble D_j, E_j and the right-hand side.
+  for (int i = 0; i < nb; ++i) ws.inv_inertia_world[i] = InvInertiaWorld(m, s, i);
+  for (int i = 0; i < nb; ++i) ws.body_delta[i] = BodyDelta(s, ws, i);
+  for (int j = 0; j < nj; ++j) EvaluateJointRows(m, s, j, ws.constraint[j], &ws.rows[j]);
+
+  // Assemble the diagonal blocks D_j and right-hand sides; keep (B W) and (G W) of side b for E_j.
   for (int j = 0; j < nj; ++j) {
     const int a = j, b = j + 1;
-    EvaluateJoint(m, s, j, ws.constraint[j], &ws.jac_a[j], &ws.jac_b[j]);
-    const Mat6& ja = ws.jac_a[j];
-    const Mat6& jb = ws.jac_b[j];
-    Mat6 dj = Mat6::Zero();
-    if (!m.kinematic(a)) dj.noalias() += TimesInvMass(ja, m.inv_mass_[a], iinv[a]) * ja.transpose();
-    if (!m.kinematic(b)) {
-      const Mat6 jbw = TimesInvMass(jb, m.inv_mass_[b], iinv[b]);
-      dj.noalias() += jbw * jb.transpose();
+    const JointRows& r = ws.rows[j];
+    Mat3 tl = Mat3::Zero(), tr = Mat3::Zero(), br = Mat3::Zero();
+    if (!m.kinematic(a)) {
+      const Mat3& ia = ws.inv_inertia_world[a];
+      const Mat3 bi = r.ba * ia;
+      const Mat3 gi = r.g * ia;
+      tl.noalias() += bi * r.ba.transpose();
+      tl.diagonal().array() += m.inv_mass_[a];  // w A A^T = w I (A orthogonal)
+      tr.noalias() -= bi * r.g.transpose();
+      br.noalias() += gi * r.g.transpose();
     }
-    // XPBD with damping (Macklin et al. 2016, Eqs. 18 and 26), rows scaled by (1 + gamma)^-1:
-    // alpha~ = alpha / h^2, gamma = alpha~ zeta h = alpha zeta / h.
+    if (!m.kinematic(b)) {
+      const Mat3& ib = ws.inv_inertia_world[b];
+      ws.bw_b[j].noalias() = r.bb * ib;
+      ws.gw_b[j].noalias() = r.g * ib;
+      tl.noalias() += ws.bw_b[j] * r.bb.transpose();
+      tl.diagonal().array() += m.inv_mass_[b];
+      tr.noalias() += ws.bw_b[j] * r.g.transpose();
+      br.noalias() += ws.gw_b[j] * r.g.transpose();
+    }
+    // Compliance and damping rows (Macklin et al. 2016, Eqs. 18 and 26), scaled by (1 + gamma)^-1
+    // to keep the matrix symmetric: alpha~ = alpha / h^2, gamma = alpha~ zeta h = alpha zeta / h.
     const Vec6& alpha = m.compliance_[j];
     const Vec6 alpha_t = alpha * inv_h2;
     const Vec6 gamma = alpha.cwiseProduct(m.damping_[j]) / h;
     const Vec6 scale = (Vec6::Ones() + gamma).cwiseInverse();
+    Mat6& dj = ws.diag[j];
+    dj.topLeftCorner<3, 3>() = tl;
+    dj.topRightCorner<3, 3>() = tr;
+    dj.bottomLeftCorner<3, 3>() = tr.transpose();
+    dj.bottomRightCorner<3, 3>() = br;
     dj.diagonal() += alpha_t.cwiseProduct(scale);
-    ws.diag[j] = dj;
     // Relative motion this substep (kinematic bodies included) for Eq. 1's damping term.
+    const Vec6& da = ws.body_delta[a];
+    const Vec6& db = ws.body_delta[b];
     Vec6 jdx;
-    jdx.noalias() = ja * BodyDelta(s, ws, a);
-    jdx.noalias() += jb * BodyDelta(s, ws, b);
+    jdx.head<3>().noalias() = r.rt * (db.head<3>() - da.head<3>());
+    jdx.head<3>().noalias() += r.ba * da.tail<3>();
+    jdx.head<3>().noalias() += r.bb * db.tail<3>();
+    jdx.tail<3>().noalias() = r.g * (db.tail<3>() - da.tail<3>());
     ws.rhs[j] = (-ws.constraint[j] - alpha_t.cwiseProduct(ws.lambda[j]) - gamma.cwiseProduct(jdx))
                     .cwiseProduct(scale);
   }
+  // Off-diagonal blocks E_j = J_{j,b} W_{j+1} J_{j+1,a}^T (shared body j + 1).
   for (int j = 0; j + 1 < nj; ++j) {
     const int b = j + 1;
+    Mat6& e = ws.off[j];
     if (m.kinematic(b)) {
-      ws.off[j].setZero();
-    } else {
-      ws.off[j].noalias() =
-          TimesInvMass(ws.jac_b[j], m.inv_mass_[b], iinv[b]) * ws.jac_a[j + 1].transpose();
+      e.setZero();
+      continue;
     }
+    const JointRows& r0 = ws.rows[j];
+    const JointRows& r1 = ws.rows[j + 1];
+    Mat3 tl;
+    tl.noalias() = -m.inv_mass_[b] * (r0.rt * r1.rt.transpose());
+    tl.noalias() += ws.bw_b[j] * r1.ba.transpose();
+    e.topLeftCorner<3, 3>() = tl;
+    e.topRightCorner<3, 3>().noalias() = -ws.bw_b[j] * r1.g.transpose();
+    e.bottomLeftCorner<3, 3>().noalias() = ws.gw_b[j] * r1.ba.transpose();
+    e.bottomRightCorner<3, 3>().noalias() = -ws.gw_b[j] * r1.g.transpose();
   }
-  // Block Thomas / block LDL^T: S_0 = D_0; S_j = D_j - E_{j-1}^T S_{j-1}^{-1} E_{j-1}.
+  // Block Cholesky of the block-tridiagonal matrix: L_j L_j^T = D_j - Y_{j-1}^T Y_{j-1} with
+  // Y_j = L_j^{-1} E_j; forward z_j = L_j^{-1} (r_j - Y_{j-1}^T z_{j-1}); back
+  // x_j = L_j^{-T} (z_j - Y_j x_{j+1}).
   for (int j = 0; j < nj; ++j) {
     Mat6 sj = ws.diag[j];
-    Vec6 yj = ws.rhs[j];
+    Vec6 zj = ws.rhs[j];
     if (j > 0) {
-      const Mat6& x = ws.schur_solve[j - 1];
-      sj.noalias() -= ws.off[j - 1].transpose() * x;
-      yj.noalias() -= x.transpose() * ws.y[j - 1];
+      const Mat6& y = ws.schur_solve[j - 1];
+      sj.noalias() -= y.transpose() * y;
+      zj.noalias() -= y.transpose() * ws.y[j - 1];
     }
-    ws.factor[j].compute(sj);
-    ws.y[j] = yj;
-    if (j + 1 < nj) ws.schur_solve[j] = ws.factor[j].solve(ws.off[j]);
+    // S_j is SPD (mass-weighted Gram matrix plus positive compliance); a failed pivot can only
+    // come from a non-finite state, which CheckState reports after the step.
+    ws.factor[j].Factor(sj);
+    ws.factor[j].ForwardSolve(zj.data());
+    ws.y[j] = zj;
+    if (j + 1 < nj) {
+      ws.schur_solve[j] = ws.off[j];
+      ws.factor[j].ForwardSolve(ws.schur_solve[j]);
+    }
   }
   for (int j = nj - 1; j >= 0; --j) {
-    Vec6 r = ws.y[j];
-    if (j + 1 < nj) r.noalias() -= ws.off[j] * ws.dlambda[j + 1];
-    ws.dlambda[j] = ws.factor[j].solve(r);
+    Vec6 x = ws.y[j];
+    if (j + 1 < nj) x.noalias() -= ws.schur_solve[j] * ws.dlambda[j + 1];
+    ws.factor[j].BackSolve(x.data());
+    ws.dlambda[j] = x;
   }
   // Apply dx_i = W_i (J_{i-1,b}^T dl_{i-1} + J_{i,a}^T dl_i).
   for (int i = 0; i < nb; ++i) {
     if (m.kinematic(i)) continue;
-    Vec6 g = Vec6::Zero();
-    if (i > 0) g.noalias() += ws.jac_b[i - 1].transpose() * ws.dlambda[i - 1];
-    if (i < nj) g.noalias() += ws.jac_a[i].transpose() * ws.dlambda[i];
-    s.p[i] += m.inv_mass_[i] * g.head<3>();
-    ApplyRotation(s.q[i], iinv[i] * g.tail<3>());
+    Vec3 gp = Vec3::Zero(), gr = Vec3::Zero();
+    if (i > 0) {
+      const JointRows& r = ws.rows[i - 1];
+      const Vec6& dl = ws.dlambda[i - 1];
+      gp.noalias() += r.rt.transpose() * dl.head<3>();
+      gr.noalias() += r.bb.transpose() * dl.head<3>();
+      gr.noalias() += r.g.transpose() * dl.tail<3>();
+    }
+    if (i < nj) {
+      const JointRows& r = ws.rows[i];
+      const Vec6& dl = ws.dlambda[i];
+      gp.noalias() -= r.rt.transpose() * dl.head<3>();
+      gr.noalias() += r.ba.transpose() * dl.head<3>();
+      gr.noalias() -= r.g.transpose() * dl.tail<3>();
+    }
+    s.p[i] += m.inv_mass_[i] * gp;
+    ApplyRotation(s.q[i], ws.inv_inertia_world[i] * gr);
   }
   for (int j = 0; j < nj; ++j) ws.lambda[j] += ws.dlambda[j];
 }

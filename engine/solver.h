@@ -15,9 +15,8 @@
 
 #include <vector>
 
-#include <Eigen/Cholesky>
-
 #include "engine/chain.h"
+#include "engine/cholesky6.h"
 
 namespace cablepath {
 
@@ -25,7 +24,7 @@ namespace cablepath {
 struct StepOptions {
   double dt = 1e-3;          // s, one step
   int substeps = 1;          // substeps per step, >= 1
-  int iterations = 2;        // joint+contact iterations per substep, >= 1
+  int iterations = 1;        // joint+contact iterations per substep, >= 1
   double max_speed = 50.0;   // m/s, a body faster than this is reported as diverged
   double max_distance = 100.0;  // m, a body farther than this from the origin is diverged
   void Validate() const;
@@ -53,6 +52,12 @@ class ContactSource {
                       std::vector<ContactPlane>& out) = 0;
 };
 
+// Jacobian blocks of one joint: J_a = [[-rt, ba], [0, -g]], J_b = [[rt, bb], [0, g]] (rows: the
+// constraint's translation then rotation; columns: dp then dtheta, world frame).
+struct JointRows {
+  Mat3 rt, ba, bb, g;
+};
+
 // Scratch memory of one simulation, sized once for a model; no allocation inside Step.
 struct ChainWorkspace {
   explicit ChainWorkspace(const ChainModel& model);
@@ -66,11 +71,13 @@ struct ChainWorkspace {
   // Per joint.
   std::vector<Vec6> lambda;           // accumulated multipliers this substep
   std::vector<Vec6> constraint;       // C(x)
-  std::vector<Mat6> jac_a, jac_b;     // dC/d(x_a), dC/d(x_b), rows 6, cols (dp, dtheta)
+  std::vector<Vec6> body_delta;       // (p - p_prev, rotation since substep start) per body
+  std::vector<JointRows> rows;        // Jacobian blocks
+  std::vector<Mat3> bw_b, gw_b;       // B_b W_b and G W_b of side b, reused by E_j
   std::vector<Mat6> diag, off;        // block-tridiagonal system
-  std::vector<Mat6> schur_solve;      // S_{j}^{-1} E_{j}
-  std::vector<Eigen::LLT<Mat6>> factor;
-  std::vector<Vec6> rhs, y, dlambda;
+  std::vector<Mat6> schur_solve;      // Y_j = L_j^{-1} E_j
+  std::vector<Cholesky6> factor;
+  std::vector<Vec6> rhs, y, dlambda;  // y: forward-solved right-hand side z_j
   std::vector<Vec6> force;            // N and N m: joint reaction of the last substep, frame a
   // Contacts.
   std::vector<ContactPlane> contacts;
@@ -81,8 +88,8 @@ struct ChainWorkspace {
 const SimStatus& Step(const ChainModel& model, ChainState& state, const StepOptions& options,
                       ChainWorkspace& work, ContactSource* contacts = nullptr);
 
-// Joint constraint C_j (6) and its Jacobians for the current poses (exposed for metrics/tests).
-void EvaluateJoint(const ChainModel& model, const ChainState& state, int j, Vec6& c, Mat6* jac_a,
-                   Mat6* jac_b);
+// Joint constraint C_j (6) for the current poses: relative position in body a's frame (m) and
+// 2 vec(q_rest^* q_a^* q_b) (about 1 rad per rad for small angles).
+void EvaluateJoint(const ChainModel& model, const ChainState& state, int j, Vec6& c);
 
 }  // namespace cablepath

@@ -1,0 +1,61 @@
+// The cable solver's cost: one 1 ms step of a hanging cable, and settling a cantilever, for 20, 60
+// and 200 sub-segments. Items are sub-segment-steps.
+#include <benchmark/benchmark.h>
+
+#include "cable/segment.h"
+
+namespace cablepath {
+namespace {
+
+// A cable between two guides, warmed up for 0.2 s so that the step sees a sagging, moving cable.
+struct HangingCable {
+  explicit HangingCable(int n)
+      : seg(CableSegment::BetweenGuides(CableProperties{}, n, Vec3(0, 0, -9.8))),
+        state(ChainState::AtRest(seg.InitialPoses(
+            Pose{}, Pose{Vec3(0.7 * n * 0.005, 0, 0), Quat::Identity()}))),
+        ws(seg.model()) {
+    for (int k = 0; k < 200; ++k) Step(seg.model(), state, opt, ws);
+  }
+  CableSegment seg;
+  ChainState state;
+  ChainWorkspace ws;
+  StepOptions opt;
+};
+
+void BM_Step(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  HangingCable c(n);
+  const ChainState start = c.state;
+  int64_t k = 0;
+  for (auto _ : st) {
+    // Restore the warmed-up state every 1000 steps so that all batches measure the same motion.
+    if (++k % 1000 == 0) c.state = start;
+    Step(c.seg.model(), c.state, c.opt, c.ws);
+    benchmark::DoNotOptimize(c.state.p.data());
+  }
+  st.SetItemsProcessed(st.iterations() * n);
+  st.counters["us_per_step"] =
+      benchmark::Counter(static_cast<double>(st.iterations()) * 1e-6,
+                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_Step)->Arg(20)->Arg(60)->Arg(200);
+
+void BM_SettleCantilever(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  const CableSegment seg = CableSegment::Cantilever(CableProperties{}, n, Vec3(0, 0, -9.8));
+  const ChainState start = ChainState::AtRest(seg.StraightPoses(Pose{}));
+  ChainWorkspace ws(seg.model());
+  StepOptions opt;
+  int64_t steps = 0;
+  for (auto _ : st) {
+    ChainState s = start;
+    Settle(seg.model(), s, opt, ws, 20.0, 1e-5);
+    steps += s.step;
+  }
+  st.SetItemsProcessed(steps * n);
+  st.counters["steps"] = static_cast<double>(steps) / st.iterations();
+}
+BENCHMARK(BM_SettleCantilever)->Arg(20)->Arg(60)->Arg(200)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace cablepath
