@@ -2,7 +2,7 @@
 // and 200 sub-segments. Items are sub-segment-steps.
 #include <benchmark/benchmark.h>
 
-#include "cable/segment.h"
+#include "cable/cable.h"
 
 namespace cablepath {
 namespace {
@@ -10,13 +10,13 @@ namespace {
 // A cable between two guides, warmed up for 0.2 s so that the step sees a sagging, moving cable.
 struct HangingCable {
   explicit HangingCable(int n)
-      : seg(CableSegment::BetweenGuides(CableProperties{}, n, Vec3(0, 0, -9.8))),
+      : seg(Cable::BetweenGuides(CableProperties{}, n, Vec3(0, 0, -9.8))),
         state(ChainState::AtRest(seg.InitialPoses(
             Pose{}, Pose{Vec3(0.7 * n * 0.005, 0, 0), Quat::Identity()}))),
         ws(seg.model()) {
     for (int k = 0; k < 200; ++k) Step(seg.model(), state, opt, ws);
   }
-  CableSegment seg;
+  Cable seg;
   ChainState state;
   ChainWorkspace ws;
   StepOptions opt;
@@ -42,7 +42,7 @@ BENCHMARK(BM_Step)->Arg(20)->Arg(60)->Arg(200);
 
 void BM_SettleCantilever(benchmark::State& st) {
   const int n = static_cast<int>(st.range(0));
-  const CableSegment seg = CableSegment::Cantilever(CableProperties{}, n, Vec3(0, 0, -9.8));
+  const Cable seg = Cable::Cantilever(CableProperties{}, n, Vec3(0, 0, -9.8));
   const ChainState start = ChainState::AtRest(seg.StraightPoses(Pose{}));
   ChainWorkspace ws(seg.model());
   StepOptions opt;

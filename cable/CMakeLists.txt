@@ -1,7 +1,7 @@
 # cable: cable properties, segments between guides, metrics (Conditions 1-3), the cantilever
 # experiment and its elastica reference. Links engine only.
-cablepath_module(cable properties.cpp segment.cpp elastica.cpp cantilever.cpp)
+cablepath_module(cable properties.cpp cable.cpp elastica.cpp cantilever.cpp)
 target_link_libraries(cablepath_cable PUBLIC cablepath::engine)
 install(TARGETS cablepath_cable EXPORT cablepathTargets)
-install(FILES properties.h segment.h elastica.h cantilever.h
+install(FILES properties.h cable.h elastica.h cantilever.h
   DESTINATION ${CABLEPATH_INSTALL_INCLUDE}/cable)

@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "cable/elastica.h"
-#include "cable/segment.h"
+#include "cable/cable.h"
 
 namespace cablepath {
 
@@ -30,14 +30,14 @@ CantileverResult RunCantilever(const CableProperties& props, const CantileverRun
   run.Validate(props);
   CantileverResult r;
   r.sub_segments = static_cast<int>(std::lround(run.length / props.pitch));
-  const CableSegment seg = CableSegment::Cantilever(props, r.sub_segments, Vec3(0, 0, -run.gravity),
+  const Cable seg = Cable::Cantilever(props, r.sub_segments, Vec3(0, 0, -run.gravity),
                                                     Vec3(0, 0, -run.tip_load));
   ChainState state = ChainState::AtRest(seg.StraightPoses(Pose{}));
   ChainWorkspace ws(seg.model());
   r.settled = Settle(seg.model(), state, run.step, ws, run.max_time, run.speed_tol);
   r.settle_time = state.time;
   r.status = state.status;
-  const int last = CableSegment::BodyOf(r.sub_segments - 1);
+  const int last = seg.BodyOf(r.sub_segments - 1);
   const Vec3 tip = state.p[last] + state.q[last] * Vec3(0.5 * props.pitch, 0, 0);
   r.tip_drop = -tip.z();
   r.tip_reach = tip.x();

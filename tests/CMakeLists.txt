@@ -13,7 +13,7 @@ endfunction()
 
 set(CABLEPATH_TEST_LIBS cablepath::engine cablepath::cable)
 cablepath_test(engine_tests engine/solver_test.cpp engine/chain_test.cpp)
-cablepath_test(cable_tests cable/cantilever_test.cpp cable/segment_test.cpp cable/elastica_test.cpp)
+cablepath_test(cable_tests cable/cantilever_test.cpp cable/cable_test.cpp cable/elastica_test.cpp)
 
 # A tiny consumer built against the installed package (find_package(cablepath)).
 add_test(NAME install.consumer

@@ -5,7 +5,7 @@
 #include <cmath>
 
 #include "cable/cantilever.h"
-#include "cable/segment.h"
+#include "cable/cable.h"
 #include "tests/cable/elastica_reference.h"
 
 namespace cablepath {
@@ -90,7 +90,7 @@ INSTANTIATE_TEST_SUITE_P(Cantilever, TipLoad, ::testing::Values(0.1, 1.0, 5.0, 2
 std::vector<Vec3> SettledShape(const StepOptions& opt) {
   const double w = kMass * kG;
   const CableProperties p = WithRigidity(w * kL * kL * kL / 5.0);
-  const CableSegment seg = CableSegment::Cantilever(p, 20, Vec3(0, 0, -kG));
+  const Cable seg = Cable::Cantilever(p, 20, Vec3(0, 0, -kG));
   ChainState s = ChainState::AtRest(seg.StraightPoses(Pose{}));
   ChainWorkspace ws(seg.model());
   EXPECT_TRUE(Settle(seg.model(), s, opt, ws, 60.0, 1e-6));

@@ -1,12 +1,12 @@
 // Embeds the installed solver: hangs a short cantilever and checks that it sags.
 #include <cstdio>
 
-#include "cable/segment.h"
+#include "cable/cable.h"
 
 int main() {
   using namespace cablepath;
   CableProperties props;
-  const CableSegment seg = CableSegment::Cantilever(props, 10, Vec3(0, 0, -9.8));
+  const Cable seg = Cable::Cantilever(props, 10, Vec3(0, 0, -9.8));
   ChainState state = ChainState::AtRest(seg.StraightPoses(Pose{}));
   ChainWorkspace ws(seg.model());
   StepOptions opt;

@@ -1,4 +1,4 @@
-#include "cable/segment.h"
+#include "cable/cable.h"
 
 #include <algorithm>
 #include <cmath>
@@ -73,44 +73,61 @@ Quat AlignAxis(const Vec3& a, const Vec3& b) {
 
 }  // namespace
 
-CableSegment::CableSegment(const CableProperties& props, int s, bool end_guide, ChainModel model,
-                           std::vector<double> rest, std::vector<double> lumped)
+Cable::Cable(const CableProperties& props, std::vector<int> sizes, ChainModel model,
+             std::vector<double> rest, std::vector<double> lumped, std::vector<int> sub_body,
+             std::vector<int> guide_body)
     : props_(props),
-      sub_segments_(s),
-      has_end_guide_(end_guide),
+      segment_sizes_(std::move(sizes)),
       model_(std::move(model)),
+      sub_body_(std::move(sub_body)),
+      guide_body_(std::move(guide_body)),
       rest_distance_(std::move(rest)),
       lumped_length_(std::move(lumped)) {}
 
-CableSegment CableSegment::BetweenGuides(const CableProperties& p, int s, const Vec3& gravity) {
-  p.Validate();
-  CheckCount(s);
-  const double h = p.pitch;
-  std::vector<BodySpec> bodies;
-  BodySpec guide;
-  guide.kinematic = true;
-  bodies.push_back(guide);
-  for (int k = 0; k < s; ++k) bodies.push_back(SubSegmentBody(p));
-  bodies.push_back(guide);
-  std::vector<JointSpec> joints;
-  std::vector<double> rest, lumped;
-  const Vec3 half(0.5 * h, 0, 0);
-  joints.push_back(CableJoint(p, 2.0, Vec3::Zero(), -half));
-  rest.push_back(0.5 * h);
-  lumped.push_back(0.5 * h);
-  for (int k = 0; k + 1 < s; ++k) {
-    joints.push_back(CableJoint(p, 1.0, half, -half));
-    rest.push_back(h);
-    lumped.push_back(h);
-  }
-  joints.push_back(CableJoint(p, 2.0, half, Vec3::Zero()));
-  rest.push_back(0.5 * h);
-  lumped.push_back(0.5 * h);
-  return CableSegment(p, s, true, ChainModel(bodies, joints, gravity), rest, lumped);
+Cable Cable::BetweenGuides(const CableProperties& p, int s, const Vec3& gravity) {
+  return ThroughGuides(p, {s}, gravity);
 }
 
-CableSegment CableSegment::Cantilever(const CableProperties& p, int s, const Vec3& gravity,
-                                      const Vec3& tip_force, const Vec3& tip_torque) {
+Cable Cable::ThroughGuides(const CableProperties& p, const std::vector<int>& sizes,
+                           const Vec3& gravity) {
+  p.Validate();
+  if (sizes.empty()) throw std::invalid_argument("invalid cable: no segments");
+  for (int s : sizes) CheckCount(s);
+  const double h = p.pitch;
+  const Vec3 half(0.5 * h, 0, 0);
+  std::vector<BodySpec> bodies;
+  std::vector<JointSpec> joints;
+  std::vector<double> rest, lumped;
+  std::vector<int> sub_body, guide_body;
+  BodySpec guide;
+  guide.kinematic = true;
+  guide_body.push_back(0);
+  bodies.push_back(guide);
+  for (int s : sizes) {
+    // Clamp joint at the segment's first guide, internal joints, clamp joint at its last guide.
+    joints.push_back(CableJoint(p, 2.0, Vec3::Zero(), -half));
+    rest.push_back(0.5 * h);
+    lumped.push_back(0.5 * h);
+    for (int k = 0; k < s; ++k) {
+      sub_body.push_back(static_cast<int>(bodies.size()));
+      bodies.push_back(SubSegmentBody(p));
+      if (k + 1 < s) {
+        joints.push_back(CableJoint(p, 1.0, half, -half));
+        rest.push_back(h);
+        lumped.push_back(h);
+      }
+    }
+    joints.push_back(CableJoint(p, 2.0, half, Vec3::Zero()));
+    rest.push_back(0.5 * h);
+    lumped.push_back(0.5 * h);
+    guide_body.push_back(static_cast<int>(bodies.size()));
+    bodies.push_back(guide);
+  }
+  return Cable(p, sizes, ChainModel(bodies, joints, gravity), rest, lumped, sub_body, guide_body);
+}
+
+Cable Cable::Cantilever(const CableProperties& p, int s, const Vec3& gravity,
+                        const Vec3& tip_force, const Vec3& tip_torque) {
   p.Validate();
   CheckCount(s);
   if (!tip_force.allFinite() || !tip_torque.allFinite())
@@ -120,7 +137,11 @@ CableSegment CableSegment::Cantilever(const CableProperties& p, int s, const Vec
   BodySpec clamp;
   clamp.kinematic = true;
   bodies.push_back(clamp);
-  for (int k = 0; k < s; ++k) bodies.push_back(SubSegmentBody(p));
+  std::vector<int> sub_body;
+  for (int k = 0; k < s; ++k) {
+    sub_body.push_back(k + 1);
+    bodies.push_back(SubSegmentBody(p));
+  }
   bodies.back().force = tip_force;
   bodies.back().force_point = Vec3(0.5 * h, 0, 0);  // at the free end
   bodies.back().torque = tip_torque;
@@ -135,34 +156,41 @@ CableSegment CableSegment::Cantilever(const CableProperties& p, int s, const Vec
     rest.push_back(h);
     lumped.push_back(h);
   }
-  return CableSegment(p, s, false, ChainModel(bodies, joints, gravity), rest, lumped);
+  return Cable(p, {s}, ChainModel(bodies, joints, gravity), rest, lumped, sub_body, {0});
 }
 
-std::vector<Pose> CableSegment::StraightPoses(const Pose& X_WC) const {
+std::vector<Pose> Cable::StraightPoses(const Pose& X_WC) const {
   std::vector<Pose> poses(model_.num_bodies());
   poses[0] = X_WC;
-  for (int k = 0; k < sub_segments_; ++k)
-    poses[k + 1] = Pose{X_WC * Vec3((k + 0.5) * props_.pitch, 0, 0), X_WC.q};
+  for (int k = 0; k < sub_segments(); ++k)
+    poses[sub_body_[k]] = Pose{X_WC * Vec3((k + 0.5) * props_.pitch, 0, 0), X_WC.q};
   return poses;
 }
 
-std::vector<Pose> CableSegment::InitialPoses(const Pose& X_WA, const Pose& X_WB) const {
+std::vector<Pose> Cable::InitialPoses(const std::vector<Pose>& X_WG) const {
+  if (static_cast<int>(X_WG.size()) != num_guides())
+    throw std::invalid_argument("invalid guide poses: " + std::to_string(X_WG.size()) +
+                                " given, cable has " + std::to_string(num_guides()) + " guides");
+  std::vector<Pose> poses(model_.num_bodies());
+  for (int g = 0; g < num_guides(); ++g) poses[guide_body_[g]] = X_WG[g];
+  for (int m = 0; m < num_segments(); ++m)
+    LaySegment(X_WG[m], X_WG[m + 1], segment_sizes_[m], &poses[guide_body_[m] + 1]);
+  return poses;
+}
+
+void Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, Pose* out) const {
   const double h = props_.pitch;
-  const double length = sub_segments_ * h;
-  const int nb = model_.num_bodies();
-  std::vector<Pose> poses(nb);
-  poses.front() = X_WA;
-  poses.back() = X_WB;
+  const double length = s * h;
   const Vec3 t0 = X_WA.q * Vec3::UnitX();
   const Vec3 t1 = X_WB.q * Vec3::UnitX();
   const double chord = (X_WB.p - X_WA.p).norm();
-  std::vector<Vec3> centres(sub_segments_);
-  std::vector<Vec3> tangents(sub_segments_);
+  std::vector<Vec3> centres(s);
+  std::vector<Vec3> tangents(s);
   if (chord >= length * (1.0 - 1e-9)) {
     // Too short to reach: straight and stretched between the guides.
     const Vec3 dir = chord > 0 ? Vec3((X_WB.p - X_WA.p) / chord) : t0;
-    for (int k = 0; k < sub_segments_; ++k) {
-      centres[k] = X_WA.p + (X_WB.p - X_WA.p) * ((k + 0.5) / sub_segments_);
+    for (int k = 0; k < s; ++k) {
+      centres[k] = X_WA.p + (X_WB.p - X_WA.p) * ((k + 0.5) / s);
       tangents[k] = dir;
     }
   } else {
@@ -179,7 +207,7 @@ std::vector<Pose> CableSegment::InitialPoses(const Pose& X_WA, const Pose& X_WB)
       (ArcLength(c) < length ? lo : hi) = c.k;
     }
     c.k = 0.5 * (lo + hi);
-    // Cumulative arc length table, then sample sub-segment centres at (k + 1/2) h.
+    // Cumulative arc length table, then sub-segment centres at arc length (k + 1/2) h.
     std::vector<double> s_tab(kCurveSamples + 1, 0.0);
     std::vector<Vec3> x_tab(kCurveSamples + 1);
     x_tab[0] = c.At(0.0);
@@ -188,14 +216,14 @@ std::vector<Pose> CableSegment::InitialPoses(const Pose& X_WA, const Pose& X_WB)
       s_tab[i] = s_tab[i - 1] + (x_tab[i] - x_tab[i - 1]).norm();
     }
     const double scale = s_tab.back() / length;
-    auto point_at = [&](double s) {
-      s *= scale;
-      const auto it = std::lower_bound(s_tab.begin(), s_tab.end(), s);
+    auto point_at = [&](double arc) {
+      arc *= scale;
+      const auto it = std::lower_bound(s_tab.begin(), s_tab.end(), arc);
       const int i = std::clamp(static_cast<int>(it - s_tab.begin()), 1, kCurveSamples);
-      const double f = (s - s_tab[i - 1]) / std::max(s_tab[i] - s_tab[i - 1], 1e-300);
+      const double f = (arc - s_tab[i - 1]) / std::max(s_tab[i] - s_tab[i - 1], 1e-300);
       return Vec3(x_tab[i - 1] + f * (x_tab[i] - x_tab[i - 1]));
     };
-    for (int k = 0; k < sub_segments_; ++k) {
+    for (int k = 0; k < s; ++k) {
       const Vec3 a = point_at(k * h), b = point_at((k + 1) * h);
       centres[k] = point_at((k + 0.5) * h);
       const Vec3 d = b - a;
@@ -204,10 +232,10 @@ std::vector<Pose> CableSegment::InitialPoses(const Pose& X_WA, const Pose& X_WB)
   }
   // Frames: parallel transport of guide A's frame along the tangents, then the remaining roll
   // about the cable axis (to meet guide B's frame) spread evenly along the segment.
-  std::vector<Quat> frames(sub_segments_);
   Quat f = X_WA.q;
   Vec3 t_prev = t0;
-  for (int k = 0; k < sub_segments_; ++k) {
+  std::vector<Quat> frames(s);
+  for (int k = 0; k < s; ++k) {
     f = (AlignAxis(t_prev, tangents[k]) * f).normalized();
     frames[k] = f;
     t_prev = tangents[k];
@@ -215,19 +243,18 @@ std::vector<Pose> CableSegment::InitialPoses(const Pose& X_WA, const Pose& X_WB)
   const Quat f_end = (AlignAxis(t_prev, t1) * f).normalized();
   const Quat mismatch = f_end.conjugate() * X_WB.q;  // about x, in the end frame
   const double roll = 2.0 * std::atan2(mismatch.vec().x(), mismatch.w());
-  for (int k = 0; k < sub_segments_; ++k) {
-    const double frac = (k + 0.5) / sub_segments_;
-    frames[k] = (frames[k] * Quat(Eigen::AngleAxisd(frac * roll, Vec3::UnitX()))).normalized();
-    poses[k + 1] = Pose{centres[k], frames[k]};
+  for (int k = 0; k < s; ++k) {
+    const double frac = (k + 0.5) / s;
+    out[k] = Pose{centres[k],
+                  (frames[k] * Quat(Eigen::AngleAxisd(frac * roll, Vec3::UnitX()))).normalized()};
   }
-  return poses;
 }
 
-double JointStretch(const CableSegment& seg, const ChainState& s, int j) {
+double JointStretch(const Cable& seg, const ChainState& s, int j) {
   return (s.p[j + 1] - s.p[j]).norm() / seg.joint_rest_distance(j);
 }
 
-double JointCurvatureRadius(const CableSegment& seg, const ChainState& s, int j) {
+double JointCurvatureRadius(const Cable& seg, const ChainState& s, int j) {
   const Vec3 ta = s.q[j] * Vec3::UnitX();
   const Vec3 tb = s.q[j + 1] * Vec3::UnitX();
   const double angle = std::atan2(ta.cross(tb).norm(), ta.dot(tb));
@@ -235,7 +262,7 @@ double JointCurvatureRadius(const CableSegment& seg, const ChainState& s, int j)
   return seg.joint_lumped_length(j) / angle;
 }
 
-CableMetrics MeasureCable(const CableSegment& seg, const ChainState& s, const ChainWorkspace& ws) {
+CableMetrics MeasureCable(const Cable& seg, const ChainState& s, const ChainWorkspace& ws) {
   CableMetrics m;
   m.min_curvature_radius = std::numeric_limits<double>::infinity();
   const int nj = seg.model().num_joints();
@@ -252,7 +279,7 @@ CableMetrics MeasureCable(const CableSegment& seg, const ChainState& s, const Ch
     }
   }
   for (int k = 0; k < seg.sub_segments(); ++k) {
-    const double imp = ws.impulse[CableSegment::BodyOf(k)];
+    const double imp = ws.impulse[seg.BodyOf(k)];
     if (imp > m.max_impulse || m.max_impulse_sub_segment < 0) {
       m.max_impulse = imp;
       m.max_impulse_sub_segment = k;

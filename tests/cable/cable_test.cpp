@@ -4,7 +4,7 @@
 
 #include <cmath>
 
-#include "cable/segment.h"
+#include "cable/cable.h"
 
 namespace cablepath {
 namespace {
@@ -14,8 +14,8 @@ TEST(Torsion, EndMomentTwistMatchesClosedFormWithin1Percent) {
   const int n = 20;
   // N m about the cable axis, below the Greenhill buckling moment pi EI / L = 0.011 N m.
   const double moment = 0.004;
-  const CableSegment seg =
-      CableSegment::Cantilever(p, n, Vec3::Zero(), Vec3::Zero(), Vec3(moment, 0, 0));
+  const Cable seg =
+      Cable::Cantilever(p, n, Vec3::Zero(), Vec3::Zero(), Vec3(moment, 0, 0));
   ChainState s = ChainState::AtRest(seg.StraightPoses(Pose{}));
   ChainWorkspace ws(seg.model());
   // A sub-segment's axial inertia m r^2 / 2 is tiny: a 1 ms step would let the applied moment spin
@@ -25,7 +25,7 @@ TEST(Torsion, EndMomentTwistMatchesClosedFormWithin1Percent) {
   // Closed form: phi(s) = M s / GJ, GJ = kappa_phi l_ss, at the last sub-segment's centre.
   const double s_tip = (n - 0.5) * p.pitch;
   const double expected = moment * s_tip / p.TorsionalRigidity();
-  const Vec3 twist = LogMap(s.q[CableSegment::BodyOf(n - 1)]);
+  const Vec3 twist = LogMap(s.q[seg.BodyOf(n - 1)]);
   EXPECT_NEAR(twist.x(), expected, 0.01 * expected);
 }
 
@@ -35,7 +35,7 @@ TEST(Torsion, TwoGuideTwistGivesWholeCableStiffnessKappaPhiOverN) {
   CableProperties p;
   const int n = 60;
   const double L = n * p.pitch, phi = 0.6;
-  const CableSegment seg = CableSegment::BetweenGuides(p, n, Vec3::Zero());
+  const Cable seg = Cable::BetweenGuides(p, n, Vec3::Zero());
   const Pose A{}, B{Vec3(L, 0, 0), Quat::Identity()};
   ChainState s = ChainState::AtRest(seg.InitialPoses(A, B));
   ChainWorkspace ws(seg.model());
@@ -54,7 +54,7 @@ TEST(Stretch, HangingCableStretchesLessThanTenthPercent) {
   // 300 mm hanging between guides 200 mm apart: the physical strain T / EA is below 1e-5
   // (T < total weight 0.24 N, EA = 5e4 N), so the stretch rate measures the solver's error.
   CableProperties p;
-  const CableSegment seg = CableSegment::BetweenGuides(p, 60, Vec3(0, 0, -9.8));
+  const Cable seg = Cable::BetweenGuides(p, 60, Vec3(0, 0, -9.8));
   const Pose A{}, B{Vec3(0.2, 0, 0), Quat::Identity()};
   ChainState s = ChainState::AtRest(seg.InitialPoses(A, B));
   ChainWorkspace ws(seg.model());
@@ -70,7 +70,7 @@ TEST(Stretch, HangingCableStretchesLessThanTenthPercent) {
 TEST(InitialGeometry, CurveHasTheCableLengthAndLeavesAlongGuideAxes) {
   CableProperties p;
   const int n = 30;  // 150 mm between guides 113 mm apart
-  const CableSegment seg = CableSegment::BetweenGuides(p, n, Vec3::Zero());
+  const Cable seg = Cable::BetweenGuides(p, n, Vec3::Zero());
   const Pose A{Vec3(0, 0, 0), Quat(Eigen::AngleAxisd(0.3, Vec3::UnitZ()))};
   const Pose B{Vec3(0.1, 0.05, 0.02), Quat(Eigen::AngleAxisd(-1.0, Vec3::UnitY()))};
   const auto poses = seg.InitialPoses(A, B);
@@ -88,7 +88,7 @@ TEST(InitialGeometry, CurveHasTheCableLengthAndLeavesAlongGuideAxes) {
 TEST(Metrics, CurvatureRadiusOfACircularArc) {
   CableProperties p;
   const int n = 10;
-  const CableSegment seg = CableSegment::Cantilever(p, n, Vec3::Zero());
+  const Cable seg = Cable::Cantilever(p, n, Vec3::Zero());
   const double radius = 0.05;
   // Bodies on a circle of radius R in the x-z plane: each turns by pitch / R.
   std::vector<Pose> poses(n + 1);
@@ -105,7 +105,7 @@ TEST(Metrics, CurvatureRadiusOfACircularArc) {
 
 TEST(Metrics, StretchRateOfUniformlyScaledChain) {
   CableProperties p;
-  const CableSegment seg = CableSegment::Cantilever(p, 8, Vec3::Zero());
+  const Cable seg = Cable::Cantilever(p, 8, Vec3::Zero());
   auto poses = seg.StraightPoses(Pose{});
   for (auto& x : poses) x.p *= 1.03;
   const ChainState s = ChainState::AtRest(poses);
@@ -114,7 +114,7 @@ TEST(Metrics, StretchRateOfUniformlyScaledChain) {
 
 TEST(BadInput, FewerThanTwoSubSegmentsNamed) {
   try {
-    CableSegment::BetweenGuides(CableProperties{}, 1, Vec3::Zero());
+    Cable::BetweenGuides(CableProperties{}, 1, Vec3::Zero());
     FAIL();
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("sub_segments = 1"), std::string::npos) << e.what();
@@ -135,7 +135,7 @@ TEST(BadInput, NonPositiveOrNaNPropertiesNamed) {
   EXPECT_THROW(p.Validate(), std::invalid_argument);
   p = CableProperties{};
   p.pitch = 0.0;
-  EXPECT_THROW(CableSegment::Cantilever(p, 4, Vec3::Zero()), std::invalid_argument);
+  EXPECT_THROW(Cable::Cantilever(p, 4, Vec3::Zero()), std::invalid_argument);
 }
 
 }  // namespace

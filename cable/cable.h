@@ -1,4 +1,5 @@
-// cablepath cable: a cable segment as a chain model, its initial geometry, and its metrics.
+// cablepath cable: a cable (one or more segments through guides, or a cantilever) as a chain
+// model, its initial geometry, and its metrics.
 //
 // Discretisation (docs/MODEL.md, "Where the clamps sit"): a segment of S sub-segments spans the
 // cable length S * l_ss between two clamp faces (the guide frames). The S sub-segments are
@@ -19,42 +20,57 @@
 
 namespace cablepath {
 
-class CableSegment {
+class Cable {
  public:
-  // Between two guides (bodies 0 and S+1 kinematic). Throws std::invalid_argument for S < 2.
-  static CableSegment BetweenGuides(const CableProperties& props, int sub_segments,
+  // One segment between two guides (bodies 0 and S+1 kinematic). Throws std::invalid_argument
+  // for S < 2.
+  static Cable BetweenGuides(const CableProperties& props, int sub_segments,
                                     const Vec3& gravity);
+  // Segments m = 0..k-1 of S_m sub-segments through k+1 guides: guide g is a kinematic body, and
+  // segment m runs from guide m to guide m+1 (the paper's whole cable, Sec. 5.2).
+  static Cable ThroughGuides(const CableProperties& props, const std::vector<int>& sub_segments,
+                             const Vec3& gravity);
   // Cantilever: a clamp (body 0) and S free sub-segments; an optional tip force (N, world) at
   // the free end and a tip torque (N m, world) on the last sub-segment.
-  static CableSegment Cantilever(const CableProperties& props, int sub_segments,
+  static Cable Cantilever(const CableProperties& props, int sub_segments,
                                  const Vec3& gravity, const Vec3& tip_force = Vec3::Zero(),
                                  const Vec3& tip_torque = Vec3::Zero());
 
   const ChainModel& model() const { return model_; }
   const CableProperties& properties() const { return props_; }
-  int sub_segments() const { return sub_segments_; }
-  bool has_end_guide() const { return has_end_guide_; }
-  // Body index of sub-segment k (0-based) is k + 1.
-  static int BodyOf(int sub_segment) { return sub_segment + 1; }
+  // Total number of sub-segments (all segments).
+  int sub_segments() const { return static_cast<int>(sub_body_.size()); }
+  int num_segments() const { return static_cast<int>(segment_sizes_.size()); }
+  int num_guides() const { return static_cast<int>(guide_body_.size()); }
+  const std::vector<int>& segment_sizes() const { return segment_sizes_; }
+  // Body index of sub-segment k (0-based over the whole cable) and of guide g.
+  int BodyOf(int sub_segment) const { return sub_body_[sub_segment]; }
+  int GuideBody(int guide) const { return guide_body_[guide]; }
   // Rest centre distance and lumped cable length of joint j (m).
   double joint_rest_distance(int j) const { return rest_distance_[j]; }
   double joint_lumped_length(int j) const { return lumped_length_[j]; }
 
-  // Initial poses of all bodies for guide poses X_WA and X_WB (between guides): a smooth curve of
-  // the segment's arc length leaving A along +x_A and reaching B along +x_B, twist spread evenly.
-  // If the guides are farther apart than the cable length, the cable is laid straight and
+  // Initial poses of all bodies for guide poses X_WG (one per guide): each segment a smooth curve
+  // of its arc length leaving guide m along +x and reaching guide m+1 along +x, twist spread
+  // evenly. A segment whose guides are farther apart than its length is laid straight and
   // stretched (the stretch metric then reports it).
-  std::vector<Pose> InitialPoses(const Pose& X_WA, const Pose& X_WB) const;
+  std::vector<Pose> InitialPoses(const std::vector<Pose>& X_WG) const;
+  std::vector<Pose> InitialPoses(const Pose& X_WA, const Pose& X_WB) const {
+    return InitialPoses(std::vector<Pose>{X_WA, X_WB});
+  }
   // Initial poses of a cantilever clamped at X_WC: straight along +x_C.
   std::vector<Pose> StraightPoses(const Pose& X_WC) const;
 
  private:
-  CableSegment(const CableProperties& props, int s, bool end_guide, ChainModel model,
-               std::vector<double> rest, std::vector<double> lumped);
+  Cable(const CableProperties& props, std::vector<int> sizes, ChainModel model,
+        std::vector<double> rest, std::vector<double> lumped, std::vector<int> sub_body,
+        std::vector<int> guide_body);
+  // Poses of one segment's sub-segments between two guide poses.
+  void LaySegment(const Pose& X_WA, const Pose& X_WB, int s, Pose* out) const;
   CableProperties props_;
-  int sub_segments_;
-  bool has_end_guide_;
+  std::vector<int> segment_sizes_;
   ChainModel model_;
+  std::vector<int> sub_body_, guide_body_;
   std::vector<double> rest_distance_;
   std::vector<double> lumped_length_;
 };
@@ -70,12 +86,12 @@ struct CableMetrics {
 };
 
 // Stretch rate of joint j: |c_b - c_a| / rest distance (Condition 2).
-double JointStretch(const CableSegment& seg, const ChainState& s, int j);
+double JointStretch(const Cable& seg, const ChainState& s, int j);
 // Curvature radius at joint j: lumped length / turning angle between the x-axes of its two bodies
 // (Condition 3); +infinity for a straight joint.
-double JointCurvatureRadius(const CableSegment& seg, const ChainState& s, int j);
+double JointCurvatureRadius(const Cable& seg, const ChainState& s, int j);
 // All three conditions' quantities for the current state; impulses from the last step's workspace.
-CableMetrics MeasureCable(const CableSegment& seg, const ChainState& s, const ChainWorkspace& ws);
+CableMetrics MeasureCable(const Cable& seg, const ChainState& s, const ChainWorkspace& ws);
 
 // Runs steps with every kinematic body held at its target until the fastest body is slower than
 // `speed_tol` (m/s) for `calm_steps` steps in a row, or `max_time` (s) has passed. A body's speed
