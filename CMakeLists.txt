@@ -33,6 +33,7 @@ add_subdirectory(engine)
 add_subdirectory(cable)
 add_subdirectory(robot)
 add_subdirectory(collision)
+add_subdirectory(sim)
 add_subdirectory(optimize)
 add_subdirectory(cli)
 

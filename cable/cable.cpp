@@ -42,14 +42,18 @@ void CheckCount(int s) {
                                 " (a cable segment needs at least 2)");
 }
 
-// Cubic Hermite curve from p0 (tangent t0) to p1 (tangent t1), tangents scaled by k.
+// Cubic Hermite curve from p0 (tangent t0) to p1 (tangent t1), tangents scaled by k, plus a bulge
+// 16 b u^2 (1 - u)^2 along n (zero slope at both ends, so the curve still leaves along t0, t1).
 struct Hermite {
   Vec3 p0, p1, t0, t1;
   double k;
+  Vec3 n = Vec3::Zero();
+  double b = 0.0;
   Vec3 At(double u) const {
     const double u2 = u * u, u3 = u2 * u;
+    const double w = u * (1 - u);
     return (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * k * t0 + (-2 * u3 + 3 * u2) * p1 +
-           (u3 - u2) * k * t1;
+           (u3 - u2) * k * t1 + 16.0 * b * w * w * n;
   }
 };
 
@@ -194,19 +198,30 @@ void Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, Pose* out) con
       tangents[k] = dir;
     }
   } else {
-    // Tangent scale k chosen by bisection so that the curve's arc length equals the cable length.
-    Hermite c{X_WA.p, X_WB.p, t0, t1, 0.0};
-    double lo = 0.0, hi = std::max(length, 1e-3);
-    c.k = hi;
-    while (ArcLength(c) < length && hi < 1e3) {
-      hi *= 2.0;
-      c.k = hi;
-    }
-    for (int it = 0; it < 60; ++it) {
+    // Tangent scale k = chord; then either the tangent scale (shorter cables) or the bulge along
+    // the guides' mean z-axis (their outward normal, away from the surface they sit on) is found
+    // by bisection so that the curve's arc length equals the cable length.
+    Hermite c{X_WA.p, X_WB.p, t0, t1, chord};
+    const Vec3 chord_dir = (X_WB.p - X_WA.p) / std::max(chord, 1e-12);
+    Vec3 n = X_WA.q * Vec3::UnitZ() + X_WB.q * Vec3::UnitZ();
+    n -= n.dot(chord_dir) * chord_dir;
+    if (n.norm() < 1e-6) n = chord_dir.unitOrthogonal();
+    c.n = n.normalized();
+    if (ArcLength(c) >= length) {
+      double lo = 0.0, hi = chord;
+      for (int it = 0; it < 60; ++it) {
+        c.k = 0.5 * (lo + hi);
+        (ArcLength(c) < length ? lo : hi) = c.k;
+      }
       c.k = 0.5 * (lo + hi);
-      (ArcLength(c) < length ? lo : hi) = c.k;
+    } else {
+      double lo = 0.0, hi = length;
+      for (int it = 0; it < 60; ++it) {
+        c.b = 0.5 * (lo + hi);
+        (ArcLength(c) < length ? lo : hi) = c.b;
+      }
+      c.b = 0.5 * (lo + hi);
     }
-    c.k = 0.5 * (lo + hi);
     // Cumulative arc length table, then sub-segment centres at arc length (k + 1/2) h.
     std::vector<double> s_tab(kCurveSamples + 1, 0.0);
     std::vector<Vec3> x_tab(kCurveSamples + 1);

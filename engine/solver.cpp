@@ -17,6 +17,8 @@ void StepOptions::Validate() const {
   if (iterations < 1) fail("iterations", iterations);
   if (!(std::isfinite(max_speed) && max_speed > 0.0)) fail("max_speed [m/s]", max_speed);
   if (!(std::isfinite(max_distance) && max_distance > 0.0)) fail("max_distance [m]", max_distance);
+  if (!(std::isfinite(max_depenetration_speed) && max_depenetration_speed > 0.0))
+    fail("max_depenetration_speed [m/s]", max_depenetration_speed);
 }
 
 ChainWorkspace::ChainWorkspace(const ChainModel& model) {
@@ -245,7 +247,8 @@ void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double 
 // --- Stage 4: contacts, position-level non-penetration and Coulomb friction -----------------
 // (Mueller et al. 2020, "Detailed rigid body simulation with extended position based dynamics",
 // Sec. 3.5: normal correction with zero compliance, static friction clamped by mu lambda_n.)
-void SolveContacts(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h) {
+void SolveContacts(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h,
+                   double max_push) {
   for (ContactPlane& c : ws.contacts) {
     const int i = c.body;
     const Mat3 iinv = InvInertiaWorld(m, s, i);
@@ -256,7 +259,8 @@ void SolveContacts(const ChainModel& m, ChainState& s, ChainWorkspace& ws, doubl
     // Normal: push out to the plane; accumulated multiplier stays >= 0 (no adhesion).
     const Vec3 rn = r.cross(c.normal);
     const double w_n = m.inv_mass_[i] + rn.dot(iinv * rn);
-    double dl = -depth / w_n;
+    // Push out by at most max_push per substep (depenetration speed limit).
+    double dl = -std::max(depth, -max_push) / w_n;
     if (c.lambda_n + dl < 0.0) dl = -c.lambda_n;
     c.lambda_n += dl;
     s.p[i] += m.inv_mass_[i] * dl * c.normal;
@@ -328,7 +332,7 @@ const SimStatus& Step(const ChainModel& m, ChainState& s, const StepOptions& o, 
     for (int j = 0; j < m.num_joints(); ++j) ws.lambda[j].setZero();
     for (int it = 0; it < o.iterations; ++it) {
       SolveJoints(m, s, ws, h);
-      if (!ws.contacts.empty()) SolveContacts(m, s, ws, h);
+      if (!ws.contacts.empty()) SolveContacts(m, s, ws, h, o.max_depenetration_speed * h);
     }
     UpdateVelocities(m, s, ws, h);
     // Joint reactions (Eq. 1's force and torque) from the multipliers: f = lambda / h^2.

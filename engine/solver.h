@@ -27,6 +27,9 @@ struct StepOptions {
   int iterations = 1;        // joint+contact iterations per substep, >= 1
   double max_speed = 50.0;   // m/s, a body faster than this is reported as diverged
   double max_distance = 100.0;  // m, a body farther than this from the origin is diverged
+  // m/s, the fastest a contact may push a body out of an obstacle (deep initial penetration is
+  // resolved over several steps instead of at once).
+  double max_depenetration_speed = 0.5;
   void Validate() const;
 };
 

@@ -1,5 +1,6 @@
 # Tests mirror sources: tests/<module>/<file>_test.cpp for <module>/<file>.cpp.
 find_package(GTest REQUIRED)
+find_package(Threads REQUIRED)
 include(GoogleTest)
 
 function(cablepath_test name)
@@ -31,3 +32,6 @@ add_test(NAME cli.cantilever_bad_length
 add_test(NAME cli.cantilever_bad_number
   COMMAND ${EXPECT_ERROR} "--mass-per-m: not a finite number: 'nan'" $<TARGET_FILE:cablepath>
           cantilever --length-mm 100 --mass-per-m nan --bend-stiffness 0.071)
+
+cablepath_test(collision_tests collision/cable_contacts_test.cpp)
+target_link_libraries(collision_tests PRIVATE cablepath::collision Threads::Threads)

@@ -1,0 +1,207 @@
+#include "collision/cable_contacts.h"
+
+#include <cmath>
+#include <sstream>
+#include <stdexcept>
+
+#include <fcl/fcl.h>
+
+namespace cablepath {
+
+void ContactOptions::Validate() const {
+  if (!(std::isfinite(margin) && margin >= 0.0)) {
+    std::ostringstream os;
+    os << "invalid contact margin [m] = " << margin;
+    throw std::invalid_argument(os.str());
+  }
+  if (!(std::isfinite(friction) && friction >= 0.0)) {
+    std::ostringstream os;
+    os << "invalid contact friction = " << friction;
+    throw std::invalid_argument(os.str());
+  }
+}
+
+namespace {
+
+fcl::Transform3d ToFcl(const Pose& x) {
+  fcl::Transform3d t = fcl::Transform3d::Identity();
+  t.linear() = x.q.toRotationMatrix();
+  t.translation() = x.p;
+  return t;
+}
+
+struct Box3 {
+  Vec3 lo, hi;
+  bool Overlaps(const Box3& o) const {
+    return (lo.array() <= o.hi.array()).all() && (o.lo.array() <= hi.array()).all();
+  }
+};
+
+}  // namespace
+
+struct CableContacts::Impl {
+  std::shared_ptr<const CollisionWorld> world;
+  ContactOptions options;
+  double radius = 0, half_length = 0;
+  std::vector<int> sub_body;                    // body index of each sub-segment
+  std::vector<int> sub_of_body;                 // inverse, -1 for guides
+  int num_obstacles = 0;
+  std::vector<uint8_t> excluded;                // [sub_segments * obstacles]
+  std::shared_ptr<fcl::Capsuled> capsule;
+  std::unique_ptr<fcl::CollisionObjectd> capsule_object;
+  std::vector<std::unique_ptr<fcl::CollisionObjectd>> obstacle_objects;
+  std::vector<Pose> X_WG, X_WG_prev;            // obstacle poses, now and one step before
+  std::vector<Box3> aabb;                       // world AABB per obstacle
+  std::vector<bool> is_primitive;               // box/cylinder/sphere (signed distance works)
+  double dt = 1e-3;
+  fcl::DistanceRequestd distance_request;
+  fcl::DistanceResultd distance_result;
+  fcl::CollisionRequestd collision_request;
+  fcl::CollisionResultd collision_result;
+  Quat q_BG;                                    // capsule axis (z) onto the body axis (x)
+
+  void RefreshAabb(int o) {
+    obstacle_objects[o]->setTransform(ToFcl(X_WG[o]));
+    obstacle_objects[o]->computeAABB();
+    const fcl::AABBd& a = obstacle_objects[o]->getAABB();
+    aabb[o] = Box3{a.min_, a.max_};
+  }
+
+  Vec3 ObstacleVelocity(int o, const Vec3& p_W) const {
+    const Vec3 p_G = X_WG[o].Inverse() * p_W;
+    return (X_WG[o] * p_G - X_WG_prev[o] * p_G) / dt;
+  }
+};
+
+CableContacts::CableContacts(std::shared_ptr<const CollisionWorld> world, const Cable& cable,
+                             const ContactOptions& options)
+    : impl_(std::make_unique<Impl>()) {
+  options.Validate();
+  Impl& m = *impl_;
+  m.world = std::move(world);
+  m.options = options;
+  m.radius = 0.5 * cable.properties().diameter;
+  m.half_length = 0.5 * cable.properties().pitch;
+  m.sub_of_body.assign(cable.model().num_bodies(), -1);
+  for (int k = 0; k < cable.sub_segments(); ++k) {
+    m.sub_body.push_back(cable.BodyOf(k));
+    m.sub_of_body[cable.BodyOf(k)] = k;
+  }
+  m.num_obstacles = m.world->num_obstacles();
+  m.excluded.assign(static_cast<size_t>(cable.sub_segments()) * m.num_obstacles, 0);
+  m.capsule = std::make_shared<fcl::Capsuled>(m.radius, 2.0 * m.half_length);
+  m.capsule->computeLocalAABB();
+  m.capsule_object = std::make_unique<fcl::CollisionObjectd>(m.capsule);
+  for (const auto& o : m.world->obstacles()) {
+    m.obstacle_objects.push_back(std::make_unique<fcl::CollisionObjectd>(o.geometry));
+    m.X_WG.push_back(o.X_LG);
+  }
+  m.X_WG_prev = m.X_WG;
+  m.aabb.resize(m.num_obstacles);
+  for (int o = 0; o < m.num_obstacles; ++o) m.RefreshAabb(o);
+  m.distance_request.enable_nearest_points = true;
+  m.distance_request.enable_signed_distance = true;
+  m.distance_request.gjk_solver_type = fcl::GST_LIBCCD;
+  for (const auto& o : m.world->obstacles())
+    m.is_primitive.push_back(o.geometry->getObjectType() == fcl::OT_GEOM);
+  m.collision_request.enable_contact = true;
+  m.collision_request.num_max_contacts = 4;
+  m.q_BG = Quat(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitY()));
+}
+
+CableContacts::~CableContacts() = default;
+
+void CableContacts::Exclude(int sub_segment, int obstacle) {
+  impl_->excluded[static_cast<size_t>(sub_segment) * impl_->num_obstacles + obstacle] = 1;
+}
+
+void CableContacts::SetLinkPoses(const std::vector<Pose>& X_WL, double dt) {
+  Impl& m = *impl_;
+  m.dt = dt;
+  const auto& obs = m.world->obstacles();
+  for (int o = 0; o < m.num_obstacles; ++o) {
+    if (obs[o].link < 0) continue;
+    m.X_WG_prev[o] = m.X_WG[o];
+    m.X_WG[o] = X_WL[obs[o].link] * obs[o].X_LG;
+    m.RefreshAabb(o);
+  }
+}
+
+void CableContacts::Detect(const ChainModel& model, const ChainState& s,
+                           std::vector<ContactPlane>& out) {
+  (void)model;
+  Impl& m = *impl_;
+  narrow_queries_ = 0;
+  const int n = static_cast<int>(m.sub_body.size());
+  if (n == 0 || m.num_obstacles == 0) return;
+  // Broad phase 1: the whole cable's box.
+  const double reach = m.half_length + m.radius + m.options.margin;
+  Box3 cable{s.p[m.sub_body[0]], s.p[m.sub_body[0]]};
+  for (int k = 1; k < n; ++k) {
+    cable.lo = cable.lo.cwiseMin(s.p[m.sub_body[k]]);
+    cable.hi = cable.hi.cwiseMax(s.p[m.sub_body[k]]);
+  }
+  cable.lo.array() -= reach;
+  cable.hi.array() += reach;
+  for (int o = 0; o < m.num_obstacles; ++o) {
+    if (!cable.Overlaps(m.aabb[o])) continue;
+    const fcl::CollisionObjectd& obstacle = *m.obstacle_objects[o];
+    for (int k = 0; k < n; ++k) {
+      if (m.excluded[static_cast<size_t>(k) * m.num_obstacles + o]) continue;
+      const int b = m.sub_body[k];
+      // Broad phase 2: this sub-segment's bounding sphere (as a box).
+      const Box3 sphere{s.p[b].array() - reach, s.p[b].array() + reach};
+      if (!sphere.Overlaps(m.aabb[o])) continue;
+      ++narrow_queries_;
+      const Pose X_WC{s.p[b], (s.q[b] * m.q_BG).normalized()};
+      m.capsule_object->setTransform(ToFcl(X_WC));
+      m.capsule_object->computeAABB();
+      m.distance_result.clear();
+      fcl::distance(m.capsule_object.get(), &obstacle, m.distance_request, m.distance_result);
+      const double d = m.distance_result.min_distance;
+      if (d > m.options.margin) continue;
+      const Quat q_inv = s.q[b].conjugate();
+      const bool primitive = m.is_primitive[o];
+      if (d > 1e-9 || (primitive && d < -1e-12)) {
+        // Separated, about to touch, or (primitives) penetrating with FCL's signed distance
+        // (GJK/EPA on libccd): the plane through the obstacle's witness point, normal along
+        // (p_cable - p_obstacle) / d, which points out of the obstacle in both cases.
+        const Vec3 p_cable = m.distance_result.nearest_points[0];
+        const Vec3 p_obst = m.distance_result.nearest_points[1];
+        ContactPlane c;
+        c.body = b;
+        c.normal = (p_cable - p_obst) / d;
+        c.point = p_obst;
+        c.r_local = q_inv * (p_cable - s.p[b]);
+        c.obstacle_velocity = m.ObstacleVelocity(o, p_obst);
+        c.friction = m.options.friction;
+        out.push_back(c);
+        continue;
+      }
+      // Penetrating a mesh (no signed distance for BVH models): FCL's contacts. Their normal
+      // convention differs between shape pairs, so the normal is oriented to point from the
+      // contact toward the capsule's axis.
+      m.collision_result.clear();
+      fcl::collide(m.capsule_object.get(), &obstacle, m.collision_request, m.collision_result);
+      for (size_t i = 0; i < m.collision_result.numContacts(); ++i) {
+        const fcl::Contactd& fc = m.collision_result.getContact(i);
+        Vec3 nrm = fc.normal;
+        if (!(nrm.allFinite() && nrm.norm() > 0.5)) continue;
+        nrm.normalize();
+        if (nrm.dot(s.p[b] - fc.pos) < 0.0) nrm = -nrm;
+        const double depth = std::max(0.0, fc.penetration_depth);
+        ContactPlane c;
+        c.body = b;
+        c.normal = nrm;
+        // Position taken as the midpoint of the penetration segment.
+        c.point = fc.pos + 0.5 * depth * nrm;
+        c.r_local = q_inv * (fc.pos - 0.5 * depth * nrm - s.p[b]);
+        c.obstacle_velocity = m.ObstacleVelocity(o, c.point);
+        c.friction = m.options.friction;
+        out.push_back(c);
+      }
+    }
+  }
+}
+
+}  // namespace cablepath

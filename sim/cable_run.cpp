@@ -1,0 +1,106 @@
+#include "sim/cable_run.h"
+
+#include <cmath>
+#include <limits>
+#include <sstream>
+#include <stdexcept>
+
+namespace cablepath {
+
+void RunOptions::Validate() const {
+  step.Validate();
+  contact.Validate();
+  if (!(std::isfinite(settle_time) && settle_time >= 0.0)) {
+    std::ostringstream os;
+    os << "invalid settle_time [s] = " << settle_time;
+    throw std::invalid_argument(os.str());
+  }
+  if (guide_exclusion < 0)
+    throw std::invalid_argument("invalid guide_exclusion = " + std::to_string(guide_exclusion));
+}
+
+namespace {
+
+std::vector<Pose> GuidePoses(const std::vector<Pose>& X_WL, const std::vector<GuideFrame>& g) {
+  std::vector<Pose> out(g.size());
+  for (size_t i = 0; i < g.size(); ++i) out[i] = X_WL[g[i].link] * g[i].X_LG;
+  return out;
+}
+
+}  // namespace
+
+RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
+                   const CableProperties& props, const std::vector<GuideFrame>& guides,
+                   const std::vector<int>& sub_segments, const Motion& motion,
+                   const RunOptions& options, const StepObserver& observer) {
+  options.Validate();
+  if (guides.size() != sub_segments.size() + 1)
+    throw std::invalid_argument("cable run: " + std::to_string(guides.size()) + " guides for " +
+                                std::to_string(sub_segments.size()) + " segments");
+  if (motion.q.size() < 2) throw std::invalid_argument("cable run: motion '" + motion.name + "' is empty");
+  if (std::abs(motion.dt - options.step.dt) > 1e-12) {
+    std::ostringstream os;
+    os << "cable run: motion '" << motion.name << "' is sampled at " << motion.dt
+       << " s, the step is " << options.step.dt << " s";
+    throw std::invalid_argument(os.str());
+  }
+  for (const GuideFrame& g : guides)
+    if (g.link < 0 || g.link >= static_cast<int>(robot.links.size()))
+      throw std::invalid_argument("cable run: guide '" + g.name + "' has no link");
+
+  const Cable cable = Cable::ThroughGuides(props, sub_segments, Vec3(0, 0, -9.8));
+  CableContacts contacts(world, cable, options.contact);
+  // Sub-segments next to a guide never collide with that guide's own link.
+  for (int g = 0; g < cable.num_guides(); ++g) {
+    const std::vector<int> obstacles = world->ObstaclesOfLink(guides[g].link);
+    int first = 0;
+    for (int m = 0; m < g; ++m) first += sub_segments[m];
+    for (int e = 0; e < options.guide_exclusion; ++e) {
+      for (int o : obstacles) {
+        if (g > 0 && first - 1 - e >= 0) contacts.Exclude(first - 1 - e, o);  // arriving segment
+        if (g < cable.num_segments() && first + e < cable.sub_segments()) contacts.Exclude(first + e, o);
+      }
+    }
+  }
+
+  RunRecord rec;
+  rec.min_curvature.value = std::numeric_limits<double>::infinity();
+  const double dt = options.step.dt;
+  std::vector<Pose> X_WL = robot.ForwardKinematics(motion.q.front());
+  ChainState state = ChainState::AtRest(cable.InitialPoses(GuidePoses(X_WL, guides)));
+  ChainWorkspace ws(cable.model());
+  contacts.SetLinkPoses(X_WL, dt);
+  contacts.SetLinkPoses(X_WL, dt);  // twice: no obstacle velocity at rest
+  auto fail = [&](const SimStatus& st, const char* phase) {
+    rec.status = RunStatus::kDiverged;
+    rec.message = std::string(phase) + ": " + st.message;
+    rec.steps = state.step;
+    return rec;
+  };
+  // Initial geometry: settle at Theta(0).
+  const int settle_steps = static_cast<int>(std::lround(options.settle_time / dt));
+  for (int k = 0; k < settle_steps; ++k) {
+    if (!Step(cable.model(), state, options.step, ws, &contacts).ok()) return fail(state.status, "settling");
+  }
+  // The motion.
+  for (size_t k = 1; k < motion.q.size(); ++k) {
+    X_WL = robot.ForwardKinematics(motion.q[k]);
+    const std::vector<Pose> X_WG = GuidePoses(X_WL, guides);
+    for (int g = 0; g < cable.num_guides(); ++g) state.kinematic_target[cable.GuideBody(g)] = X_WG[g];
+    contacts.SetLinkPoses(X_WL, dt);
+    if (!Step(cable.model(), state, options.step, ws, &contacts).ok()) return fail(state.status, "motion");
+    const double t = k * dt;
+    const CableMetrics m = MeasureCable(cable, state, ws);
+    if (m.max_impulse > rec.max_impulse.value || rec.max_impulse.time < 0)
+      rec.max_impulse = {m.max_impulse, t, m.max_impulse_sub_segment};
+    if (m.max_stretch > rec.max_stretch.value || rec.max_stretch.time < 0)
+      rec.max_stretch = {m.max_stretch, t, m.max_stretch_joint};
+    if (m.min_curvature_radius < rec.min_curvature.value || rec.min_curvature.time < 0)
+      rec.min_curvature = {m.min_curvature_radius, t, m.min_curvature_joint};
+    if (observer) observer(t, cable, state, ws, m);
+  }
+  rec.steps = state.step;
+  return rec;
+}
+
+}  // namespace cablepath

@@ -1,0 +1,66 @@
+// cablepath sim: one cable (its segments, lengths and guide configurations fixed) on a robot over
+// one motion, recording the extremes of the paper's three conditions (Sec. 2.2, Eq. 3).
+//
+// Sequence: the guides are posed at Theta(0); the cable is laid between them (Cable::InitialPoses)
+// and settled for `settle_time` with contacts on; then each step k moves the guides and the arm
+// to Theta(t_{k+1}) and steps the solver. Conditions are recorded over the motion only.
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cable/cable.h"
+#include "collision/cable_contacts.h"
+#include "collision/world.h"
+#include "robot/motion.h"
+#include "robot/robot_model.h"
+
+namespace cablepath {
+
+// A guide on the robot: a frame fixed to a link (X_LG: the guide in the link's frame).
+struct GuideFrame {
+  std::string name;
+  int link = -1;
+  Pose X_LG;
+};
+
+struct RunOptions {
+  StepOptions step;             // step.dt must equal the motion's dt
+  double settle_time = 1.0;     // s, at Theta(0) before the motion
+  ContactOptions contact;
+  int guide_exclusion = 1;      // sub-segments next to a guide that never touch the guide's link
+  void Validate() const;
+};
+
+// Where and when an extreme occurred.
+struct Extreme {
+  double value = 0.0;
+  double time = -1.0;           // s from the start of the motion
+  int index = -1;               // sub-segment (impulse) or joint (stretch, curvature)
+};
+
+enum class RunStatus { kOk = 0, kDiverged, kFailed };
+
+struct RunRecord {
+  RunStatus status = RunStatus::kOk;
+  std::string message;          // why it diverged or failed
+  Extreme max_impulse;          // N s per step, over sub-segments
+  Extreme max_stretch;          // ratio
+  Extreme min_curvature;        // m
+  int64_t steps = 0;
+};
+
+// Called after every motion step (for the simulate command's CSV and snapshots).
+using StepObserver = std::function<void(double time, const Cable& cable, const ChainState& state,
+                                        const ChainWorkspace& ws, const CableMetrics& metrics)>;
+
+// Runs the cable over the motion. Bad configuration (mismatched sizes, dt) throws
+// std::invalid_argument; a simulation that diverges is a record with status kDiverged.
+RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
+                   const CableProperties& props, const std::vector<GuideFrame>& guides,
+                   const std::vector<int>& sub_segments, const Motion& motion,
+                   const RunOptions& options, const StepObserver& observer = nullptr);
+
+}  // namespace cablepath

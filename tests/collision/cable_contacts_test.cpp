@@ -1,0 +1,142 @@
+// Contacts between a cable and obstacles: resting on a box, clearing everything, dragged across an
+// edge, and determinism across threads.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <thread>
+
+#include "cable/cable.h"
+#include "collision/cable_contacts.h"
+
+namespace cablepath {
+namespace {
+
+constexpr double kG = 9.8;
+
+std::shared_ptr<const CollisionWorld> BoxWorld(const Vec3& size, const Vec3& centre) {
+  Fixture box;
+  box.name = "box";
+  box.size = size;
+  box.X_WF.p = centre;
+  return std::make_shared<const CollisionWorld>(nullptr, std::vector<Fixture>{box});
+}
+
+// Deepest penetration (m, >= 0) of any sub-segment capsule into an axis-aligned box (top face).
+double Penetration(const Cable& cable, const ChainState& s, double top_z, double radius) {
+  double worst = 0.0;
+  for (int k = 0; k < cable.sub_segments(); ++k) {
+    const int b = cable.BodyOf(k);
+    const Vec3 axis = s.q[b] * Vec3(0.5 * cable.properties().pitch, 0, 0);
+    const double low = std::min((s.p[b] + axis).z(), (s.p[b] - axis).z()) - radius;
+    worst = std::max(worst, top_z - low);
+  }
+  return worst;
+}
+
+// Guide frame at p with the cable axis along +x and z down (the initial curve bulges along z).
+Pose Guide(const Vec3& p) { return Pose{p, Quat(Eigen::AngleAxisd(M_PI, Vec3::UnitX()))}; }
+
+struct Draped {
+  Cable cable;
+  ChainState state;
+  ChainWorkspace ws;
+  CableContacts contacts;
+  Draped(std::shared_ptr<const CollisionWorld> world, int n, const Pose& a, const Pose& b)
+      : cable(Cable::BetweenGuides(CableProperties{}, n, Vec3(0, 0, -kG))),
+        state(ChainState::AtRest(cable.InitialPoses(a, b))),
+        ws(cable.model()),
+        contacts(world, cable, ContactOptions{}) {}
+  void Run(double seconds, const StepOptions& opt = StepOptions{}) {
+    const int steps = static_cast<int>(std::lround(seconds / opt.dt));
+    for (int k = 0; k < steps; ++k) ASSERT_TRUE(Step(cable.model(), state, opt, ws, &contacts).ok()) << state.status.message;
+  }
+};
+
+TEST(Contact, CableLaidOverBoxComesToRestOnIt) {
+  // A 200 mm cable between two guides 150 mm apart, 50 mm above a box top: it sags onto the box.
+  const double top = 0.0;
+  auto world = BoxWorld(Vec3(0.3, 0.2, 0.1), Vec3(0.075, 0, top - 0.05));
+  const Pose a = Guide(Vec3(0, 0, 0.05));
+  const Pose b = Guide(Vec3(0.15, 0, 0.05));
+  Draped d(world, 40, a, b);
+  d.Run(3.0);
+  const CableMetrics m = MeasureCable(d.cable, d.state, d.ws);
+  EXPECT_GT(m.max_impulse, 0.0);
+  const double r = 0.5 * d.cable.properties().diameter;
+  EXPECT_LT(Penetration(d.cable, d.state, top, r), 0.5e-3);
+  // At rest: the total normal impulse per step balances the weight of the part lying on the box.
+  double total = 0.0;
+  for (double imp : d.ws.impulse) total += imp;
+  const double weight_step = 0.08 * 0.2 * kG * 1e-3;  // N s per 1 ms step, whole cable
+  EXPECT_GT(total, 0.2 * weight_step);
+  EXPECT_LT(total, 1.0 * weight_step);
+}
+
+TEST(Contact, CableClearingEverythingHasZeroImpulse) {
+  auto world = BoxWorld(Vec3(0.3, 0.2, 0.1), Vec3(0.075, 0, -0.5));
+  Draped d(world, 40, Guide(Vec3(0, 0, 0.02)), Guide(Vec3(0.15, 0, 0.02)));
+  double max_impulse = 0.0;
+  for (int k = 0; k < 2000; ++k) {
+    ASSERT_TRUE(Step(d.cable.model(), d.state, StepOptions{}, d.ws, &d.contacts).ok());
+    max_impulse = std::max(max_impulse, MeasureCable(d.cable, d.state, d.ws).max_impulse);
+  }
+  EXPECT_EQ(max_impulse, 0.0);
+  EXPECT_EQ(d.contacts.last_narrow_queries(), 0);  // the broad phase leaves the far box out
+}
+
+TEST(Contact, CableDraggedAcrossEdgeDoesNotTunnel) {
+  // The cable rests on a thin plate (10 mm); its guides then sweep it sideways at 0.5 m/s across the
+  // plate's edge and past it. No sub-segment may ever end up below the plate's top while over it.
+  const double top = 0.0, thick = 0.01;
+  auto world = BoxWorld(Vec3(0.4, 0.2, thick), Vec3(0.075, 0, top - 0.5 * thick));
+  Pose a = Guide(Vec3(0, 0, 0.03)), b = Guide(Vec3(0.15, 0, 0.03));
+  Draped d(world, 36, a, b);
+  d.Run(1.0);
+  const double r = 0.5 * d.cable.properties().diameter;
+  const StepOptions opt;
+  double worst = 0.0;
+  for (int k = 0; k < 400; ++k) {  // 0.2 m sideways in 0.4 s, past the edge at y = 0.1
+    a.p.y() += 0.5 * opt.dt;
+    b.p.y() += 0.5 * opt.dt;
+    d.state.kinematic_target.front() = a;
+    d.state.kinematic_target.back() = b;
+    ASSERT_TRUE(Step(d.cable.model(), d.state, opt, d.ws, &d.contacts).ok());
+    for (int s = 0; s < d.cable.sub_segments(); ++s) {
+      const Vec3& p = d.state.p[d.cable.BodyOf(s)];
+      if (std::abs(p.y()) < 0.1 - r && p.x() > -0.125 && p.x() < 0.275)
+        worst = std::max(worst, top - (p.z() - r));
+    }
+  }
+  EXPECT_LT(worst, 1e-3);
+  // Past the edge it falls off (slowly: the paper's damping) and hangs below the top.
+  d.Run(2.0);
+  EXPECT_LT(d.state.p[d.cable.BodyOf(18)].z(), top - 0.01);
+}
+
+std::vector<double> RunDraped(std::shared_ptr<const CollisionWorld> world) {
+  Draped d(world, 30, Guide(Vec3(0, 0, 0.04)), Guide(Vec3(0.12, 0, 0.04)));
+  for (int k = 0; k < 500; ++k) Step(d.cable.model(), d.state, StepOptions{}, d.ws, &d.contacts);
+  std::vector<double> out;
+  for (const Vec3& p : d.state.p) out.insert(out.end(), p.data(), p.data() + 3);
+  out.insert(out.end(), d.ws.impulse.begin(), d.ws.impulse.end());
+  return out;
+}
+
+TEST(Determinism, ContactResultsBitIdenticalForOneAndTwoThreads) {
+  auto world = BoxWorld(Vec3(0.3, 0.2, 0.1), Vec3(0.06, 0, -0.05));
+  const std::vector<double> serial_a = RunDraped(world);
+  const std::vector<double> serial_b = RunDraped(world);
+  std::vector<double> t1, t2;
+  std::thread x([&] { t1 = RunDraped(world); });
+  std::thread y([&] { t2 = RunDraped(world); });
+  x.join();
+  y.join();
+  ASSERT_EQ(serial_a.size(), t1.size());
+  EXPECT_EQ(0, std::memcmp(serial_a.data(), serial_b.data(), sizeof(double) * serial_a.size()));
+  EXPECT_EQ(0, std::memcmp(serial_a.data(), t1.data(), sizeof(double) * serial_a.size()));
+  EXPECT_EQ(0, std::memcmp(serial_a.data(), t2.data(), sizeof(double) * serial_a.size()));
+}
+
+}  // namespace
+}  // namespace cablepath
