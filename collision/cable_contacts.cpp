@@ -39,6 +39,10 @@ struct Box3 {
 
 }  // namespace
 
+// The axis segment is a capsule this thin (m): GJK stays well conditioned, and the error it adds
+// to a distance is far below the solver's.
+constexpr double kAxisRadius = 1e-7;
+
 struct CableContacts::Impl {
   std::shared_ptr<const CollisionWorld> world;
   ContactOptions options;
@@ -47,12 +51,11 @@ struct CableContacts::Impl {
   std::vector<int> sub_of_body;                 // inverse, -1 for guides
   int num_obstacles = 0;
   std::vector<uint8_t> excluded;                // [sub_segments * obstacles]
-  std::shared_ptr<fcl::Capsuled> capsule;
-  std::unique_ptr<fcl::CollisionObjectd> capsule_object;
+  std::shared_ptr<fcl::Capsuled> capsule, axis;   // the sub-segment, and its axis segment
+  std::unique_ptr<fcl::CollisionObjectd> capsule_object, axis_object;
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> obstacle_objects;
   std::vector<Pose> X_WG, X_WG_prev;            // obstacle poses, now and one step before
   std::vector<Box3> aabb;                       // world AABB per obstacle
-  std::vector<bool> is_primitive;               // box/cylinder/sphere (signed distance works)
   double dt = 1e-3;
   fcl::DistanceRequestd distance_request;
   fcl::DistanceResultd distance_result;
@@ -92,6 +95,9 @@ CableContacts::CableContacts(std::shared_ptr<const CollisionWorld> world, const 
   m.capsule = std::make_shared<fcl::Capsuled>(m.radius, 2.0 * m.half_length);
   m.capsule->computeLocalAABB();
   m.capsule_object = std::make_unique<fcl::CollisionObjectd>(m.capsule);
+  m.axis = std::make_shared<fcl::Capsuled>(kAxisRadius, 2.0 * m.half_length);
+  m.axis->computeLocalAABB();
+  m.axis_object = std::make_unique<fcl::CollisionObjectd>(m.axis);
   for (const auto& o : m.world->obstacles()) {
     m.obstacle_objects.push_back(std::make_unique<fcl::CollisionObjectd>(o.geometry));
     m.X_WG.push_back(o.X_LG);
@@ -100,10 +106,11 @@ CableContacts::CableContacts(std::shared_ptr<const CollisionWorld> world, const 
   m.aabb.resize(m.num_obstacles);
   for (int o = 0; o < m.num_obstacles; ++o) m.RefreshAabb(o);
   m.distance_request.enable_nearest_points = true;
-  m.distance_request.enable_signed_distance = true;
+  // Unsigned distance only: FCL's signed distance runs libccd's EPA, whose internal assertion
+  // aborts the process on some degenerate penetrations in Debian's build (seen with a capsule
+  // deep in a box). Penetration is handled by collide(), which uses MPR.
+  m.distance_request.enable_signed_distance = false;
   m.distance_request.gjk_solver_type = fcl::GST_LIBCCD;
-  for (const auto& o : m.world->obstacles())
-    m.is_primitive.push_back(o.geometry->getObjectType() == fcl::OT_GEOM);
   m.collision_request.enable_contact = true;
   m.collision_request.num_max_contacts = 4;
   m.q_BG = Quat(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitY()));
@@ -154,39 +161,64 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s,
       if (!sphere.Overlaps(m.aabb[o])) continue;
       ++narrow_queries_;
       const Pose X_WC{s.p[b], (s.q[b] * m.q_BG).normalized()};
-      m.capsule_object->setTransform(ToFcl(X_WC));
-      m.capsule_object->computeAABB();
+      const fcl::Transform3d X = ToFcl(X_WC);
+      // Distance of the capsule's axis segment: the capsule's signed distance is that minus the
+      // radius, exact while the axis stays outside the obstacle (penetration up to one radius),
+      // with no EPA involved (FCL's EPA in libccd asserts on some degenerate penetrations).
+      m.axis_object->setTransform(X);
+      m.axis_object->computeAABB();
       m.distance_result.clear();
-      fcl::distance(m.capsule_object.get(), &obstacle, m.distance_request, m.distance_result);
-      const double d = m.distance_result.min_distance;
-      if (d > m.options.margin) continue;
+      // FCL can fail on degenerate configurations (it throws, or gives non-finite output): such
+      // a query yields no contact this substep rather than failing the run.
+      try {
+        fcl::distance(m.axis_object.get(), &obstacle, m.distance_request, m.distance_result);
+      } catch (const std::exception&) {
+        ++failed_queries_;
+        continue;
+      }
+      const double d_axis = m.distance_result.min_distance - kAxisRadius;
+      const bool finite = std::isfinite(d_axis) && m.distance_result.nearest_points[0].allFinite() &&
+                          m.distance_result.nearest_points[1].allFinite();
+      if (!finite) {
+        ++failed_queries_;
+        continue;
+      }
+      if (d_axis - m.radius > m.options.margin) continue;
       const Quat q_inv = s.q[b].conjugate();
-      const bool primitive = m.is_primitive[o];
-      if (d > 1e-9 || (primitive && d < -1e-12)) {
-        // Separated, about to touch, or (primitives) penetrating with FCL's signed distance
-        // (GJK/EPA on libccd): the plane through the obstacle's witness point, normal along
-        // (p_cable - p_obstacle) / d, which points out of the obstacle in both cases.
-        const Vec3 p_cable = m.distance_result.nearest_points[0];
+      if (d_axis > 1e-9) {
+        const Vec3 p_axis = m.distance_result.nearest_points[0];
         const Vec3 p_obst = m.distance_result.nearest_points[1];
         ContactPlane c;
         c.body = b;
-        c.normal = (p_cable - p_obst) / d;
+        c.normal = (p_axis - p_obst) / (p_axis - p_obst).norm();
         c.point = p_obst;
-        c.r_local = q_inv * (p_cable - s.p[b]);
+        c.r_local = q_inv * (p_axis - m.radius * c.normal - s.p[b]);
         c.obstacle_velocity = m.ObstacleVelocity(o, p_obst);
         c.friction = m.options.friction;
         out.push_back(c);
         continue;
       }
-      // Penetrating a mesh (no signed distance for BVH models): FCL's contacts. Their normal
+      m.capsule_object->setTransform(X);
+      m.capsule_object->computeAABB();
+      // Axis inside the obstacle (penetration beyond one radius): FCL's contacts (MPR for
+      // primitives, per triangle for meshes). Their normal
       // convention differs between shape pairs, so the normal is oriented to point from the
-      // contact toward the capsule's axis.
+      // contact toward the capsule's centre.
       m.collision_result.clear();
-      fcl::collide(m.capsule_object.get(), &obstacle, m.collision_request, m.collision_result);
+      try {
+        fcl::collide(m.capsule_object.get(), &obstacle, m.collision_request, m.collision_result);
+      } catch (const std::exception&) {
+        ++failed_queries_;
+        continue;
+      }
       for (size_t i = 0; i < m.collision_result.numContacts(); ++i) {
         const fcl::Contactd& fc = m.collision_result.getContact(i);
         Vec3 nrm = fc.normal;
-        if (!(nrm.allFinite() && nrm.norm() > 0.5)) continue;
+        if (!(nrm.allFinite() && nrm.norm() > 0.5 && fc.pos.allFinite() &&
+              std::isfinite(fc.penetration_depth))) {
+          ++failed_queries_;
+          continue;
+        }
         nrm.normalize();
         if (nrm.dot(s.p[b] - fc.pos) < 0.0) nrm = -nrm;
         const double depth = std::max(0.0, fc.penetration_depth);

@@ -46,11 +46,14 @@ class CableContacts final : public ContactSource {
 
   // Diagnostics of the last Detect: narrow-phase queries run.
   int last_narrow_queries() const { return narrow_queries_; }
+  // Queries FCL could not answer (exception or non-finite result), over this object's life.
+  int64_t failed_queries() const { return failed_queries_; }
 
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;
   int narrow_queries_ = 0;
+  int64_t failed_queries_ = 0;
 };
 
 }  // namespace cablepath

@@ -259,8 +259,10 @@ void SolveContacts(const ChainModel& m, ChainState& s, ChainWorkspace& ws, doubl
     // Normal: push out to the plane; accumulated multiplier stays >= 0 (no adhesion).
     const Vec3 rn = r.cross(c.normal);
     const double w_n = m.inv_mass_[i] + rn.dot(iinv * rn);
-    // Push out by at most max_push per substep (depenetration speed limit).
-    double dl = -std::max(depth, -max_push) / w_n;
+    // Push out by at most max_push per substep beyond what the obstacle's own approach needs
+    // (a depenetration speed limit for initial overlaps; a moving link still pushes fully).
+    const double push_limit = max_push + std::max(0.0, c.obstacle_velocity.dot(c.normal)) * h;
+    double dl = -std::max(depth, -push_limit) / w_n;
     if (c.lambda_n + dl < 0.0) dl = -c.lambda_n;
     c.lambda_n += dl;
     s.p[i] += m.inv_mass_[i] * dl * c.normal;

@@ -67,6 +67,19 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   rec.min_curvature.value = std::numeric_limits<double>::infinity();
   const double dt = options.step.dt;
   std::vector<Pose> X_WL = robot.ForwardKinematics(motion.q.front());
+  {
+    const std::vector<Pose> X_WG = GuidePoses(X_WL, guides);
+    for (size_t m = 0; m < sub_segments.size(); ++m) {
+      const double stretch = (X_WG[m + 1].p - X_WG[m].p).norm() / (sub_segments[m] * props.pitch);
+      if (stretch > rec.max_stretch.value) rec.max_stretch = {stretch, 0.0, -1};
+    }
+    if (rec.max_stretch.value >= 1.0) {
+      rec.stopped_early = true;
+      rec.message = "too short to reach between its guides at Theta(0)";
+      return rec;
+    }
+    rec.max_stretch = Extreme{};
+  }
   ChainState state = ChainState::AtRest(cable.InitialPoses(GuidePoses(X_WL, guides)));
   ChainWorkspace ws(cable.model());
   contacts.SetLinkPoses(X_WL, dt);
@@ -98,6 +111,11 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     if (m.min_curvature_radius < rec.min_curvature.value || rec.min_curvature.time < 0)
       rec.min_curvature = {m.min_curvature_radius, t, m.min_curvature_joint};
     if (observer) observer(t, cable, state, ws, m);
+    if (m.max_impulse > options.stop_impulse || m.max_stretch >= options.stop_stretch ||
+        m.min_curvature_radius < options.stop_curvature) {
+      rec.stopped_early = true;
+      break;
+    }
   }
   rec.steps = state.step;
   return rec;

@@ -6,6 +6,7 @@
 // to Theta(t_{k+1}) and steps the solver. Conditions are recorded over the motion only.
 #pragma once
 
+#include <cmath>
 #include <functional>
 #include <memory>
 #include <string>
@@ -31,6 +32,11 @@ struct RunOptions {
   double settle_time = 1.0;     // s, at Theta(0) before the motion
   ContactOptions contact;
   int guide_exclusion = 1;      // sub-segments next to a guide that never touch the guide's link
+  // Stop at the first step that violates a limit below (the record then holds the extremes up
+  // to that step): a candidate that fails once fails (paper, Eq. 3). Infinity / -1 = no limit.
+  double stop_impulse = INFINITY;     // N s: stop when an impulse exceeds this
+  double stop_stretch = INFINITY;     // ratio: stop when a stretch rate reaches this
+  double stop_curvature = -1.0;       // m: stop when a curvature radius falls below this
   void Validate() const;
 };
 
@@ -50,6 +56,7 @@ struct RunRecord {
   Extreme max_stretch;          // ratio
   Extreme min_curvature;        // m
   int64_t steps = 0;
+  bool stopped_early = false;   // a stop_* limit was crossed (RunOptions)
 };
 
 // Called after every motion step (for the simulate command's CSV and snapshots).
@@ -57,7 +64,9 @@ using StepObserver = std::function<void(double time, const Cable& cable, const C
                                         const ChainWorkspace& ws, const CableMetrics& metrics)>;
 
 // Runs the cable over the motion. Bad configuration (mismatched sizes, dt) throws
-// std::invalid_argument; a simulation that diverges is a record with status kDiverged.
+// std::invalid_argument; a simulation that diverges is a record with status kDiverged. A segment
+// whose guides are farther apart at Theta(0) than its length cannot be installed: it is not
+// simulated, and its record holds that stretch (chord / length) at t = 0.
 RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
                    const CableProperties& props, const std::vector<GuideFrame>& guides,
                    const std::vector<int>& sub_segments, const Motion& motion,
