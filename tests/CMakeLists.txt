@@ -35,3 +35,7 @@ add_test(NAME cli.cantilever_bad_number
 
 cablepath_test(collision_tests collision/cable_contacts_test.cpp)
 target_link_libraries(collision_tests PRIVATE cablepath::collision Threads::Threads)
+
+cablepath_test(robot_tests robot/robot_model_test.cpp robot/kinematics_test.cpp
+  robot/urdf_loader_test.cpp robot/motion_test.cpp)
+target_link_libraries(robot_tests PRIVATE cablepath::robot)

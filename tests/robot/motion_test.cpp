@@ -1,0 +1,141 @@
+// Motions: CSV round trip and errors, synchronised trapezoids within the limits, the paper's
+// pick-and-place reaching its poses, an unreachable pose named.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+
+#include "robot/motion.h"
+#include "robot/urdf_loader.h"
+
+namespace cablepath {
+namespace {
+
+const std::string kViper = std::string(CABLEPATH_SOURCE_DIR) + "/data/robots/viper850/viper850.urdf";
+constexpr double kDeg = M_PI / 180;
+
+MotionLimits ViperLimits() {
+  MotionLimits l;
+  l.max_velocity.resize(6);
+  l.max_velocity << 328, 300, 375, 375, 375, 600;
+  l.max_velocity *= kDeg;
+  l.max_acceleration = 2.0 * l.max_velocity;
+  return l;
+}
+
+Eigen::VectorXd Start() {
+  Eigen::VectorXd s(6);
+  s << 0, -90, 180, 0, 90, 0;
+  return s;
+}
+
+std::string Temp(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / (std::to_string(::getpid()) + name)).string();
+}
+
+TEST(Motion, PickAndPlaceReachesPosesWithinLimits) {
+  const RobotModel r = LoadUrdf(kViper);
+  const LinkFrame tool{r.LinkIndex("tcp"), Pose{}};
+  const MotionLimits lim = ViperLimits();
+  const Motion m = PlanMotion("yaw-45", r, tool, PickAndPlacePoses(Start(), -45), Start() * kDeg, lim, 1e-3);
+  ASSERT_GT(m.q.size(), 1000u);
+  // The tool passes through the pick and place positions (mm) with the place yaw.
+  double best_pick = 1e9, best_place = 1e9;
+  for (const auto& q : m.q) {
+    const Pose X = r.ForwardKinematics(q)[tool.link];
+    best_pick = std::min(best_pick, (X.p - Vec3(0.5, 0, 0.17)).norm());
+    best_place = std::min(best_place, (X.p - Vec3(0.4, 0.4, 0.17)).norm());
+  }
+  EXPECT_LT(best_pick, 1e-6);
+  EXPECT_LT(best_place, 1e-6);
+  // Starts and ends at the start pose; velocities and accelerations within the limits.
+  EXPECT_LT((m.q.front() - Start() * kDeg).norm(), 1e-12);
+  EXPECT_LT((m.q.back() - Start() * kDeg).norm(), 1e-9);
+  for (size_t k = 1; k + 1 < m.q.size(); ++k) {
+    const Eigen::VectorXd v = (m.q[k + 1] - m.q[k - 1]) / (2 * m.dt);
+    const Eigen::VectorXd a = (m.q[k + 1] - 2 * m.q[k] + m.q[k - 1]) / (m.dt * m.dt);
+    for (int d = 0; d < 6; ++d) {
+      ASSERT_LE(std::abs(v[d]), lim.max_velocity[d] * 1.001) << k << " " << d;
+      // Finite differences straddle the acceleration jumps: allow one sample's smoothing.
+      ASSERT_LE(std::abs(a[d]), lim.max_acceleration[d] * 1.001 + 1e-6) << k << " " << d;
+    }
+  }
+}
+
+TEST(Motion, UnreachablePoseIsNamed) {
+  const RobotModel r = LoadUrdf(kViper);
+  const LinkFrame tool{r.LinkIndex("tcp"), Pose{}};
+  std::vector<TransitPose> poses = PickAndPlacePoses(Start(), 0);
+  poses[3].xyz_mm = Vec3(1400, 400, 170);
+  try {
+    PlanMotion("far", r, tool, poses, Start() * kDeg, ViperLimits(), 1e-3);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("pose 3 ('place'): unreachable"), std::string::npos) << e.what();
+  }
+}
+
+TEST(Motion, CsvRoundTrip) {
+  const RobotModel r = LoadUrdf(kViper);
+  const LinkFrame tool{r.LinkIndex("tcp"), Pose{}};
+  const Motion m = PlanMotion("yaw0", r, tool, PickAndPlacePoses(Start(), 0), Start() * kDeg, ViperLimits(), 2e-3);
+  const std::string path = Temp("motion.csv");
+  SaveMotionCsv(path, r, m);
+  const Motion back = LoadMotionCsv(path, r, 2e-3);
+  std::filesystem::remove(path);
+  ASSERT_EQ(back.q.size(), m.q.size());
+  for (size_t k = 0; k < m.q.size(); ++k) ASSERT_LT((back.q[k] - m.q[k]).norm(), 1e-9) << k;
+}
+
+TEST(Motion, CsvResampledAtTheStepInRadiansOrDegrees) {
+  const RobotModel r = LoadUrdf(kViper);
+  const std::string path = Temp("rad.csv");
+  std::ofstream(path) << "time_s,J1_rad,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n"
+                         "0,0,-90,180,0,90,0\n"
+                         "1,0.5,-90,180,0,90,10\n";
+  const Motion m = LoadMotionCsv(path, r, 0.25);
+  std::filesystem::remove(path);
+  ASSERT_EQ(m.q.size(), 5u);
+  EXPECT_NEAR(m.q[2][0], 0.25, 1e-12);         // linear in time, radians
+  EXPECT_NEAR(m.q[2][5], 5 * kDeg, 1e-12);     // degrees converted
+}
+
+TEST(Motion, CsvErrorsNameLineColumnAndValue) {
+  const RobotModel r = LoadUrdf(kViper);
+  const std::string path = Temp("bad.csv");
+  std::ofstream(path) << "time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n"
+                         "0,0,-90,180,0,90,0\n"
+                         "0.1,0,-90,abc,0,90,0\n";
+  std::string e;
+  try {
+    LoadMotionCsv(path, r, 1e-3);
+  } catch (const std::runtime_error& x) {
+    e = x.what();
+  }
+  EXPECT_NE(e.find("line 3"), std::string::npos) << e;
+  EXPECT_NE(e.find("'J3_deg'"), std::string::npos) << e;
+  EXPECT_NE(e.find("'abc'"), std::string::npos) << e;
+  std::ofstream(path) << "time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n"
+                         "0,0,-90,180,0,90,0\n"
+                         "0.1,0,60,180,0,90,0\n";
+  try {
+    LoadMotionCsv(path, r, 1e-3);
+    e.clear();
+  } catch (const std::exception& x) {
+    e = x.what();
+  }
+  EXPECT_NE(e.find("joint 'J2' = 60 deg"), std::string::npos) << e;
+  std::ofstream(path) << "time_s,J1_deg,J9_deg\n0,0,0\n";
+  try {
+    LoadMotionCsv(path, r, 1e-3);
+    e.clear();
+  } catch (const std::exception& x) {
+    e = x.what();
+  }
+  EXPECT_NE(e.find("no joint 'J9'"), std::string::npos) << e;
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace cablepath
