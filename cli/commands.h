@@ -7,5 +7,9 @@
 namespace cablepath::cli {
 
 int Cantilever(const std::vector<std::string>& args);
+int Fk(const std::vector<std::string>& args);
+int MotionCsv(const std::vector<std::string>& args);
+int Simulate(const std::vector<std::string>& args);
+int Optimize(const std::vector<std::string>& args);
 
 }  // namespace cablepath::cli

@@ -12,7 +12,12 @@ constexpr const char* kUsage =
     "usage: cablepath <command> [options]\n"
     "commands:\n"
     "  cantilever --length-mm L --mass-per-m M --bend-stiffness K [--segment-mm 5]\n"
-    "             [--tip-load-n P] [--json]   clamped cable settling under gravity\n";
+    "             [--tip-load-n P] [--json]   clamped cable settling under gravity\n"
+    "  fk ROBOT.urdf --joints-deg q1,...,qn [--json]   forward kinematics of every link\n"
+    "  motion SCENARIO.yaml --motion NAME --out FILE.csv   a scenario's motion as CSV\n"
+    "  simulate SCENARIO.yaml --out DIR   the scenario's fixed cable over one motion\n"
+    "  optimize SCENARIO.yaml [--motion NAME] [--threads N] [--whole-cable] --out DIR\n"
+    "             the shortest robust cable path (D0 -> D1 -> D2 -> D3 -> d*)\n";
 
 }  // namespace
 
@@ -25,6 +30,10 @@ int main(int argc, char** argv) {
   const std::vector<std::string> args(argv + 2, argv + argc);
   try {
     if (cmd == "cantilever") return cablepath::cli::Cantilever(args);
+    if (cmd == "fk") return cablepath::cli::Fk(args);
+    if (cmd == "motion") return cablepath::cli::MotionCsv(args);
+    if (cmd == "simulate") return cablepath::cli::Simulate(args);
+    if (cmd == "optimize") return cablepath::cli::Optimize(args);
     if (cmd == "--help" || cmd == "help") {
       std::cout << kUsage;
       return 0;

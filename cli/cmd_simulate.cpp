@@ -1,0 +1,68 @@
+// `cablepath simulate SCENARIO.yaml --out DIR`: the scenario's fixed cable (its `simulate`
+// section) over one motion. Writes DIR/metrics.csv (per step) and DIR/snapshots.csv (sub-segment
+// poses at the chosen times).
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <sstream>
+
+#include "cli/args.h"
+#include "cli/commands.h"
+#include "optimize/pipeline.h"
+#include "optimize/report.h"
+#include "optimize/scenario.h"
+
+namespace cablepath::cli {
+
+int Simulate(const std::vector<std::string>& argv) {
+  const Args a(argv, {"--out"}, {});
+  if (a.positional().size() != 1 || !a.Has("--out"))
+    throw std::invalid_argument("usage: cablepath simulate SCENARIO.yaml --out DIR");
+  const Scenario sc = LoadScenario(a.positional()[0]);
+  if (!sc.simulate.present)
+    throw std::invalid_argument("scenario '" + sc.file + "': key 'simulate': missing (the fixed cable to simulate)");
+  const Motion motion = sc.BuildMotion(sc.motions[sc.MotionIndex(sc.simulate.motion)]);
+  const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
+  std::vector<GuideFrame> guides;
+  for (size_t g = 0; g < sc.guides.size(); ++g)
+    guides.push_back({sc.guides[g].name, sc.guides[g].link_index, sc.simulate.guides[g].ToPose()});
+  std::ostringstream metrics, snaps;
+  metrics << "time_s,max_impulse_ns,impulse_sub_segment,max_stretch_percent,stretch_joint,min_curvature_mm,"
+             "curvature_joint\n";
+  snaps << "time_s,sub_segment,x_mm,y_mm,z_mm,qw,qx,qy,qz\n";
+  std::vector<double> pending = sc.simulate.snapshot_times;
+  auto observer = [&](double t, const Cable& cable, const ChainState& s, const ChainWorkspace&, const CableMetrics& m) {
+    char line[256];
+    std::snprintf(line, sizeof line, "%.6f,%.9g,%d,%.9g,%d,%.9g,%d\n", t, m.max_impulse, m.max_impulse_sub_segment,
+                  m.max_stretch * 100, m.max_stretch_joint, m.min_curvature_radius * 1e3, m.min_curvature_joint);
+    metrics << line;
+    for (size_t i = 0; i < pending.size(); ++i) {
+      if (std::abs(pending[i] - t) > 0.5 * sc.run.step.dt) continue;
+      for (int k = 0; k < cable.sub_segments(); ++k) {
+        const int b = cable.BodyOf(k);
+        std::snprintf(line, sizeof line, "%.6f,%d,%.6f,%.6f,%.6f,%.9f,%.9f,%.9f,%.9f\n", t, k, s.p[b].x() * 1e3,
+                      s.p[b].y() * 1e3, s.p[b].z() * 1e3, s.q[b].w(), s.q[b].x(), s.q[b].y(), s.q[b].z());
+        snaps << line;
+      }
+    }
+  };
+  const RunRecord r = RunCable(*sc.robot, world, sc.cable, guides, sc.simulate.sub_segments, motion, sc.run, observer);
+  std::filesystem::create_directories(a.String("--out"));
+  WriteFileAtomically(a.String("--out") + "/metrics.csv", metrics.str());
+  WriteFileAtomically(a.String("--out") + "/snapshots.csv", snaps.str());
+  std::string violated;
+  const bool ok = MeetsConditions(r, sc.thresholds, &violated);
+  std::printf("simulate %s over motion %s (%.3f s, %lld steps)\n", sc.file.c_str(), motion.name.c_str(),
+              motion.duration(), static_cast<long long>(r.steps));
+  if (r.status != RunStatus::kOk) std::printf("  status: %s\n", r.message.c_str());
+  std::printf("  max impulse   %.6g N s at %.3f s, sub-segment %d\n", r.max_impulse.value, r.max_impulse.time,
+              r.max_impulse.index);
+  std::printf("  max stretch   %.4f %% at %.3f s, joint %d\n", r.max_stretch.value * 100, r.max_stretch.time,
+              r.max_stretch.index);
+  std::printf("  min curvature %.2f mm at %.3f s, joint %d\n", r.min_curvature.value * 1e3, r.min_curvature.time,
+              r.min_curvature.index);
+  std::printf("  conditions: %s\n", ok ? "all met" : ("violated: " + violated).c_str());
+  return 0;
+}
+
+}  // namespace cablepath::cli

@@ -1,0 +1,398 @@
+#include "optimize/pipeline.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <memory>
+#include <sstream>
+
+#include "optimize/checkpoint.h"
+
+namespace cablepath {
+
+bool MeetsConditions(const RunRecord& r, const Thresholds& t, std::string* violated) {
+  std::string v;
+  auto add = [&](const char* what) { v += (v.empty() ? "" : "+") + std::string(what); };
+  if (r.status == RunStatus::kDiverged) add("diverged");
+  if (r.status == RunStatus::kFailed) add("failed");
+  if (r.max_impulse.value > t.impulse) add("impulse");          // Condition 1
+  if (!(r.max_stretch.value < t.stretch)) add("stretch");       // Condition 2
+  if (!(r.min_curvature.value >= t.curvature)) add("curvature");  // Condition 3
+  if (violated) *violated = v;
+  return v.empty();
+}
+
+Margins MarginsOf(const RunRecord& r, const Thresholds& t) {
+  return Margins{t.impulse - r.max_impulse.value, t.stretch - r.max_stretch.value,
+                 r.min_curvature.value - t.curvature};
+}
+
+std::vector<bool> RobustFilter(const std::vector<bool>& d1, int num_s, int num_a, int num_b, int r) {
+  std::vector<bool> d2(d1.size(), false);
+  for (int i = 0; i < num_s; ++i) {
+    // Eq. 5's border condition (1-based): 1 <= i - R and i + R <= I.
+    if (i - r < 0 || i + r > num_s - 1) continue;
+    for (int j = 0; j < num_a; ++j)
+      for (int k = 0; k < num_b; ++k) {
+        bool all = true;
+        // Eq. 4: every R-neighbour along S, same guide configurations, must be in D1.
+        for (int di = -r; di <= r && all; ++di) all = d1[((i + di) * num_a + j) * num_b + k];
+        d2[(i * num_a + j) * num_b + k] = all;
+      }
+  }
+  return d2;
+}
+
+namespace {
+
+Margins Worst(const Margins& a, const Margins& b) {
+  return Margins{std::min(a.impulse, b.impulse), std::min(a.stretch, b.stretch),
+                 std::min(a.curvature, b.curvature)};
+}
+
+double MarginValue(const Margins& m, Margin which) {
+  switch (which) {
+    case Margin::kImpulse: return m.impulse;
+    case Margin::kStretch: return m.stretch;
+    case Margin::kCurvature: return m.curvature;
+  }
+  return 0;
+}
+
+// d* order: fewer sub-segments; then larger margins in priority order; then smaller indices.
+bool Better(const Combination& a, const Combination& b, const std::vector<Margin>& priority) {
+  if (a.total_sub_segments != b.total_sub_segments) return a.total_sub_segments < b.total_sub_segments;
+  for (Margin m : priority) {
+    const double x = MarginValue(a.margins, m), y = MarginValue(b.margins, m);
+    if (x != y) return x > y;
+  }
+  if (a.s_index != b.s_index) return a.s_index < b.s_index;
+  return a.config < b.config;
+}
+
+struct JoinSearch {
+  const std::vector<SegmentResult>& segs;
+  const std::vector<int>& subs_of;  // flattened: S value of (segment, i) via offsets
+  const std::vector<int>& offset;
+  const Scenario& sc;
+  std::vector<std::vector<int>> d2_list;  // per segment: D2 PV indices
+  std::vector<int> min_s_after;           // lower bound of the remaining segments' S
+  Combination current;
+  std::optional<Combination> best;
+
+  int SValue(int seg, int i) const { return subs_of[offset[seg] + i]; }
+
+  void Search(int n, int sum, const Margins& worst) {
+    if (n == static_cast<int>(segs.size())) {
+      Combination c = current;
+      c.total_sub_segments = sum;
+      c.margins = worst;
+      if (!best || Better(c, *best, sc.tie_break)) best = c;
+      return;
+    }
+    for (int idx : d2_list[n]) {
+      const PvRecord& pv = segs[n].pvs[idx];
+      if (n > 0 && pv.config_a != current.config[n]) continue;  // Eq. 6: shared guide config
+      const int s = SValue(n, pv.s_index);
+      if (best && sum + s + min_s_after[n + 1] > best->total_sub_segments) continue;
+      current.s_index[n] = pv.s_index;
+      current.config[n] = pv.config_a;
+      current.config[n + 1] = pv.config_b;
+      Search(n + 1, sum + s, Worst(worst, MarginsOf(pv.run, sc.thresholds)));
+    }
+  }
+};
+
+}  // namespace
+
+void JoinSegments(const std::vector<SegmentResult>& segs, const std::vector<int>& sub_segments_of,
+                  const Scenario& sc, long long* d3, std::optional<Combination>* best) {
+  const int n = static_cast<int>(segs.size());
+  std::vector<int> offset(n, 0);
+  for (int m = 1; m < n; ++m) offset[m] = offset[m - 1] + segs[m - 1].num_s;
+  // |D3| by dynamic programming over the joining guides' configurations (Eq. 6).
+  std::vector<long double> count(segs[0].num_a, 1.0L);
+  for (int m = 0; m < n; ++m) {
+    std::vector<long double> next(segs[m].num_b, 0.0L);
+    for (const PvRecord& pv : segs[m].pvs)
+      if (pv.in_d2) next[pv.config_b] += count[pv.config_a];
+    count = next;
+  }
+  long double total = 0;
+  for (long double c : count) total += c;
+  *d3 = static_cast<long long>(total);
+  JoinSearch js{segs, sub_segments_of, offset, sc, {}, {}, {}, {}};
+  js.d2_list.resize(n);
+  js.min_s_after.assign(n + 1, 0);
+  for (int m = 0; m < n; ++m) {
+    int mn = std::numeric_limits<int>::max();
+    for (size_t i = 0; i < segs[m].pvs.size(); ++i)
+      if (segs[m].pvs[i].in_d2) {
+        js.d2_list[m].push_back(static_cast<int>(i));
+        mn = std::min(mn, js.SValue(m, segs[m].pvs[i].s_index));
+      }
+    if (js.d2_list[m].empty()) {
+      best->reset();
+      return;
+    }
+    js.min_s_after[m] = mn;
+  }
+  for (int m = n - 1; m >= 0; --m) js.min_s_after[m] += js.min_s_after[m + 1];
+  js.current.s_index.assign(n, 0);
+  js.current.config.assign(n + 1, 0);
+  js.Search(0, 0, Margins{INFINITY, INFINITY, INFINITY});
+  *best = js.best;
+}
+
+namespace {
+
+std::string FileSafe(const std::string& s) {
+  std::string out;
+  for (char c : s) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') ? c : '_';
+  return out;
+}
+
+RunOptions PvRunOptions(const Scenario& sc) {
+  RunOptions o = sc.run;
+  if (sc.stop_at_first_violation) {
+    o.stop_impulse = sc.thresholds.impulse;
+    o.stop_stretch = sc.thresholds.stretch;
+    o.stop_curvature = sc.thresholds.curvature;
+  }
+  return o;
+}
+
+// Runs one PV; never throws (No exception crosses the OpenMP region).
+RunRecord RunPv(const Scenario& sc, const std::shared_ptr<const CollisionWorld>& world,
+                const Motion& motion, const std::vector<GuideFrame>& guides,
+                const std::vector<int>& subs, const RunOptions& opt) {
+  try {
+    return RunCable(*sc.robot, world, sc.cable, guides, subs, motion, opt);
+  } catch (const std::exception& e) {
+    RunRecord r;
+    r.status = RunStatus::kFailed;
+    r.message = e.what();
+    return r;
+  }
+}
+
+class Progress {
+ public:
+  Progress(std::string label, long long total, bool on) : label_(std::move(label)), total_(total), on_(on) {}
+  void Done(long long n_done) {
+    if (!on_) return;
+    const auto now = std::chrono::steady_clock::now();
+    const double since = std::chrono::duration<double>(now - last_).count();
+    if (since < 2.0 && n_done < total_) return;
+    last_ = now;
+    const double el = std::chrono::duration<double>(now - start_).count();
+    const double rate = (n_done - first_) / std::max(el, 1e-9);
+    const double eta = rate > 0 ? (total_ - n_done) / rate : 0;
+    std::fprintf(stderr, "\r[%s] %lld/%lld PVs  %.1f PV/s  ETA %dm%02ds   ", label_.c_str(), n_done, total_,
+                 rate, static_cast<int>(eta) / 60, static_cast<int>(eta) % 60);
+    if (n_done >= total_) std::fprintf(stderr, "\n");
+  }
+  void SetFirst(long long n) { first_ = n; }
+
+ private:
+  std::string label_;
+  long long total_, first_ = 0;
+  bool on_;
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_ = start_;
+};
+
+int Threads(const OptimizeOptions& opt) { return opt.threads > 0 ? opt.threads : omp_get_max_threads(); }
+
+}  // namespace
+
+MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt) {
+  MotionResult res;
+  res.name = motion.name;
+  const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
+  const RunOptions run_opt = PvRunOptions(sc);
+  const int nseg = static_cast<int>(sc.segments.size());
+  std::vector<std::unique_ptr<Checkpoint>> ckpt(nseg);
+  std::ifstream scenario_text(sc.file);
+  std::stringstream buf;
+  buf << scenario_text.rdbuf();
+  // Flat task list over all segments: (segment, PV index) of every PV not yet finished.
+  std::vector<std::pair<int, int>> todo;
+  std::vector<int> subs_flat;
+  for (int n = 0; n < nseg; ++n) {
+    const SegmentSpec& spec = sc.segments[n];
+    SegmentResult seg;
+    seg.name = spec.name;
+    seg.num_s = static_cast<int>(spec.sub_segments.size());
+    seg.num_a = static_cast<int>(sc.guides[spec.from].candidates.size());
+    seg.num_b = static_cast<int>(sc.guides[spec.to].candidates.size());
+    seg.pvs.resize(static_cast<size_t>(seg.num_s) * seg.num_a * seg.num_b);
+    for (int i = 0; i < seg.num_s; ++i)
+      for (int j = 0; j < seg.num_a; ++j)
+        for (int k = 0; k < seg.num_b; ++k) {
+          PvRecord& pv = seg.pvs[seg.Index(i, j, k)];
+          pv.s_index = i;
+          pv.config_a = j;
+          pv.config_b = k;
+        }
+    seg.d0 = static_cast<int>(seg.pvs.size());
+    subs_flat.insert(subs_flat.end(), spec.sub_segments.begin(), spec.sub_segments.end());
+    if (!opt.checkpoint_dir.empty()) {
+      ckpt[n] = std::make_unique<Checkpoint>(opt.checkpoint_dir, FileSafe(motion.name) + "." + FileSafe(spec.name),
+                                             Checkpoint::Fingerprint(buf.str() + "|" + motion.name + "|" + spec.name));
+      for (const auto& [idx, rec] : ckpt[n]->finished())
+        if (idx < seg.d0) {
+          seg.pvs[idx].run = rec;
+          seg.pvs[idx].done = true;
+        }
+    }
+    for (int idx = 0; idx < seg.d0; ++idx)
+      if (!seg.pvs[idx].done) todo.emplace_back(n, idx);
+    res.segments.push_back(std::move(seg));
+  }
+  long long total = 0;
+  for (const auto& s : res.segments) total += s.d0;
+  Progress progress(motion.name, total, opt.progress);
+  long long finished = total - static_cast<long long>(todo.size());
+  progress.SetFirst(finished);
+  // Parallel over PVs; each writes only its own slot. Checkpoint appends and progress are
+  // serialised; neither affects any result.
+  const int count = static_cast<int>(todo.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(Threads(opt))
+  for (int t = 0; t < count; ++t) {
+    const auto [n, idx] = todo[t];
+    const SegmentSpec& spec = sc.segments[n];
+    PvRecord& pv = res.segments[n].pvs[idx];
+    const GuideSpec& ga = sc.guides[spec.from];
+    const GuideSpec& gb = sc.guides[spec.to];
+    const std::vector<GuideFrame> guides{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
+                                         {gb.name, gb.link_index, gb.candidates[pv.config_b].ToPose()}};
+    pv.run = RunPv(sc, world, motion, guides, {spec.sub_segments[pv.s_index]}, run_opt);
+    pv.done = true;
+#pragma omp critical(cablepath_checkpoint)
+    {
+      if (ckpt[n]) ckpt[n]->Append(idx, pv.run);
+      progress.Done(++finished);
+    }
+  }
+  // D1, D2 per segment (serial, in index order).
+  for (SegmentResult& seg : res.segments) {
+    std::vector<bool> d1(seg.pvs.size());
+    for (size_t i = 0; i < seg.pvs.size(); ++i) {
+      seg.pvs[i].in_d1 = MeetsConditions(seg.pvs[i].run, sc.thresholds, &seg.pvs[i].violated);
+      d1[i] = seg.pvs[i].in_d1;
+    }
+    const std::vector<bool> d2 = RobustFilter(d1, seg.num_s, seg.num_a, seg.num_b, sc.robustness);
+    seg.d1 = seg.d2 = 0;
+    for (size_t i = 0; i < seg.pvs.size(); ++i) {
+      seg.pvs[i].in_d2 = d2[i];
+      seg.d1 += d1[i];
+      seg.d2 += d2[i];
+    }
+  }
+  JoinSegments(res.segments, subs_flat, sc, &res.d3, &res.best);
+  return res;
+}
+
+MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt) {
+  MotionResult res;
+  res.name = motion.name;
+  res.whole_cable = true;
+  const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
+  const RunOptions run_opt = PvRunOptions(sc);
+  const int nseg = static_cast<int>(sc.segments.size());
+  const int ng = static_cast<int>(sc.guides.size());
+  // Mixed radix: S index of every segment, then the configuration of every guide.
+  std::vector<int> radix;
+  for (const auto& s : sc.segments) radix.push_back(static_cast<int>(s.sub_segments.size()));
+  for (const auto& g : sc.guides) radix.push_back(static_cast<int>(g.candidates.size()));
+  long long total = 1;
+  for (int r : radix) total *= r;
+  res.whole_d0 = total;
+  auto decode = [&](long long idx) {
+    std::vector<int> digits(radix.size());
+    for (int d = static_cast<int>(radix.size()) - 1; d >= 0; --d) {
+      digits[d] = static_cast<int>(idx % radix[d]);
+      idx /= radix[d];
+    }
+    return digits;
+  };
+  auto encode = [&](const std::vector<int>& digits) {
+    long long idx = 0;
+    for (size_t d = 0; d < radix.size(); ++d) idx = idx * radix[d] + digits[d];
+    return idx;
+  };
+  std::vector<RunRecord> records(static_cast<size_t>(total));
+  std::vector<char> done(static_cast<size_t>(total), 0);
+  std::unique_ptr<Checkpoint> ckpt;
+  if (!opt.checkpoint_dir.empty()) {
+    std::ifstream scenario_text(sc.file);
+    std::stringstream buf;
+    buf << scenario_text.rdbuf();
+    ckpt = std::make_unique<Checkpoint>(opt.checkpoint_dir, FileSafe(motion.name) + ".whole",
+                                        Checkpoint::Fingerprint(buf.str() + "|" + motion.name + "|whole"));
+    for (const auto& [idx, rec] : ckpt->finished())
+      if (idx < total) {
+        records[idx] = rec;
+        done[idx] = 1;
+      }
+  }
+  std::vector<long long> todo;
+  for (long long i = 0; i < total; ++i)
+    if (!done[i]) todo.push_back(i);
+  Progress progress(motion.name + " whole cable", total, opt.progress);
+  long long finished = total - static_cast<long long>(todo.size());
+  progress.SetFirst(finished);
+  const long long count = static_cast<long long>(todo.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(Threads(opt))
+  for (long long t = 0; t < count; ++t) {
+    const long long idx = todo[t];
+    const std::vector<int> dg = decode(idx);
+    std::vector<GuideFrame> guides;
+    for (int g = 0; g < ng; ++g)
+      guides.push_back({sc.guides[g].name, sc.guides[g].link_index, sc.guides[g].candidates[dg[nseg + g]].ToPose()});
+    std::vector<int> subs;
+    for (int n = 0; n < nseg; ++n) subs.push_back(sc.segments[n].sub_segments[dg[n]]);
+    records[idx] = RunPv(sc, world, motion, guides, subs, run_opt);
+#pragma omp critical(cablepath_checkpoint)
+    {
+      if (ckpt) ckpt->Append(static_cast<int>(idx), records[idx]);
+      progress.Done(++finished);
+    }
+  }
+  std::vector<char> d1(static_cast<size_t>(total));
+  for (long long i = 0; i < total; ++i) {
+    d1[i] = MeetsConditions(records[i], sc.thresholds, nullptr);
+    res.whole_d1 += d1[i];
+  }
+  for (long long i = 0; i < total; ++i) {
+    if (!d1[i]) continue;
+    std::vector<int> dg = decode(i);
+    bool robust = true;
+    for (int n = 0; n < nseg && robust; ++n) {
+      const int r = sc.robustness, in = dg[n];
+      if (in - r < 0 || in + r > radix[n] - 1) robust = false;
+      for (int di = -r; di <= r && robust; ++di) {
+        std::vector<int> nb = dg;
+        nb[n] = in + di;
+        robust = d1[encode(nb)];
+      }
+    }
+    if (!robust) continue;
+    ++res.whole_d2;
+    Combination c;
+    c.s_index.assign(dg.begin(), dg.begin() + nseg);
+    c.config.assign(dg.begin() + nseg, dg.end());
+    for (int n = 0; n < nseg; ++n) c.total_sub_segments += sc.segments[n].sub_segments[dg[n]];
+    c.margins = MarginsOf(records[i], sc.thresholds);
+    if (!res.best || Better(c, *res.best, sc.tie_break)) res.best = c;
+  }
+  res.d3 = res.whole_d2;
+  return res;
+}
+
+}  // namespace cablepath

@@ -1,0 +1,86 @@
+// cablepath optimize: the paper's pipeline (Sec. 2.2-2.3) for one motion.
+//   D0,n (Eq. 2): every (S_{n,i}, P_{n,j}, P_{n+1,k}) of segment n, each simulated over Theta(t);
+//   D1,n (Eq. 3): those meeting Conditions 1-3;
+//   D2,n (Eqs. 4-5): those whose R-neighbours along S are all in D1,n, with i - R >= 1, i + R <= I;
+//   D3   (Eq. 6): combinations of D2,n that share the configuration of every joining guide;
+//   d*   (Eq. 7): the combination with the fewest sub-segments, ties broken by the margins.
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "optimize/scenario.h"
+
+namespace cablepath {
+
+// One parameter vector of a segment and what its simulation gave.
+struct PvRecord {
+  int s_index = 0;               // i (0-based) into the segment's S candidates
+  int config_a = 0, config_b = 0;  // j, k (0-based) into the two guides' candidates
+  RunRecord run;
+  bool done = false;             // simulated (or read back from a checkpoint)
+  bool in_d1 = false, in_d2 = false;
+  std::string violated;          // "" or the failed conditions: impulse, stretch, curvature, diverged, ...
+};
+
+struct SegmentResult {
+  std::string name;
+  int num_s = 0, num_a = 0, num_b = 0;   // I_n, J_n, J_{n+1}
+  std::vector<PvRecord> pvs;             // index (i * J_n + j) * J_{n+1} + k
+  int d0 = 0, d1 = 0, d2 = 0;
+  int Index(int i, int j, int k) const { return (i * num_a + j) * num_b + k; }
+};
+
+// Margins of a PV or combination (larger is better): Impulse_th - impulse (N s),
+// Stretch_th - stretch, curvature - Curvature_th (m).
+struct Margins {
+  double impulse = 0, stretch = 0, curvature = 0;
+};
+
+struct Combination {
+  std::vector<int> s_index;      // per segment
+  std::vector<int> config;       // per guide
+  int total_sub_segments = 0;
+  Margins margins;               // the worst over the segments
+};
+
+struct MotionResult {
+  std::string name;
+  std::vector<SegmentResult> segments;
+  long long d3 = 0;
+  std::optional<Combination> best;
+  // Whole-cable mode (Sec. 5.2) only.
+  bool whole_cable = false;
+  long long whole_d0 = 0, whole_d1 = 0, whole_d2 = 0;
+};
+
+struct OptimizeOptions {
+  int threads = 0;                   // 0: OpenMP's default
+  std::string checkpoint_dir;        // "" = no checkpoint
+  bool progress = true;              // progress with ETA on stderr
+};
+
+// Condition check of Eq. 3. Condition 1 is read as impulse <= Impulse_th (with the paper's
+// Impulse_th = 0 the strict form would reject every PV, contact-free ones included).
+bool MeetsConditions(const RunRecord& r, const Thresholds& t, std::string* violated);
+Margins MarginsOf(const RunRecord& r, const Thresholds& t);
+
+// Eqs. 4-5 over one segment's D1 flags (indexed as SegmentResult::Index).
+std::vector<bool> RobustFilter(const std::vector<bool>& d1, int num_s, int num_a, int num_b, int r);
+
+// Eqs. 6-7: counts D3 and finds d* among the segments' D2 sets. `num_configs` per guide.
+void JoinSegments(const std::vector<SegmentResult>& segs, const std::vector<int>& sub_segments_of,
+                  const Scenario& sc, long long* d3, std::optional<Combination>* best);
+
+// Runs D0..d* for one motion, in parallel over PVs. Each PV is independent: a PV whose simulation
+// throws or diverges is recorded as failed with its reason. With a checkpoint folder, finished
+// PVs are appended there as they finish and read back on the next run with the same scenario.
+MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt);
+
+// Sec. 5.2: every combination of all segments' S and all guides' configurations, the whole cable
+// simulated at once; D1/D2 as above with R-neighbours along each segment's S.
+MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt);
+
+}  // namespace cablepath

@@ -1,0 +1,174 @@
+#include "optimize/report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+namespace cablepath {
+namespace {
+
+constexpr double kRad = 180.0 / M_PI;
+
+std::string Num(double v) {
+  if (std::isinf(v)) return v > 0 ? "1e999" : "-1e999";  // JSON has no infinity
+  if (std::isnan(v)) return "null";
+  char b[40];
+  std::snprintf(b, sizeof b, "%.10g", v);
+  return b;
+}
+
+std::string Quote(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') o += '\\';
+    if (static_cast<unsigned char>(c) < 0x20) {
+      char b[8];
+      std::snprintf(b, sizeof b, "\\u%04x", c);
+      o += b;
+      continue;
+    }
+    o += c;
+  }
+  return o + "\"";
+}
+
+std::string Vec(const Vec3& v, double scale) {
+  return "[" + Num(v.x() * scale) + ", " + Num(v.y() * scale) + ", " + Num(v.z() * scale) + "]";
+}
+
+}  // namespace
+
+void WriteFileAtomically(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out) throw std::runtime_error("cannot write '" + tmp + "'");
+    out << text;
+    out.flush();
+    if (!out) throw std::runtime_error("cannot write '" + tmp + "'");
+  }
+  std::filesystem::rename(tmp, path);
+}
+
+std::string ResultJson(const Scenario& sc, const std::vector<MotionResult>& results) {
+  std::ostringstream o;
+  o << "{\"scenario\": " << Quote(sc.file) << ", \"motions\": [";
+  for (size_t m = 0; m < results.size(); ++m) {
+    const MotionResult& r = results[m];
+    o << (m ? ", " : "") << "\n  {\"name\": " << Quote(r.name) << ", \"mode\": "
+      << Quote(r.whole_cable ? "whole_cable" : "segments") << ", \"segments\": [";
+    if (r.whole_cable) {
+      o << "], \"D0\": " << r.whole_d0 << ", \"D1\": " << r.whole_d1 << ", \"D2\": " << r.whole_d2;
+    } else {
+      for (size_t n = 0; n < r.segments.size(); ++n) {
+        const SegmentResult& s = r.segments[n];
+        o << (n ? ", " : "") << "{\"name\": " << Quote(s.name) << ", \"D0\": " << s.d0 << ", \"D1\": " << s.d1
+          << ", \"D2\": " << s.d2 << "}";
+      }
+      o << "]";
+    }
+    o << ", \"D3\": " << r.d3 << ", \"best\": ";
+    if (!r.best) {
+      o << "null}";
+      continue;
+    }
+    const Combination& c = *r.best;
+    o << "{\"total_sub_segments\": " << c.total_sub_segments << ", \"total_length_mm\": "
+      << Num(c.total_sub_segments * sc.cable.pitch * 1e3) << ", \"segments\": [";
+    for (size_t n = 0; n < sc.segments.size(); ++n) {
+      const int s = sc.segments[n].sub_segments[c.s_index[n]];
+      o << (n ? ", " : "") << "{\"name\": " << Quote(sc.segments[n].name) << ", \"sub_segments\": " << s
+        << ", \"length_mm\": " << Num(s * sc.cable.pitch * 1e3) << "}";
+    }
+    o << "], \"guides\": [";
+    for (size_t g = 0; g < sc.guides.size(); ++g) {
+      const GuideConfig& gc = sc.guides[g].candidates[c.config[g]];
+      o << (g ? ", " : "") << "{\"name\": " << Quote(sc.guides[g].name) << ", \"link\": " << Quote(sc.guides[g].link)
+        << ", \"candidate\": " << c.config[g] << ", \"xyz_mm\": " << Vec(gc.xyz, 1e3)
+        << ", \"rpy_deg\": " << Vec(gc.rpy, kRad) << "}";
+    }
+    o << "], \"margins\": {\"impulse_ns\": " << Num(c.margins.impulse) << ", \"stretch_percent\": "
+      << Num(c.margins.stretch * 100) << ", \"curvature_mm\": " << Num(c.margins.curvature * 1e3) << "}}}";
+  }
+  o << "\n]}\n";
+  return o.str();
+}
+
+void WriteResultJson(const std::string& path, const Scenario& sc, const std::vector<MotionResult>& results) {
+  WriteFileAtomically(path, ResultJson(sc, results));
+}
+
+void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<MotionResult>& results) {
+  std::ostringstream o;
+  o << "motion,segment,index,sub_segments,length_mm,guide_a,config_a,guide_b,config_b,status,violated,"
+       "stopped_early,max_impulse_ns,impulse_time_s,impulse_sub_segment,max_stretch_percent,stretch_time_s,"
+       "stretch_joint,min_curvature_mm,curvature_time_s,curvature_joint,in_D1,in_D2,message\n";
+  static const char* kStatus[] = {"ok", "diverged", "failed"};
+  for (const MotionResult& r : results) {
+    for (size_t n = 0; n < r.segments.size(); ++n) {
+      const SegmentResult& s = r.segments[n];
+      const SegmentSpec& spec = sc.segments[n];
+      for (size_t i = 0; i < s.pvs.size(); ++i) {
+        const PvRecord& pv = s.pvs[i];
+        const RunRecord& rr = pv.run;
+        std::string msg = rr.message;
+        for (char& c : msg)
+          if (c == ',' || c == '\n' || c == '"') c = ' ';
+        const int sub = spec.sub_segments[pv.s_index];
+        o << r.name << "," << s.name << "," << i << "," << sub << "," << Num(sub * sc.cable.pitch * 1e3) << ","
+          << sc.guides[spec.from].name << "," << pv.config_a << "," << sc.guides[spec.to].name << "," << pv.config_b
+          << "," << kStatus[static_cast<int>(rr.status)] << "," << (pv.violated.empty() ? "none" : pv.violated) << ","
+          << (rr.stopped_early ? 1 : 0) << "," << Num(rr.max_impulse.value) << "," << Num(rr.max_impulse.time) << ","
+          << rr.max_impulse.index << "," << Num(rr.max_stretch.value * 100) << "," << Num(rr.max_stretch.time) << ","
+          << rr.max_stretch.index << "," << Num(rr.min_curvature.value * 1e3) << "," << Num(rr.min_curvature.time)
+          << "," << rr.min_curvature.index << "," << pv.in_d1 << "," << pv.in_d2 << "," << msg << "\n";
+      }
+    }
+  }
+  WriteFileAtomically(path, o.str());
+}
+
+void PrintSummary(std::ostream& out, const Scenario& sc, const std::vector<MotionResult>& results) {
+  for (const MotionResult& r : results) {
+    out << "motion " << r.name << (r.whole_cable ? " (whole cable)" : "") << "\n";
+    if (r.whole_cable) {
+      out << "  |D0| " << r.whole_d0 << "  |D1| " << r.whole_d1 << "  |D2| " << r.whole_d2 << "\n";
+    } else {
+      for (const SegmentResult& s : r.segments)
+        out << "  " << s.name << ": |D0| " << s.d0 << "  |D1| " << s.d1 << "  |D2| " << s.d2 << "\n";
+      out << "  |D3| " << r.d3 << "\n";
+    }
+    if (!r.best) {
+      out << "  d*: none (no applicable PV)\n";
+      continue;
+    }
+    const Combination& c = *r.best;
+    char line[256];
+    std::snprintf(line, sizeof line, "  d*: %d sub-segments, %.0f mm:", c.total_sub_segments,
+                  c.total_sub_segments * sc.cable.pitch * 1e3);
+    out << line;
+    for (size_t n = 0; n < sc.segments.size(); ++n)
+      out << " " << sc.segments[n].name << "=" << sc.segments[n].sub_segments[c.s_index[n]];
+    for (size_t g = 0; g < sc.guides.size(); ++g) {
+      const GuideConfig& gc = sc.guides[g].candidates[c.config[g]];
+      std::snprintf(line, sizeof line, " %s=(%.0f,%.0f,%.0f mm; %.0f,%.0f,%.0f deg)", sc.guides[g].name.c_str(),
+                    gc.xyz.x() * 1e3, gc.xyz.y() * 1e3, gc.xyz.z() * 1e3, gc.rpy.x() * kRad, gc.rpy.y() * kRad,
+                    gc.rpy.z() * kRad);
+      out << line;
+    }
+    out << "\n";
+  }
+  if (results.size() > 1) {
+    out << "\ndifficulty (applicable PVs |D3| per motion, Fig. 6):\n";
+    for (const MotionResult& r : results) {
+      char line[128];
+      std::snprintf(line, sizeof line, "  %-12s %10lld\n", r.name.c_str(), r.d3);
+      out << line;
+    }
+  }
+}
+
+}  // namespace cablepath

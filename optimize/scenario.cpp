@@ -1,0 +1,478 @@
+#include "optimize/scenario.h"
+
+#include <cmath>
+#include <filesystem>
+#include <map>
+#include <set>
+#include <sstream>
+#include <stdexcept>
+
+#include <yaml-cpp/yaml.h>
+
+#include "robot/kinematics.h"
+#include "robot/urdf_loader.h"
+
+namespace cablepath {
+namespace fs = std::filesystem;
+
+namespace {
+
+constexpr double kDeg = M_PI / 180.0;
+
+// A YAML node with its key path, for errors that name the file, the key and the value.
+class Node {
+ public:
+  Node(YAML::Node n, std::string path, const std::string* file) : n_(n), path_(std::move(path)), file_(file) {}
+
+  [[noreturn]] void Fail(const std::string& what) const {
+    throw std::runtime_error("scenario '" + *file_ + "': key '" + path_ + "': " + what);
+  }
+  const std::string& path() const { return path_; }
+  bool IsMap() const { return n_.IsMap(); }
+  bool IsSequence() const { return n_.IsSequence(); }
+  bool Has(const std::string& key) const { return n_.IsMap() && n_[key].IsDefined() && !n_[key].IsNull(); }
+
+  // Fails on any key not in `allowed`.
+  void Keys(const std::set<std::string>& allowed) const {
+    if (!n_.IsMap()) Fail("expected a mapping");
+    for (const auto& kv : n_) {
+      const std::string k = kv.first.as<std::string>();
+      if (!allowed.count(k)) {
+        std::string list;
+        for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+        Child(k).Fail("unknown key (allowed here: " + list + ")");
+      }
+    }
+  }
+  Node Child(const std::string& key) const {
+    return Node(n_.IsMap() ? n_[key] : YAML::Node(), path_.empty() ? key : path_ + "." + key, file_);
+  }
+  Node Required(const std::string& key) const {
+    if (!Has(key)) Child(key).Fail("missing");
+    return Child(key);
+  }
+  std::vector<Node> Items() const {
+    if (!n_.IsSequence()) Fail("expected a list");
+    std::vector<Node> out;
+    for (size_t i = 0; i < n_.size(); ++i) out.emplace_back(n_[i], path_ + "[" + std::to_string(i) + "]", file_);
+    return out;
+  }
+  double Number() const {
+    if (!n_.IsScalar()) Fail("expected a number");
+    const std::string s = n_.Scalar();
+    size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(s, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != s.size() || s.empty()) Fail("expected a number, got '" + s + "'");
+    if (!std::isfinite(v)) Fail("expected a finite number, got '" + s + "'");
+    return v;
+  }
+  double Number(const std::string& key, double def) const { return Has(key) ? Child(key).Number() : def; }
+  double Positive(const std::string& key, double def) const {
+    const double v = Number(key, def);
+    if (!(v > 0)) Child(key).Fail("must be > 0, got " + Str(v));
+    return v;
+  }
+  double NonNegative(const std::string& key, double def) const {
+    const double v = Number(key, def);
+    if (!(v >= 0)) Child(key).Fail("must be >= 0, got " + Str(v));
+    return v;
+  }
+  int Integer() const {
+    const double v = Number();
+    if (v != std::floor(v) || std::abs(v) > 1e9) Fail("expected an integer, got " + n_.Scalar());
+    return static_cast<int>(v);
+  }
+  int Integer(const std::string& key, int def) const { return Has(key) ? Child(key).Integer() : def; }
+  bool Bool(const std::string& key, bool def) const {
+    if (!Has(key)) return def;
+    const std::string s = n_[key].Scalar();
+    if (s == "true") return true;
+    if (s == "false") return false;
+    Child(key).Fail("expected true or false, got '" + s + "'");
+  }
+  std::string String() const {
+    if (!n_.IsScalar()) Fail("expected a string");
+    return n_.Scalar();
+  }
+  std::string String(const std::string& key, const std::string& def) const {
+    return Has(key) ? Child(key).String() : def;
+  }
+  std::vector<double> Numbers(size_t expected = 0) const {
+    std::vector<double> out;
+    for (const Node& i : Items()) out.push_back(i.Number());
+    if (expected && out.size() != expected)
+      Fail("expected " + std::to_string(expected) + " numbers, got " + std::to_string(out.size()));
+    return out;
+  }
+  Vec3 Vector3() const {
+    const auto v = Numbers(3);
+    return Vec3(v[0], v[1], v[2]);
+  }
+  Vec3 Vector3(const std::string& key, const Vec3& def) const { return Has(key) ? Child(key).Vector3() : def; }
+
+  static std::string Str(double v) {
+    std::ostringstream os;
+    os << v;
+    return os.str();
+  }
+
+ private:
+  YAML::Node n_;
+  std::string path_;
+  const std::string* file_;
+};
+
+std::string ResolveFile(const Node& n, const std::string& base_dir) {
+  const std::string rel = n.String();
+  const fs::path p = fs::path(rel).is_absolute() ? fs::path(rel) : fs::path(base_dir) / rel;
+  if (!fs::is_regular_file(p)) n.Fail("file not found: '" + p.string() + "'");
+  return p.string();
+}
+
+Eigen::VectorXd JointVector(const Node& n, int dofs) {
+  const std::vector<double> v = n.Numbers(static_cast<size_t>(dofs));
+  return Eigen::Map<const Eigen::VectorXd>(v.data(), dofs);
+}
+
+// A grid of guide configurations: every combination of the listed values (mm and degrees).
+std::vector<GuideConfig> GuideCandidates(const Node& g) {
+  std::vector<GuideConfig> out;
+  if (g.Has("fixed")) {
+    if (g.Has("candidates")) g.Fail("give either 'fixed' or 'candidates', not both");
+    const Node f = g.Child("fixed");
+    f.Keys({"xyz_mm", "rpy_deg"});
+    out.push_back({f.Vector3("xyz_mm", Vec3::Zero()) * 1e-3, f.Vector3("rpy_deg", Vec3::Zero()) * kDeg});
+    return out;
+  }
+  const Node c = g.Required("candidates");
+  c.Keys({"x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"});
+  std::vector<std::vector<double>> axes;
+  for (const char* k : {"x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"}) {
+    std::vector<double> v = c.Has(k) ? c.Child(k).Numbers() : std::vector<double>{0.0};
+    if (v.empty()) c.Child(k).Fail("empty list");
+    axes.push_back(v);
+  }
+  // Order: x, y, z, roll, pitch, yaw, the last varying fastest.
+  for (double x : axes[0])
+    for (double y : axes[1])
+      for (double z : axes[2])
+        for (double r : axes[3])
+          for (double p : axes[4])
+            for (double w : axes[5]) out.push_back({Vec3(x, y, z) * 1e-3, Vec3(r, p, w) * kDeg});
+  return out;
+}
+
+}  // namespace
+
+Pose GuideConfig::ToPose() const { return Pose{xyz, QuatFromRpy(rpy.x(), rpy.y(), rpy.z())}; }
+
+int Scenario::MotionIndex(const std::string& name) const {
+  for (size_t i = 0; i < motions.size(); ++i)
+    if (motions[i].name == name) return static_cast<int>(i);
+  std::string list;
+  for (const auto& m : motions) list += (list.empty() ? "" : ", ") + m.name;
+  throw std::runtime_error("scenario '" + file + "': no motion '" + name + "' (motions: " + list + ")");
+}
+
+Motion Scenario::BuildMotion(const MotionSpec& spec) const {
+  if (spec.kind == MotionSpec::Kind::kCsv) {
+    Motion m = LoadMotionCsv(spec.csv, *robot, run.step.dt);
+    m.name = spec.name;
+    return m;
+  }
+  const LinkFrame tool{robot->LinkIndex(tool_link), Pose{}};
+  return PlanMotion(spec.name, *robot, tool, spec.poses, spec.seed_deg * kDeg, limits, run.step.dt);
+}
+
+Scenario LoadScenario(const std::string& path) {
+  if (!fs::is_regular_file(path)) throw std::runtime_error("scenario '" + path + "': file not found");
+  YAML::Node root_yaml;
+  try {
+    root_yaml = YAML::LoadFile(path);
+  } catch (const YAML::Exception& e) {
+    throw std::runtime_error("scenario '" + path + "': not valid YAML: " + e.what());
+  }
+  Scenario sc;
+  sc.file = path;
+  const std::string base_dir = fs::path(path).parent_path().string();
+  const Node root(root_yaml, "", &sc.file);
+  root.Keys({"robot", "fixtures", "motions", "cable", "guides", "segments", "thresholds",
+             "robustness_r", "tie_break", "simulation", "simulate"});
+
+  // Robot.
+  const Node rn = root.Required("robot");
+  rn.Keys({"urdf", "search_roots", "tool_link", "max_velocity_deg_s", "max_acceleration_deg_s2", "accel_fraction"});
+  UrdfLoadOptions uo;
+  if (rn.Has("search_roots"))
+    for (const Node& r : rn.Child("search_roots").Items()) {
+      const fs::path p = fs::path(r.String()).is_absolute() ? fs::path(r.String()) : fs::path(base_dir) / r.String();
+      if (!fs::is_directory(p)) r.Fail("not a folder: '" + p.string() + "'");
+      uo.search_roots.push_back(p.string());
+    }
+  try {
+    sc.robot = std::make_shared<const RobotModel>(LoadUrdf(ResolveFile(rn.Required("urdf"), base_dir), uo));
+  } catch (const std::runtime_error& e) {
+    if (std::string(e.what()).rfind("scenario", 0) == 0) throw;
+    rn.Child("urdf").Fail(e.what());
+  }
+  const RobotModel& robot = *sc.robot;
+  const int dofs = robot.num_dofs();
+  sc.tool_link = rn.String("tool_link", robot.links.back().name);
+  try {
+    robot.LinkIndex(sc.tool_link);
+  } catch (const std::exception& e) {
+    rn.Child("tool_link").Fail(e.what());
+  }
+  auto per_joint = [&](const std::string& key, double def_factor) {
+    Eigen::VectorXd v(dofs);
+    if (rn.Has(key)) {
+      v = JointVector(rn.Child(key), dofs) * kDeg;
+    } else {
+      for (int d = 0; d < dofs; ++d) {
+        const double urdf_v = robot.joints[robot.dof_joints[d]].max_velocity;
+        if (!(urdf_v > 0)) rn.Child(key).Fail("missing, and the URDF gives no velocity for joint '" +
+                                              robot.joints[robot.dof_joints[d]].name + "'");
+        v[d] = urdf_v * def_factor;
+      }
+    }
+    for (int d = 0; d < dofs; ++d)
+      if (!(v[d] > 0)) rn.Child(key).Fail("must be > 0 for every joint, got " + Node::Str(v[d] / kDeg));
+    return v;
+  };
+  sc.limits.max_velocity = per_joint("max_velocity_deg_s", 1.0);
+  sc.limits.max_acceleration = per_joint("max_acceleration_deg_s2", 2.0);
+  sc.limits.accel_fraction = rn.Number("accel_fraction", 0.25);
+  if (!(sc.limits.accel_fraction > 0 && sc.limits.accel_fraction <= 0.5))
+    rn.Child("accel_fraction").Fail("must be in (0, 0.5], got " + Node::Str(sc.limits.accel_fraction));
+
+  // Fixtures.
+  if (root.Has("fixtures"))
+    for (const Node& f : root.Child("fixtures").Items()) {
+      f.Keys({"name", "box_mm", "mesh", "scale", "xyz_mm", "rpy_deg"});
+      Fixture fx;
+      fx.name = f.Required("name").String();
+      const Vec3 rpy = f.Vector3("rpy_deg", Vec3::Zero()) * kDeg;
+      fx.X_WF = Pose{f.Vector3("xyz_mm", Vec3::Zero()) * 1e-3, QuatFromRpy(rpy.x(), rpy.y(), rpy.z())};
+      if (f.Has("box_mm") == f.Has("mesh")) f.Fail("give exactly one of 'box_mm' and 'mesh'");
+      if (f.Has("box_mm")) {
+        fx.type = GeometryType::kBox;
+        fx.size = f.Child("box_mm").Vector3() * 1e-3;
+        if (!(fx.size.array() > 0).all()) f.Child("box_mm").Fail("every size must be > 0");
+      } else {
+        fx.type = GeometryType::kMesh;
+        try {
+          fx.mesh = std::make_shared<const TriangleMesh>(
+              LoadMesh(ResolveFile(f.Child("mesh"), base_dir), f.Vector3("scale", Vec3::Ones())));
+        } catch (const std::runtime_error& e) {
+          if (std::string(e.what()).rfind("scenario", 0) == 0) throw;
+          f.Child("mesh").Fail(e.what());
+        }
+      }
+      sc.fixtures.push_back(fx);
+    }
+
+  // Simulation settings.
+  if (root.Has("simulation")) {
+    const Node s = root.Child("simulation");
+    s.Keys({"dt_s", "substeps", "iterations", "settle_s", "contact_margin_mm", "max_speed_m_s",
+            "stop_at_first_violation", "guide_exclusion"});
+    sc.run.step.dt = s.Positive("dt_s", sc.run.step.dt);
+    sc.run.step.substeps = s.Integer("substeps", sc.run.step.substeps);
+    if (sc.run.step.substeps < 1) s.Child("substeps").Fail("must be >= 1");
+    sc.run.step.iterations = s.Integer("iterations", sc.run.step.iterations);
+    if (sc.run.step.iterations < 1) s.Child("iterations").Fail("must be >= 1");
+    sc.run.settle_time = s.NonNegative("settle_s", sc.run.settle_time);
+    sc.run.contact.margin = s.NonNegative("contact_margin_mm", sc.run.contact.margin * 1e3) * 1e-3;
+    sc.run.step.max_speed = s.Positive("max_speed_m_s", sc.run.step.max_speed);
+    sc.stop_at_first_violation = s.Bool("stop_at_first_violation", sc.stop_at_first_violation);
+    sc.run.guide_exclusion = s.Integer("guide_exclusion", sc.run.guide_exclusion);
+    if (sc.run.guide_exclusion < 0) s.Child("guide_exclusion").Fail("must be >= 0");
+  }
+
+  // Motions.
+  for (const Node& m : root.Required("motions").Items()) {
+    m.Keys({"name", "csv", "poses", "seed_deg", "pick_and_place"});
+    MotionSpec ms;
+    ms.name = m.Required("name").String();
+    for (const MotionSpec& o : sc.motions)
+      if (o.name == ms.name) m.Child("name").Fail("duplicate motion name '" + ms.name + "'");
+    const int kinds = m.Has("csv") + m.Has("poses") + m.Has("pick_and_place");
+    if (kinds != 1) m.Fail("give exactly one of 'csv', 'poses' and 'pick_and_place'");
+    ms.seed_deg = m.Has("seed_deg") ? JointVector(m.Child("seed_deg"), dofs) : Eigen::VectorXd::Zero(dofs);
+    if (m.Has("csv")) {
+      ms.kind = MotionSpec::Kind::kCsv;
+      ms.csv = ResolveFile(m.Child("csv"), base_dir);
+    } else if (m.Has("poses")) {
+      ms.kind = MotionSpec::Kind::kTransit;
+      for (const Node& p : m.Child("poses").Items()) {
+        p.Keys({"name", "joints_deg", "xyz_mm", "rpy_deg", "dwell_s"});
+        TransitPose tp;
+        tp.name = p.String("name", "");
+        tp.dwell_s = p.NonNegative("dwell_s", 0.0);
+        if (p.Has("joints_deg") == p.Has("xyz_mm")) p.Fail("give exactly one of 'joints_deg' and 'xyz_mm'");
+        if (p.Has("joints_deg")) {
+          tp.joints_deg = JointVector(p.Child("joints_deg"), dofs);
+        } else {
+          tp.cartesian = true;
+          tp.xyz_mm = p.Child("xyz_mm").Vector3();
+          tp.rpy_deg = p.Vector3("rpy_deg", Vec3::Zero());
+        }
+        ms.poses.push_back(tp);
+      }
+      if (ms.poses.empty()) m.Child("poses").Fail("empty list");
+      if (!m.Has("seed_deg") && !ms.poses.front().cartesian) ms.seed_deg = ms.poses.front().joints_deg;
+    } else {
+      ms.kind = MotionSpec::Kind::kPickAndPlace;
+      const Node pp = m.Child("pick_and_place");
+      pp.Keys({"yaw_deg", "start_deg", "dwell_s"});
+      const Eigen::VectorXd start = JointVector(pp.Required("start_deg"), dofs);
+      ms.poses = PickAndPlacePoses(start, pp.Required("yaw_deg").Number(), pp.NonNegative("dwell_s", 0.2));
+      ms.seed_deg = start;
+    }
+    sc.motions.push_back(ms);
+  }
+  if (sc.motions.empty()) root.Child("motions").Fail("empty list");
+
+  // Cable.
+  if (root.Has("cable")) {
+    const Node c = root.Child("cable");
+    c.Keys({"pitch_mm", "cylinder_length_mm", "diameter_mm", "mass_per_m_kg", "stiffness_xyz_n_per_m",
+            "stiffness_twist_nm_per_rad", "stiffness_bend_nm_per_rad", "damping_xyz_ns_per_m",
+            "damping_rot_nms_per_rad", "friction"});
+    CableProperties& p = sc.cable;
+    p.pitch = c.Positive("pitch_mm", p.pitch * 1e3) * 1e-3;
+    p.cylinder_length = c.Positive("cylinder_length_mm", p.cylinder_length * 1e3) * 1e-3;
+    p.diameter = c.Positive("diameter_mm", p.diameter * 1e3) * 1e-3;
+    p.mass_per_length = c.Positive("mass_per_m_kg", p.mass_per_length);
+    p.stiffness_xyz = c.Positive("stiffness_xyz_n_per_m", p.stiffness_xyz);
+    p.stiffness_twist = c.Positive("stiffness_twist_nm_per_rad", p.stiffness_twist);
+    p.stiffness_bend = c.Positive("stiffness_bend_nm_per_rad", p.stiffness_bend);
+    p.damping_xyz = c.NonNegative("damping_xyz_ns_per_m", p.damping_xyz);
+    p.damping_rot = c.NonNegative("damping_rot_nms_per_rad", p.damping_rot);
+    p.friction = c.NonNegative("friction", p.friction);
+    if (p.cylinder_length > p.pitch) c.Child("cylinder_length_mm").Fail("longer than pitch_mm");
+  }
+  sc.run.contact.friction = sc.cable.friction;
+
+  // Guides.
+  for (const Node& g : root.Required("guides").Items()) {
+    g.Keys({"name", "link", "candidates", "fixed"});
+    GuideSpec gs;
+    gs.name = g.Required("name").String();
+    for (const GuideSpec& o : sc.guides)
+      if (o.name == gs.name) g.Child("name").Fail("duplicate guide name '" + gs.name + "'");
+    gs.link = g.Required("link").String();
+    try {
+      gs.link_index = robot.LinkIndex(gs.link);
+    } catch (const std::exception& e) {
+      g.Child("link").Fail(e.what());
+    }
+    gs.candidates = GuideCandidates(g);
+    sc.guides.push_back(gs);
+  }
+  if (sc.guides.size() < 2) root.Child("guides").Fail("at least two guides are needed");
+
+  // Robustness and thresholds (needed by the segment checks below).
+  sc.robustness = root.Integer("robustness_r", sc.robustness);
+  if (sc.robustness < 0) root.Child("robustness_r").Fail("must be >= 0, got " + std::to_string(sc.robustness));
+  if (root.Has("thresholds")) {
+    const Node t = root.Child("thresholds");
+    t.Keys({"impulse_ns", "stretch_percent", "curvature_mm"});
+    sc.thresholds.impulse = t.NonNegative("impulse_ns", sc.thresholds.impulse);
+    sc.thresholds.stretch = t.Positive("stretch_percent", sc.thresholds.stretch * 100) / 100.0;
+    sc.thresholds.curvature = t.NonNegative("curvature_mm", sc.thresholds.curvature * 1e3) * 1e-3;
+  }
+  if (root.Has("tie_break")) {
+    sc.tie_break.clear();
+    for (const Node& t : root.Child("tie_break").Items()) {
+      const std::string s = t.String();
+      if (s == "impulse") sc.tie_break.push_back(Margin::kImpulse);
+      else if (s == "stretch") sc.tie_break.push_back(Margin::kStretch);
+      else if (s == "curvature") sc.tie_break.push_back(Margin::kCurvature);
+      else t.Fail("expected impulse, stretch or curvature, got '" + s + "'");
+    }
+  }
+
+  // Segments: C_n joins guides n and n+1 in the order the guides are listed.
+  const auto segs = root.Required("segments").Items();
+  if (segs.size() + 1 != sc.guides.size())
+    root.Child("segments").Fail(std::to_string(segs.size()) + " segments for " + std::to_string(sc.guides.size()) +
+                                " guides (a cable through N guides has N - 1 segments)");
+  for (size_t i = 0; i < segs.size(); ++i) {
+    const Node& s = segs[i];
+    s.Keys({"name", "from", "to", "sub_segments"});
+    SegmentSpec ss;
+    ss.name = s.Required("name").String();
+    ss.from = static_cast<int>(i);
+    ss.to = static_cast<int>(i) + 1;
+    if (s.Has("from") && s.Child("from").String() != sc.guides[i].name)
+      s.Child("from").Fail("segment " + std::to_string(i) + " must start at guide '" + sc.guides[i].name + "', got '" +
+                           s.Child("from").String() + "'");
+    if (s.Has("to") && s.Child("to").String() != sc.guides[i + 1].name)
+      s.Child("to").Fail("segment " + std::to_string(i) + " must end at guide '" + sc.guides[i + 1].name + "', got '" +
+                         s.Child("to").String() + "'");
+    const Node r = s.Required("sub_segments");
+    r.Keys({"min", "max", "step"});
+    const int lo = r.Required("min").Integer(), hi = r.Required("max").Integer(), step = r.Integer("step", 1);
+    if (lo < 2) r.Child("min").Fail("must be >= 2, got " + std::to_string(lo));
+    if (hi < lo) r.Child("max").Fail("must be >= min (" + std::to_string(lo) + "), got " + std::to_string(hi));
+    if (step < 1) r.Child("step").Fail("must be >= 1, got " + std::to_string(step));
+    if ((hi - lo) % step != 0)
+      r.Fail("max - min (" + std::to_string(hi - lo) + ") is not a multiple of step " + std::to_string(step));
+    for (int v = lo; v <= hi; v += step) ss.sub_segments.push_back(v);
+    if (static_cast<int>(ss.sub_segments.size()) < 2 * sc.robustness + 1)
+      r.Fail(std::to_string(ss.sub_segments.size()) + " candidates leave no room for R = " +
+             std::to_string(sc.robustness) + " on both sides (need at least " +
+             std::to_string(2 * sc.robustness + 1) + ")");
+    sc.segments.push_back(ss);
+  }
+
+  // Optional fixed cable for `simulate`.
+  if (root.Has("simulate")) {
+    const Node s = root.Child("simulate");
+    s.Keys({"motion", "sub_segments", "guides", "snapshot_times_s"});
+    SimulateSpec& sim = sc.simulate;
+    sim.present = true;
+    sim.motion = s.Required("motion").String();
+    try {
+      sc.MotionIndex(sim.motion);
+    } catch (const std::exception& e) {
+      s.Child("motion").Fail(e.what());
+    }
+    const Node subs = s.Required("sub_segments");
+    for (const SegmentSpec& seg : sc.segments) {
+      const int v = subs.Required(seg.name).Integer();
+      if (v < 2) subs.Child(seg.name).Fail("must be >= 2");
+      sim.sub_segments.push_back(v);
+    }
+    const Node gs = s.Child("guides");
+    for (const GuideSpec& g : sc.guides) {
+      if (gs.Has(g.name)) {
+        const Node c = gs.Child(g.name);
+        c.Keys({"xyz_mm", "rpy_deg"});
+        sim.guides.push_back({c.Vector3("xyz_mm", Vec3::Zero()) * 1e-3, c.Vector3("rpy_deg", Vec3::Zero()) * kDeg});
+      } else {
+        sim.guides.push_back(g.candidates.front());
+      }
+    }
+    if (s.Has("snapshot_times_s"))
+      for (const Node& t : s.Child("snapshot_times_s").Items()) {
+        const double v = t.Number();
+        if (v < 0) t.Fail("must be >= 0");
+        sim.snapshot_times.push_back(v);
+      }
+  }
+  try {
+    sc.run.Validate();
+  } catch (const std::exception& e) {
+    root.Child("simulation").Fail(e.what());
+  }
+  return sc;
+}
+
+}  // namespace cablepath

@@ -1,0 +1,90 @@
+// cablepath optimize: the scenario file (YAML; docs/SCENARIO.md): robot, fixtures, motions, cable,
+// guides with their candidate configurations, segments with their S candidates, thresholds,
+// robustness and the simulation settings. Loaded and validated as a whole before anything runs.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "cable/properties.h"
+#include "collision/world.h"
+#include "robot/motion.h"
+#include "robot/robot_model.h"
+#include "sim/cable_run.h"
+
+namespace cablepath {
+
+// One guide configuration P (paper, Sec. 3.3): position (m) and roll/pitch/yaw (rad) in the
+// guide's attachment frame on its link.
+struct GuideConfig {
+  Vec3 xyz = Vec3::Zero();  // m
+  Vec3 rpy = Vec3::Zero();  // rad
+  Pose ToPose() const;
+};
+
+struct GuideSpec {
+  std::string name;
+  std::string link;
+  int link_index = -1;
+  std::vector<GuideConfig> candidates;  // P_{n,1..J_n}
+};
+
+struct SegmentSpec {
+  std::string name;
+  int from = -1, to = -1;          // guide indices
+  std::vector<int> sub_segments;   // S_{n,1..I_n}, an arithmetic progression
+};
+
+struct MotionSpec {
+  std::string name;
+  enum class Kind { kCsv, kTransit, kPickAndPlace } kind = Kind::kPickAndPlace;
+  std::string csv;                 // kCsv
+  std::vector<TransitPose> poses;  // kTransit, kPickAndPlace (generated)
+  Eigen::VectorXd seed_deg;        // IK seed of the first Cartesian pose
+};
+
+enum class Margin { kImpulse, kStretch, kCurvature };
+
+struct Thresholds {
+  double impulse = 0.0;            // N s, Impulse_th (Condition 1: max impulse <= this)
+  double stretch = 1.02;           // ratio, Stretch_th (Condition 2: max stretch < this)
+  double curvature = 0.048;        // m, Curvature_th (Condition 3: min radius >= this)
+};
+
+// Optional fixed cable for `cablepath simulate`.
+struct SimulateSpec {
+  bool present = false;
+  std::string motion;
+  std::vector<int> sub_segments;       // one per segment
+  std::vector<GuideConfig> guides;     // one per guide
+  std::vector<double> snapshot_times;  // s
+};
+
+struct Scenario {
+  std::string file;                    // the scenario's path
+  std::shared_ptr<const RobotModel> robot;
+  std::string tool_link;
+  MotionLimits limits;
+  std::vector<Fixture> fixtures;
+  std::vector<MotionSpec> motions;
+  CableProperties cable;
+  std::vector<GuideSpec> guides;       // in cable order G_1 .. G_N
+  std::vector<SegmentSpec> segments;   // C_n between guides n and n+1
+  Thresholds thresholds;
+  int robustness = 2;                  // R
+  std::vector<Margin> tie_break = {Margin::kImpulse, Margin::kStretch, Margin::kCurvature};
+  RunOptions run;                      // simulation settings
+  bool stop_at_first_violation = true;
+  SimulateSpec simulate;
+
+  // The motion's joint-angle time series at the simulation step. Throws std::runtime_error naming
+  // the motion and what failed (unreachable pose, CSV error).
+  Motion BuildMotion(const MotionSpec& spec) const;
+  int MotionIndex(const std::string& name) const;
+};
+
+// Loads and validates. Throws std::runtime_error naming the file, the key path and the value.
+Scenario LoadScenario(const std::string& path);
+
+}  // namespace cablepath
