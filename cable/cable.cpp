@@ -43,7 +43,8 @@ void CheckCount(int s) {
 }
 
 // Cubic Hermite curve from p0 (tangent t0) to p1 (tangent t1), tangents scaled by k, plus a bulge
-// 16 b u^2 (1 - u)^2 along n (zero slope at both ends, so the curve still leaves along t0, t1).
+// 64 b u^3 (1 - u)^3 along n (zero slope and curvature at both ends, so the curve still leaves
+// along t0 and t1 without a kink at the guides).
 struct Hermite {
   Vec3 p0, p1, t0, t1;
   double k;
@@ -53,7 +54,7 @@ struct Hermite {
     const double u2 = u * u, u3 = u2 * u;
     const double w = u * (1 - u);
     return (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * k * t0 + (-2 * u3 + 3 * u2) * p1 +
-           (u3 - u2) * k * t1 + 16.0 * b * w * w * n;
+           (u3 - u2) * k * t1 + 64.0 * b * w * w * w * n;
   }
 };
 

@@ -60,6 +60,11 @@ class Node {
   double Number() const {
     if (!n_.IsScalar()) Fail("expected a number");
     const std::string s = n_.Scalar();
+    // YAML 1.2 spells NaN and infinity .nan, .inf, -.inf (any case).
+    std::string lower;
+    for (char c : s) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    if (lower == ".nan" || lower == ".inf" || lower == "+.inf" || lower == "-.inf")
+      Fail("expected a finite number, got '" + s + "'");
     size_t used = 0;
     double v = 0;
     try {

@@ -39,3 +39,21 @@ target_link_libraries(collision_tests PRIVATE cablepath::collision Threads::Thre
 cablepath_test(robot_tests robot/robot_model_test.cpp robot/kinematics_test.cpp
   robot/urdf_loader_test.cpp robot/motion_test.cpp)
 target_link_libraries(robot_tests PRIVATE cablepath::robot)
+
+cablepath_test(optimize_tests optimize/pipeline_test.cpp optimize/scenario_test.cpp
+  optimize/end_to_end_test.cpp)
+target_link_libraries(optimize_tests PRIVATE cablepath::optimize)
+
+# The command line: result.json byte-identical for 1 and 2 threads; errors name key and value.
+add_test(NAME cli.optimize_threads_identical
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/optimize_threads.sh $<TARGET_FILE:cablepath>
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)
+set_tests_properties(cli.optimize_threads_identical PROPERTIES TIMEOUT 300)
+add_test(NAME cli.fk_json
+  COMMAND bash -c "$<TARGET_FILE:cablepath> fk ${PROJECT_SOURCE_DIR}/data/robots/viper850/viper850.urdf --joints-deg 0,-90,180,0,0,0 --json | grep -q '\"link5\": {\"xyz_m\": \\[0.48, 0, 0.79'")
+add_test(NAME cli.fk_wrong_count
+  COMMAND ${EXPECT_ERROR} "--joints-deg: 2 values" $<TARGET_FILE:cablepath> fk
+          ${PROJECT_SOURCE_DIR}/data/robots/viper850/viper850.urdf --joints-deg 0,1)
+add_test(NAME cli.optimize_missing_out
+  COMMAND ${EXPECT_ERROR} "usage: cablepath optimize" $<TARGET_FILE:cablepath> optimize
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)

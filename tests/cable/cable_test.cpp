@@ -55,7 +55,9 @@ TEST(Stretch, HangingCableStretchesLessThanTenthPercent) {
   // (T < total weight 0.24 N, EA = 5e4 N), so the stretch rate measures the solver's error.
   CableProperties p;
   const Cable seg = Cable::BetweenGuides(p, 60, Vec3(0, 0, -9.8));
-  const Pose A{}, B{Vec3(0.2, 0, 0), Quat::Identity()};
+  // Guide z-axes down: the initial curve bulges downwards, as the cable will hang.
+  const Quat down(Eigen::AngleAxisd(M_PI, Vec3::UnitX()));
+  const Pose A{Vec3::Zero(), down}, B{Vec3(0.2, 0, 0), down};
   ChainState s = ChainState::AtRest(seg.InitialPoses(A, B));
   ChainWorkspace ws(seg.model());
   // Gravity-stiffened modes creep slowly under the paper's joint damping: 1e-4 m/s is settled here.

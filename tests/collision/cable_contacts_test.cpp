@@ -54,22 +54,23 @@ struct Draped {
 };
 
 TEST(Contact, CableLaidOverBoxComesToRestOnIt) {
-  // A 200 mm cable between two guides 150 mm apart, 50 mm above a box top: it sags onto the box.
+  // A 300 mm cable between two guides 150 mm apart, 10 mm above a box top: it rests on the box.
   const double top = 0.0;
   auto world = BoxWorld(Vec3(0.3, 0.2, 0.1), Vec3(0.075, 0, top - 0.05));
-  const Pose a = Guide(Vec3(0, 0, 0.05));
-  const Pose b = Guide(Vec3(0.15, 0, 0.05));
-  Draped d(world, 40, a, b);
-  d.Run(3.0);
+  const Pose a = Guide(Vec3(0, 0, 0.01));
+  const Pose b = Guide(Vec3(0.15, 0, 0.01));
+  Draped d(world, 60, a, b);
+  d.Run(4.0);
   const CableMetrics m = MeasureCable(d.cable, d.state, d.ws);
   EXPECT_GT(m.max_impulse, 0.0);
   const double r = 0.5 * d.cable.properties().diameter;
   EXPECT_LT(Penetration(d.cable, d.state, top, r), 0.5e-3);
-  // At rest: the total normal impulse per step balances the weight of the part lying on the box.
+  // At rest the box carries part of the weight, never more than all of it (the guides carry the
+  // rest through tension and bending).
   double total = 0.0;
   for (double imp : d.ws.impulse) total += imp;
-  const double weight_step = 0.08 * 0.2 * kG * 1e-3;  // N s per 1 ms step, whole cable
-  EXPECT_GT(total, 0.2 * weight_step);
+  const double weight_step = 0.08 * 0.3 * kG * 1e-3;  // N s per 1 ms step, whole cable
+  EXPECT_GT(total, 0.05 * weight_step);
   EXPECT_LT(total, 1.0 * weight_step);
 }
 

@@ -1,0 +1,92 @@
+// The pipeline end to end on the cut-down scenario: counts, determinism across thread counts,
+// and resuming from a checkpoint.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "optimize/pipeline.h"
+#include "optimize/report.h"
+
+namespace cablepath {
+namespace {
+
+namespace fs = std::filesystem;
+const std::string kMini = std::string(CABLEPATH_SOURCE_DIR) + "/tests/data/mini-scenario.yaml";
+
+struct Mini {
+  Scenario sc = LoadScenario(kMini);
+  Motion motion = sc.BuildMotion(sc.motions.front());
+};
+
+Mini& Shared() {
+  static Mini m;
+  return m;
+}
+
+std::string Optimize(int threads, const std::string& checkpoint = "") {
+  Mini& m = Shared();
+  OptimizeOptions opt;
+  opt.threads = threads;
+  opt.progress = false;
+  opt.checkpoint_dir = checkpoint;
+  return ResultJson(m.sc, {OptimizeMotion(m.sc, m.motion, opt)});
+}
+
+TEST(EndToEnd, CountsFollowTheCandidateSets) {
+  Mini& m = Shared();
+  OptimizeOptions opt;
+  opt.threads = 2;
+  opt.progress = false;
+  const MotionResult r = OptimizeMotion(m.sc, m.motion, opt);
+  ASSERT_EQ(r.segments.size(), 2u);
+  EXPECT_EQ(r.segments[0].d0, 3 * 2 * 2);  // Eq. 2: I x J3 x J4
+  EXPECT_EQ(r.segments[1].d0, 3 * 2 * 1);
+  for (const SegmentResult& s : r.segments) {
+    EXPECT_LE(s.d2, s.d1);
+    EXPECT_LE(s.d1, s.d0);
+    for (const PvRecord& pv : s.pvs) {
+      EXPECT_TRUE(pv.done);
+      EXPECT_EQ(pv.in_d1, pv.violated.empty());
+      if (pv.in_d2) EXPECT_TRUE(pv.in_d1);
+      // With R = 1 and three lengths only the middle one can be robust.
+      if (pv.in_d2) EXPECT_EQ(pv.s_index, 1);
+    }
+  }
+  if (r.best) EXPECT_EQ(r.best->s_index, (std::vector<int>{1, 1}));
+}
+
+TEST(EndToEnd, ResultIdenticalForOneAndTwoThreads) {
+  const std::string one = Optimize(1), two = Optimize(2);
+  EXPECT_EQ(one, two);
+}
+
+TEST(EndToEnd, ResumingFromACheckpointGivesTheSameResult) {
+  const fs::path dir = fs::temp_directory_path() / ("cablepath_ckpt_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  const std::string uninterrupted = Optimize(2);
+  Optimize(2, dir.string());
+  // Simulate an interruption: keep the header and a few records, then a record cut short.
+  for (const auto& f : fs::directory_iterator(dir)) {
+    std::ifstream in(f.path());
+    std::vector<std::string> lines;
+    for (std::string l; std::getline(in, l);) lines.push_back(l);
+    in.close();
+    std::ofstream out(f.path(), std::ios::trunc);
+    size_t kept = 0;
+    for (size_t i = 0; i < lines.size() && kept < 4; ++i) {
+      out << lines[i] << "\n";
+      if (!lines[i].empty()) ++kept;
+    }
+    out << "\n7,0,0,12,0x1.8p-3";  // half-written
+  }
+  const std::string resumed = Optimize(2, dir.string());
+  EXPECT_EQ(uninterrupted, resumed);
+  // A finished checkpoint is reused as it is.
+  EXPECT_EQ(uninterrupted, Optimize(1, dir.string()));
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace cablepath
