@@ -56,6 +56,7 @@ struct CableContacts::Impl {
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> obstacle_objects;
   std::vector<Pose> X_WG, X_WG_prev;            // obstacle poses, now and one step before
   std::vector<Box3> aabb;                       // world AABB per obstacle
+  std::vector<Vec3> local_centre, local_half;   // obstacle's AABB in its own frame
   double dt = 1e-3;
   fcl::DistanceRequestd distance_request;
   fcl::DistanceResultd distance_result;
@@ -103,6 +104,11 @@ CableContacts::CableContacts(std::shared_ptr<const CollisionWorld> world, const 
     m.X_WG.push_back(o.X_LG);
   }
   m.X_WG_prev = m.X_WG;
+  for (const auto& o : m.world->obstacles()) {
+    const fcl::AABBd& a = o.geometry->aabb_local;
+    m.local_centre.push_back(0.5 * (a.min_ + a.max_));
+    m.local_half.push_back(0.5 * (a.max_ - a.min_));
+  }
   m.aabb.resize(m.num_obstacles);
   for (int o = 0; o < m.num_obstacles; ++o) m.RefreshAabb(o);
   m.distance_request.enable_nearest_points = true;
@@ -156,9 +162,12 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s,
     for (int k = 0; k < n; ++k) {
       if (m.excluded[static_cast<size_t>(k) * m.num_obstacles + o]) continue;
       const int b = m.sub_body[k];
-      // Broad phase 2: this sub-segment's bounding sphere (as a box).
+      // Broad phase 2: this sub-segment's bounding sphere against the obstacle's world AABB,
+      // then against its box in its own frame (tighter for rotated links).
       const Box3 sphere{s.p[b].array() - reach, s.p[b].array() + reach};
       if (!sphere.Overlaps(m.aabb[o])) continue;
+      const Vec3 p_G = m.X_WG[o].q.conjugate() * (s.p[b] - m.X_WG[o].p) - m.local_centre[o];
+      if ((p_G.cwiseAbs().array() > m.local_half[o].array() + reach).any()) continue;
       ++narrow_queries_;
       const Pose X_WC{s.p[b], (s.q[b] * m.q_BG).normalized()};
       const fcl::Transform3d X = ToFcl(X_WC);

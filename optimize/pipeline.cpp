@@ -20,6 +20,7 @@ bool MeetsConditions(const RunRecord& r, const Thresholds& t, std::string* viola
   auto add = [&](const char* what) { v += (v.empty() ? "" : "+") + std::string(what); };
   if (r.status == RunStatus::kDiverged) add("diverged");
   if (r.status == RunStatus::kFailed) add("failed");
+  if (r.status == RunStatus::kTooShort) add("too_short");
   if (r.max_impulse.value > t.impulse) add("impulse");          // Condition 1
   if (!(r.max_stretch.value < t.stretch)) add("stretch");       // Condition 2
   if (!(r.min_curvature.value >= t.curvature)) add("curvature");  // Condition 3

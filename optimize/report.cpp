@@ -106,7 +106,7 @@ void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<
   o << "motion,segment,index,sub_segments,length_mm,guide_a,config_a,guide_b,config_b,status,violated,"
        "stopped_early,max_impulse_ns,impulse_time_s,impulse_sub_segment,max_stretch_percent,stretch_time_s,"
        "stretch_joint,min_curvature_mm,curvature_time_s,curvature_joint,in_D1,in_D2,message\n";
-  static const char* kStatus[] = {"ok", "diverged", "failed"};
+  static const char* kStatus[] = {"ok", "diverged", "failed", "too_short"};
   for (const MotionResult& r : results) {
     for (size_t n = 0; n < r.segments.size(); ++n) {
       const SegmentResult& s = r.segments[n];

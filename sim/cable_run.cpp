@@ -15,6 +15,11 @@ void RunOptions::Validate() const {
     os << "invalid settle_time [s] = " << settle_time;
     throw std::invalid_argument(os.str());
   }
+  if (!(std::isfinite(settle_dt) && settle_dt >= 0.0)) {
+    std::ostringstream os;
+    os << "invalid settle_dt [s] = " << settle_dt;
+    throw std::invalid_argument(os.str());
+  }
   if (guide_exclusion < 0)
     throw std::invalid_argument("invalid guide_exclusion = " + std::to_string(guide_exclusion));
 }
@@ -74,6 +79,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
       if (stretch > rec.max_stretch.value) rec.max_stretch = {stretch, 0.0, -1};
     }
     if (rec.max_stretch.value >= 1.0) {
+      rec.status = RunStatus::kTooShort;
       rec.stopped_early = true;
       rec.message = "too short to reach between its guides at Theta(0)";
       return rec;
@@ -91,9 +97,16 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     return rec;
   };
   // Initial geometry: settle at Theta(0).
-  const int settle_steps = static_cast<int>(std::lround(options.settle_time / dt));
+  StepOptions settle_step = options.step;
+  if (options.settle_dt > 0) settle_step.dt = options.settle_dt;
+  const int settle_steps = static_cast<int>(std::lround(options.settle_time / settle_step.dt));
   for (int k = 0; k < settle_steps; ++k) {
-    if (!Step(cable.model(), state, options.step, ws, &contacts).ok()) return fail(state.status, "settling");
+    if (!Step(cable.model(), state, settle_step, ws, &contacts).ok()) return fail(state.status, "settling");
+  }
+  // The motion starts from rest: the settled state carries no settling velocities.
+  for (int i = 0; i < cable.model().num_bodies(); ++i) {
+    state.v[i].setZero();
+    state.w[i].setZero();
   }
   // The motion.
   for (size_t k = 1; k < motion.q.size(); ++k) {

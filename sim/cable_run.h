@@ -30,6 +30,9 @@ struct GuideFrame {
 struct RunOptions {
   StepOptions step;             // step.dt must equal the motion's dt
   double settle_time = 1.0;     // s, at Theta(0) before the motion
+  // s, the step of the settling phase: the settled state does not depend on the step
+  // (docs/MODEL.md), so it is reached in fewer, longer steps. 0 = the motion's step.
+  double settle_dt = 0.005;
   ContactOptions contact;
   int guide_exclusion = 1;      // sub-segments next to a guide that never touch the guide's link
   // Stop at the first step that violates a limit below (the record then holds the extremes up
@@ -47,7 +50,9 @@ struct Extreme {
   int index = -1;               // sub-segment (impulse) or joint (stretch, curvature)
 };
 
-enum class RunStatus { kOk = 0, kDiverged, kFailed };
+// kTooShort: a segment is shorter than the distance between its guides at Theta(0), so the cable
+// cannot be installed (not simulated).
+enum class RunStatus { kOk = 0, kDiverged, kFailed, kTooShort };
 
 struct RunRecord {
   RunStatus status = RunStatus::kOk;
@@ -66,7 +71,7 @@ using StepObserver = std::function<void(double time, const Cable& cable, const C
 // Runs the cable over the motion. Bad configuration (mismatched sizes, dt) throws
 // std::invalid_argument; a simulation that diverges is a record with status kDiverged. A segment
 // whose guides are farther apart at Theta(0) than its length cannot be installed: it is not
-// simulated, and its record holds that stretch (chord / length) at t = 0.
+// simulated; its record has status kTooShort and holds that stretch (chord / length) at t = 0.
 RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
                    const CableProperties& props, const std::vector<GuideFrame>& guides,
                    const std::vector<int>& sub_segments, const Motion& motion,

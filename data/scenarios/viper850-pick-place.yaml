@@ -86,6 +86,7 @@ simulation:
   substeps: 1
   iterations: 1
   settle_s: 1.0
+  settle_dt_s: 0.005
   contact_margin_mm: 2
   stop_at_first_violation: true
 

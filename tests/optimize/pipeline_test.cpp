@@ -29,6 +29,11 @@ TEST(Conditions, Eq3WithThePapersThresholds) {
   d.status = RunStatus::kDiverged;
   EXPECT_FALSE(MeetsConditions(d, t, &why));
   EXPECT_EQ(why, "diverged");
+  // A cable shorter than its guides' distance fails even when chord / length < Stretch_th.
+  RunRecord s = Record(0.0, 1.01, 0.1);
+  s.status = RunStatus::kTooShort;
+  EXPECT_FALSE(MeetsConditions(s, t, &why));
+  EXPECT_EQ(why, "too_short");
 }
 
 TEST(Robustness, Eqs4And5NeighboursAndBorder) {
