@@ -15,6 +15,7 @@ void StepOptions::Validate() const {
   if (!(std::isfinite(dt) && dt > 0.0)) fail("dt [s]", dt);
   if (substeps < 1) fail("substeps", substeps);
   if (iterations < 1) fail("iterations", iterations);
+  if (contact_iterations < iterations) fail("contact_iterations (must be >= iterations)", contact_iterations);
   if (!(std::isfinite(max_speed) && max_speed > 0.0)) fail("max_speed [m/s]", max_speed);
   if (!(std::isfinite(max_distance) && max_distance > 0.0)) fail("max_distance [m]", max_distance);
   if (!(std::isfinite(max_depenetration_speed) && max_depenetration_speed > 0.0))
@@ -332,10 +333,13 @@ const SimStatus& Step(const ChainModel& m, ChainState& s, const StepOptions& o, 
     ws.contacts.clear();
     if (source != nullptr) source->Detect(m, s, ws.contacts);
     for (int j = 0; j < m.num_joints(); ++j) ws.lambda[j].setZero();
-    for (int it = 0; it < o.iterations; ++it) {
+    const bool touching = !ws.contacts.empty();
+    const int iterations = touching ? o.contact_iterations : o.iterations;
+    for (int it = 0; it < iterations; ++it) {
       SolveJoints(m, s, ws, h);
-      if (!ws.contacts.empty()) SolveContacts(m, s, ws, h, o.max_depenetration_speed * h);
+      if (touching) SolveContacts(m, s, ws, h, o.max_depenetration_speed * h);
     }
+    if (touching) SolveJoints(m, s, ws, h);
     UpdateVelocities(m, s, ws, h);
     // Joint reactions (Eq. 1's force and torque) from the multipliers: f = lambda / h^2.
     const double inv_h2 = 1.0 / (h * h);

@@ -8,7 +8,8 @@
 //   3. SolveJoints      all joint rows at once: the block-tridiagonal system of XPBD
 //                       (J W J^T + alpha~) dlambda = rhs solved directly (Deul et al. 2018),
 //   4. SolveContacts    non-penetration and Coulomb friction, projected per contact;
-//                       stages 3 and 4 repeated `iterations` times.
+//                       stages 3 and 4 repeated `iterations` times (`contact_iterations` while
+//                       contacts are active, then a final SolveJoints).
 //   5. UpdateVelocities v = (x - x_prev) / h.
 //   6. CheckState       finite and bounded, else a status naming step and body.
 #pragma once
@@ -25,6 +26,10 @@ struct StepOptions {
   double dt = 1e-3;          // s, one step
   int substeps = 1;          // substeps per step, >= 1
   int iterations = 1;        // joint+contact iterations per substep, >= 1
+  // Iterations per substep while any contact is active, >= iterations: joints and contacts are
+  // alternated this many times and the substep ends with a joint solve, so that contact pushes
+  // do not leave the stiff joints stretched.
+  int contact_iterations = 4;
   double max_speed = 50.0;   // m/s, a body faster than this is reported as diverged
   double max_distance = 100.0;  // m, a body farther than this from the origin is diverged
   // m/s, the fastest a contact may push a body out of an obstacle (deep initial penetration is

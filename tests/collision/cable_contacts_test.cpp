@@ -36,6 +36,8 @@ double Penetration(const Cable& cable, const ChainState& s, double top_z, double
 
 // Guide frame at p with the cable axis along +x and z down (the initial curve bulges along z).
 Pose Guide(const Vec3& p) { return Pose{p, Quat(Eigen::AngleAxisd(M_PI, Vec3::UnitX()))}; }
+// The same with z along +y: the initial curve bulges sideways, level with the guides.
+Pose SideGuide(const Vec3& p) { return Pose{p, Quat(Eigen::AngleAxisd(-M_PI / 2, Vec3::UnitX()))}; }
 
 struct Draped {
   Cable cable;
@@ -54,11 +56,12 @@ struct Draped {
 };
 
 TEST(Contact, CableLaidOverBoxComesToRestOnIt) {
-  // A 300 mm cable between two guides 150 mm apart, 10 mm above a box top: it rests on the box.
+  // A 300 mm cable between two guides 150 mm apart, 10 mm above a box top, laid out level with
+  // the guides (6 mm clear of the box): it falls onto the box and rests on it.
   const double top = 0.0;
-  auto world = BoxWorld(Vec3(0.3, 0.2, 0.1), Vec3(0.075, 0, top - 0.05));
-  const Pose a = Guide(Vec3(0, 0, 0.01));
-  const Pose b = Guide(Vec3(0.15, 0, 0.01));
+  auto world = BoxWorld(Vec3(0.3, 0.3, 0.1), Vec3(0.075, 0, top - 0.05));
+  const Pose a = SideGuide(Vec3(0, 0, 0.01));
+  const Pose b = SideGuide(Vec3(0.15, 0, 0.01));
   Draped d(world, 60, a, b);
   d.Run(4.0);
   const CableMetrics m = MeasureCable(d.cable, d.state, d.ws);
@@ -91,13 +94,13 @@ TEST(Contact, CableDraggedAcrossEdgeDoesNotTunnel) {
   // plate's edge and past it. No sub-segment may ever end up below the plate's top while over it.
   const double top = 0.0, thick = 0.01;
   auto world = BoxWorld(Vec3(0.4, 0.2, thick), Vec3(0.075, 0, top - 0.5 * thick));
-  Pose a = Guide(Vec3(0, 0, 0.03)), b = Guide(Vec3(0.15, 0, 0.03));
+  Pose a = SideGuide(Vec3(0, -0.03, 0.01)), b = SideGuide(Vec3(0.15, -0.03, 0.01));
   Draped d(world, 36, a, b);
   d.Run(1.0);
   const double r = 0.5 * d.cable.properties().diameter;
   const StepOptions opt;
   double worst = 0.0;
-  for (int k = 0; k < 400; ++k) {  // 0.2 m sideways in 0.4 s, past the edge at y = 0.1
+  for (int k = 0; k < 500; ++k) {  // 0.25 m sideways in 0.5 s, past the edge at y = 0.1
     a.p.y() += 0.5 * opt.dt;
     b.p.y() += 0.5 * opt.dt;
     d.state.kinematic_target.front() = a;
