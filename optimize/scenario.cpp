@@ -284,7 +284,7 @@ Scenario LoadScenario(const std::string& path) {
   // Simulation settings.
   if (root.Has("simulation")) {
     const Node s = root.Child("simulation");
-    s.Keys({"dt_s", "substeps", "iterations", "settle_s", "settle_dt_s", "contact_margin_mm", "max_speed_m_s",
+    s.Keys({"dt_s", "substeps", "iterations", "settle_s", "settle_dt_s", "settle_damping_scale", "contact_margin_mm", "max_speed_m_s",
             "stop_at_first_violation", "guide_exclusion"});
     sc.run.step.dt = s.Positive("dt_s", sc.run.step.dt);
     sc.run.step.substeps = s.Integer("substeps", sc.run.step.substeps);
@@ -293,6 +293,7 @@ Scenario LoadScenario(const std::string& path) {
     if (sc.run.step.iterations < 1) s.Child("iterations").Fail("must be >= 1");
     sc.run.settle_time = s.NonNegative("settle_s", sc.run.settle_time);
     sc.run.settle_dt = s.NonNegative("settle_dt_s", sc.run.settle_dt);
+    sc.run.settle_damping_scale = s.Positive("settle_damping_scale", sc.run.settle_damping_scale);
     sc.run.contact.margin = s.NonNegative("contact_margin_mm", sc.run.contact.margin * 1e3) * 1e-3;
     sc.run.step.max_speed = s.Positive("max_speed_m_s", sc.run.step.max_speed);
     sc.stop_at_first_violation = s.Bool("stop_at_first_violation", sc.stop_at_first_violation);

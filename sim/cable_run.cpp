@@ -15,6 +15,11 @@ void RunOptions::Validate() const {
     os << "invalid settle_time [s] = " << settle_time;
     throw std::invalid_argument(os.str());
   }
+  if (!(std::isfinite(settle_damping_scale) && settle_damping_scale > 0.0)) {
+    std::ostringstream os;
+    os << "invalid settle_damping_scale = " << settle_damping_scale;
+    throw std::invalid_argument(os.str());
+  }
   if (!(std::isfinite(settle_dt) && settle_dt >= 0.0)) {
     std::ostringstream os;
     os << "invalid settle_dt [s] = " << settle_dt;
@@ -100,8 +105,16 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   StepOptions settle_step = options.step;
   if (options.settle_dt > 0) settle_step.dt = options.settle_dt;
   const int settle_steps = static_cast<int>(std::lround(options.settle_time / settle_step.dt));
+  // The settling chain: the same cable, its damping scaled (same bodies, joints and layout, so
+  // state and workspace carry over).
+  CableProperties settle_props = props;
+  settle_props.damping_xyz *= options.settle_damping_scale;
+  settle_props.damping_rot *= options.settle_damping_scale;
+  const Cable settle_cable = options.settle_damping_scale == 1.0
+                                 ? cable
+                                 : Cable::ThroughGuides(settle_props, sub_segments, Vec3(0, 0, -9.8));
   for (int k = 0; k < settle_steps; ++k) {
-    if (!Step(cable.model(), state, settle_step, ws, &contacts).ok()) return fail(state.status, "settling");
+    if (!Step(settle_cable.model(), state, settle_step, ws, &contacts).ok()) return fail(state.status, "settling");
   }
   // The motion starts from rest: the settled state carries no settling velocities.
   for (int i = 0; i < cable.model().num_bodies(); ++i) {

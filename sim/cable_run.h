@@ -33,6 +33,10 @@ struct RunOptions {
   // s, the step of the settling phase: the settled state does not depend on the step
   // (docs/MODEL.md), so it is reached in fewer, longer steps. 0 = the motion's step.
   double settle_dt = 0.005;
+  // Factor on the cable's damping while settling: the settled state does not depend on damping,
+  // and the paper's (a 0.7 s bending creep) leaves the initial curve's shape in the cable for
+  // seconds. 1 = settle with the cable's own damping.
+  double settle_damping_scale = 1.0;
   ContactOptions contact;
   int guide_exclusion = 1;      // sub-segments next to a guide that never touch the guide's link
   // Stop at the first step that violates a limit below (the record then holds the extremes up
