@@ -366,8 +366,12 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
     }
   }
   std::vector<char> d1(static_cast<size_t>(total));
+  res.whole_pvs.resize(static_cast<size_t>(total));
   for (long long i = 0; i < total; ++i) {
-    d1[i] = MeetsConditions(records[i], sc.thresholds, nullptr);
+    MotionResult::WholePv& pv = res.whole_pvs[i];
+    pv.digits = decode(i);
+    pv.run = records[i];
+    d1[i] = pv.in_d1 = MeetsConditions(records[i], sc.thresholds, &pv.violated);
     res.whole_d1 += d1[i];
   }
   for (long long i = 0; i < total; ++i) {
@@ -384,6 +388,7 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
       }
     }
     if (!robust) continue;
+    res.whole_pvs[i].in_d2 = true;
     ++res.whole_d2;
     Combination c;
     c.s_index.assign(dg.begin(), dg.begin() + nseg);

@@ -51,9 +51,17 @@ struct MotionResult {
   std::vector<SegmentResult> segments;
   long long d3 = 0;
   std::optional<Combination> best;
-  // Whole-cable mode (Sec. 5.2) only.
+  // Whole-cable mode (Sec. 5.2) only: every combination, its S index per segment then its
+  // configuration per guide, and its record.
   bool whole_cable = false;
   long long whole_d0 = 0, whole_d1 = 0, whole_d2 = 0;
+  struct WholePv {
+    std::vector<int> digits;
+    RunRecord run;
+    bool in_d1 = false, in_d2 = false;
+    std::string violated;
+  };
+  std::vector<WholePv> whole_pvs;
 };
 
 struct OptimizeOptions {

@@ -107,24 +107,44 @@ void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<
        "stopped_early,max_impulse_ns,impulse_time_s,impulse_sub_segment,max_stretch_percent,stretch_time_s,"
        "stretch_joint,min_curvature_mm,curvature_time_s,curvature_joint,in_D1,in_D2,message\n";
   static const char* kStatus[] = {"ok", "diverged", "failed", "too_short"};
+  auto record = [&](const RunRecord& rr, const std::string& violated, bool d1, bool d2) {
+    std::string msg = rr.message;
+    for (char& c : msg)
+      if (c == ',' || c == '\n' || c == '"') c = ' ';
+    o << kStatus[static_cast<int>(rr.status)] << "," << (violated.empty() ? "none" : violated) << ","
+      << (rr.stopped_early ? 1 : 0) << "," << Num(rr.max_impulse.value) << "," << Num(rr.max_impulse.time) << ","
+      << rr.max_impulse.index << "," << Num(rr.max_stretch.value * 100) << "," << Num(rr.max_stretch.time) << ","
+      << rr.max_stretch.index << "," << Num(rr.min_curvature.value * 1e3) << "," << Num(rr.min_curvature.time)
+      << "," << rr.min_curvature.index << "," << d1 << "," << d2 << "," << msg << "\n";
+  };
   for (const MotionResult& r : results) {
+    // Whole-cable mode: segment "whole"; sub_segments and configurations joined with '+'.
+    const int nseg = static_cast<int>(sc.segments.size());
+    for (size_t i = 0; i < r.whole_pvs.size(); ++i) {
+      const auto& pv = r.whole_pvs[i];
+      std::string subs, configs;
+      int total = 0;
+      for (int n = 0; n < nseg; ++n) {
+        const int s = sc.segments[n].sub_segments[pv.digits[n]];
+        total += s;
+        subs += (n ? "+" : "") + std::to_string(s);
+      }
+      for (size_t g = 0; g < sc.guides.size(); ++g)
+        configs += (g ? "+" : "") + std::to_string(pv.digits[nseg + g]);
+      o << r.name << ",whole," << i << "," << subs << "," << Num(total * sc.cable.pitch * 1e3) << ",all," << configs
+        << ",all," << configs << ",";
+      record(pv.run, pv.violated, pv.in_d1, pv.in_d2);
+    }
     for (size_t n = 0; n < r.segments.size(); ++n) {
       const SegmentResult& s = r.segments[n];
       const SegmentSpec& spec = sc.segments[n];
       for (size_t i = 0; i < s.pvs.size(); ++i) {
         const PvRecord& pv = s.pvs[i];
-        const RunRecord& rr = pv.run;
-        std::string msg = rr.message;
-        for (char& c : msg)
-          if (c == ',' || c == '\n' || c == '"') c = ' ';
         const int sub = spec.sub_segments[pv.s_index];
         o << r.name << "," << s.name << "," << i << "," << sub << "," << Num(sub * sc.cable.pitch * 1e3) << ","
           << sc.guides[spec.from].name << "," << pv.config_a << "," << sc.guides[spec.to].name << "," << pv.config_b
-          << "," << kStatus[static_cast<int>(rr.status)] << "," << (pv.violated.empty() ? "none" : pv.violated) << ","
-          << (rr.stopped_early ? 1 : 0) << "," << Num(rr.max_impulse.value) << "," << Num(rr.max_impulse.time) << ","
-          << rr.max_impulse.index << "," << Num(rr.max_stretch.value * 100) << "," << Num(rr.max_stretch.time) << ","
-          << rr.max_stretch.index << "," << Num(rr.min_curvature.value * 1e3) << "," << Num(rr.min_curvature.time)
-          << "," << rr.min_curvature.index << "," << pv.in_d1 << "," << pv.in_d2 << "," << msg << "\n";
+          << ",";
+        record(pv.run, pv.violated, pv.in_d1, pv.in_d2);
       }
     }
   }

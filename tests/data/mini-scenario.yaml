@@ -1,4 +1,5 @@
-# A cut-down copy of the default study for the tests: few candidates, a short motion.
+# A cut-down copy of the default study for the tests: few candidates, a short motion, and
+# thresholds loose enough (contact allowed) that the pipeline finds an applicable PV.
 robot:
   urdf: ../../data/robots/viper850/viper850.urdf
   tool_link: tcp
@@ -26,8 +27,8 @@ guides:
     fixed: {xyz_mm: [0, 0, 0], rpy_deg: [0, 0, 0]}
 segments:
   - {name: C3, from: G3, to: G4, sub_segments: {min: 20, max: 28, step: 4}}
-  - {name: C4, from: G4, to: G6, sub_segments: {min: 56, max: 64, step: 4}}
-thresholds: {impulse_ns: 0, stretch_percent: 102, curvature_mm: 10}
+  - {name: C4, from: G4, to: G6, sub_segments: {min: 64, max: 72, step: 4}}
+thresholds: {impulse_ns: 1.0, stretch_percent: 110, curvature_mm: 5}
 robustness_r: 1
 simulation:
   dt_s: 0.002

@@ -54,7 +54,16 @@ TEST(EndToEnd, CountsFollowTheCandidateSets) {
       if (pv.in_d2) EXPECT_EQ(pv.s_index, 1);
     }
   }
-  if (r.best) EXPECT_EQ(r.best->s_index, (std::vector<int>{1, 1}));
+  // The cut-down thresholds leave applicable PVs; d* is one of them: robust on both segments,
+  // sharing G4's configuration, its length the sum of its segments'.
+  ASSERT_GT(r.d3, 0);
+  ASSERT_TRUE(r.best.has_value());
+  EXPECT_EQ(r.best->s_index, (std::vector<int>{1, 1}));
+  const PvRecord& c3 = r.segments[0].pvs[r.segments[0].Index(1, r.best->config[0], r.best->config[1])];
+  const PvRecord& c4 = r.segments[1].pvs[r.segments[1].Index(1, r.best->config[1], r.best->config[2])];
+  EXPECT_TRUE(c3.in_d2);
+  EXPECT_TRUE(c4.in_d2);
+  EXPECT_EQ(r.best->total_sub_segments, m.sc.segments[0].sub_segments[1] + m.sc.segments[1].sub_segments[1]);
 }
 
 TEST(EndToEnd, ResultIdenticalForOneAndTwoThreads) {

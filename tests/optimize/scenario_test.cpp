@@ -71,7 +71,7 @@ TEST(Scenario, WrongTypeNamedWithValue) {
 }
 
 TEST(Scenario, NaNAndInfRejected) {
-  std::string e = ErrorOfVariant("curvature_mm: 10", "curvature_mm: .nan");
+  std::string e = ErrorOfVariant("curvature_mm: 5", "curvature_mm: .nan");
   EXPECT_NE(e.find("key 'thresholds.curvature_mm': expected a finite number, got '.nan'"), std::string::npos) << e;
   e = ErrorOfVariant("box_mm: [300, 300, 120]", "box_mm: [300, .inf, 120]");
   EXPECT_NE(e.find("key 'fixtures[0].box_mm[1]': expected a finite number"), std::string::npos) << e;
