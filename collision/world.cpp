@@ -42,6 +42,7 @@ CollisionWorld::CollisionWorld(const RobotModel* robot, const std::vector<Fixtur
       for (size_t k = 0; k < link.collisions.size(); ++k) {
         Obstacle o;
         o.name = "link:" + link.name + "#" + std::to_string(k);
+        o.owner = link.name;
         o.link = static_cast<int>(l);
         o.X_LG = link.collisions[k].X_LG;
         o.geometry = MakeGeometry(link.collisions[k]);
@@ -59,6 +60,7 @@ CollisionWorld::CollisionWorld(const RobotModel* robot, const std::vector<Fixtur
       throw std::invalid_argument("fixture '" + f.name + "': mesh missing");
     Obstacle o;
     o.name = "fixture:" + f.name;
+    o.owner = f.name;
     o.link = -1;
     o.X_LG = f.X_WF;
     CollisionGeometry g;

@@ -285,7 +285,7 @@ Scenario LoadScenario(const std::string& path) {
   if (root.Has("simulation")) {
     const Node s = root.Child("simulation");
     s.Keys({"dt_s", "substeps", "iterations", "settle_s", "settle_dt_s", "settle_damping_scale", "contact_margin_mm", "max_speed_m_s",
-            "stop_at_first_violation", "guide_exclusion"});
+            "stop_at_first_violation", "guide_exclusion", "ignore_contacts"});
     sc.run.step.dt = s.Positive("dt_s", sc.run.step.dt);
     sc.run.step.substeps = s.Integer("substeps", sc.run.step.substeps);
     if (sc.run.step.substeps < 1) s.Child("substeps").Fail("must be >= 1");
@@ -299,6 +299,8 @@ Scenario LoadScenario(const std::string& path) {
     sc.stop_at_first_violation = s.Bool("stop_at_first_violation", sc.stop_at_first_violation);
     sc.run.guide_exclusion = s.Integer("guide_exclusion", sc.run.guide_exclusion);
     if (sc.run.guide_exclusion < 0) s.Child("guide_exclusion").Fail("must be >= 0");
+    if (s.Has("ignore_contacts"))
+      for (const Node& n : s.Child("ignore_contacts").Items()) sc.run.ignored_obstacles.push_back(n.String());
   }
 
   // Motions.
@@ -473,6 +475,15 @@ Scenario LoadScenario(const std::string& path) {
         if (v < 0) t.Fail("must be >= 0");
         sim.snapshot_times.push_back(v);
       }
+  }
+  for (size_t i = 0; i < sc.run.ignored_obstacles.size(); ++i) {
+    const std::string& name = sc.run.ignored_obstacles[i];
+    bool known = false;
+    for (const RobotLink& l : robot.links) known = known || l.name == name;
+    for (const Fixture& f : sc.fixtures) known = known || f.name == name;
+    if (!known)
+      root.Child("simulation").Child("ignore_contacts[" + std::to_string(i) + "]").Fail(
+          "no link or fixture named '" + name + "'");
   }
   try {
     sc.run.Validate();

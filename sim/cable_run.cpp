@@ -73,6 +73,12 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     }
   }
 
+  // Obstacles the scenario takes out of contact altogether.
+  for (int o = 0; o < world->num_obstacles(); ++o) {
+    for (const std::string& ignored : options.ignored_obstacles)
+      if (world->obstacles()[o].owner == ignored)
+        for (int k = 0; k < cable.sub_segments(); ++k) contacts.Exclude(k, o);
+  }
   RunRecord rec;
   rec.min_curvature.value = std::numeric_limits<double>::infinity();
   const double dt = options.step.dt;

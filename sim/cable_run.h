@@ -39,6 +39,8 @@ struct RunOptions {
   double settle_damping_scale = 1.0;
   ContactOptions contact;
   int guide_exclusion = 1;      // sub-segments next to a guide that never touch the guide's link
+  // Links and fixtures (by name) the cable never touches: which pairs may touch is configurable.
+  std::vector<std::string> ignored_obstacles;
   // Stop at the first step that violates a limit below (the record then holds the extremes up
   // to that step): a candidate that fails once fails (paper, Eq. 3). Infinity / -1 = no limit.
   double stop_impulse = INFINITY;     // N s: stop when an impulse exceeds this

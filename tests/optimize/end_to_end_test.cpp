@@ -49,9 +49,10 @@ TEST(EndToEnd, CountsFollowTheCandidateSets) {
     for (const PvRecord& pv : s.pvs) {
       EXPECT_TRUE(pv.done);
       EXPECT_EQ(pv.in_d1, pv.violated.empty());
-      if (pv.in_d2) EXPECT_TRUE(pv.in_d1);
-      // With R = 1 and three lengths only the middle one can be robust.
-      if (pv.in_d2) EXPECT_EQ(pv.s_index, 1);
+      if (pv.in_d2) {
+        EXPECT_TRUE(pv.in_d1);
+        EXPECT_EQ(pv.s_index, 1);  // with R = 1 and three lengths only the middle one can be robust
+      }
     }
   }
   // The cut-down thresholds leave applicable PVs; d* is one of them: robust on both segments,

@@ -99,6 +99,11 @@ TEST(Scenario, SRangeWithNoRoomForRNamed) {
   EXPECT_NE(e.find("key 'segments[0].sub_segments': 3 candidates leave no room for R = 2"), std::string::npos) << e;
 }
 
+TEST(Scenario, IgnoredContactMustNameALinkOrFixture) {
+  const std::string e = ErrorOfVariant("settle_s: 0.2", "settle_s: 0.2\n  ignore_contacts: [pick_table, shelf]");
+  EXPECT_NE(e.find("key 'simulation.ignore_contacts[1]': no link or fixture named 'shelf'"), std::string::npos) << e;
+}
+
 TEST(Scenario, UnknownLinkNamed) {
   const std::string e = ErrorOfVariant("link: p3", "link: p9");
   EXPECT_NE(e.find("key 'guides[0].link'"), std::string::npos) << e;
