@@ -57,6 +57,8 @@ ChainModel::ChainModel(const std::vector<BodySpec>& bodies, const std::vector<Jo
   rest_rotation_conj_.resize(nj);
   compliance_.resize(nj);
   damping_.resize(nj);
+  isotropic_translation_.resize(nj);
+  rest_identity_.resize(nj);
   for (int j = 0; j < nj; ++j) {
     const JointSpec& s = joints[j];
     const std::string name = "joint[" + std::to_string(j) + "]";
@@ -77,6 +79,9 @@ ChainModel::ChainModel(const std::vector<BodySpec>& bodies, const std::vector<Jo
     rest_rotation_conj_[j] = s.rest_rotation.conjugate();
     compliance_[j] = s.stiffness.cwiseInverse();
     damping_[j] = s.damping;
+    isotropic_translation_[j] = s.stiffness[0] == s.stiffness[1] && s.stiffness[1] == s.stiffness[2] &&
+                                s.damping[0] == s.damping[1] && s.damping[1] == s.damping[2];
+    rest_identity_[j] = s.rest_rotation.coeffs() == Quat::Identity().coeffs();
   }
 }
 

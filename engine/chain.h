@@ -56,6 +56,8 @@ class ChainModel {
   std::vector<Quat> rest_rotation_conj_;   // (q_rest)^*
   std::vector<Vec6> compliance_;      // 1/stiffness
   std::vector<Vec6> damping_;
+  std::vector<char> isotropic_translation_;  // x, y, z springs and dampers equal
+  std::vector<char> rest_identity_;          // rest rotation is the identity
   Vec3 gravity_;                      // m/s^2
 };
 

@@ -92,17 +92,31 @@ void EvaluateJointRows(const ChainModel& m, const ChainState& s, int j, Vec6& c,
   const Vec3 arm_b = s.q[b] * m.anchor_b_[j];
   const Vec3 xb = s.p[b] + arm_b;
   const Vec3 d = xb - (s.p[a] + arm_a);
-  c.head<3>() = rat * d;
   Quat qrel = m.rest_rotation_conj_[j] * s.q[a].conjugate() * s.q[b];
   if (qrel.w() < 0.0) qrel.coeffs() = -qrel.coeffs();
   c.tail<3>() = 2.0 * qrel.vec();
+  // With equal translational springs the translation rows may be taken in the world frame
+  // instead of frame a (an orthogonal change of rows leaves alpha I, and so the solution, as it
+  // is): then R_a^T drops out of the translation blocks.
+  const bool world_rows = m.isotropic_translation_[j] != 0;
+  c.head<3>() = world_rows ? d : Vec3(rat * d);
   if (rows == nullptr) return;
   // d(2 vec(q))/d(left perturbation in the rest frame) = w I - [v]x (exact for this measure).
   const Mat3 g = qrel.w() * Mat3::Identity() - Skew(qrel.vec());
-  rows->rt = rat;
-  rows->ba.noalias() = rat * Skew(xb - s.p[a]);
-  rows->bb.noalias() = -rat * Skew(arm_b);
-  rows->g.noalias() = g * (m.rest_rotation_conj_[j].toRotationMatrix() * rat);
+  if (world_rows) {
+    rows->rt.setIdentity();
+    rows->ba = Skew(xb - s.p[a]);
+    rows->bb = -Skew(arm_b);
+  } else {
+    rows->rt = rat;
+    rows->ba.noalias() = rat * Skew(xb - s.p[a]);
+    rows->bb.noalias() = -rat * Skew(arm_b);
+  }
+  if (m.rest_identity_[j]) {
+    rows->g.noalias() = g * rat;
+  } else {
+    rows->g.noalias() = g * (m.rest_rotation_conj_[j].toRotationMatrix() * rat);
+  }
 }
 
 void EvaluateJoint(const ChainModel& model, const ChainState& state, int j, Vec6& c) {

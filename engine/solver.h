@@ -86,7 +86,9 @@ struct ChainWorkspace {
   std::vector<Mat6> schur_solve;      // Y_j = L_j^{-1} E_j
   std::vector<Cholesky6> factor;
   std::vector<Vec6> rhs, y, dlambda;  // y: forward-solved right-hand side z_j
-  std::vector<Vec6> force;            // N and N m: joint reaction of the last substep, frame a
+  // N and N m: joint reaction of the last substep; rotation part in frame a, translation part in
+  // frame a, or in the world frame for joints with equal x, y, z springs (see EvaluateJoint).
+  std::vector<Vec6> force;
   // Contacts.
   std::vector<ContactPlane> contacts;
 };
@@ -96,8 +98,9 @@ struct ChainWorkspace {
 const SimStatus& Step(const ChainModel& model, ChainState& state, const StepOptions& options,
                       ChainWorkspace& work, ContactSource* contacts = nullptr);
 
-// Joint constraint C_j (6) for the current poses: relative position in body a's frame (m) and
-// 2 vec(q_rest^* q_a^* q_b) (about 1 rad per rad for small angles).
+// Joint constraint C_j (6) for the current poses: relative position (m; in body a's frame, or in the
+// world frame when the joint's x, y, z springs are equal) and 2 vec(q_rest^* q_a^* q_b) (about
+// 1 rad per rad for small angles).
 void EvaluateJoint(const ChainModel& model, const ChainState& state, int j, Vec6& c);
 
 }  // namespace cablepath
