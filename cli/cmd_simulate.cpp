@@ -1,6 +1,6 @@
-// `cablepath simulate SCENARIO.yaml --out DIR`: the scenario's fixed cable (its `simulate`
+// `cablepath simulate SCENARIO.yaml [--out DIR]`: the scenario's fixed cable (its `simulate`
 // section) over one motion. Writes DIR/metrics.csv (per step) and DIR/snapshots.csv (sub-segment
-// poses at the chosen times).
+// poses at the chosen times); DIR defaults to out/simulate.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -16,8 +16,9 @@ namespace cablepath::cli {
 
 int Simulate(const std::vector<std::string>& argv) {
   const Args a(argv, {"--out"}, {});
-  if (a.positional().size() != 1 || !a.Has("--out"))
-    throw std::invalid_argument("usage: cablepath simulate SCENARIO.yaml --out DIR");
+  if (a.positional().size() != 1)
+    throw std::invalid_argument("usage: cablepath simulate SCENARIO.yaml [--out DIR]");
+  const std::string out = a.String("--out", "out/simulate");
   const Scenario sc = LoadScenario(a.positional()[0]);
   if (!sc.simulate.present)
     throw std::invalid_argument("scenario '" + sc.file + "': key 'simulate': missing (the fixed cable to simulate)");
@@ -47,9 +48,9 @@ int Simulate(const std::vector<std::string>& argv) {
     }
   };
   const RunRecord r = RunCable(*sc.robot, world, sc.cable, guides, sc.simulate.sub_segments, motion, sc.run, observer);
-  std::filesystem::create_directories(a.String("--out"));
-  WriteFileAtomically(a.String("--out") + "/metrics.csv", metrics.str());
-  WriteFileAtomically(a.String("--out") + "/snapshots.csv", snaps.str());
+  std::filesystem::create_directories(out);
+  WriteFileAtomically(out + "/metrics.csv", metrics.str());
+  WriteFileAtomically(out + "/snapshots.csv", snaps.str());
   std::string violated;
   const bool ok = MeetsConditions(r, sc.thresholds, &violated);
   std::printf("simulate %s over motion %s (%.3f s, %lld steps)\n", sc.file.c_str(), motion.name.c_str(),
@@ -62,6 +63,7 @@ int Simulate(const std::vector<std::string>& argv) {
   std::printf("  min curvature %.2f mm at %.3f s, joint %d\n", r.min_curvature.value * 1e3, r.min_curvature.time,
               r.min_curvature.index);
   std::printf("  conditions: %s\n", ok ? "all met" : ("violated: " + violated).c_str());
+  std::printf("  wrote %s/metrics.csv and %s/snapshots.csv\n", out.c_str(), out.c_str());
   return 0;
 }
 

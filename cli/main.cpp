@@ -15,7 +15,7 @@ constexpr const char* kUsage =
     "             [--tip-load-n P] [--json]   clamped cable settling under gravity\n"
     "  fk ROBOT.urdf --joints-deg q1,...,qn [--json]   forward kinematics of every link\n"
     "  motion SCENARIO.yaml --motion NAME --out FILE.csv   a scenario's motion as CSV\n"
-    "  simulate SCENARIO.yaml --out DIR   the scenario's fixed cable over one motion\n"
+    "  simulate SCENARIO.yaml [--out DIR]   the scenario's fixed cable over one motion\n"
     "  optimize SCENARIO.yaml [--motion NAME] [--threads N] [--whole-cable] --out DIR\n"
     "             the shortest robust cable path (D0 -> D1 -> D2 -> D3 -> d*)\n";
 

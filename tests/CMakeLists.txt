@@ -57,3 +57,7 @@ add_test(NAME cli.fk_wrong_count
 add_test(NAME cli.optimize_missing_out
   COMMAND ${EXPECT_ERROR} "usage: cablepath optimize" $<TARGET_FILE:cablepath> optimize
           ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)
+
+add_test(NAME cli.simulate_writes_metrics
+  COMMAND bash -c "d=$(mktemp -d) && $<TARGET_FILE:cablepath> simulate ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml --out $d && test $(wc -l < $d/metrics.csv) -gt 100 && head -1 $d/metrics.csv | grep -q max_impulse_ns && rm -rf $d")
+set_tests_properties(cli.simulate_writes_metrics PROPERTIES TIMEOUT 300)
