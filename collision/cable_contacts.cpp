@@ -6,6 +6,8 @@
 
 #include <fcl/fcl.h>
 
+#include "collision/segment_box.h"
+
 namespace cablepath {
 
 void ContactOptions::Validate() const {
@@ -57,6 +59,7 @@ struct CableContacts::Impl {
   std::vector<Pose> X_WG, X_WG_prev;            // obstacle poses, now and one step before
   std::vector<Box3> aabb;                       // world AABB per obstacle
   std::vector<Vec3> local_centre, local_half;   // obstacle's AABB in its own frame
+  std::vector<char> is_box;                     // boxes get the closed-form distance
   double dt = 1e-3;
   fcl::DistanceRequestd distance_request;
   fcl::DistanceResultd distance_result;
@@ -105,6 +108,7 @@ CableContacts::CableContacts(std::shared_ptr<const CollisionWorld> world, const 
   }
   m.X_WG_prev = m.X_WG;
   for (const auto& o : m.world->obstacles()) {
+    m.is_box.push_back(o.geometry->getNodeType() == fcl::GEOM_BOX);
     const fcl::AABBd& a = o.geometry->aabb_local;
     m.local_centre.push_back(0.5 * (a.min_ + a.max_));
     m.local_half.push_back(0.5 * (a.max_ - a.min_));
@@ -171,32 +175,44 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s,
       ++narrow_queries_;
       const Pose X_WC{s.p[b], (s.q[b] * m.q_BG).normalized()};
       const fcl::Transform3d X = ToFcl(X_WC);
-      // Distance of the capsule's axis segment: the capsule's signed distance is that minus the
-      // radius, exact while the axis stays outside the obstacle (penetration up to one radius),
-      // with no EPA involved (FCL's EPA in libccd asserts on some degenerate penetrations).
-      m.axis_object->setTransform(X);
-      m.axis_object->computeAABB();
-      m.distance_result.clear();
-      // FCL can fail on degenerate configurations (it throws, or gives non-finite output): such
-      // a query yields no contact this substep rather than failing the run.
-      try {
-        fcl::distance(m.axis_object.get(), &obstacle, m.distance_request, m.distance_result);
-      } catch (const std::exception&) {
-        ++failed_queries_;
-        continue;
-      }
-      const double d_axis = m.distance_result.min_distance - kAxisRadius;
-      const bool finite = std::isfinite(d_axis) && m.distance_result.nearest_points[0].allFinite() &&
-                          m.distance_result.nearest_points[1].allFinite();
-      if (!finite) {
-        ++failed_queries_;
-        continue;
+      // Distance d_axis of the capsule's axis segment: the capsule's signed distance is that minus
+      // the radius, exact while the axis stays outside the obstacle (penetration up to one radius).
+      Vec3 p_axis, p_obst;
+      double d_axis = 0.0;
+      if (m.is_box[o]) {
+        // Boxes: the exact segment-box distance in the box's frame (no GJK needed).
+        const Quat q_GW = m.X_WG[o].q.conjugate();
+        const Vec3 half_axis = s.q[b] * Vec3(m.half_length, 0, 0);
+        const SegmentBoxResult sb = SegmentBoxDistance(q_GW * (s.p[b] - half_axis - m.X_WG[o].p),
+                                                       q_GW * (s.p[b] + half_axis - m.X_WG[o].p),
+                                                       m.local_half[o]);
+        d_axis = sb.distance;
+        p_axis = m.X_WG[o] * sb.on_segment;
+        p_obst = m.X_WG[o] * sb.on_box;
+      } else {
+        // Other shapes: FCL's GJK distance (libccd), no EPA (Debian's build of its EPA asserts
+        // on some degenerate penetrations). A query that throws or gives non-finite output
+        // yields no contact this substep rather than failing the run.
+        m.axis_object->setTransform(X);
+        m.axis_object->computeAABB();
+        m.distance_result.clear();
+        try {
+          fcl::distance(m.axis_object.get(), &obstacle, m.distance_request, m.distance_result);
+        } catch (const std::exception&) {
+          ++failed_queries_;
+          continue;
+        }
+        d_axis = m.distance_result.min_distance - kAxisRadius;
+        p_axis = m.distance_result.nearest_points[0];
+        p_obst = m.distance_result.nearest_points[1];
+        if (!(std::isfinite(d_axis) && p_axis.allFinite() && p_obst.allFinite())) {
+          ++failed_queries_;
+          continue;
+        }
       }
       if (d_axis - m.radius > m.options.margin) continue;
       const Quat q_inv = s.q[b].conjugate();
       if (d_axis > 1e-9) {
-        const Vec3 p_axis = m.distance_result.nearest_points[0];
-        const Vec3 p_obst = m.distance_result.nearest_points[1];
         ContactPlane c;
         c.body = b;
         c.normal = (p_axis - p_obst) / (p_axis - p_obst).norm();
@@ -207,12 +223,11 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s,
         out.push_back(c);
         continue;
       }
+      // Axis inside the obstacle (penetration beyond one radius): FCL's contacts (MPR for
+      // primitives, per triangle for meshes). Their normal convention differs between shape
+      // pairs, so the normal is oriented to point from the contact toward the capsule's centre.
       m.capsule_object->setTransform(X);
       m.capsule_object->computeAABB();
-      // Axis inside the obstacle (penetration beyond one radius): FCL's contacts (MPR for
-      // primitives, per triangle for meshes). Their normal
-      // convention differs between shape pairs, so the normal is oriented to point from the
-      // contact toward the capsule's centre.
       m.collision_result.clear();
       try {
         fcl::collide(m.capsule_object.get(), &obstacle, m.collision_request, m.collision_result);

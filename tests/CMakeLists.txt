@@ -33,8 +33,8 @@ add_test(NAME cli.cantilever_bad_number
   COMMAND ${EXPECT_ERROR} "--mass-per-m: not a finite number: 'nan'" $<TARGET_FILE:cablepath>
           cantilever --length-mm 100 --mass-per-m nan --bend-stiffness 0.071)
 
-cablepath_test(collision_tests collision/cable_contacts_test.cpp)
-target_link_libraries(collision_tests PRIVATE cablepath::collision Threads::Threads)
+cablepath_test(collision_tests collision/cable_contacts_test.cpp collision/segment_box_test.cpp)
+target_link_libraries(collision_tests PRIVATE cablepath::collision Threads::Threads fcl)
 
 cablepath_test(robot_tests robot/robot_model_test.cpp robot/kinematics_test.cpp
   robot/urdf_loader_test.cpp robot/motion_test.cpp)

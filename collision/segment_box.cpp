@@ -1,0 +1,64 @@
+#include "collision/segment_box.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cablepath {
+namespace {
+
+Vec3 ClampToBox(const Vec3& p, const Vec3& half) { return p.cwiseMax(-half).cwiseMin(half); }
+
+double SquaredDistance(const Vec3& p, const Vec3& half) { return (p - ClampToBox(p, half)).squaredNorm(); }
+
+}  // namespace
+
+SegmentBoxResult SegmentBoxDistance(const Vec3& a, const Vec3& b, const Vec3& half) {
+  const Vec3 d = b - a;
+  // Breakpoints: where a coordinate of s(t) crosses -half or +half, inside (0, 1).
+  double ts[14];
+  int n = 0;
+  ts[n++] = 0.0;
+  ts[n++] = 1.0;
+  for (int i = 0; i < 3; ++i) {
+    if (d[i] == 0.0) continue;
+    for (double plane : {-half[i], half[i]}) {
+      const double t = (plane - a[i]) / d[i];
+      if (t > 0.0 && t < 1.0) ts[n++] = t;
+    }
+  }
+  std::sort(ts, ts + n);
+  double best_t = 0.0, best = SquaredDistance(a, half);
+  for (int k = 0; k + 1 < n; ++k) {
+    const double t0 = ts[k], t1 = ts[k + 1];
+    if (t1 <= t0) continue;
+    // On (t0, t1) each coordinate is below, inside or above the box: f(t) = sum over the outside
+    // coordinates of (a_i + t d_i - face_i)^2, a quadratic c2 t^2 + c1 t + c0.
+    const Vec3 mid = a + 0.5 * (t0 + t1) * d;
+    double c2 = 0.0, c1 = 0.0;
+    for (int i = 0; i < 3; ++i) {
+      double face;
+      if (mid[i] > half[i]) face = half[i];
+      else if (mid[i] < -half[i]) face = -half[i];
+      else continue;
+      const double e = a[i] - face;
+      c2 += d[i] * d[i];
+      c1 += 2.0 * e * d[i];
+    }
+    double t = t1;
+    if (c2 > 0.0) t = std::clamp(-c1 / (2.0 * c2), t0, t1);
+    for (double cand : {t0, t, t1}) {
+      const double f = SquaredDistance(a + cand * d, half);
+      if (f < best) {
+        best = f;
+        best_t = cand;
+      }
+    }
+  }
+  SegmentBoxResult r;
+  r.on_segment = a + best_t * d;
+  r.on_box = ClampToBox(r.on_segment, half);
+  r.distance = std::sqrt(best);
+  return r;
+}
+
+}  // namespace cablepath
