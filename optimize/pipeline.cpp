@@ -170,10 +170,10 @@ RunOptions PvRunOptions(const Scenario& sc) {
 
 // Runs one PV; never throws (No exception crosses the OpenMP region).
 RunRecord RunPv(const Scenario& sc, const std::shared_ptr<const CollisionWorld>& world,
-                const Motion& motion, const std::vector<GuideFrame>& guides,
-                const std::vector<int>& subs, const RunOptions& opt) {
+                const Motion& motion, const std::vector<std::vector<Pose>>& link_poses,
+                const std::vector<GuideFrame>& guides, const std::vector<int>& subs, const RunOptions& opt) {
   try {
-    return RunCable(*sc.robot, world, sc.cable, guides, subs, motion, opt);
+    return RunCable(*sc.robot, world, sc.cable, guides, subs, motion, opt, nullptr, &link_poses);
   } catch (const std::exception& e) {
     RunRecord r;
     r.status = RunStatus::kFailed;
@@ -215,6 +215,7 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
   MotionResult res;
   res.name = motion.name;
   const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
+  const auto link_poses = LinkPosesOverMotion(*sc.robot, motion);
   const RunOptions run_opt = PvRunOptions(sc);
   const int nseg = static_cast<int>(sc.segments.size());
   std::vector<std::unique_ptr<Checkpoint>> ckpt(nseg);
@@ -272,7 +273,7 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
     const GuideSpec& gb = sc.guides[spec.to];
     const std::vector<GuideFrame> guides{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
                                          {gb.name, gb.link_index, gb.candidates[pv.config_b].ToPose()}};
-    pv.run = RunPv(sc, world, motion, guides, {spec.sub_segments[pv.s_index]}, run_opt);
+    pv.run = RunPv(sc, world, motion, link_poses, guides, {spec.sub_segments[pv.s_index]}, run_opt);
     pv.done = true;
 #pragma omp critical(cablepath_checkpoint)
     {
@@ -304,6 +305,7 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
   res.name = motion.name;
   res.whole_cable = true;
   const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
+  const auto link_poses = LinkPosesOverMotion(*sc.robot, motion);
   const RunOptions run_opt = PvRunOptions(sc);
   const int nseg = static_cast<int>(sc.segments.size());
   const int ng = static_cast<int>(sc.guides.size());
@@ -358,7 +360,7 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
       guides.push_back({sc.guides[g].name, sc.guides[g].link_index, sc.guides[g].candidates[dg[nseg + g]].ToPose()});
     std::vector<int> subs;
     for (int n = 0; n < nseg; ++n) subs.push_back(sc.segments[n].sub_segments[dg[n]]);
-    records[idx] = RunPv(sc, world, motion, guides, subs, run_opt);
+    records[idx] = RunPv(sc, world, motion, link_poses, guides, subs, run_opt);
 #pragma omp critical(cablepath_checkpoint)
     {
       if (ckpt) ckpt->Append(static_cast<int>(idx), records[idx]);

@@ -39,10 +39,18 @@ std::vector<Pose> GuidePoses(const std::vector<Pose>& X_WL, const std::vector<Gu
 
 }  // namespace
 
+std::vector<std::vector<Pose>> LinkPosesOverMotion(const RobotModel& robot, const Motion& motion) {
+  std::vector<std::vector<Pose>> out;
+  out.reserve(motion.q.size());
+  for (const Eigen::VectorXd& q : motion.q) out.push_back(robot.ForwardKinematics(q));
+  return out;
+}
+
 RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
                    const CableProperties& props, const std::vector<GuideFrame>& guides,
                    const std::vector<int>& sub_segments, const Motion& motion,
-                   const RunOptions& options, const StepObserver& observer) {
+                   const RunOptions& options, const StepObserver& observer,
+                   const std::vector<std::vector<Pose>>* link_poses) {
   options.Validate();
   if (guides.size() != sub_segments.size() + 1)
     throw std::invalid_argument("cable run: " + std::to_string(guides.size()) + " guides for " +
@@ -57,6 +65,9 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   for (const GuideFrame& g : guides)
     if (g.link < 0 || g.link >= static_cast<int>(robot.links.size()))
       throw std::invalid_argument("cable run: guide '" + g.name + "' has no link");
+  if (link_poses && link_poses->size() != motion.q.size())
+    throw std::invalid_argument("cable run: link poses for " + std::to_string(link_poses->size()) +
+                                " samples, motion '" + motion.name + "' has " + std::to_string(motion.q.size()));
 
   const Cable cable = Cable::ThroughGuides(props, sub_segments, Vec3(0, 0, -9.8));
   CableContacts contacts(world, cable, options.contact);
@@ -82,7 +93,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   RunRecord rec;
   rec.min_curvature.value = std::numeric_limits<double>::infinity();
   const double dt = options.step.dt;
-  std::vector<Pose> X_WL = robot.ForwardKinematics(motion.q.front());
+  std::vector<Pose> X_WL = link_poses ? link_poses->front() : robot.ForwardKinematics(motion.q.front());
   {
     const std::vector<Pose> X_WG = GuidePoses(X_WL, guides);
     for (size_t m = 0; m < sub_segments.size(); ++m) {
@@ -129,10 +140,11 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   }
   // The motion.
   for (size_t k = 1; k < motion.q.size(); ++k) {
-    X_WL = robot.ForwardKinematics(motion.q[k]);
-    const std::vector<Pose> X_WG = GuidePoses(X_WL, guides);
-    for (int g = 0; g < cable.num_guides(); ++g) state.kinematic_target[cable.GuideBody(g)] = X_WG[g];
-    contacts.SetLinkPoses(X_WL, dt);
+    if (!link_poses) X_WL = robot.ForwardKinematics(motion.q[k]);
+    const std::vector<Pose>& X = link_poses ? (*link_poses)[k] : X_WL;
+    for (int g = 0; g < cable.num_guides(); ++g)
+      state.kinematic_target[cable.GuideBody(g)] = X[guides[g].link] * guides[g].X_LG;
+    contacts.SetLinkPoses(X, dt);
     if (!Step(cable.model(), state, options.step, ws, &contacts).ok()) return fail(state.status, "motion");
     const double t = k * dt;
     const CableMetrics m = MeasureCable(cable, state, ws);

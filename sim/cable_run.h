@@ -74,13 +74,19 @@ struct RunRecord {
 using StepObserver = std::function<void(double time, const Cable& cable, const ChainState& state,
                                         const ChainWorkspace& ws, const CableMetrics& metrics)>;
 
+// World poses of every link at every sample of a motion (ForwardKinematics), computed once per
+// motion and shared read-only by all the candidates run over it.
+std::vector<std::vector<Pose>> LinkPosesOverMotion(const RobotModel& robot, const Motion& motion);
+
 // Runs the cable over the motion. Bad configuration (mismatched sizes, dt) throws
 // std::invalid_argument; a simulation that diverges is a record with status kDiverged. A segment
 // whose guides are farther apart at Theta(0) than its length cannot be installed: it is not
 // simulated; its record has status kTooShort and holds that stretch (chord / length) at t = 0.
+// `link_poses` (from LinkPosesOverMotion) saves the forward kinematics at every step.
 RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
                    const CableProperties& props, const std::vector<GuideFrame>& guides,
                    const std::vector<int>& sub_segments, const Motion& motion,
-                   const RunOptions& options, const StepObserver& observer = nullptr);
+                   const RunOptions& options, const StepObserver& observer = nullptr,
+                   const std::vector<std::vector<Pose>>* link_poses = nullptr);
 
 }  // namespace cablepath
