@@ -15,7 +15,7 @@ struct Cholesky6 {
 
   // Factors a symmetric positive definite A = L L^T. Returns false if a pivot is not positive.
   bool Factor(const Mat6& a) {
-    for (int j = 0; j < 6; ++j) {
+    _Pragma("GCC unroll 6") for (int j = 0; j < 6; ++j) {
       double d = a(j, j);
       for (int k = 0; k < j; ++k) d -= l[j][k] * l[j][k];
       if (!(d > 0.0)) return false;
@@ -33,7 +33,7 @@ struct Cholesky6 {
 
   // x <- L^{-1} x.
   void ForwardSolve(double* x) const {
-    for (int i = 0; i < 6; ++i) {
+    _Pragma("GCC unroll 6") for (int i = 0; i < 6; ++i) {
       double s = x[i];
       for (int k = 0; k < i; ++k) s -= l[i][k] * x[k];
       x[i] = s * inv_diag[i];
@@ -45,7 +45,7 @@ struct Cholesky6 {
   }
   // x <- L^{-T} x.
   void BackSolve(double* x) const {
-    for (int i = 5; i >= 0; --i) {
+    _Pragma("GCC unroll 6") for (int i = 5; i >= 0; --i) {
       double s = x[i];
       for (int k = i + 1; k < 6; ++k) s -= l[k][i] * x[k];
       x[i] = s * inv_diag[i];

@@ -215,8 +215,10 @@ void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double 
     Mat6 sj = ws.diag[j];
     Vec6 zj = ws.rhs[j];
     if (j > 0) {
+      // Lower triangle of Y^T Y only: the factorisation reads no more (S is symmetric).
       const Mat6& y = ws.schur_solve[j - 1];
-      sj.noalias() -= y.transpose() * y;
+      for (int c = 0; c < 6; ++c)
+        for (int r = c; r < 6; ++r) sj(r, c) -= y.col(r).dot(y.col(c));
       zj.noalias() -= y.transpose() * ws.y[j - 1];
     }
     // S_j is SPD (mass-weighted Gram matrix plus positive compliance); a failed pivot can only
