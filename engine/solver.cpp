@@ -136,6 +136,10 @@ inline Vec6 BodyDelta(const ChainState& s, const ChainWorkspace& ws, int i) {
 // XPBD (Macklin et al. 2016) with all six rows of every joint solved together, as in the direct
 // solver for stiff rods of Deul et al. 2018: (J W J^T + alpha~') dlambda = rhs is block
 // tridiagonal along the chain (6x6 blocks), factorised by block Cholesky in linear time.
+// Flattened: the many small fixed-size Eigen products inline into one loop body.
+#if defined(__GNUC__)
+__attribute__((flatten))
+#endif
 void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h) {
   const int nj = m.num_joints();
   const int nb = m.num_bodies();
