@@ -60,6 +60,8 @@ struct CableContacts::Impl {
   std::vector<Box3> aabb;                       // world AABB per obstacle
   std::vector<Vec3> local_centre, local_half;   // obstacle's AABB in its own frame
   std::vector<char> is_box;                     // boxes get the closed-form distance
+  std::vector<char> is_cylinder;                // cylinders a convex line search
+  std::vector<Vec3> cylinder;                   // (radius, half length, -) of cylinders
   double dt = 1e-3;
   fcl::DistanceRequestd distance_request;
   fcl::DistanceResultd distance_result;
@@ -109,6 +111,13 @@ CableContacts::CableContacts(std::shared_ptr<const CollisionWorld> world, const 
   m.X_WG_prev = m.X_WG;
   for (const auto& o : m.world->obstacles()) {
     m.is_box.push_back(o.geometry->getNodeType() == fcl::GEOM_BOX);
+    m.is_cylinder.push_back(o.geometry->getNodeType() == fcl::GEOM_CYLINDER);
+    if (m.is_cylinder.back()) {
+      const auto& cyl = static_cast<const fcl::Cylinderd&>(*o.geometry);
+      m.cylinder.push_back(Vec3(cyl.radius, 0.5 * cyl.lz, 0));
+    } else {
+      m.cylinder.push_back(Vec3::Zero());
+    }
     const fcl::AABBd& a = o.geometry->aabb_local;
     m.local_centre.push_back(0.5 * (a.min_ + a.max_));
     m.local_half.push_back(0.5 * (a.max_ - a.min_));
@@ -179,13 +188,14 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s,
       // the radius, exact while the axis stays outside the obstacle (penetration up to one radius).
       Vec3 p_axis, p_obst;
       double d_axis = 0.0;
-      if (m.is_box[o]) {
-        // Boxes: the exact segment-box distance in the box's frame (no GJK needed).
+      if (m.is_box[o] || m.is_cylinder[o]) {
+        // Boxes (closed form) and cylinders (convex line search), in the shape's own frame.
         const Quat q_GW = m.X_WG[o].q.conjugate();
         const Vec3 half_axis = s.q[b] * Vec3(m.half_length, 0, 0);
-        const SegmentBoxResult sb = SegmentBoxDistance(q_GW * (s.p[b] - half_axis - m.X_WG[o].p),
-                                                       q_GW * (s.p[b] + half_axis - m.X_WG[o].p),
-                                                       m.local_half[o]);
+        const Vec3 a_G = q_GW * (s.p[b] - half_axis - m.X_WG[o].p);
+        const Vec3 b_G = q_GW * (s.p[b] + half_axis - m.X_WG[o].p);
+        const SegmentBoxResult sb = m.is_box[o] ? SegmentBoxDistance(a_G, b_G, m.local_half[o])
+                                                : SegmentCylinderDistance(a_G, b_G, m.cylinder[o].x(), m.cylinder[o].y());
         d_axis = sb.distance;
         p_axis = m.X_WG[o] * sb.on_segment;
         p_obst = m.X_WG[o] * sb.on_box;

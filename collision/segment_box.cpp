@@ -61,4 +61,62 @@ SegmentBoxResult SegmentBoxDistance(const Vec3& a, const Vec3& b, const Vec3& ha
   return r;
 }
 
+namespace {
+
+// Nearest point of the solid cylinder (radius r, |z| <= hz) to p.
+Vec3 ClampToCylinder(const Vec3& p, double r, double hz) {
+  Vec3 q = p;
+  const double rho = std::hypot(p.x(), p.y());
+  if (rho > r) {
+    q.x() *= r / rho;
+    q.y() *= r / rho;
+  }
+  q.z() = std::clamp(p.z(), -hz, hz);
+  return q;
+}
+
+}  // namespace
+
+SegmentBoxResult SegmentCylinderDistance(const Vec3& a, const Vec3& b, double r, double hz) {
+  const Vec3 d = b - a;
+  auto f = [&](double t) {
+    const Vec3 p = a + t * d;
+    return (p - ClampToCylinder(p, r, hz)).squaredNorm();
+  };
+  // Golden-section search on the convex f over [0, 1].
+  constexpr double kInvPhi = 0.6180339887498949;
+  double lo = 0.0, hi = 1.0;
+  double x1 = hi - kInvPhi * (hi - lo), x2 = lo + kInvPhi * (hi - lo);
+  double f1 = f(x1), f2 = f(x2);
+  while (hi - lo > 1e-9) {
+    if (f1 <= f2) {
+      hi = x2;
+      x2 = x1;
+      f2 = f1;
+      x1 = hi - kInvPhi * (hi - lo);
+      f1 = f(x1);
+    } else {
+      lo = x1;
+      x1 = x2;
+      f1 = f2;
+      x2 = lo + kInvPhi * (hi - lo);
+      f2 = f(x2);
+    }
+  }
+  double t = 0.5 * (lo + hi);
+  double best = f(t);
+  for (double end : {0.0, 1.0}) {
+    const double fe = f(end);
+    if (fe < best) {
+      best = fe;
+      t = end;
+    }
+  }
+  SegmentBoxResult out;
+  out.on_segment = a + t * d;
+  out.on_box = ClampToCylinder(out.on_segment, r, hz);
+  out.distance = std::sqrt(best);
+  return out;
+}
+
 }  // namespace cablepath

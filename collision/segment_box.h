@@ -1,4 +1,5 @@
-// cablepath collision: the exact distance between a line segment and a box, in the box's frame.
+// cablepath collision: distances between a line segment and a box or a cylinder, in the shape's
+// frame (closed form for the box).
 // The squared distance from s(t) = a + t (b - a) to the box is a convex, piecewise quadratic
 // function of t; its pieces change where a coordinate of s(t) crosses a face plane (at most six
 // breakpoints), and each piece is minimised in closed form.
@@ -15,5 +16,10 @@ struct SegmentBoxResult {
 
 // Box centred at the origin with half extents `half` (m), segment from a to b (box frame).
 SegmentBoxResult SegmentBoxDistance(const Vec3& a, const Vec3& b, const Vec3& half);
+
+// Cylinder of `radius` along z, from -half_length to +half_length (its frame). The distance to a
+// convex set is convex along the segment; it is minimised by golden-section search to 1e-9 of
+// the segment's length (then exact for that point).
+SegmentBoxResult SegmentCylinderDistance(const Vec3& a, const Vec3& b, double radius, double half_length);
 
 }  // namespace cablepath

@@ -49,6 +49,30 @@ TEST(SegmentBox, MatchesFclAndSamplingOnRandomSegments) {
   EXPECT_GT(compared, 300);
 }
 
+TEST(SegmentCylinder, MatchesSamplingOnRandomSegments) {
+  // Reference: the segment sampled at 2001 points, each point's distance to the solid cylinder
+  // computed here. (FCL's GJK distance to a cylinder is not a usable reference: on these cases it
+  // is up to 1.5 mm above the true distance, which is why contacts use this search instead.)
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const double r = 0.04, hz = 0.045;
+  for (int trial = 0; trial < 500; ++trial) {
+    const Vec3 a(0.1 * u(rng), 0.1 * u(rng), 0.1 * u(rng));
+    const Vec3 b = a + Vec3(0.02 * u(rng), 0.02 * u(rng), 0.02 * u(rng));
+    const SegmentBoxResult res = SegmentCylinderDistance(a, b, r, hz);
+    EXPECT_NEAR((res.on_segment - res.on_box).norm(), res.distance, 1e-12);
+    double sampled = INFINITY;
+    for (int k = 0; k <= 2000; ++k) {
+      const Vec3 p = a + (b - a) * (k / 2000.0);
+      const double radial = std::max(0.0, std::hypot(p.x(), p.y()) - r);
+      const double axial = std::max(0.0, std::abs(p.z()) - hz);
+      sampled = std::min(sampled, std::hypot(radial, axial));
+    }
+    EXPECT_LE(res.distance, sampled + 1e-9) << trial;
+    EXPECT_NEAR(res.distance, sampled, 1e-6) << trial;  // 17 um sample spacing
+  }
+}
+
 TEST(SegmentBox, TouchingAndInsideGiveZero) {
   const Vec3 half(1, 1, 1);
   EXPECT_EQ(SegmentBoxDistance(Vec3(0, 0, 0), Vec3(0.5, 0, 0), half).distance, 0.0);
