@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "robot/parse.h"
+
 namespace cablepath::cli {
 
 class Args {
@@ -59,14 +61,8 @@ class Args {
   const std::vector<std::string>& positional() const { return positional_; }
 
   static double ParseNumber(const std::string& k, const std::string& s) {
-    size_t used = 0;
     double v = 0;
-    try {
-      v = std::stod(s, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != s.size() || s.empty() || !std::isfinite(v))
+    if (!ParseWholeDouble(s, &v) || !std::isfinite(v))
       throw std::invalid_argument("option " + k + ": not a finite number: '" + s + "'");
     return v;
   }

@@ -10,6 +10,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include "robot/kinematics.h"
+#include "robot/parse.h"
 #include "robot/urdf_loader.h"
 
 namespace cablepath {
@@ -65,14 +66,8 @@ class Node {
     for (char c : s) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
     if (lower == ".nan" || lower == ".inf" || lower == "+.inf" || lower == "-.inf")
       Fail("expected a finite number, got '" + s + "'");
-    size_t used = 0;
     double v = 0;
-    try {
-      v = std::stod(s, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used != s.size() || s.empty()) Fail("expected a number, got '" + s + "'");
+    if (!ParseWholeDouble(s, &v)) Fail("expected a number, got '" + s + "'");
     if (!std::isfinite(v)) Fail("expected a finite number, got '" + s + "'");
     return v;
   }

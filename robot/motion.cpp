@@ -1,5 +1,7 @@
 #include "robot/motion.h"
 
+#include "robot/parse.h"
+
 #include <algorithm>
 #include <cmath>
 #include <fstream>
@@ -80,14 +82,8 @@ Motion LoadMotionCsv(const std::string& path, const RobotModel& robot, double dt
     if (cells.size() != header.size())
       fail(lineno, std::to_string(cells.size()) + " cells, header has " + std::to_string(header.size()));
     auto number = [&](int c) {
-      size_t used = 0;
       double v = 0;
-      try {
-        v = std::stod(cells[c], &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used != cells[c].size() || cells[c].empty() || !std::isfinite(v))
+      if (!ParseWholeDouble(cells[c], &v) || !std::isfinite(v))
         fail(lineno, "column '" + header[c] + "': not a finite number: '" + cells[c] + "'");
       return v;
     };
