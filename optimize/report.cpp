@@ -1,7 +1,9 @@
 #include "optimize/report.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <map>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -157,8 +159,20 @@ void PrintSummary(std::ostream& out, const Scenario& sc, const std::vector<Motio
     if (r.whole_cable) {
       out << "  |D0| " << r.whole_d0 << "  |D1| " << r.whole_d1 << "  |D2| " << r.whole_d2 << "\n";
     } else {
-      for (const SegmentResult& s : r.segments)
-        out << "  " << s.name << ": |D0| " << s.d0 << "  |D1| " << s.d1 << "  |D2| " << s.d2 << "\n";
+      for (const SegmentResult& s : r.segments) {
+        out << "  " << s.name << ": |D0| " << s.d0 << "  |D1| " << s.d1 << "  |D2| " << s.d2;
+        // Why candidates left D1: the most frequent violated conditions.
+        std::map<std::string, int> why;
+        for (const PvRecord& pv : s.pvs)
+          if (!pv.in_d1) ++why[pv.violated];
+        std::vector<std::pair<int, std::string>> ranked;
+        for (const auto& [reason, n] : why) ranked.emplace_back(-n, reason);
+        std::sort(ranked.begin(), ranked.end());
+        if (!ranked.empty()) out << "   not in D1:";
+        for (size_t i = 0; i < ranked.size() && i < 3; ++i)
+          out << (i ? "," : "") << " " << ranked[i].second << " " << -ranked[i].first;
+        out << "\n";
+      }
       out << "  |D3| " << r.d3 << "\n";
     }
     if (!r.best) {
