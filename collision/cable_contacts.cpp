@@ -50,7 +50,6 @@ struct CableContacts::Impl {
   ContactOptions options;
   double radius = 0, half_length = 0;
   std::vector<int> sub_body;                    // body index of each sub-segment
-  std::vector<int> sub_of_body;                 // inverse, -1 for guides
   int num_obstacles = 0;
   std::vector<uint8_t> excluded;                // [sub_segments * obstacles]
   std::shared_ptr<fcl::Capsuled> capsule, axis;   // the sub-segment, and its axis segment
@@ -91,10 +90,8 @@ CableContacts::CableContacts(std::shared_ptr<const CollisionWorld> world, const 
   m.options = options;
   m.radius = 0.5 * cable.properties().diameter;
   m.half_length = 0.5 * cable.properties().pitch;
-  m.sub_of_body.assign(cable.model().num_bodies(), -1);
   for (int k = 0; k < cable.sub_segments(); ++k) {
     m.sub_body.push_back(cable.BodyOf(k));
-    m.sub_of_body[cable.BodyOf(k)] = k;
   }
   m.num_obstacles = m.world->num_obstacles();
   m.excluded.assign(static_cast<size_t>(cable.sub_segments()) * m.num_obstacles, 0);
