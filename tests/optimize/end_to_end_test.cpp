@@ -67,6 +67,24 @@ TEST(EndToEnd, CountsFollowTheCandidateSets) {
   EXPECT_EQ(r.best->total_sub_segments, m.sc.segments[0].sub_segments[1] + m.sc.segments[1].sub_segments[1]);
 }
 
+TEST(EndToEnd, WholeCableModeFindsTheSameOptimum) {
+  // Sec. 5.2's whole-cable simulation of every combination. The guides are kinematic, so the
+  // segments are mechanically independent: the optimum must be the segment pipeline's.
+  Mini& m = Shared();
+  OptimizeOptions opt;
+  opt.threads = 2;
+  opt.progress = false;
+  const MotionResult seg = OptimizeMotion(m.sc, m.motion, opt);
+  const MotionResult whole = OptimizeWholeCable(m.sc, m.motion, opt);
+  EXPECT_EQ(whole.whole_d0, 3 * 3 * 2 * 2 * 1);
+  ASSERT_TRUE(seg.best.has_value());
+  ASSERT_TRUE(whole.best.has_value());
+  EXPECT_EQ(whole.best->total_sub_segments, seg.best->total_sub_segments);
+  EXPECT_EQ(whole.best->s_index, seg.best->s_index);
+  EXPECT_EQ(whole.best->config, seg.best->config);
+  EXPECT_EQ(whole.d3, seg.d3);
+}
+
 TEST(EndToEnd, ResultIdenticalForOneAndTwoThreads) {
   const std::string one = Optimize(1), two = Optimize(2);
   EXPECT_EQ(one, two);
