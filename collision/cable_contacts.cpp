@@ -1,5 +1,6 @@
 #include "collision/cable_contacts.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -30,6 +31,12 @@ fcl::Transform3d ToFcl(const Pose& x) {
   t.linear() = x.q.toRotationMatrix();
   t.translation() = x.p;
   return t;
+}
+
+double DistanceToSegment(const Vec3& p, const Vec3& a, const Vec3& b) {
+  const Vec3 d = b - a;
+  const double t = std::clamp((p - a).dot(d) / d.squaredNorm(), 0.0, 1.0);
+  return (p - (a + t * d)).norm();
 }
 
 struct Box3 {
@@ -212,6 +219,12 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s,
         d_axis = m.distance_result.min_distance - kAxisRadius;
         p_axis = m.distance_result.nearest_points[0];
         p_obst = m.distance_result.nearest_points[1];
+        // FCL returns the pair in the order it computed it: for a shape against a mesh (BVH),
+        // the mesh's point comes first. The axis point is the one on the axis segment.
+        const Vec3 half_axis = s.q[b] * Vec3(m.half_length, 0, 0);
+        if (DistanceToSegment(p_obst, s.p[b] - half_axis, s.p[b] + half_axis) <
+            DistanceToSegment(p_axis, s.p[b] - half_axis, s.p[b] + half_axis))
+          std::swap(p_axis, p_obst);
         if (!(std::isfinite(d_axis) && p_axis.allFinite() && p_obst.allFinite())) {
           ++failed_queries_;
           continue;

@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <filesystem>
+#include <fstream>
 #include <thread>
 
 #include "cable/cable.h"
@@ -75,6 +77,33 @@ TEST(Contact, CableLaidOverBoxComesToRestOnIt) {
   const double weight_step = 0.08 * 0.3 * kG * 1e-3;  // N s per 1 ms step, whole cable
   EXPECT_GT(total, 0.05 * weight_step);
   EXPECT_LT(total, 1.0 * weight_step);
+}
+
+TEST(Contact, CableRestsOnAMeshAsOnTheSameBox) {
+  // The same cell with the box given as a 12-triangle mesh (FCL's BVH path): the cable rests on it.
+  const std::string path = (std::filesystem::temp_directory_path() /
+                            ("cablepath_cube_" + std::to_string(::getpid()) + ".obj")).string();
+  {
+    std::ofstream obj(path);
+    for (int i = 0; i < 8; ++i)
+      obj << "v " << ((i & 1) ? 0.15 : -0.15) << " " << ((i & 2) ? 0.15 : -0.15) << " "
+          << ((i & 4) ? 0.05 : -0.05) << "\n";
+    // Two triangles per face, outward winding (1-based indices).
+    obj << "f 1 3 2\nf 2 3 4\nf 5 6 7\nf 6 8 7\nf 1 2 5\nf 2 6 5\n"
+           "f 3 7 4\nf 4 7 8\nf 1 5 3\nf 3 5 7\nf 2 4 6\nf 4 8 6\n";
+  }
+  Fixture mesh;
+  mesh.name = "mesh_box";
+  mesh.type = GeometryType::kMesh;
+  mesh.mesh = std::make_shared<const TriangleMesh>(LoadMesh(path));
+  mesh.X_WF.p = Vec3(0.075, 0, -0.05);
+  std::filesystem::remove(path);
+  auto world = std::make_shared<const CollisionWorld>(nullptr, std::vector<Fixture>{mesh});
+  Draped d(world, 60, SideGuide(Vec3(0, 0, 0.01)), SideGuide(Vec3(0.15, 0, 0.01)));
+  d.Run(4.0);
+  EXPECT_GT(MeasureCable(d.cable, d.state, d.ws).max_impulse, 0.0);
+  EXPECT_LT(Penetration(d.cable, d.state, 0.0, 0.5 * d.cable.properties().diameter), 0.5e-3);
+  EXPECT_EQ(d.contacts.failed_queries(), 0);
 }
 
 TEST(Contact, CableClearingEverythingHasZeroImpulse) {
