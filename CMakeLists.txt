@@ -13,6 +13,10 @@ option(CABLEPATH_BUILD_BENCH "Build the Google Benchmark microbenchmarks" ON)
 
 # Determinism contract (docs/DETERMINISM.md): no FMA contraction, no fast-math.
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra)
+# GCC 12 reports a false -Wrestrict inside libstdc++ for some string concatenations (GCC bug 105329).
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  add_compile_options(-Wno-restrict)
+endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
