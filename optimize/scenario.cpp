@@ -280,7 +280,8 @@ Scenario LoadScenario(const std::string& path) {
   if (root.Has("simulation")) {
     const Node s = root.Child("simulation");
     s.Keys({"dt_s", "substeps", "iterations", "settle_s", "settle_dt_s", "settle_damping_scale", "contact_margin_mm", "max_speed_m_s",
-            "stop_at_first_violation", "guide_exclusion", "ignore_contacts"});
+            "stop_at_first_violation", "guide_exclusion", "ignore_contacts", "gravity_m_s2"});
+    sc.run.gravity = s.Vector3("gravity_m_s2", sc.run.gravity);
     sc.run.step.dt = s.Positive("dt_s", sc.run.step.dt);
     sc.run.step.substeps = s.Integer("substeps", sc.run.step.substeps);
     if (sc.run.step.substeps < 1) s.Child("substeps").Fail("must be >= 1");

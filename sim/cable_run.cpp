@@ -25,6 +25,11 @@ void RunOptions::Validate() const {
     os << "invalid settle_dt [s] = " << settle_dt;
     throw std::invalid_argument(os.str());
   }
+  if (!gravity.allFinite()) {
+    std::ostringstream os;
+    os << "invalid gravity [m/s^2] = (" << gravity.transpose() << ")";
+    throw std::invalid_argument(os.str());
+  }
   if (guide_exclusion < 0)
     throw std::invalid_argument("invalid guide_exclusion = " + std::to_string(guide_exclusion));
 }
@@ -69,7 +74,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     throw std::invalid_argument("cable run: link poses for " + std::to_string(link_poses->size()) +
                                 " samples, motion '" + motion.name + "' has " + std::to_string(motion.q.size()));
 
-  const Cable cable = Cable::ThroughGuides(props, sub_segments, Vec3(0, 0, -9.8));
+  const Cable cable = Cable::ThroughGuides(props, sub_segments, options.gravity);
   CableContacts contacts(world, cable, options.contact);
   // Sub-segments next to a guide never collide with that guide's own link.
   for (int g = 0; g < cable.num_guides(); ++g) {
@@ -129,7 +134,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   settle_props.damping_rot *= options.settle_damping_scale;
   const Cable settle_cable = options.settle_damping_scale == 1.0
                                  ? cable
-                                 : Cable::ThroughGuides(settle_props, sub_segments, Vec3(0, 0, -9.8));
+                                 : Cable::ThroughGuides(settle_props, sub_segments, options.gravity);
   for (int k = 0; k < settle_steps; ++k) {
     if (!Step(settle_cable.model(), state, settle_step, ws, &contacts).ok()) return fail(state.status, "settling");
   }

@@ -29,6 +29,7 @@ struct GuideFrame {
 
 struct RunOptions {
   StepOptions step;             // step.dt must equal the motion's dt
+  Vec3 gravity = Vec3(0, 0, -9.8);  // m/s^2, in the robot's world (root link) frame
   double settle_time = 1.0;     // s, at Theta(0) before the motion
   // s, the step of the settling phase: the settled state does not depend on the step
   // (docs/MODEL.md), so it is reached in fewer, longer steps. 0 = the motion's step.

@@ -61,3 +61,9 @@ add_test(NAME cli.optimize_missing_out
 add_test(NAME cli.simulate_writes_metrics
   COMMAND bash -c "d=$(mktemp -d) && $<TARGET_FILE:cablepath> simulate ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml --out $d && test $(wc -l < $d/metrics.csv) -gt 100 && head -1 $d/metrics.csv | grep -q max_impulse_ns && rm -rf $d")
 set_tests_properties(cli.simulate_writes_metrics PROPERTIES TIMEOUT 300)
+
+# A cell around the real-mesh KR5 (dart-doc): deterministic across threads, and it finds a d*.
+add_test(NAME cli.optimize_kr5_mesh_cell
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/optimize_threads.sh $<TARGET_FILE:cablepath>
+          ${PROJECT_SOURCE_DIR}/data/scenarios/kr5-transit.yaml "\"best\": {\"total_sub_segments\"")
+set_tests_properties(cli.optimize_kr5_mesh_cell PROPERTIES TIMEOUT 300)

@@ -1,13 +1,15 @@
 #!/usr/bin/env bash
-# optimize_threads.sh CABLEPATH SCENARIO: result.json is byte-identical for --threads 1 and 2.
+# optimize_threads.sh CABLEPATH SCENARIO [EXPECTED]: result.json (and pvs.csv) are byte-identical
+# for --threads 1 and 2, and result.json contains EXPECTED (default: the D3 key).
 set -euo pipefail
 bin=$1
 scenario=$2
+expected=${3:-'"D3"'}
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 "$bin" optimize "$scenario" --threads 1 --quiet --out "$tmp/one" >/dev/null
 "$bin" optimize "$scenario" --threads 2 --quiet --out "$tmp/two" >/dev/null
 cmp "$tmp/one/result.json" "$tmp/two/result.json"
 cmp "$tmp/one/pvs.csv" "$tmp/two/pvs.csv"
-grep -q '"D3"' "$tmp/one/result.json"
+grep -qF -- "$expected" "$tmp/one/result.json"
 echo "identical: $(wc -c < "$tmp/one/result.json") bytes"
