@@ -86,6 +86,20 @@ struct CableContacts::Impl {
     const Vec3 p_G = X_WG[o].Inverse() * p_W;
     return (X_WG[o] * p_G - X_WG_prev[o] * p_G) / dt;
   }
+
+  // The contact plane through `point` on obstacle o with outward `normal`, acting on the point
+  // `on_body` (world) of body b.
+  ContactPlane Plane(const ChainState& s, int b, int o, const Vec3& point, const Vec3& normal,
+                     const Vec3& on_body) const {
+    ContactPlane c;
+    c.body = b;
+    c.normal = normal;
+    c.point = point;
+    c.r_local = s.q[b].conjugate() * (on_body - s.p[b]);
+    c.obstacle_velocity = ObstacleVelocity(o, point);
+    c.friction = options.friction;
+    return c;
+  }
 };
 
 CableContacts::CableContacts(std::shared_ptr<const CollisionWorld> world, const Cable& cable,
@@ -219,28 +233,21 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s,
         d_axis = m.distance_result.min_distance - kAxisRadius;
         p_axis = m.distance_result.nearest_points[0];
         p_obst = m.distance_result.nearest_points[1];
+        if (!(std::isfinite(d_axis) && p_axis.allFinite() && p_obst.allFinite())) {
+          ++failed_queries_;
+          continue;
+        }
         // FCL returns the pair in the order it computed it: for a shape against a mesh (BVH),
         // the mesh's point comes first. The axis point is the one on the axis segment.
         const Vec3 half_axis = s.q[b] * Vec3(m.half_length, 0, 0);
         if (DistanceToSegment(p_obst, s.p[b] - half_axis, s.p[b] + half_axis) <
             DistanceToSegment(p_axis, s.p[b] - half_axis, s.p[b] + half_axis))
           std::swap(p_axis, p_obst);
-        if (!(std::isfinite(d_axis) && p_axis.allFinite() && p_obst.allFinite())) {
-          ++failed_queries_;
-          continue;
-        }
       }
       if (d_axis - m.radius > m.options.margin) continue;
-      const Quat q_inv = s.q[b].conjugate();
       if (d_axis > 1e-9) {
-        ContactPlane c;
-        c.body = b;
-        c.normal = (p_axis - p_obst) / (p_axis - p_obst).norm();
-        c.point = p_obst;
-        c.r_local = q_inv * (p_axis - m.radius * c.normal - s.p[b]);
-        c.obstacle_velocity = m.ObstacleVelocity(o, p_obst);
-        c.friction = m.options.friction;
-        out.push_back(c);
+        const Vec3 n = (p_axis - p_obst) / (p_axis - p_obst).norm();
+        out.push_back(m.Plane(s, b, o, p_obst, n, p_axis - m.radius * n));
         continue;
       }
       // Axis inside the obstacle (penetration beyond one radius): FCL's contacts (MPR for
@@ -266,15 +273,8 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s,
         nrm.normalize();
         if (nrm.dot(s.p[b] - fc.pos) < 0.0) nrm = -nrm;
         const double depth = std::max(0.0, fc.penetration_depth);
-        ContactPlane c;
-        c.body = b;
-        c.normal = nrm;
         // Position taken as the midpoint of the penetration segment.
-        c.point = fc.pos + 0.5 * depth * nrm;
-        c.r_local = q_inv * (fc.pos - 0.5 * depth * nrm - s.p[b]);
-        c.obstacle_velocity = m.ObstacleVelocity(o, c.point);
-        c.friction = m.options.friction;
-        out.push_back(c);
+        out.push_back(m.Plane(s, b, o, fc.pos + 0.5 * depth * nrm, nrm, fc.pos - 0.5 * depth * nrm));
       }
     }
   }

@@ -25,21 +25,22 @@ Mini& Shared() {
   return m;
 }
 
-std::string Optimize(int threads, const std::string& checkpoint = "") {
-  Mini& m = Shared();
+OptimizeOptions Quiet(int threads, const std::string& checkpoint = "") {
   OptimizeOptions opt;
   opt.threads = threads;
   opt.progress = false;
   opt.checkpoint_dir = checkpoint;
-  return ResultJson(m.sc, {OptimizeMotion(m.sc, m.motion, opt)});
+  return opt;
+}
+
+std::string Optimize(int threads, const std::string& checkpoint = "") {
+  Mini& m = Shared();
+  return ResultJson(m.sc, {OptimizeMotion(m.sc, m.motion, Quiet(threads, checkpoint))});
 }
 
 TEST(EndToEnd, CountsFollowTheCandidateSets) {
   Mini& m = Shared();
-  OptimizeOptions opt;
-  opt.threads = 2;
-  opt.progress = false;
-  const MotionResult r = OptimizeMotion(m.sc, m.motion, opt);
+  const MotionResult r = OptimizeMotion(m.sc, m.motion, Quiet(2));
   ASSERT_EQ(r.segments.size(), 2u);
   EXPECT_EQ(r.segments[0].d0, 3 * 2 * 2);  // Eq. 2: I x J3 x J4
   EXPECT_EQ(r.segments[1].d0, 3 * 2 * 1);
@@ -71,11 +72,8 @@ TEST(EndToEnd, WholeCableModeFindsTheSameOptimum) {
   // Sec. 5.2's whole-cable simulation of every combination. The guides are kinematic, so the
   // segments are mechanically independent: the optimum must be the segment pipeline's.
   Mini& m = Shared();
-  OptimizeOptions opt;
-  opt.threads = 2;
-  opt.progress = false;
-  const MotionResult seg = OptimizeMotion(m.sc, m.motion, opt);
-  const MotionResult whole = OptimizeWholeCable(m.sc, m.motion, opt);
+  const MotionResult seg = OptimizeMotion(m.sc, m.motion, Quiet(2));
+  const MotionResult whole = OptimizeWholeCable(m.sc, m.motion, Quiet(2));
   EXPECT_EQ(whole.whole_d0, 3 * 3 * 2 * 2 * 1);
   ASSERT_TRUE(seg.best.has_value());
   ASSERT_TRUE(whole.best.has_value());

@@ -101,40 +101,34 @@ TEST(Motion, CsvResampledAtTheStepInRadiansOrDegrees) {
   EXPECT_NEAR(m.q[2][5], 5 * kDeg, 1e-12);     // degrees converted
 }
 
-TEST(Motion, CsvErrorsNameLineColumnAndValue) {
-  const RobotModel r = LoadUrdf(kViper);
+// The error LoadMotionCsv gives for a CSV with this text ("" if none).
+std::string CsvError(const RobotModel& r, const std::string& text) {
   const std::string path = Temp("bad.csv");
-  std::ofstream(path) << "time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n"
-                         "0,0,-90,180,0,90,0\n"
-                         "0.1,0,-90,abc,0,90,0\n";
+  std::ofstream(path) << text;
   std::string e;
   try {
     LoadMotionCsv(path, r, 1e-3);
-  } catch (const std::runtime_error& x) {
+  } catch (const std::exception& x) {
     e = x.what();
   }
+  std::filesystem::remove(path);
+  return e;
+}
+
+TEST(Motion, CsvErrorsNameLineColumnAndValue) {
+  const RobotModel r = LoadUrdf(kViper);
+  std::string e = CsvError(r, "time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n"
+                              "0,0,-90,180,0,90,0\n"
+                              "0.1,0,-90,abc,0,90,0\n");
   EXPECT_NE(e.find("line 3"), std::string::npos) << e;
   EXPECT_NE(e.find("'J3_deg'"), std::string::npos) << e;
   EXPECT_NE(e.find("'abc'"), std::string::npos) << e;
-  std::ofstream(path) << "time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n"
-                         "0,0,-90,180,0,90,0\n"
-                         "0.1,0,60,180,0,90,0\n";
-  try {
-    LoadMotionCsv(path, r, 1e-3);
-    e.clear();
-  } catch (const std::exception& x) {
-    e = x.what();
-  }
+  e = CsvError(r, "time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n"
+                  "0,0,-90,180,0,90,0\n"
+                  "0.1,0,60,180,0,90,0\n");
   EXPECT_NE(e.find("joint 'J2' = 60 deg"), std::string::npos) << e;
-  std::ofstream(path) << "time_s,J1_deg,J9_deg\n0,0,0\n";
-  try {
-    LoadMotionCsv(path, r, 1e-3);
-    e.clear();
-  } catch (const std::exception& x) {
-    e = x.what();
-  }
+  e = CsvError(r, "time_s,J1_deg,J9_deg\n0,0,0\n");
   EXPECT_NE(e.find("no joint 'J9'"), std::string::npos) << e;
-  std::filesystem::remove(path);
 }
 
 }  // namespace
