@@ -1,5 +1,7 @@
 #include "engine/solver.h"
 
+#include "engine/stages.h"
+
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -47,7 +49,7 @@ ChainWorkspace::ChainWorkspace(const ChainModel& model) {
   contacts.reserve(4 * static_cast<size_t>(nb));
 }
 
-namespace {
+namespace stages {
 
 // World-frame inverse inertia R diag(I^-1) R^T.
 inline Mat3 InvInertiaWorld(const ChainModel& m, const ChainState& s, int i) {
@@ -79,7 +81,7 @@ void Predict(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, d
   }
 }
 
-}  // namespace
+}  // namespace stages
 
 // Eq. 1's relative configuration: C_pos = R_a^T (x_b - x_a), C_rot = 2 vec(q_rest^* q_a^* q_b).
 // Its Jacobian has the block structure J_a = [[-R_a^T, B_a], [0, -G]], J_b = [[R_a^T, B_b], [0, G]]
@@ -123,7 +125,7 @@ void EvaluateJoint(const ChainModel& model, const ChainState& state, int j, Vec6
   EvaluateJointRows(model, state, j, c, nullptr);
 }
 
-namespace {
+namespace stages {
 
 inline Vec6 BodyDelta(const ChainState& s, const ChainWorkspace& ws, int i) {
   Vec6 d;
@@ -140,7 +142,8 @@ inline Vec6 BodyDelta(const ChainState& s, const ChainWorkspace& ws, int i) {
 #if defined(__GNUC__)
 __attribute__((flatten))
 #endif
-void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h) {
+void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, bool damped,
+                 const std::vector<Vec6>* external_move) {
   const int nj = m.num_joints();
   const int nb = m.num_bodies();
   const double inv_h2 = 1.0 / (h * h);
@@ -175,8 +178,12 @@ void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double 
     // to keep the matrix symmetric: alpha~ = alpha / h^2, gamma = alpha~ zeta h = alpha zeta / h.
     const Vec6& alpha = m.compliance_[j];
     const Vec6 alpha_t = alpha * inv_h2;
-    const Vec6 gamma = alpha.cwiseProduct(m.damping_[j]) / h;
-    const Vec6 scale = (Vec6::Ones() + gamma).cwiseInverse();
+    // An external move (the static solve's h^2 W F_ext, see engine/equilibrium.cpp) enters the
+    // right-hand side as the linearised C(x + dx_ext) = C + J dx_ext, with weight one.
+    const Vec6 gamma = external_move ? Vec6::Ones()
+                       : damped      ? Vec6(alpha.cwiseProduct(m.damping_[j]) / h)
+                                     : Vec6::Zero();
+    const Vec6 scale = external_move ? Vec6::Ones() : Vec6((Vec6::Ones() + gamma).cwiseInverse());
     Mat6& dj = ws.diag[j];
     dj.topLeftCorner<3, 3>() = tl;
     dj.topRightCorner<3, 3>() = tr;
@@ -184,8 +191,8 @@ void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double 
     dj.bottomRightCorner<3, 3>() = br;
     dj.diagonal() += alpha_t.cwiseProduct(scale);
     // Relative motion this substep (kinematic bodies included) for Eq. 1's damping term.
-    const Vec6& da = ws.body_delta[a];
-    const Vec6& db = ws.body_delta[b];
+    const Vec6& da = external_move ? (*external_move)[a] : ws.body_delta[a];
+    const Vec6& db = external_move ? (*external_move)[b] : ws.body_delta[b];
     Vec6 jdx;
     jdx.head<3>().noalias() = r.rt * (db.head<3>() - da.head<3>());
     jdx.head<3>().noalias() += r.ba * da.tail<3>();
@@ -260,7 +267,12 @@ void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double 
       gr.noalias() -= r.g.transpose() * dl.tail<3>();
     }
     s.p[i] += m.inv_mass_[i] * gp;
-    ApplyRotation(s.q[i], ws.inv_inertia_world[i] * gr);
+    Vec3 rot = ws.inv_inertia_world[i] * gr;
+    if (external_move) {
+      s.p[i] += (*external_move)[i].head<3>();
+      rot += (*external_move)[i].tail<3>();
+    }
+    ApplyRotation(s.q[i], rot);
   }
   for (int j = 0; j < nj; ++j) ws.lambda[j] += ws.dlambda[j];
 }
@@ -337,7 +349,9 @@ void CheckState(const ChainModel& m, ChainState& s, const StepOptions& o) {
   }
 }
 
-}  // namespace
+}  // namespace stages
+
+using namespace stages;
 
 const SimStatus& Step(const ChainModel& m, ChainState& s, const StepOptions& o, ChainWorkspace& ws,
                       ContactSource* source) {
@@ -356,10 +370,10 @@ const SimStatus& Step(const ChainModel& m, ChainState& s, const StepOptions& o, 
     const bool touching = !ws.contacts.empty();
     const int iterations = touching ? o.contact_iterations : o.iterations;
     for (int it = 0; it < iterations; ++it) {
-      SolveJoints(m, s, ws, h);
+      SolveJoints(m, s, ws, h, true);
       if (touching) SolveContacts(m, s, ws, h, o.max_depenetration_speed * h);
     }
-    if (touching) SolveJoints(m, s, ws, h);
+    if (touching) SolveJoints(m, s, ws, h, true);
     UpdateVelocities(m, s, ws, h);
     // Joint reactions (Eq. 1's force and torque) from the multipliers: f = lambda / h^2.
     const double inv_h2 = 1.0 / (h * h);

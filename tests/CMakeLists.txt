@@ -13,7 +13,7 @@ function(cablepath_test name)
 endfunction()
 
 set(CABLEPATH_TEST_LIBS cablepath::engine cablepath::cable)
-cablepath_test(engine_tests engine/solver_test.cpp engine/chain_test.cpp)
+cablepath_test(engine_tests engine/solver_test.cpp engine/chain_test.cpp engine/equilibrium_test.cpp)
 cablepath_test(cable_tests cable/cantilever_test.cpp cable/cable_test.cpp cable/elastica_test.cpp)
 
 # A tiny consumer built against the installed package (find_package(cablepath)).

@@ -1,0 +1,27 @@
+// cablepath engine (internal): the named stages of the step (engine/solver.h), shared by Step and
+// by the static equilibrium solve (engine/equilibrium.h). Not installed: not part of the API.
+#pragma once
+
+#include "engine/solver.h"
+
+namespace cablepath::stages {
+
+// Stage 1. Saves the poses as the substep's start; free bodies take an explicit step under
+// gravity and constant loads, kinematic bodies move a fraction `frac` of the way to their target.
+void Predict(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, double frac);
+// Stage 3. One linearised solve of every joint row at once (block-tridiagonal, direct).
+// `damped` = false drops Eq. 1's damping term (the static solve: equilibrium has no velocity).
+// `external_move` (per body: dp, then a world rotation vector; zero for kinematic bodies), when
+// given, is a move of the bodies the solve adds and linearises about instead of predicting it
+// (the static solve's h^2 M^-1 F_ext, engine/equilibrium.cpp); damping is then off.
+void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, bool damped,
+                 const std::vector<Vec6>* external_move = nullptr);
+// Stage 4. Non-penetration and Coulomb friction for ws.contacts, at most `max_push` (m) of
+// depenetration per substep beyond the obstacle's own approach.
+void SolveContacts(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, double max_push);
+// Stage 5. v = (x - x_prev) / h.
+void UpdateVelocities(const ChainModel& m, ChainState& s, const ChainWorkspace& ws, double h);
+// Stage 6. Finite and bounded, else s.status names the step and body.
+void CheckState(const ChainModel& m, ChainState& s, const StepOptions& o);
+
+}  // namespace cablepath::stages
