@@ -39,6 +39,7 @@ add_subdirectory(robot)
 add_subdirectory(collision)
 add_subdirectory(sim)
 add_subdirectory(optimize)
+add_subdirectory(view)
 add_subdirectory(cli)
 
 if(CABLEPATH_BUILD_BENCH)

@@ -4,7 +4,7 @@
 #include <iostream>
 #include <sstream>
 
-#include "cli/args.h"
+#include "cli/parse.h"
 #include "cli/commands.h"
 #include "optimize/scenario.h"
 #include "robot/kinematics.h"
@@ -13,17 +13,26 @@
 namespace cablepath::cli {
 
 int Fk(const std::vector<std::string>& argv) {
-  const Args a(argv, {"--joints-deg", "--search-root"}, {"--json"});
-  if (a.positional().size() != 1) throw std::invalid_argument("usage: cablepath fk ROBOT.urdf --joints-deg q1,...,qn [--json]");
+  const std::string usage = "usage: cablepath fk ROBOT.urdf --joints-deg q1,...,qn [--search-root DIR] [--json]";
+  CLI::App app("Forward kinematics: the world pose of every link of a URDF robot.\n" + usage, "cablepath fk");
+  std::vector<std::string> positional;
+  std::string joints, search_root;
+  bool json = false;
+  app.add_option("urdf", positional, "the robot (URDF)");
+  app.add_option("--joints-deg", joints, "joint values, comma-separated [deg] (default all 0)");
+  app.add_option("--search-root", search_root, "folder in which package:// mesh paths are looked up");
+  app.add_flag("--json", json, "JSON (metres, quaternions w x y z) instead of the table");
+  if (const int rc = Parse(app, argv, usage); rc >= 0) return rc;
+  if (positional.size() != 1) throw std::invalid_argument(usage);
   UrdfLoadOptions opt;
-  if (a.Has("--search-root")) opt.search_roots.push_back(a.String("--search-root"));
-  const RobotModel robot = LoadUrdf(a.positional()[0], opt);
+  if (!search_root.empty()) opt.search_roots.push_back(search_root);
+  const RobotModel robot = LoadUrdf(positional[0], opt);
   Eigen::VectorXd q = Eigen::VectorXd::Zero(robot.num_dofs());
-  if (a.Has("--joints-deg")) {
-    std::stringstream ss(a.String("--joints-deg"));
+  if (!joints.empty()) {
+    std::stringstream ss(joints);
     std::string cell;
     std::vector<double> v;
-    while (std::getline(ss, cell, ',')) v.push_back(Args::ParseNumber("--joints-deg", cell));
+    while (std::getline(ss, cell, ',')) v.push_back(Number("--joints-deg", cell));
     if (static_cast<int>(v.size()) != robot.num_dofs())
       throw std::invalid_argument("--joints-deg: " + std::to_string(v.size()) + " values, robot '" + robot.name +
                                   "' has " + std::to_string(robot.num_dofs()) + " joints");
@@ -31,7 +40,7 @@ int Fk(const std::vector<std::string>& argv) {
   }
   robot.CheckLimits(q, "--joints-deg");
   const std::vector<Pose> X = robot.ForwardKinematics(q);
-  if (a.Flag("--json")) {
+  if (json) {
     std::printf("{");
     for (size_t l = 0; l < robot.links.size(); ++l) {
       const Pose& p = X[l];
@@ -51,14 +60,20 @@ int Fk(const std::vector<std::string>& argv) {
 }
 
 int MotionCsv(const std::vector<std::string>& argv) {
-  const Args a(argv, {"--motion", "--out"}, {});
-  if (a.positional().size() != 1 || !a.Has("--motion") || !a.Has("--out"))
-    throw std::invalid_argument("usage: cablepath motion SCENARIO.yaml --motion NAME --out FILE.csv");
-  const Scenario sc = LoadScenario(a.positional()[0]);
-  const Motion m = sc.BuildMotion(sc.motions[sc.MotionIndex(a.String("--motion"))]);
-  SaveMotionCsv(a.String("--out"), *sc.robot, m);
+  const std::string usage = "usage: cablepath motion SCENARIO.yaml --motion NAME --out FILE.csv";
+  CLI::App app("A scenario's motion (joint angles over time) written as CSV.\n" + usage, "cablepath motion");
+  std::vector<std::string> positional;
+  std::string motion, out;
+  app.add_option("scenario", positional, "the scenario (YAML)");
+  app.add_option("--motion", motion, "the motion's name (required)");
+  app.add_option("--out", out, "the CSV file to write (required)");
+  if (const int rc = Parse(app, argv, usage); rc >= 0) return rc;
+  if (positional.size() != 1 || motion.empty() || out.empty()) throw std::invalid_argument(usage);
+  const Scenario sc = LoadScenario(positional[0]);
+  const Motion m = sc.BuildMotion(sc.motions[sc.MotionIndex(motion)]);
+  SaveMotionCsv(out, *sc.robot, m);
   std::printf("motion %s: %zu samples, %.3f s, written to %s\n", m.name.c_str(), m.q.size(), m.duration(),
-              a.String("--out").c_str());
+              out.c_str());
   return 0;
 }
 

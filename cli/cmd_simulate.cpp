@@ -6,7 +6,7 @@
 #include <filesystem>
 #include <sstream>
 
-#include "cli/args.h"
+#include "cli/parse.h"
 #include "cli/commands.h"
 #include "optimize/pipeline.h"
 #include "optimize/report.h"
@@ -15,11 +15,16 @@
 namespace cablepath::cli {
 
 int Simulate(const std::vector<std::string>& argv) {
-  const Args a(argv, {"--out"}, {});
-  if (a.positional().size() != 1)
-    throw std::invalid_argument("usage: cablepath simulate SCENARIO.yaml [--out DIR]");
-  const std::string out = a.String("--out", "out/simulate");
-  const Scenario sc = LoadScenario(a.positional()[0]);
+  const std::string usage = "usage: cablepath simulate SCENARIO.yaml [--out DIR]";
+  CLI::App app("The scenario's fixed cable (its simulate section) over one motion: per-step metrics and "
+               "snapshots of the sub-segments.\n" + usage, "cablepath simulate");
+  std::vector<std::string> positional;
+  std::string out = "out/simulate";
+  app.add_option("scenario", positional, "the scenario (YAML)");
+  app.add_option("--out", out, "folder for metrics.csv and snapshots.csv (default out/simulate)");
+  if (const int rc = Parse(app, argv, usage); rc >= 0) return rc;
+  if (positional.size() != 1) throw std::invalid_argument(usage);
+  const Scenario sc = LoadScenario(positional[0]);
   if (!sc.simulate.present)
     throw std::invalid_argument("scenario '" + sc.file + "': key 'simulate': missing (the fixed cable to simulate)");
   const Motion motion = sc.BuildMotion(sc.motions[sc.MotionIndex(sc.simulate.motion)]);

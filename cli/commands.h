@@ -1,4 +1,5 @@
-// cablepath cli: one function per sub-command; each returns the process exit code.
+// cablepath cli: one function per sub-command; each returns the process exit code and answers
+// --help with its own usage.
 #pragma once
 
 #include <string>
@@ -11,5 +12,6 @@ int Fk(const std::vector<std::string>& args);
 int MotionCsv(const std::vector<std::string>& args);
 int Simulate(const std::vector<std::string>& args);
 int Optimize(const std::vector<std::string>& args);
+int View(const std::vector<std::string>& args);
 
 }  // namespace cablepath::cli

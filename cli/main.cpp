@@ -1,4 +1,5 @@
-// cablepath: command-line entry point. Dispatches to one sub-command.
+// cablepath: command-line entry point. Dispatches to one sub-command; `cablepath COMMAND --help`
+// prints that command's usage, `cablepath --version` the version.
 #include <exception>
 #include <iostream>
 #include <string>
@@ -9,7 +10,7 @@
 namespace {
 
 constexpr const char* kUsage =
-    "usage: cablepath <command> [options]\n"
+    "usage: cablepath <command> [options]   (cablepath <command> --help for its options)\n"
     "commands:\n"
     "  cantilever --length-mm L --mass-per-m M --bend-stiffness K [--segment-mm 5]\n"
     "             [--tip-load-n P] [--json]   clamped cable settling under gravity\n"
@@ -17,7 +18,10 @@ constexpr const char* kUsage =
     "  motion SCENARIO.yaml --motion NAME --out FILE.csv   a scenario's motion as CSV\n"
     "  simulate SCENARIO.yaml [--out DIR]   the scenario's fixed cable over one motion\n"
     "  optimize SCENARIO.yaml [--motion NAME] [--threads N] [--whole-cable] --out DIR\n"
-    "             the shortest robust cable path (D0 -> D1 -> D2 -> D3 -> d*)\n";
+    "             the shortest robust cable path (D0 -> D1 -> D2 -> D3 -> d*), its .glb views and report.html\n"
+    "  view SCENARIO.yaml [--motion NAME] [--pv SEGMENT:INDEX | --best RESULT.json] [--out FILE.glb]\n"
+    "             [--html FILE.html]   one cable over one motion as glTF and a viewer page\n"
+    "  --version  the version\n";
 
 }  // namespace
 
@@ -34,7 +38,12 @@ int main(int argc, char** argv) {
     if (cmd == "motion") return cablepath::cli::MotionCsv(args);
     if (cmd == "simulate") return cablepath::cli::Simulate(args);
     if (cmd == "optimize") return cablepath::cli::Optimize(args);
-    if (cmd == "--help" || cmd == "help") {
+    if (cmd == "view") return cablepath::cli::View(args);
+    if (cmd == "--version" || cmd == "version") {
+      std::cout << "cablepath " << CABLEPATH_VERSION << "\n";
+      return 0;
+    }
+    if (cmd == "--help" || cmd == "-h" || cmd == "help") {
       std::cout << kUsage;
       return 0;
     }

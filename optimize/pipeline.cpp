@@ -1,6 +1,7 @@
 #include "optimize/pipeline.h"
 
 #include <omp.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
@@ -182,28 +183,31 @@ RunRecord RunPv(const Scenario& sc, const std::shared_ptr<const CollisionWorld>&
   }
 }
 
+// Progress with ETA on stderr: on a terminal one line rewritten every 2 s; elsewhere (CI logs,
+// files) a new line every 10 s, so that logs hold no carriage returns.
 class Progress {
  public:
-  Progress(std::string label, long long total, bool on) : label_(std::move(label)), total_(total), on_(on) {}
+  Progress(std::string label, long long total, bool on)
+      : label_(std::move(label)), total_(total), on_(on), tty_(isatty(fileno(stderr)) != 0) {}
   void Done(long long n_done) {
     if (!on_) return;
     const auto now = std::chrono::steady_clock::now();
     const double since = std::chrono::duration<double>(now - last_).count();
-    if (since < 2.0 && n_done < total_) return;
+    if (since < (tty_ ? 2.0 : 10.0) && n_done < total_) return;
     last_ = now;
     const double el = std::chrono::duration<double>(now - start_).count();
     const double rate = (n_done - first_) / std::max(el, 1e-9);
     const double eta = rate > 0 ? (total_ - n_done) / rate : 0;
-    std::fprintf(stderr, "\r[%s] %lld/%lld PVs  %.1f PV/s  ETA %dm%02ds   ", label_.c_str(), n_done, total_,
-                 rate, static_cast<int>(eta) / 60, static_cast<int>(eta) % 60);
-    if (n_done >= total_) std::fprintf(stderr, "\n");
+    std::fprintf(stderr, "%s[%s] %lld/%lld PVs  %.1f PV/s  ETA %dm%02ds%s", tty_ ? "\r" : "", label_.c_str(),
+                 n_done, total_, rate, static_cast<int>(eta) / 60, static_cast<int>(eta) % 60, tty_ ? "   " : "\n");
+    if (tty_ && n_done >= total_) std::fprintf(stderr, "\n");
   }
   void SetFirst(long long n) { first_ = n; }
 
  private:
   std::string label_;
   long long total_, first_ = 0;
-  bool on_;
+  bool on_, tty_;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_ = start_;
 };
 
