@@ -108,10 +108,12 @@ new ResizeObserver(resize).observe(viewBox);
 // Robot frame (Z-up) to three's (Y-up), as the glb's root node turns it.
 const fromRobot = (x, y, z) => new THREE.Vector3(x, z, -y);
 const VIEWS = { iso: [1.5, -1.9, 1.25], front: [2.4, 0, 0.35], side: [0, -2.4, 0.35], top: [0.001, 0, 2.6] };
-let target = new THREE.Vector3(0.3, 0.4, 0);
+let target = new THREE.Vector3(0.3, 0.4, 0), radius = 1.0;
 function setView(name) {
   const d = VIEWS[name] || VIEWS.iso;
-  camera.position.copy(target).add(fromRobot(d[0], d[1], d[2]));
+  // Far enough that the arm and cable (a sphere of `radius` about the target) fill most of the view.
+  const dist = 0.8 * radius / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2)) / Math.min(1, camera.aspect);
+  camera.position.copy(target).add(fromRobot(d[0], d[1], d[2]).normalize().multiplyScalar(dist));
   camera.up.set(0, 1, 0);
   controls.target.copy(target);
   controls.update();
@@ -161,9 +163,12 @@ function loadMotion(index) {
       gltf.scene.updateMatrixWorld(true);
       const box = new THREE.Box3();
       gltf.scene.traverse((o) => {
-        if (o.isMesh && !o.name.startsWith('fixture:floor') && !o.name.startsWith('marker:')) box.expandByObject(o);
+        if (o.isMesh && (o.name.startsWith('link:') || o.name.startsWith('cable:'))) box.expandByObject(o);
       });
-      if (!box.isEmpty()) target = box.getCenter(new THREE.Vector3());
+      if (!box.isEmpty()) {
+        target = box.getCenter(new THREE.Vector3());
+        radius = 0.5 * box.getSize(new THREE.Vector3()).length();
+      }
       poseBar.replaceChildren('poses:');
       for (const p of meta.poses || [])
         poseBar.append(el('button', { onclick: () => setTime(p.time_s) }, `${p.name} ${fmt(p.time_s, 2)} s`));
