@@ -67,3 +67,6 @@ add_test(NAME cli.optimize_kr5_mesh_cell
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/optimize_threads.sh $<TARGET_FILE:cablepath>
           ${PROJECT_SOURCE_DIR}/data/scenarios/kr5-transit.yaml "\"best\": {\"total_sub_segments\"")
 set_tests_properties(cli.optimize_kr5_mesh_cell PROPERTIES TIMEOUT 300)
+
+# The cable seen: glTF export, the viewer page and the report (tests/view/).
+add_subdirectory(view)

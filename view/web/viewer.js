@@ -184,7 +184,7 @@ function loadMotion(index) {
 }
 
 function describe(m, meta) {
-  const rec = meta.record, th = meta.thresholds;
+  const rec = meta.record, th = Object.fromEntries(Object.entries(meta.thresholds).map(([k, v]) => [k, +v.toPrecision(6)]));
   const segs = meta.segments.map((s) => `${s.name} = ${s.sub_segments} (${fmt(s.length_mm, 0)} mm)`).join(', ');
   const guides = meta.guides.map((g) => `${g.name} #${g.candidate} (${g.xyz_mm.map((v) => fmt(v, 0)).join(', ')} mm; `
     + `${g.rpy_deg.map((v) => fmt(v, 0)).join(', ')} deg)`).join(', ');

@@ -1,0 +1,217 @@
+// view/gltf.cpp, view/recording.cpp, view/choice.cpp: the .glb read back with tinygltf against an
+// independent run of the same cable.
+#include "view/gltf.h"
+
+#include <gtest/gtest.h>
+#include <tiny_gltf.h>
+
+#include <cmath>
+#include <cstring>
+#include <map>
+#include <memory>
+
+#include "view/choice.h"
+#include "view/recording.h"
+
+namespace cablepath {
+namespace {
+
+const std::string kScenario = std::string(CABLEPATH_SOURCE_DIR) + "/data/scenarios/viper850-pick-place.yaml";
+
+struct Fixture {
+  Scenario sc = LoadScenario(kScenario);
+  const MotionSpec& spec = sc.motions[sc.MotionIndex(sc.simulate.motion)];
+  Motion motion = sc.BuildMotion(spec);
+  CableChoice choice = SimulateChoice(sc);
+};
+
+Fixture& Shared() {
+  static Fixture f;
+  return f;
+}
+
+const Recording& SharedRecording() {
+  static const Recording r = RecordCable(Shared().sc, Shared().motion, Shared().choice);
+  return r;
+}
+
+const std::vector<unsigned char>& SharedGlb() {
+  static const std::vector<unsigned char> g =
+      BuildGlb(Shared().sc, Shared().spec, Shared().motion, SharedRecording());
+  return g;
+}
+
+tinygltf::Model Load(const std::vector<unsigned char>& glb) {
+  tinygltf::Model model;
+  tinygltf::TinyGLTF loader;
+  std::string err, warn;
+  const bool ok = loader.LoadBinaryFromMemory(&model, &err, &warn, glb.data(), static_cast<unsigned>(glb.size()));
+  EXPECT_TRUE(ok) << err;
+  EXPECT_TRUE(warn.empty()) << warn;
+  return model;
+}
+
+// Element `i` of a float accessor with `n` components.
+std::vector<float> Read(const tinygltf::Model& m, int accessor, size_t i, int n) {
+  const tinygltf::Accessor& a = m.accessors[accessor];
+  const tinygltf::BufferView& v = m.bufferViews[a.bufferView];
+  const unsigned char* p = m.buffers[v.buffer].data.data() + v.byteOffset + a.byteOffset + i * n * sizeof(float);
+  std::vector<float> out(n);
+  std::memcpy(out.data(), p, n * sizeof(float));
+  return out;
+}
+
+TEST(Gltf, NodesMeshesAndAnimationRange) {
+  const Fixture& f = Shared();
+  const Recording& rec = SharedRecording();
+  ASSERT_EQ(rec.record.status, RunStatus::kOk) << rec.record.message;
+  ASSERT_GT(rec.samples.size(), 100u);
+  const tinygltf::Model m = Load(SharedGlb());
+
+  int links = 0, geometries = 0, fixtures = 0, guides = 0, subs = 0, markers = 0;
+  for (const tinygltf::Node& n : m.nodes) {
+    const std::string& s = n.name;
+    if (s.rfind("link:", 0) == 0) (s.find('#') == std::string::npos ? links : geometries)++;
+    if (s.rfind("fixture:", 0) == 0) ++fixtures;
+    if (s.rfind("guide:", 0) == 0) ++guides;
+    if (s.rfind("cable:", 0) == 0) ++subs;
+    if (s.rfind("marker:", 0) == 0) ++markers;
+  }
+  int robot_geometries = 0;
+  for (const RobotLink& l : f.sc.robot->links) robot_geometries += static_cast<int>(l.collisions.size());
+  EXPECT_EQ(links, static_cast<int>(f.sc.robot->links.size()));
+  EXPECT_EQ(geometries, robot_geometries);
+  EXPECT_EQ(fixtures, static_cast<int>(f.sc.fixtures.size()));
+  EXPECT_EQ(guides, static_cast<int>(f.sc.guides.size()));
+  EXPECT_EQ(subs, f.sc.simulate.sub_segments[0] + f.sc.simulate.sub_segments[1]);
+  EXPECT_EQ(markers, rec.record.max_impulse.value > 0 ? 3 : 2);
+  // root + cable root + the above.
+  EXPECT_EQ(m.nodes.size(), static_cast<size_t>(2 + links + geometries + fixtures + guides + subs + markers));
+  // One mesh per geometry and fixture, one guide mesh, four cable colours, one per marker.
+  EXPECT_EQ(m.meshes.size(), static_cast<size_t>(geometries + fixtures + 1 + 4 + markers));
+
+  // The animation spans the motion: inputs from 0 to its duration.
+  ASSERT_EQ(m.animations.size(), 1u);
+  double t_min = INFINITY, t_max = -INFINITY;
+  for (const tinygltf::AnimationSampler& s : m.animations[0].samplers) {
+    t_min = std::min(t_min, m.accessors[s.input].minValues[0]);
+    t_max = std::max(t_max, m.accessors[s.input].maxValues[0]);
+  }
+  EXPECT_EQ(t_min, 0.0);
+  EXPECT_NEAR(t_max, f.motion.duration(), 1e-6);
+  // The extremes' steps are samples.
+  for (const Extreme* e : {&rec.record.max_stretch, &rec.record.min_curvature, &rec.record.max_impulse}) {
+    bool found = false;
+    for (const CableSample& s : rec.samples) found |= std::abs(s.time - e->time) < 1e-9;
+    EXPECT_TRUE(found) << e->time;
+  }
+}
+
+TEST(Gltf, CablePositionsEqualAnIndependentRun) {
+  const Fixture& f = Shared();
+  const tinygltf::Model m = Load(SharedGlb());
+  // The sub-segment 17 of C4 at t = 2.5 s, from the file's translation channel.
+  std::map<std::string, int> node_of;
+  for (size_t i = 0; i < m.nodes.size(); ++i) node_of[m.nodes[i].name] = static_cast<int>(i);
+  ASSERT_TRUE(node_of.count("cable:C4:17"));
+  const int node = node_of["cable:C4:17"];
+  const double t_probe = 2.5;
+  std::vector<float> from_file;
+  for (const tinygltf::AnimationChannel& c : m.animations[0].channels) {
+    if (c.target_node != node || c.target_path != "translation") continue;
+    const tinygltf::AnimationSampler& s = m.animations[0].samplers[c.sampler];
+    for (size_t i = 0; i < m.accessors[s.input].count; ++i)
+      if (std::abs(Read(m, s.input, i, 1)[0] - t_probe) < 1e-6) from_file = Read(m, s.output, i, 3);
+  }
+  ASSERT_EQ(from_file.size(), 3u) << "no key at t = " << t_probe;
+
+  // The same cable run again, its state read by an observer at that step.
+  std::vector<GuideFrame> guides;
+  for (size_t g = 0; g < f.sc.guides.size(); ++g)
+    guides.push_back({f.sc.guides[g].name, f.sc.guides[g].link_index, f.sc.simulate.guides[g].ToPose()});
+  const auto world = std::make_shared<const CollisionWorld>(f.sc.robot.get(), f.sc.fixtures);
+  RunOptions run = f.sc.run;
+  Vec3 p_run = Vec3::Constant(NAN);
+  const int k = f.sc.simulate.sub_segments[0] + 17;  // sub-segment 17 of the second segment
+  RunCable(*f.sc.robot, world, f.sc.cable, guides, f.sc.simulate.sub_segments, f.motion, run,
+           [&](double t, const Cable& cable, const ChainState& s, const ChainWorkspace&, const CableMetrics&) {
+             if (std::abs(t - t_probe) < 0.5 * f.motion.dt) p_run = s.p[cable.BodyOf(k)];
+           });
+  ASSERT_TRUE(p_run.allFinite());
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(from_file[i], p_run[i], 1e-6) << "axis " << i;
+}
+
+TEST(Gltf, SameInputSameBytes) {
+  const Fixture& f = Shared();
+  const Recording again = RecordCable(f.sc, f.motion, f.choice);
+  EXPECT_EQ(BuildGlb(f.sc, f.spec, f.motion, again), SharedGlb());
+}
+
+TEST(Gltf, PosesOfThePickAndPlace) {
+  const Fixture& f = Shared();
+  const std::vector<MotionPose> poses = MotionPoses(f.spec, f.motion);
+  ASSERT_EQ(poses.size(), 5u);
+  EXPECT_EQ(poses[1].name, "pick");
+  EXPECT_EQ(poses[3].name, "place");
+  EXPECT_EQ(poses[0].time, 0.0);
+  // At the pick pose the arm dwells: the joints do not move for the dwell.
+  const long long k = std::llround(poses[1].time / f.motion.dt);
+  EXPECT_EQ((f.motion.q[k] - f.motion.q[k + 100]).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_GT((f.motion.q[k] - f.motion.q[k - 10]).cwiseAbs().maxCoeff(), 0.0);
+}
+
+TEST(Choice, PvIndexAsInPvsCsv) {
+  const Scenario& sc = Shared().sc;
+  // C3: S over 11 values, G3 6 candidates, G4 72: index (i * 6 + j) * 72 + k.
+  const int na = static_cast<int>(sc.guides[0].candidates.size()), nb = static_cast<int>(sc.guides[1].candidates.size());
+  const int index = (3 * na + 2) * nb + 5;
+  const CableChoice c = PvChoice(sc, "C3:" + std::to_string(index));
+  EXPECT_EQ(c.sub_segments, std::vector<int>{sc.segments[0].sub_segments[3]});
+  EXPECT_EQ(c.configs, (std::vector<int>{2, 5}));
+  EXPECT_EQ(c.guides, (std::vector<int>{0, 1}));
+  EXPECT_THROW(PvChoice(sc, "C9:0"), std::invalid_argument);
+  EXPECT_THROW(PvChoice(sc, "C3:-1"), std::invalid_argument);
+  EXPECT_THROW(PvChoice(sc, "C3:1.5"), std::invalid_argument);
+  EXPECT_THROW(PvChoice(sc, "C3"), std::invalid_argument);
+  try {
+    PvChoice(sc, "C3:" + std::to_string(11 * na * nb));
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("0.." + std::to_string(11 * na * nb - 1)), std::string::npos) << e.what();
+  }
+}
+
+TEST(Choice, ClosestJoinsOnASharedGuideConfiguration) {
+  // A scenario's two segments; PVs built by hand. Segment 0 is best on (j=0, k=1), but segment 1
+  // on k=1 is poor; on k=0 both are decent: the minimax choice is k = 0.
+  Scenario sc = Shared().sc;
+  sc.guides.resize(3);
+  for (auto& g : sc.guides) g.candidates.resize(2);
+  sc.segments[0].sub_segments = {20, 24};
+  sc.segments[1].sub_segments = {40};
+  auto pv = [](int index, int s, int a, int b, double survived, int violated) {
+    PvSummary p;
+    p.index = index;
+    p.s_index = s;
+    p.config_a = a;
+    p.config_b = b;
+    p.ok = true;
+    p.survived = survived;
+    p.violated = violated;
+    return p;
+  };
+  std::vector<std::vector<PvSummary>> pvs(2);
+  pvs[0] = {pv(0, 0, 0, 0, 2.0, 1), pv(1, 0, 0, 1, 3.0, 1), pv(5, 1, 0, 0, 2.5, 1)};
+  pvs[1] = {pv(0, 0, 0, 0, 2.2, 1), pv(1, 0, 1, 0, 0.5, 2)};
+  const CableChoice c = ClosestChoice(sc, pvs);
+  EXPECT_EQ(c.label, "closest candidate");
+  EXPECT_EQ(c.configs, (std::vector<int>{0, 0, 0}));
+  EXPECT_EQ(c.sub_segments, (std::vector<int>{24, 40}));  // segment 0 takes index 5 (2.5 s) on k = 0
+  // A PV in D2 outranks any that is not.
+  pvs[1][1].in_d1 = pvs[1][1].in_d2 = true;
+  const CableChoice d = ClosestChoice(sc, pvs);
+  EXPECT_EQ(d.configs, (std::vector<int>{0, 1, 0}));
+}
+
+}  // namespace
+}  // namespace cablepath
