@@ -90,6 +90,9 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
     // contact margin once h is large, while the solved state stays within the trust radius.
     ws.contacts.clear();
     if (source != nullptr) source->Detect(m, s, ws.contacts);
+    // Frictionless: static friction makes the equilibrium depend on the path that reached it;
+    // the start state is the frictionless one (friction acts from the first step of the motion).
+    for (ContactPlane& c : ws.contacts) c.friction = 0.0;
     const bool touching = !ws.contacts.empty();
     set_external(h);
     // One implicit step from rest: the loads' move h^2 M^-1 F_ext is linearised about the current

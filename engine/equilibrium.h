@@ -33,7 +33,7 @@ struct EquilibriumOptions {
   double spin_radius = 0.005;      // m
   double trust_radius = 0.002;     // m, a step that moves any body farther is retried, h / 4
   int contact_iterations = 4;      // joint + contact solves per step while touching
-  double max_push = 0.002;         // m, depenetration per step beyond the obstacle's approach
+  double max_push = 0.001;         // m, depenetration per step beyond the obstacle's approach (< trust_radius)
   void Validate() const;           // throws std::invalid_argument naming the field and value
 };
 

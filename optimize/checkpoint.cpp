@@ -11,7 +11,7 @@
 namespace cablepath {
 namespace {
 
-constexpr const char* kMagic = "cablepath-checkpoint-1";
+constexpr const char* kMagic = "cablepath-checkpoint-2";
 
 std::string Clean(const std::string& s) {
   std::string out = s;
@@ -26,7 +26,7 @@ bool ParseLine(const std::string& line, int* index, RunRecord* r) {
   std::stringstream ss(line.substr(0, line.size() - 2));
   std::string cell;
   while (std::getline(ss, cell, ',')) f.push_back(cell);
-  if (f.size() != 15) return false;
+  if (f.size() != 17) return false;
   char* end = nullptr;
   auto num = [&](const std::string& s) { return std::strtod(s.c_str(), &end); };
   *index = std::atoi(f[0].c_str());
@@ -36,8 +36,10 @@ bool ParseLine(const std::string& line, int* index, RunRecord* r) {
   r->max_impulse = {num(f[4]), num(f[5]), std::atoi(f[6].c_str())};
   r->max_stretch = {num(f[7]), num(f[8]), std::atoi(f[9].c_str())};
   r->min_curvature = {num(f[10]), num(f[11]), std::atoi(f[12].c_str())};
-  r->message = f[13];
-  return f[14] == "end";
+  r->settle_iterations = std::atoi(f[13].c_str());
+  r->settle_residual = num(f[14]);
+  r->message = f[15];
+  return f[16] == "end";
 }
 
 }  // namespace
@@ -86,11 +88,11 @@ Checkpoint::~Checkpoint() {
 void Checkpoint::Append(int index, const RunRecord& r) {
   // A line cut short by an interruption lacks the final ",#" and is ignored when read back; the
   // leading newline keeps such a fragment from joining the next record.
-  std::fprintf(file_, "\n%d,%d,%d,%" PRId64 ",%a,%a,%d,%a,%a,%d,%a,%a,%d,%s,end,#", index,
+  std::fprintf(file_, "\n%d,%d,%d,%" PRId64 ",%a,%a,%d,%a,%a,%d,%a,%a,%d,%d,%a,%s,end,#", index,
                static_cast<int>(r.status), r.stopped_early ? 1 : 0, static_cast<int64_t>(r.steps),
                r.max_impulse.value, r.max_impulse.time, r.max_impulse.index, r.max_stretch.value,
                r.max_stretch.time, r.max_stretch.index, r.min_curvature.value, r.min_curvature.time,
-               r.min_curvature.index, Clean(r.message).c_str());
+               r.min_curvature.index, r.settle_iterations, r.settle_residual, Clean(r.message).c_str());
   std::fflush(file_);
   finished_[index] = r;
 }

@@ -22,6 +22,7 @@ bool MeetsConditions(const RunRecord& r, const Thresholds& t, std::string* viola
   if (r.status == RunStatus::kDiverged) add("diverged");
   if (r.status == RunStatus::kFailed) add("failed");
   if (r.status == RunStatus::kTooShort) add("too_short");
+  if (r.status == RunStatus::kNotSettled) add("not_settled");
   if (r.max_impulse.value > t.impulse) add("impulse");          // Condition 1
   if (!(r.max_stretch.value < t.stretch)) add("stretch");       // Condition 2
   if (!(r.min_curvature.value >= t.curvature)) add("curvature");  // Condition 3

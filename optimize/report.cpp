@@ -107,8 +107,9 @@ void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<
   std::ostringstream o;
   o << "motion,segment,index,sub_segments,length_mm,guide_a,config_a,guide_b,config_b,status,violated,"
        "stopped_early,max_impulse_ns,impulse_time_s,impulse_sub_segment,max_stretch_percent,stretch_time_s,"
-       "stretch_joint,min_curvature_mm,curvature_time_s,curvature_joint,in_D1,in_D2,message\n";
-  static const char* kStatus[] = {"ok", "diverged", "failed", "too_short"};
+       "stretch_joint,min_curvature_mm,curvature_time_s,curvature_joint,settle_iterations,settle_residual_n,in_D1,in_D2,"
+       "message\n";
+  static const char* kStatus[] = {"ok", "diverged", "failed", "too_short", "not_settled"};
   auto record = [&](const RunRecord& rr, const std::string& violated, bool d1, bool d2) {
     std::string msg = rr.message;
     for (char& c : msg)
@@ -117,7 +118,8 @@ void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<
       << (rr.stopped_early ? 1 : 0) << "," << Num(rr.max_impulse.value) << "," << Num(rr.max_impulse.time) << ","
       << rr.max_impulse.index << "," << Num(rr.max_stretch.value * 100) << "," << Num(rr.max_stretch.time) << ","
       << rr.max_stretch.index << "," << Num(rr.min_curvature.value * 1e3) << "," << Num(rr.min_curvature.time)
-      << "," << rr.min_curvature.index << "," << d1 << "," << d2 << "," << msg << "\n";
+      << "," << rr.min_curvature.index << "," << rr.settle_iterations << "," << Num(rr.settle_residual) << "," << d1
+      << "," << d2 << "," << msg << "\n";
   };
   for (const MotionResult& r : results) {
     // Whole-cable mode: segment "whole"; sub_segments and configurations joined with '+'.

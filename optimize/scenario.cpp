@@ -279,7 +279,8 @@ Scenario LoadScenario(const std::string& path) {
   // Simulation settings.
   if (root.Has("simulation")) {
     const Node s = root.Child("simulation");
-    s.Keys({"dt_s", "substeps", "iterations", "settle_s", "settle_dt_s", "settle_damping_scale", "contact_margin_mm", "max_speed_m_s",
+    s.Keys({"dt_s", "substeps", "iterations", "settle_s", "settle_dt_s", "settle_max_iterations", "settle_tolerance_n",
+            "settle_move_tolerance_mm", "contact_margin_mm", "max_speed_m_s",
             "stop_at_first_violation", "guide_exclusion", "ignore_contacts", "gravity_m_s2"});
     sc.run.gravity = s.Vector3("gravity_m_s2", sc.run.gravity);
     sc.run.step.dt = s.Positive("dt_s", sc.run.step.dt);
@@ -287,9 +288,14 @@ Scenario LoadScenario(const std::string& path) {
     if (sc.run.step.substeps < 1) s.Child("substeps").Fail("must be >= 1");
     sc.run.step.iterations = s.Integer("iterations", sc.run.step.iterations);
     if (sc.run.step.iterations < 1) s.Child("iterations").Fail("must be >= 1");
+    EquilibriumOptions& eq = sc.run.equilibrium;
     sc.run.settle_time = s.NonNegative("settle_s", sc.run.settle_time);
-    sc.run.settle_dt = s.NonNegative("settle_dt_s", sc.run.settle_dt);
-    sc.run.settle_damping_scale = s.Positive("settle_damping_scale", sc.run.settle_damping_scale);
+    eq.first_step = s.Positive("settle_dt_s", eq.first_step);
+    if (eq.first_step > eq.max_step) s.Child("settle_dt_s").Fail("must be <= " + std::to_string(eq.max_step));
+    eq.max_iterations = s.Integer("settle_max_iterations", eq.max_iterations);
+    if (eq.max_iterations < 1) s.Child("settle_max_iterations").Fail("must be >= 1");
+    eq.force_tolerance = s.Positive("settle_tolerance_n", eq.force_tolerance);
+    eq.move_tolerance = s.Positive("settle_move_tolerance_mm", eq.move_tolerance * 1e3) * 1e-3;
     sc.run.contact.margin = s.NonNegative("contact_margin_mm", sc.run.contact.margin * 1e3) * 1e-3;
     sc.run.step.max_speed = s.Positive("max_speed_m_s", sc.run.step.max_speed);
     sc.stop_at_first_violation = s.Bool("stop_at_first_violation", sc.stop_at_first_violation);

@@ -1,5 +1,6 @@
 #include "sim/cable_run.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <sstream>
@@ -10,19 +11,10 @@ namespace cablepath {
 void RunOptions::Validate() const {
   step.Validate();
   contact.Validate();
+  equilibrium.Validate();
   if (!(std::isfinite(settle_time) && settle_time >= 0.0)) {
     std::ostringstream os;
     os << "invalid settle_time [s] = " << settle_time;
-    throw std::invalid_argument(os.str());
-  }
-  if (!(std::isfinite(settle_damping_scale) && settle_damping_scale > 0.0)) {
-    std::ostringstream os;
-    os << "invalid settle_damping_scale = " << settle_damping_scale;
-    throw std::invalid_argument(os.str());
-  }
-  if (!(std::isfinite(settle_dt) && settle_dt >= 0.0)) {
-    std::ostringstream os;
-    os << "invalid settle_dt [s] = " << settle_dt;
     throw std::invalid_argument(os.str());
   }
   if (!gravity.allFinite()) {
@@ -40,6 +32,67 @@ std::vector<Pose> GuidePoses(const std::vector<Pose>& X_WL, const std::vector<Gu
   std::vector<Pose> out(g.size());
   for (size_t i = 0; i < g.size(); ++i) out[i] = X_WL[g[i].link] * g[i].X_LG;
   return out;
+}
+
+// Which sub-segment may touch which obstacle: sub-segments next to a guide never touch that
+// guide's own link, and the scenario's ignored obstacles touch nothing.
+void ConfigureContacts(const CollisionWorld& world, const std::vector<GuideFrame>& guides,
+                       const std::vector<int>& sub_segments, const RunOptions& options,
+                       CableContacts& contacts) {
+  int total = 0;
+  for (int s : sub_segments) total += s;
+  const int num_segments = static_cast<int>(sub_segments.size());
+  for (int g = 0; g < static_cast<int>(guides.size()); ++g) {
+    const std::vector<int> obstacles = world.ObstaclesOfLink(guides[g].link);
+    int first = 0;
+    for (int m = 0; m < g; ++m) first += sub_segments[m];
+    for (int e = 0; e < options.guide_exclusion; ++e) {
+      for (int o : obstacles) {
+        if (g > 0 && first - 1 - e >= 0) contacts.Exclude(first - 1 - e, o);  // arriving segment
+        if (g < num_segments && first + e < total) contacts.Exclude(first + e, o);
+      }
+    }
+  }
+  for (int o = 0; o < world.num_obstacles(); ++o)
+    for (const std::string& ignored : options.ignored_obstacles)
+      if (world.obstacles()[o].owner == ignored)
+        for (int k = 0; k < total; ++k) contacts.Exclude(k, o);
+}
+
+struct SettleResult {
+  bool settled = false;
+  int iterations = 0;
+  double residual = 0.0, last_move = 0.0;
+};
+
+// The start state of one cable at rest between its guides: the static equilibrium
+// (Equilibrate); where that does not converge (against obstacles: a cable laid through the arm
+// pushed out, or sliding off a surface; or near an unstable shape, a buckled arch rolling over),
+// the damped dynamics for at most settle_s, until no point moves more than the move tolerance in
+// a step. Leaves the state at rest with time and step 0.
+SettleResult SettleStart(const Cable& cable, ChainState& state, ChainWorkspace& ws,
+                         CableContacts& contacts, const RunOptions& options) {
+  SettleResult r;
+  const EquilibriumReport eq = Equilibrate(cable.model(), state, options.equilibrium, ws, &contacts);
+  r.iterations = eq.iterations;
+  r.residual = eq.residual_force;
+  r.last_move = eq.last_move;
+  r.settled = eq.converged;
+  if (!r.settled && state.status.ok()) {
+    StepOptions settle_step = options.step;
+    settle_step.dt = options.equilibrium.first_step;
+    r.settled = Settle(cable.model(), state, settle_step, ws, options.settle_time,
+                       options.equilibrium.move_tolerance / settle_step.dt, 20, &contacts,
+                       options.equilibrium.spin_radius);
+    r.iterations += static_cast<int>(state.step);
+  }
+  for (int i = 0; i < cable.model().num_bodies(); ++i) {
+    state.v[i].setZero();
+    state.w[i].setZero();
+  }
+  state.time = 0.0;
+  state.step = 0;
+  return r;
 }
 
 }  // namespace
@@ -76,25 +129,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
 
   const Cable cable = Cable::ThroughGuides(props, sub_segments, options.gravity);
   CableContacts contacts(world, cable, options.contact);
-  // Sub-segments next to a guide never collide with that guide's own link.
-  for (int g = 0; g < cable.num_guides(); ++g) {
-    const std::vector<int> obstacles = world->ObstaclesOfLink(guides[g].link);
-    int first = 0;
-    for (int m = 0; m < g; ++m) first += sub_segments[m];
-    for (int e = 0; e < options.guide_exclusion; ++e) {
-      for (int o : obstacles) {
-        if (g > 0 && first - 1 - e >= 0) contacts.Exclude(first - 1 - e, o);  // arriving segment
-        if (g < cable.num_segments() && first + e < cable.sub_segments()) contacts.Exclude(first + e, o);
-      }
-    }
-  }
-
-  // Obstacles the scenario takes out of contact altogether.
-  for (int o = 0; o < world->num_obstacles(); ++o) {
-    for (const std::string& ignored : options.ignored_obstacles)
-      if (world->obstacles()[o].owner == ignored)
-        for (int k = 0; k < cable.sub_segments(); ++k) contacts.Exclude(k, o);
-  }
+  ConfigureContacts(*world, guides, sub_segments, options, contacts);
   RunRecord rec;
   rec.min_curvature.value = std::numeric_limits<double>::infinity();
   const double dt = options.step.dt;
@@ -123,25 +158,68 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     rec.steps = state.step;
     return rec;
   };
-  // Initial geometry: settle at Theta(0).
-  StepOptions settle_step = options.step;
-  if (options.settle_dt > 0) settle_step.dt = options.settle_dt;
-  const int settle_steps = static_cast<int>(std::lround(options.settle_time / settle_step.dt));
-  // The settling chain: the same cable, its damping scaled (same bodies, joints and layout, so
-  // state and workspace carry over).
-  CableProperties settle_props = props;
-  settle_props.damping_xyz *= options.settle_damping_scale;
-  settle_props.damping_rot *= options.settle_damping_scale;
-  const Cable settle_cable = options.settle_damping_scale == 1.0
-                                 ? cable
-                                 : Cable::ThroughGuides(settle_props, sub_segments, options.gravity);
-  for (int k = 0; k < settle_steps; ++k) {
-    if (!Step(settle_cable.model(), state, settle_step, ws, &contacts).ok()) return fail(state.status, "settling");
+  // The start state: the static equilibrium at Theta(0), contacts included. The guides are
+  // kinematic, so segments do not act on each other: each is settled on its own, and a cable of
+  // several segments (Sec. 5.2's whole cable) starts from exactly its segments' start states.
+  SettleResult settle;
+  if (cable.num_segments() == 1) {
+    settle = SettleStart(cable, state, ws, contacts, options);
+  } else {
+    settle.settled = true;
+    const std::vector<Pose> X_WG = GuidePoses(X_WL, guides);
+    int first = 0;
+    for (int m = 0; m < cable.num_segments() && settle.settled; ++m) {
+      const Cable one = Cable::ThroughGuides(props, {sub_segments[m]}, options.gravity);
+      CableContacts one_contacts(world, one, options.contact);
+      ConfigureContacts(*world, {guides[m], guides[m + 1]}, {sub_segments[m]}, options, one_contacts);
+      one_contacts.SetLinkPoses(X_WL, dt);
+      one_contacts.SetLinkPoses(X_WL, dt);
+      ChainState one_state = ChainState::AtRest(one.InitialPoses(X_WG[m], X_WG[m + 1]));
+      ChainWorkspace one_ws(one.model());
+      const SettleResult r = SettleStart(one, one_state, one_ws, one_contacts, options);
+      if (!one_state.status.ok()) state.status = one_state.status;
+      settle.settled = r.settled && one_state.status.ok();
+      settle.iterations += r.iterations;
+      settle.residual = std::max(settle.residual, r.residual);
+      settle.last_move = std::max(settle.last_move, r.last_move);
+      for (int k = 0; k < sub_segments[m]; ++k) {
+        state.p[cable.BodyOf(first + k)] = one_state.p[one.BodyOf(k)];
+        state.q[cable.BodyOf(first + k)] = one_state.q[one.BodyOf(k)];
+      }
+      first += sub_segments[m];
+    }
   }
-  // The motion starts from rest: the settled state carries no settling velocities.
-  for (int i = 0; i < cable.model().num_bodies(); ++i) {
-    state.v[i].setZero();
-    state.w[i].setZero();
+  rec.settle_iterations = settle.iterations;
+  rec.settle_residual = settle.residual;
+  if (!state.status.ok()) return fail(state.status, "settling");
+  if (!settle.settled) {
+    std::ostringstream os;
+    os << "start state not settled: " << settle.iterations << " iterations, residual " << settle.residual
+       << " N, last move " << settle.last_move << " m";
+    rec.status = RunStatus::kNotSettled;
+    rec.message = os.str();
+    return rec;
+  }
+  // Conditions at t = 0 (Theta(0)), then over the motion.
+  auto measure = [&](double t) {
+    const CableMetrics m = MeasureCable(cable, state, ws);
+    if (m.max_impulse > rec.max_impulse.value || rec.max_impulse.time < 0)
+      rec.max_impulse = {m.max_impulse, t, m.max_impulse_sub_segment};
+    if (m.max_stretch > rec.max_stretch.value || rec.max_stretch.time < 0)
+      rec.max_stretch = {m.max_stretch, t, m.max_stretch_joint};
+    if (m.min_curvature_radius < rec.min_curvature.value || rec.min_curvature.time < 0)
+      rec.min_curvature = {m.min_curvature_radius, t, m.min_curvature_joint};
+    if (observer) observer(t, cable, state, ws, m);
+    const bool stop = m.max_impulse > options.stop_impulse || m.max_stretch >= options.stop_stretch ||
+                      m.min_curvature_radius < options.stop_curvature;
+    if (stop) rec.stopped_early = true;
+    return stop;
+  };
+  // Impulses are per step (ws.impulse, zero here): a contact of the start state shows at the first
+  // step of the motion.
+  if (measure(0.0)) {
+    rec.steps = state.step;
+    return rec;
   }
   // The motion.
   for (size_t k = 1; k < motion.q.size(); ++k) {
@@ -151,20 +229,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
       state.kinematic_target[cable.GuideBody(g)] = X[guides[g].link] * guides[g].X_LG;
     contacts.SetLinkPoses(X, dt);
     if (!Step(cable.model(), state, options.step, ws, &contacts).ok()) return fail(state.status, "motion");
-    const double t = k * dt;
-    const CableMetrics m = MeasureCable(cable, state, ws);
-    if (m.max_impulse > rec.max_impulse.value || rec.max_impulse.time < 0)
-      rec.max_impulse = {m.max_impulse, t, m.max_impulse_sub_segment};
-    if (m.max_stretch > rec.max_stretch.value || rec.max_stretch.time < 0)
-      rec.max_stretch = {m.max_stretch, t, m.max_stretch_joint};
-    if (m.min_curvature_radius < rec.min_curvature.value || rec.min_curvature.time < 0)
-      rec.min_curvature = {m.min_curvature_radius, t, m.min_curvature_joint};
-    if (observer) observer(t, cable, state, ws, m);
-    if (m.max_impulse > options.stop_impulse || m.max_stretch >= options.stop_stretch ||
-        m.min_curvature_radius < options.stop_curvature) {
-      rec.stopped_early = true;
-      break;
-    }
+    if (measure(k * dt)) break;
   }
   rec.steps = state.step;
   return rec;

@@ -2,8 +2,9 @@
 // one motion, recording the extremes of the paper's three conditions (Sec. 2.2, Eq. 3).
 //
 // Sequence: the guides are posed at Theta(0); the cable is laid between them (Cable::InitialPoses)
-// and settled for `settle_time` with contacts on; then each step k moves the guides and the arm
-// to Theta(t_{k+1}) and steps the solver. Conditions are recorded over the motion only.
+// and solved for its static equilibrium there, with contacts (Equilibrate); that state is t = 0.
+// Then each step k moves the guides and the arm to Theta(t_k) and steps the solver. Conditions
+// are recorded at t = 0 and at every step of the motion.
 #pragma once
 
 #include <cmath>
@@ -13,6 +14,7 @@
 #include <vector>
 
 #include "cable/cable.h"
+#include "engine/equilibrium.h"
 #include "collision/cable_contacts.h"
 #include "collision/world.h"
 #include "robot/motion.h"
@@ -30,14 +32,11 @@ struct GuideFrame {
 struct RunOptions {
   StepOptions step;             // step.dt must equal the motion's dt
   Vec3 gravity = Vec3(0, 0, -9.8);  // m/s^2, in the robot's world (root link) frame
-  double settle_time = 1.0;     // s, at Theta(0) before the motion
-  // s, the step of the settling phase: the settled state does not depend on the step
-  // (docs/MODEL.md), so it is reached in fewer, longer steps. 0 = the motion's step.
-  double settle_dt = 0.005;
-  // Factor on the cable's damping while settling: the settled state does not depend on damping,
-  // and the paper's (a 0.7 s bending creep) leaves the initial curve's shape in the cable for
-  // seconds. 1 = settle with the cable's own damping.
-  double settle_damping_scale = 1.0;
+  // The start state: the static equilibrium at Theta(0) (engine/equilibrium.h), with contacts.
+  EquilibriumOptions equilibrium;
+  // s, where the static solve does not converge: the longest the damped dynamics may then
+  // settle the cable (in steps of equilibrium.first_step) before the PV fails as not settled.
+  double settle_time = 6.0;
   ContactOptions contact;
   int guide_exclusion = 1;      // sub-segments next to a guide that never touch the guide's link
   // Links and fixtures (by name) the cable never touches: which pairs may touch is configurable.
@@ -58,8 +57,9 @@ struct Extreme {
 };
 
 // kTooShort: a segment is shorter than the distance between its guides at Theta(0), so the cable
-// cannot be installed (not simulated).
-enum class RunStatus { kOk = 0, kDiverged, kFailed, kTooShort };
+// cannot be installed (not simulated). kNotSettled: the start state did not converge to a static
+// equilibrium within the settling bounds (the motion is not run).
+enum class RunStatus { kOk = 0, kDiverged, kFailed, kTooShort, kNotSettled };
 
 struct RunRecord {
   RunStatus status = RunStatus::kOk;
@@ -69,6 +69,10 @@ struct RunRecord {
   Extreme min_curvature;        // m
   int64_t steps = 0;
   bool stopped_early = false;   // a stop_* limit was crossed (RunOptions)
+  // The start state's equilibrium solve: implicit steps taken and the largest residual force on
+  // a sub-segment at its end (N).
+  int settle_iterations = 0;
+  double settle_residual = 0.0;
 };
 
 // Called after every motion step (for the simulate command's CSV and snapshots).

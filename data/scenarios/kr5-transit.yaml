@@ -29,7 +29,7 @@ robustness_r: 1
 simulation:
   dt_s: 0.001
   gravity_m_s2: [0, -9.8, 0]
-  settle_s: 0.5
+  settle_s: 4
 simulate:
   motion: wave
   sub_segments: {C1: 80}

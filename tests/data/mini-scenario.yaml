@@ -32,5 +32,5 @@ thresholds: {impulse_ns: 1.0, stretch_percent: 110, curvature_mm: 5}
 robustness_r: 1
 simulation:
   dt_s: 0.002
-  settle_s: 0.2
+  settle_s: 6
   stop_at_first_violation: false

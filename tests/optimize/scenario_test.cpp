@@ -84,7 +84,7 @@ TEST(Scenario, NegativeAndEmptyRangesNamed) {
   EXPECT_NE(e.find("key 'segments[0].sub_segments.step': must be >= 1, got -4"), std::string::npos) << e;
   e = ErrorOfVariant("candidates: {y_mm: [0, 40], z_mm: [20]}", "candidates: {y_mm: [], z_mm: [20]}");
   EXPECT_NE(e.find("key 'guides[0].candidates.y_mm': empty list"), std::string::npos) << e;
-  e = ErrorOfVariant("settle_s: 0.2", "settle_s: -1");
+  e = ErrorOfVariant("settle_s: 6", "settle_s: -1");
   EXPECT_NE(e.find("key 'simulation.settle_s': must be >= 0, got -1"), std::string::npos) << e;
 }
 
@@ -100,7 +100,7 @@ TEST(Scenario, SRangeWithNoRoomForRNamed) {
 }
 
 TEST(Scenario, IgnoredContactMustNameALinkOrFixture) {
-  const std::string e = ErrorOfVariant("settle_s: 0.2", "settle_s: 0.2\n  ignore_contacts: [pick_table, shelf]");
+  const std::string e = ErrorOfVariant("settle_s: 6", "settle_s: 6\n  ignore_contacts: [pick_table, shelf]");
   EXPECT_NE(e.find("key 'simulation.ignore_contacts[1]': no link or fixture named 'shelf'"), std::string::npos) << e;
 }
 
