@@ -243,7 +243,9 @@ std::vector<TransitPose> PickAndPlacePoses(const Eigen::VectorXd& start_deg, dou
   place.name = "place";
   place.xyz_mm = Vec3(400, 400, 170);
   place.rpy_deg = Vec3(180, 0, yaw_deg);
-  return {start, pick, start, place, start};
+  // Sec. 3.2: from the initial pose to the pick pose, then through the place pose back to the
+  // initial pose.
+  return {start, pick, place, start};
 }
 
 }  // namespace cablepath

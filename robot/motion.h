@@ -54,8 +54,9 @@ Motion PlanMotion(const std::string& name, const RobotModel& robot, const LinkFr
                   const std::vector<TransitPose>& poses, const Eigen::VectorXd& seed,
                   const MotionLimits& limits, double dt);
 
-// The paper's pick-and-place (Sec. 3.2) with place yaw alpha: start -> pick at (500, 0, 170) mm ->
-// start -> place at (400, 400, 170) mm with yaw alpha -> start. The tool points down (roll 180).
+// The paper's pick-and-place (Sec. 3.2) with place yaw alpha: start -> pick at (500, 0, 170) mm
+// -> place at (400, 400, 170) mm with yaw alpha -> start. The tool (grasp) axis points down
+// (roll 180); yaw 0 is the tool's x-axis along the base's x-axis.
 // `start` is the start pose (joint space, degrees).
 std::vector<TransitPose> PickAndPlacePoses(const Eigen::VectorXd& start_deg, double yaw_deg,
                                            double dwell_s = 0.2);

@@ -21,25 +21,25 @@ fixtures:
 
 motions:
   - name: yaw-90
-    pick_and_place: {yaw_deg: -90, start_deg: [0, -90, 180, 0, 90, 0], dwell_s: 0.2}
+    pick_and_place: {yaw_deg: -90, start_deg: [0, -90, 180, 0, 115, 180], dwell_s: 0.2}
   - name: yaw-75
-    pick_and_place: {yaw_deg: -75, start_deg: [0, -90, 180, 0, 90, 0], dwell_s: 0.2}
+    pick_and_place: {yaw_deg: -75, start_deg: [0, -90, 180, 0, 115, 180], dwell_s: 0.2}
   - name: yaw-60
-    pick_and_place: {yaw_deg: -60, start_deg: [0, -90, 180, 0, 90, 0], dwell_s: 0.2}
+    pick_and_place: {yaw_deg: -60, start_deg: [0, -90, 180, 0, 115, 180], dwell_s: 0.2}
   - name: yaw-45
-    pick_and_place: {yaw_deg: -45, start_deg: [0, -90, 180, 0, 90, 0], dwell_s: 0.2}
+    pick_and_place: {yaw_deg: -45, start_deg: [0, -90, 180, 0, 115, 180], dwell_s: 0.2}
   - name: yaw-30
-    pick_and_place: {yaw_deg: -30, start_deg: [0, -90, 180, 0, 90, 0], dwell_s: 0.2}
+    pick_and_place: {yaw_deg: -30, start_deg: [0, -90, 180, 0, 115, 180], dwell_s: 0.2}
   - name: yaw-15
-    pick_and_place: {yaw_deg: -15, start_deg: [0, -90, 180, 0, 90, 0], dwell_s: 0.2}
+    pick_and_place: {yaw_deg: -15, start_deg: [0, -90, 180, 0, 115, 180], dwell_s: 0.2}
   - name: yaw0
-    pick_and_place: {yaw_deg: 0, start_deg: [0, -90, 180, 0, 90, 0], dwell_s: 0.2}
+    pick_and_place: {yaw_deg: 0, start_deg: [0, -90, 180, 0, 115, 180], dwell_s: 0.2}
   - name: yaw15
-    pick_and_place: {yaw_deg: 15, start_deg: [0, -90, 180, 0, 90, 0], dwell_s: 0.2}
+    pick_and_place: {yaw_deg: 15, start_deg: [0, -90, 180, 0, 115, 180], dwell_s: 0.2}
   - name: yaw30
-    pick_and_place: {yaw_deg: 30, start_deg: [0, -90, 180, 0, 90, 0], dwell_s: 0.2}
+    pick_and_place: {yaw_deg: 30, start_deg: [0, -90, 180, 0, 115, 180], dwell_s: 0.2}
   - name: yaw45
-    pick_and_place: {yaw_deg: 45, start_deg: [0, -90, 180, 0, 90, 0], dwell_s: 0.2}
+    pick_and_place: {yaw_deg: 45, start_deg: [0, -90, 180, 0, 115, 180], dwell_s: 0.2}
 
 cable:                      # the Appendix's values (mass per metre: an assumption)
   pitch_mm: 5

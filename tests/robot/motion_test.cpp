@@ -24,14 +24,51 @@ MotionLimits ViperLimits() {
   return l;
 }
 
+// The default study's initial pose (data/scenarios/viper850-pick-place.yaml).
 Eigen::VectorXd Start() {
   Eigen::VectorXd s(6);
-  s << 0, -90, 180, 0, 90, 0;
+  s << 0, -90, 180, 0, 115, 180;
   return s;
 }
 
 std::string Temp(const std::string& name) {
   return (std::filesystem::temp_directory_path() / (std::to_string(::getpid()) + name)).string();
+}
+
+// Sec. 3.4-3.5 of the paper: at alpha = 45 deg L3 and L4 are not turned against each other at the
+// place pose, and J4 turns further the lower the place yaw. With the model's end effector (grasp
+// axis 45 deg off the flange axis, data/robots/viper850/README.md) the place pose's J4 is 0 at
+// 45 deg and grows steadily to -90 deg; every step of the motion stays near the previous one
+// (one IK branch, no flip).
+TEST(Motion, PlacePoseTurnsJ4MoreAsTheYawFalls) {
+  const RobotModel r = LoadUrdf(kViper);
+  const LinkFrame tool{r.LinkIndex("tcp"), Pose{}};
+  const MotionLimits lim = ViperLimits();
+  const int j4 = 3;
+  double previous = -1.0;
+  for (int yaw = 45; yaw >= -90; yaw -= 15) {
+    const std::vector<TransitPose> poses = PickAndPlacePoses(Start(), yaw);
+    ASSERT_EQ(poses.size(), 4u);  // initial -> pick -> place -> initial
+    const Motion m = PlanMotion("yaw", r, tool, poses, Start() * kDeg, lim, 1e-3);
+    // The place pose: where the tool is nearest (400, 400, 170) mm.
+    double best = 1e9, j4_place = 0;
+    for (const auto& q : m.q) {
+      const double d = (r.ForwardKinematics(q)[tool.link].p - Vec3(0.4, 0.4, 0.17)).norm();
+      if (d < best) best = d, j4_place = q[j4];
+    }
+    ASSERT_LT(best, 1e-6) << yaw;
+    const double turn = std::abs(j4_place) / kDeg;
+    if (yaw == 45) {
+      EXPECT_LT(turn, 1e-6);
+    } else {
+      // Steadily: at least 5 deg more for every 15 deg of yaw.
+      EXPECT_GT(turn, previous + 5.0) << "yaw " << yaw;
+    }
+    previous = turn;
+    for (size_t k = 1; k < m.q.size(); ++k)
+      ASSERT_LT((m.q[k] - m.q[k - 1]).cwiseAbs().maxCoeff(), 1.0 * kDeg) << "jump at sample " << k;
+  }
+  EXPECT_GT(previous, 60.0);  // at -90 deg
 }
 
 TEST(Motion, PickAndPlaceReachesPosesWithinLimits) {

@@ -90,3 +90,34 @@ TEST(ViperLimits, OutsideLimitNamesJointAndValue) {
 
 }  // namespace
 }  // namespace cablepath
+
+namespace cablepath {
+namespace {
+
+// The paper's cell (Sec. 3.1, 3.3): at the initial pose the device attachment points on L3 and
+// L4 are about 100 mm apart (C3 from 100 mm) and those on L4 and the end effector about 200 mm
+// (C4 from 200 mm); each guide frame's x-axis runs along the cable toward the next guide, its
+// z-axis is the outward normal (so that z candidates stand the guide off the surface).
+TEST(ViperCell, AttachmentPointsAreThePapersDistancesApartAtTheInitialPose) {
+  const RobotModel r = LoadUrdf(kViper);
+  const std::vector<Pose> X = r.ForwardKinematics(Deg({0, -90, 180, 0, 115, 180}));
+  const Pose& p3 = X[r.LinkIndex("p3")];
+  const Pose& p4 = X[r.LinkIndex("p4")];
+  const Pose& g6 = X[r.LinkIndex("g6")];
+  EXPECT_NEAR((p4.p - p3.p).norm(), 0.100, 0.005);
+  EXPECT_NEAR((g6.p - p4.p).norm(), 0.200, 0.015);
+  // Rigidly on L3, L4 and the end effector.
+  auto parent = [&](const char* link) { return r.joints[r.links[r.LinkIndex(link)].parent_joint].parent_link; };
+  EXPECT_EQ(parent("p3"), r.LinkIndex("link3"));
+  EXPECT_EQ(parent("p4"), r.LinkIndex("link4"));
+  EXPECT_EQ(parent("g6"), r.LinkIndex("gripper"));
+  // x along the cable: from P3 toward P4 along the forearm, up (outward) z.
+  const Vec3 chord = (p4.p - p3.p).normalized();
+  EXPECT_GT((p3.q * Vec3::UnitX()).dot(chord), 0.99);
+  EXPECT_GT((p4.q * Vec3::UnitX()).dot(chord), 0.99);
+  EXPECT_GT((p3.q * Vec3::UnitZ()).z(), 0.99);
+  EXPECT_GT((p4.q * Vec3::UnitZ()).z(), 0.99);
+}
+
+}  // namespace
+}  // namespace cablepath

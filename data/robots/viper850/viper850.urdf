@@ -56,7 +56,7 @@
   <link name="link6">
     <collision><origin xyz="0 0 -0.014" rpy="0 0 0"/><geometry><cylinder radius="0.0325" length="0.028"/></geometry></collision>
   </link>
-  <joint name="flange_to_gripper" type="fixed"><parent link="link6"/><child link="gripper"/><origin xyz="0 0 0" rpy="0 0 0"/></joint>
+  <joint name="flange_to_gripper" type="fixed"><parent link="link6"/><child link="gripper"/><origin xyz="0 0 0" rpy="0 0.7853981633974483 0"/></joint>
   <link name="gripper">
     <collision><origin xyz="0 0 0.05" rpy="0 0 0"/><geometry><box size="0.06 0.08 0.10"/></geometry></collision>
     <collision><origin xyz="0 0.025 0.11" rpy="0 0 0"/><geometry><box size="0.02 0.01 0.02"/></geometry></collision>
@@ -66,10 +66,10 @@
   <link name="tcp"/>
   <!-- Device attachment points: x along the link toward the next guide, z the outward normal,
        origin 10 mm off the surface (the cable axis of a guide sitting on it). -->
-  <joint name="link3_to_p3" type="fixed"><parent link="link3"/><child link="p3"/><origin xyz="-0.15 0 0.10" rpy="0 -1.5707963267948966 0"/></joint>
+  <joint name="link3_to_p3" type="fixed"><parent link="link3"/><child link="p3"/><origin xyz="-0.15 0 0.12" rpy="0 -1.5707963267948966 0"/></joint>
   <link name="p3"/>
-  <joint name="link4_to_p4" type="fixed"><parent link="link4"/><child link="p4"/><origin xyz="-0.0665 0 -0.22" rpy="0 -1.5707963267948966 0"/></joint>
+  <joint name="link4_to_p4" type="fixed"><parent link="link4"/><child link="p4"/><origin xyz="-0.0665 0 -0.185" rpy="0 -1.5707963267948966 0"/></joint>
   <link name="p4"/>
-  <joint name="gripper_to_g6" type="fixed"><parent link="gripper"/><child link="g6"/><origin xyz="0 0.065 0.03" rpy="-1.5707963267948966 -1.5707963267948966 0"/></joint>
+  <joint name="gripper_to_g6" type="fixed"><parent link="gripper"/><child link="g6"/><origin xyz="-0.04 0 0" rpy="0 -1.5707963267948966 0"/></joint>
   <link name="g6"/>
 </robot>
