@@ -31,6 +31,8 @@ std::vector<MotionPose> MotionPoses(const MotionSpec& spec, const Motion& motion
     if (same && !still) arrivals.push_back(static_cast<double>(k - 1) * motion.dt);
     still = same;
   }
+  // The last pose may be reached at the motion's end with no dwell after it.
+  if (arrivals.size() + 1 == spec.poses.size() && !still) arrivals.push_back(motion.duration());
   std::vector<MotionPose> out;
   const bool named = arrivals.size() == spec.poses.size();
   for (size_t i = 0; i < arrivals.size(); ++i)

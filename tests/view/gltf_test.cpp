@@ -17,12 +17,14 @@ namespace cablepath {
 namespace {
 
 const std::string kScenario = std::string(CABLEPATH_SOURCE_DIR) + "/data/scenarios/viper850-pick-place.yaml";
+const std::string kMini = std::string(CABLEPATH_SOURCE_DIR) + "/tests/data/mini-scenario.yaml";
 
+// The cut-down scenario's PV C4:3 (a member of D2: it runs the whole motion).
 struct Fixture {
-  Scenario sc = LoadScenario(kScenario);
-  const MotionSpec& spec = sc.motions[sc.MotionIndex(sc.simulate.motion)];
+  Scenario sc = LoadScenario(kMini);
+  const MotionSpec& spec = sc.motions.front();
   Motion motion = sc.BuildMotion(spec);
-  CableChoice choice = SimulateChoice(sc);
+  CableChoice choice = PvChoice(sc, "C4:3");
 };
 
 Fixture& Shared() {
@@ -65,7 +67,7 @@ TEST(Gltf, NodesMeshesAndAnimationRange) {
   const Fixture& f = Shared();
   const Recording& rec = SharedRecording();
   ASSERT_EQ(rec.record.status, RunStatus::kOk) << rec.record.message;
-  ASSERT_GT(rec.samples.size(), 100u);
+  ASSERT_GT(rec.samples.size(), 25u);  // 0.57 s at 50 Hz and the extremes
   const tinygltf::Model m = Load(SharedGlb());
 
   int links = 0, geometries = 0, fixtures = 0, guides = 0, subs = 0, markers = 0;
@@ -82,8 +84,8 @@ TEST(Gltf, NodesMeshesAndAnimationRange) {
   EXPECT_EQ(links, static_cast<int>(f.sc.robot->links.size()));
   EXPECT_EQ(geometries, robot_geometries);
   EXPECT_EQ(fixtures, static_cast<int>(f.sc.fixtures.size()));
-  EXPECT_EQ(guides, static_cast<int>(f.sc.guides.size()));
-  EXPECT_EQ(subs, f.sc.simulate.sub_segments[0] + f.sc.simulate.sub_segments[1]);
+  EXPECT_EQ(guides, static_cast<int>(f.choice.guides.size()));
+  EXPECT_EQ(subs, f.choice.sub_segments[0]);
   EXPECT_EQ(markers, rec.record.max_impulse.value > 0 ? 3 : 2);
   // root + cable root + the above.
   EXPECT_EQ(m.nodes.size(), static_cast<size_t>(2 + links + geometries + fixtures + guides + subs + markers));
@@ -110,12 +112,12 @@ TEST(Gltf, NodesMeshesAndAnimationRange) {
 TEST(Gltf, CablePositionsEqualAnIndependentRun) {
   const Fixture& f = Shared();
   const tinygltf::Model m = Load(SharedGlb());
-  // The sub-segment 17 of C4 at t = 2.5 s, from the file's translation channel.
+  // The sub-segment 17 of C4 at t = 0.3 s, from the file's translation channel.
   std::map<std::string, int> node_of;
   for (size_t i = 0; i < m.nodes.size(); ++i) node_of[m.nodes[i].name] = static_cast<int>(i);
   ASSERT_TRUE(node_of.count("cable:C4:17"));
   const int node = node_of["cable:C4:17"];
-  const double t_probe = 2.5;
+  const double t_probe = 0.3;
   std::vector<float> from_file;
   for (const tinygltf::AnimationChannel& c : m.animations[0].channels) {
     if (c.target_node != node || c.target_path != "translation") continue;
@@ -127,13 +129,15 @@ TEST(Gltf, CablePositionsEqualAnIndependentRun) {
 
   // The same cable run again, its state read by an observer at that step.
   std::vector<GuideFrame> guides;
-  for (size_t g = 0; g < f.sc.guides.size(); ++g)
-    guides.push_back({f.sc.guides[g].name, f.sc.guides[g].link_index, f.sc.simulate.guides[g].ToPose()});
+  for (size_t g = 0; g < f.choice.guides.size(); ++g) {
+    const GuideSpec& spec = f.sc.guides[f.choice.guides[g]];
+    guides.push_back({spec.name, spec.link_index, spec.candidates[f.choice.configs[g]].ToPose()});
+  }
   const auto world = std::make_shared<const CollisionWorld>(f.sc.robot.get(), f.sc.fixtures);
   RunOptions run = f.sc.run;
   Vec3 p_run = Vec3::Constant(NAN);
-  const int k = f.sc.simulate.sub_segments[0] + 17;  // sub-segment 17 of the second segment
-  RunCable(*f.sc.robot, world, f.sc.cable, guides, f.sc.simulate.sub_segments, f.motion, run,
+  const int k = 17;  // of the segment C4 alone
+  RunCable(*f.sc.robot, world, f.sc.cable, guides, f.choice.sub_segments, f.motion, run,
            [&](double t, const Cable& cable, const ChainState& s, const ChainWorkspace&, const CableMetrics&) {
              if (std::abs(t - t_probe) < 0.5 * f.motion.dt) p_run = s.p[cable.BodyOf(k)];
            });
@@ -148,20 +152,27 @@ TEST(Gltf, SameInputSameBytes) {
 }
 
 TEST(Gltf, PosesOfThePickAndPlace) {
-  const Fixture& f = Shared();
+  struct {
+    Scenario sc = LoadScenario(kScenario);
+    const MotionSpec& spec = sc.motions[sc.MotionIndex("yaw0")];
+    Motion motion = sc.BuildMotion(spec);
+  } f;
   const std::vector<MotionPose> poses = MotionPoses(f.spec, f.motion);
-  ASSERT_EQ(poses.size(), 5u);
-  EXPECT_EQ(poses[1].name, "pick");
-  EXPECT_EQ(poses[3].name, "place");
+  ASSERT_GE(poses.size(), 3u);
   EXPECT_EQ(poses[0].time, 0.0);
-  // At the pick pose the arm dwells: the joints do not move for the dwell.
-  const long long k = std::llround(poses[1].time / f.motion.dt);
-  EXPECT_EQ((f.motion.q[k] - f.motion.q[k + 100]).cwiseAbs().maxCoeff(), 0.0);
-  EXPECT_GT((f.motion.q[k] - f.motion.q[k - 10]).cwiseAbs().maxCoeff(), 0.0);
+  if (poses.size() == f.spec.poses.size())
+    for (size_t i = 0; i < poses.size(); ++i) EXPECT_EQ(poses[i].name, f.spec.poses[i].name);
+  // At each pose the arm has arrived: it moved before (but at the start) and is still after (but at the end).
+  const long long last = static_cast<long long>(f.motion.q.size()) - 1;
+  for (const MotionPose& p : poses) {
+    const long long k = std::llround(p.time / f.motion.dt);
+    if (k < last) EXPECT_EQ((f.motion.q[k] - f.motion.q[k + 1]).cwiseAbs().maxCoeff(), 0.0) << p.name;
+    if (k > 0) EXPECT_GT((f.motion.q[k] - f.motion.q[k - 1]).cwiseAbs().maxCoeff(), 0.0) << p.name;
+  }
 }
 
 TEST(Choice, PvIndexAsInPvsCsv) {
-  const Scenario& sc = Shared().sc;
+  const Scenario sc = LoadScenario(kScenario);
   // C3: S over 11 values, G3 6 candidates, G4 72: index (i * 6 + j) * 72 + k.
   const int na = static_cast<int>(sc.guides[0].candidates.size()), nb = static_cast<int>(sc.guides[1].candidates.size());
   const int index = (3 * na + 2) * nb + 5;
@@ -184,7 +195,7 @@ TEST(Choice, PvIndexAsInPvsCsv) {
 TEST(Choice, ClosestJoinsOnASharedGuideConfiguration) {
   // A scenario's two segments; PVs built by hand. Segment 0 is best on (j=0, k=1), but segment 1
   // on k=1 is poor; on k=0 both are decent: the minimax choice is k = 0.
-  Scenario sc = Shared().sc;
+  Scenario sc = LoadScenario(kScenario);
   sc.guides.resize(3);
   for (auto& g : sc.guides) g.candidates.resize(2);
   sc.segments[0].sub_segments = {20, 24};

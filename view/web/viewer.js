@@ -142,6 +142,9 @@ function loadMotion(index) {
     new GLTFLoader().parse(decode(glbEl.textContent), '', (gltf) => {
       const meta = gltf.scene.userData.cablepath || gltf.userData.cablepath ||
         (gltf.parser.json.scenes[0].extras || {}).cablepath;
+      // The glTF writer stores an empty list as null: read those back as empty lists.
+      for (const o of [meta, meta.samples, meta.trace])
+        for (const k of Object.keys(o)) if (o[k] === null) o[k] = [];
       const mixer = new THREE.AnimationMixer(gltf.scene);
       for (const clip of gltf.animations) mixer.clipAction(clip).play();
       const subs = [];
@@ -273,6 +276,7 @@ function drawChart(t) {
     const top = 6 + r * rh, bot = top + rh - 22;
     const vals = ys.map(clip);
     let lo = Math.min(thv, ...vals), hi = Math.max(thv, ...vals);
+    if (!Number.isFinite(lo) || !Number.isFinite(hi)) { lo = thv - 1; hi = thv + 1; }
     if (hi - lo < 1e-12) { hi += 1; lo -= lo > 0 ? 0 : 1; }
     const pad = 0.08 * (hi - lo); lo -= pad; hi += pad;
     const Y = (v) => bot - (bot - top) * (v - lo) / (hi - lo);
