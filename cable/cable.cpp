@@ -172,18 +172,23 @@ std::vector<Pose> Cable::StraightPoses(const Pose& X_WC) const {
   return poses;
 }
 
-std::vector<Pose> Cable::InitialPoses(const std::vector<Pose>& X_WG) const {
+std::vector<Pose> Cable::InitialPoses(const std::vector<Pose>& X_WG,
+                                      const std::vector<double>& bulge_roll) const {
   if (static_cast<int>(X_WG.size()) != num_guides())
     throw std::invalid_argument("invalid guide poses: " + std::to_string(X_WG.size()) +
                                 " given, cable has " + std::to_string(num_guides()) + " guides");
   std::vector<Pose> poses(model_.num_bodies());
   for (int g = 0; g < num_guides(); ++g) poses[guide_body_[g]] = X_WG[g];
+  if (!bulge_roll.empty() && static_cast<int>(bulge_roll.size()) != num_segments())
+    throw std::invalid_argument("invalid bulge_roll: " + std::to_string(bulge_roll.size()) +
+                                " given, cable has " + std::to_string(num_segments()) + " segments");
   for (int m = 0; m < num_segments(); ++m)
-    LaySegment(X_WG[m], X_WG[m + 1], segment_sizes_[m], &poses[guide_body_[m] + 1]);
+    LaySegment(X_WG[m], X_WG[m + 1], segment_sizes_[m], bulge_roll.empty() ? 0.0 : bulge_roll[m],
+               &poses[guide_body_[m] + 1]);
   return poses;
 }
 
-void Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, Pose* out) const {
+void Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_roll, Pose* out) const {
   const double h = props_.pitch;
   const double length = s * h;
   const Vec3 t0 = X_WA.q * Vec3::UnitX();
@@ -207,7 +212,7 @@ void Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, Pose* out) con
     Vec3 n = X_WA.q * Vec3::UnitZ() + X_WB.q * Vec3::UnitZ();
     n -= n.dot(chord_dir) * chord_dir;
     if (n.norm() < 1e-6) n = chord_dir.unitOrthogonal();
-    c.n = n.normalized();
+    c.n = Eigen::AngleAxisd(bulge_roll, chord_dir) * n.normalized();
     if (ArcLength(c) >= length) {
       double lo = 0.0, hi = chord;
       for (int it = 0; it < 60; ++it) {

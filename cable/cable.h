@@ -54,7 +54,10 @@ class Cable {
   // of its arc length leaving guide m along +x and reaching guide m+1 along +x, twist spread
   // evenly. A segment whose guides are farther apart than its length is laid straight and
   // stretched (the stretch metric then reports it).
-  std::vector<Pose> InitialPoses(const std::vector<Pose>& X_WG) const;
+  // `bulge_roll` (rad, one per segment, or empty = 0): the bulge's direction turned by this angle
+  // about the chord (to lay a segment around an obstacle instead of through it).
+  std::vector<Pose> InitialPoses(const std::vector<Pose>& X_WG,
+                                 const std::vector<double>& bulge_roll = {}) const;
   std::vector<Pose> InitialPoses(const Pose& X_WA, const Pose& X_WB) const {
     return InitialPoses(std::vector<Pose>{X_WA, X_WB});
   }
@@ -66,7 +69,7 @@ class Cable {
         std::vector<double> rest, std::vector<double> lumped, std::vector<int> sub_body,
         std::vector<int> guide_body);
   // Poses of one segment's sub-segments between two guide poses.
-  void LaySegment(const Pose& X_WA, const Pose& X_WB, int s, Pose* out) const;
+  void LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_roll, Pose* out) const;
   CableProperties props_;
   std::vector<int> segment_sizes_;
   ChainModel model_;

@@ -11,6 +11,8 @@ namespace cablepath {
 namespace {
 // Growth of the pseudo-step after an accepted step.
 constexpr double kGrow = 2.0;
+// m, how far a step may carry a body through a contact plane before that contact joins the step.
+constexpr double kLandTolerance = 1e-7;
 }  // namespace
 
 void EquilibriumOptions::Validate() const {
@@ -31,8 +33,10 @@ void EquilibriumOptions::Validate() const {
   positive("move_tolerance [m]", move_tolerance);
   positive("spin_radius [m]", spin_radius);
   positive("trust_radius [m]", trust_radius);
-  if (contact_iterations < 1) fail("contact_iterations", contact_iterations);
-  positive("max_push [m]", max_push);
+  positive("free_trust_radius [m]", free_trust_radius);
+  positive("contact_stiffness [N/m]", contact_stiffness);
+  if (inner_iterations < 1) fail("inner_iterations", inner_iterations);
+  positive("contact_huber_depth [m]", contact_huber_depth);
 }
 
 double PotentialEnergy(const ChainModel& m, const ChainState& s) {
@@ -67,49 +71,98 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
   bool has_torque = false;
   for (int i = 0; i < nb; ++i) has_torque = has_torque || m.torque_[i].squaredNorm() > 0.0;
   std::vector<Vec6> external(nb, Vec6::Zero());
-  auto set_external = [&](double h) {
-    for (int i = 0; i < nb; ++i) {
-      if (m.kinematic(i)) continue;
-      // dp = h^2 (g + F / m); dtheta = h^2 I^-1 (tau + r_F x F), world frame.
-      external[i].head<3>() = h * h * (m.gravity_ + m.inv_mass_[i] * m.force_[i]);
-      const Vec3 torque = m.torque_[i] + (s.q[i] * m.force_point_[i]).cross(m.force_[i]);
-      const Mat3 r = s.q[i].toRotationMatrix();
-      external[i].tail<3>() = h * h * (r * m.inv_inertia_[i].asDiagonal() * r.transpose() * torque);
-    }
-  };
+  std::vector<Mat3> inv_mass(nb, Mat3::Zero());
+  std::vector<Mat3> contact_stiffness(nb, Mat3::Zero());
+  std::vector<Vec3> contact_force(nb, Vec3::Zero());
+  std::vector<char> active;
+  active.reserve(4 * static_cast<size_t>(nb));
   std::vector<Vec3> p_keep(s.p);
   std::vector<Quat> q_keep(s.q);
-  double u_old = PotentialEnergy(m, s);
+  // Contacts as stiff springs along their normals, active where the body is inside the plane:
+  // U_c = 1/2 k min(0, depth)^2 (a constraint of compliance 1/k).
+  auto depth_of = [&](const ContactPlane& c) {
+    return (s.p[c.body] + s.q[c.body] * c.r_local - c.point).dot(c.normal);
+  };
+  // Huber: quadratic to the depth d0, linear beyond (the push on a body laid deep inside an
+  // obstacle is capped at k d0, so that it is freed over several steps instead of at once).
+  const double d0 = o.contact_huber_depth, k = o.contact_stiffness;
+  auto energy = [&]() {
+    double u = PotentialEnergy(m, s);
+    for (const ContactPlane& c : ws.contacts) {
+      const double d = std::max(0.0, -depth_of(c));
+      u += d <= d0 ? 0.5 * k * d * d : k * d0 * (d - 0.5 * d0);
+    }
+    return u;
+  };
   double h = o.first_step;
   while (rep.iterations < o.max_iterations && rep.time < o.max_time) {
     ++rep.iterations;
     p_keep = s.p;
     q_keep = s.q;
     for (int i = 0; i < nb; ++i) ws.kin_start[i] = Pose{s.p[i], s.q[i]};
-    // Contacts at the current state: the step's prediction lies h^2 g away, far beyond the
-    // contact margin once h is large, while the solved state stays within the trust radius.
+    // Contacts at the current state (planes through the obstacles' nearest points, up to the
+    // contact margin away); frictionless: static friction would make the equilibrium depend on
+    // the path that reached it (friction acts from the first step of the motion).
     ws.contacts.clear();
     if (source != nullptr) source->Detect(m, s, ws.contacts);
-    // Frictionless: static friction makes the equilibrium depend on the path that reached it;
-    // the start state is the frictionless one (friction acts from the first step of the motion).
-    for (ContactPlane& c : ws.contacts) c.friction = 0.0;
-    const bool touching = !ws.contacts.empty();
-    set_external(h);
-    // One implicit step from rest: the loads' move h^2 M^-1 F_ext is linearised about the current
-    // state instead of predicted (a predicted state lies h^2 g away, and the clamp joints' levers
-    // there would be metres long once h is large).
-    for (int i = 0; i < nb; ++i) {
-      ws.p_prev[i] = s.p[i];
-      ws.q_prev[i] = s.q[i];
+    const double u_old = energy();
+    // The springs acting in this step: the contacts penetrated now, and those the step would
+    // carry through their planes (found by solving, then solved again with them: an active set,
+    // so that a body landing on a surface stops on it instead of passing through).
+    active.assign(ws.contacts.size(), 0);
+    for (size_t c = 0; c < ws.contacts.size(); ++c) active[c] = depth_of(ws.contacts[c]) < 0.0;
+    for (int pass = 0; pass < 3; ++pass) {
+      for (int i = 0; i < nb; ++i) {
+        contact_stiffness[i].setZero();
+        contact_force[i].setZero();
+      }
+      for (size_t ci = 0; ci < ws.contacts.size(); ++ci) {
+        if (!active[ci]) continue;
+        const ContactPlane& c = ws.contacts[ci];
+        // d: penetration (m, > 0 inside). Quadratic part: stiffness k, force k d (d < 0 for a
+        // contact about to land: the linear model pulls it onto the plane, no further).
+        const double d = -depth_of(c);
+        if (d <= d0) contact_stiffness[c.body].noalias() += k * c.normal * c.normal.transpose();
+        contact_force[c.body] += k * std::min(d, d0) * c.normal;
+      }
+      // One implicit step from rest, x_{k+1} = x_k + dx with (M/h^2 + K_c + J^T K J) dx = F: the
+      // loads' and contacts' move h^2 W F is linearised about the current state instead of
+      // predicted (a predicted state lies h^2 g away, and the clamp joints' levers there would
+      // be metres long once h is large); W = (m I + h^2 K_c)^-1 per body.
+      for (int i = 0; i < nb; ++i) {
+        s.p[i] = p_keep[i];
+        s.q[i] = q_keep[i];
+        ws.p_prev[i] = s.p[i];
+        ws.q_prev[i] = s.q[i];
+        if (m.kinematic(i)) {
+          inv_mass[i].setZero();
+          external[i].setZero();
+          continue;
+        }
+        const double mass = 1.0 / m.inv_mass_[i];
+        inv_mass[i] = (mass * Mat3::Identity() + h * h * contact_stiffness[i]).inverse();
+        const Vec3 f = mass * m.gravity_ + m.force_[i] + contact_force[i];
+        external[i].head<3>() = h * h * (inv_mass[i] * f);
+        // dtheta = h^2 I^-1 (tau + r_F x F), world frame.
+        const Vec3 torque = m.torque_[i] + (s.q[i] * m.force_point_[i]).cross(m.force_[i]);
+        const Mat3 r = s.q[i].toRotationMatrix();
+        external[i].tail<3>() = h * h * (r * m.inv_inertia_[i].asDiagonal() * r.transpose() * torque);
+      }
+      for (int j = 0; j < m.num_joints(); ++j) ws.lambda[j].setZero();
+      const stages::StaticTerms statics{&external, &inv_mass};
+      stages::SolveJoints(m, s, ws, h, false, &statics);
+      // Further solves of the same step, linearised again where the first one left the bodies:
+      // a step that turns the sub-segments leaves the stiff joints apart by a |theta|^2 / 2
+      // (about 0.1 mm at 0.3 rad), which alone would raise U by tenths of a joule.
+      const stages::StaticTerms again{nullptr, &inv_mass};
+      for (int it = 1; it < o.inner_iterations; ++it) stages::SolveJoints(m, s, ws, h, false, &again);
+      bool grew = false;
+      for (size_t c = 0; c < ws.contacts.size(); ++c)
+        if (!active[c] && depth_of(ws.contacts[c]) < -kLandTolerance) active[c] = grew = true;
+      if (!grew) break;
     }
-    for (int j = 0; j < m.num_joints(); ++j) ws.lambda[j].setZero();
-    const int passes = touching ? o.contact_iterations : 1;
-    for (int it = 0; it < passes; ++it) {
-      stages::SolveJoints(m, s, ws, h, false, it == 0 ? &external : nullptr);
-      if (touching) stages::SolveContacts(m, s, ws, h, o.max_push);
-    }
-    if (touching) stages::SolveJoints(m, s, ws, h, false);
-    // What the step did.
+    // What the step did. The residual force at the new state is (M/h^2) dx: the step balances
+    // it against every other force, linearised.
     double move = 0.0, force = 0.0, torque = 0.0;
     bool finite = true;
     const double inv_h2 = 1.0 / (h * h);
@@ -124,15 +177,18 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
       const Vec3 inertia = m.inv_inertia_[i].cwiseInverse();
       torque = std::max(torque, (r * inertia.asDiagonal() * r.transpose() * dth).norm() * inv_h2);
     }
-    const double u_new = finite ? PotentialEnergy(m, s) : INFINITY;
-    // Line search: retry with a shorter step if the step went too far or raised the energy
-    // (a contact push may raise it legitimately: there the trust radius alone decides).
-    const bool too_far = !finite || move > o.trust_radius;
-    const bool uphill = !touching && !has_torque && u_new > u_old + 1e-12 * std::max(1.0, std::abs(u_old));
+    const double u_new = finite ? energy() : INFINITY;
+    // Line search: retry with a shorter step if the step went too far or raised the energy.
+    // Near an obstacle (a contact plane in this step) no body may move farther than the contact
+    // margin, or it could pass a surface the step did not see; away from them, farther.
+    const double trust = ws.contacts.empty() ? o.free_trust_radius : o.trust_radius;
+    const bool too_far = !finite || move > trust;
+    const bool uphill = !has_torque && u_new > u_old + 1e-12 * std::max(1.0, std::abs(u_old));
     if (too_far || uphill) {
       s.p = p_keep;
       s.q = q_keep;
-      h *= too_far ? 0.25 : 0.5;
+      // A step's move grows as h^2 while it is small: aim the retry at nine tenths of the radius.
+      h *= too_far ? std::clamp(0.9 * std::sqrt(trust / move), 0.1, 0.5) : 0.5;
       if (h < 1e-9) break;
       continue;
     }
@@ -141,12 +197,12 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
     rep.residual_force = force;
     rep.residual_torque = torque;
     rep.last_move = move;
-    u_old = u_new;
     if (force < o.force_tolerance && move < o.move_tolerance) {
       rep.converged = true;
       break;
     }
-    h = std::min(kGrow * h, o.max_step);
+    h = std::min(h * std::clamp(0.9 * std::sqrt(trust / std::max(move, 1e-300)), 1.0, kGrow),
+                 o.max_step);
   }
   for (int i = 0; i < nb; ++i) {
     s.v[i].setZero();

@@ -7,7 +7,7 @@
 //   x_{k+1} = argmin_x  1/(2 h^2) |x - x_k|_M^2 + U(x),   U = 1/2 sum_j C_j^T K_j C_j - sum_i m_i g . x_i
 // i.e. a proximal Gauss-Newton iteration on the potential energy U, with the pseudo-step h as its
 // step length. Each step is one direct block-tridiagonal solve of all joints (engine/solver.h,
-// SolveJoints) and the contact projection. The step h doubles after every accepted step and is cut
+// SolveJoints) with the contacts in it, as stiff springs. The step h doubles after every accepted step and is cut
 // when a step moves a body farther than a trust radius or raises U (a line search on the energy).
 // A mode of stiffness k and mass m loses the factor 1 / (1 + k h^2 / m) per step, so the soft
 // modes that creep for seconds under the paper's damping converge in tens of steps.
@@ -31,9 +31,15 @@ struct EquilibriumOptions {
   double force_tolerance = 1e-6;   // N
   double move_tolerance = 1e-7;    // m
   double spin_radius = 0.005;      // m
-  double trust_radius = 0.002;     // m, a step that moves any body farther is retried, h / 4
-  int contact_iterations = 4;      // joint + contact solves per step while touching
-  double max_push = 0.001;         // m, depenetration per step beyond the obstacle's approach (< trust_radius)
+  // m, a step that moves any body farther is retried with a shorter step: trust_radius while a
+  // contact plane is in the step (at most the contact margin), free_trust_radius otherwise.
+  double trust_radius = 0.002;
+  double free_trust_radius = 0.008;
+  // N/m, contacts as springs along their normals where a body is inside an obstacle's plane
+  // (a weight of 4e-3 N, one sub-segment's, then sinks 4e-9 m).
+  int inner_iterations = 2;        // joint solves per implicit step (Gauss-Newton iterations)
+  double contact_stiffness = 1e6;
+  double contact_huber_depth = 5e-4;  // m, beyond this depth the contact's push stays k * this
   void Validate() const;           // throws std::invalid_argument naming the field and value
 };
 

@@ -139,11 +139,14 @@ inline Vec6 BodyDelta(const ChainState& s, const ChainWorkspace& ws, int i) {
 // solver for stiff rods of Deul et al. 2018: (J W J^T + alpha~') dlambda = rhs is block
 // tridiagonal along the chain (6x6 blocks), factorised by block Cholesky in linear time.
 // Flattened: the many small fixed-size Eigen products inline into one loop body.
+template <bool kStatic>
 #if defined(__GNUC__)
 __attribute__((flatten))
 #endif
-void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, bool damped,
-                 const std::vector<Vec6>* external_move) {
+void SolveJointsImpl(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, bool damped,
+                     const StaticTerms* statics) {
+  const std::vector<Vec6>* external_move = kStatic ? statics->external_move : nullptr;
+  const std::vector<Mat3>* inv_mass = kStatic ? statics->inv_mass : nullptr;
   const int nj = m.num_joints();
   const int nb = m.num_bodies();
   const double inv_h2 = 1.0 / (h * h);
@@ -161,7 +164,11 @@ void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double 
       const Mat3 bi = r.ba * ia;
       const Mat3 gi = r.g * ia;
       tl.noalias() += bi * r.ba.transpose();
-      tl.diagonal().array() += m.inv_mass_[a];  // w A A^T = w I (A orthogonal)
+      if (kStatic && inv_mass) {
+        tl.noalias() += r.rt * (*inv_mass)[a] * r.rt.transpose();
+      } else {
+        tl.diagonal().array() += m.inv_mass_[a];  // w A A^T = w I (A orthogonal)
+      }
       tr.noalias() -= bi * r.g.transpose();
       br.noalias() += gi * r.g.transpose();
     }
@@ -170,7 +177,11 @@ void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double 
       ws.bw_b[j].noalias() = r.bb * ib;
       ws.gw_b[j].noalias() = r.g * ib;
       tl.noalias() += ws.bw_b[j] * r.bb.transpose();
-      tl.diagonal().array() += m.inv_mass_[b];
+      if (kStatic && inv_mass) {
+        tl.noalias() += r.rt * (*inv_mass)[b] * r.rt.transpose();
+      } else {
+        tl.diagonal().array() += m.inv_mass_[b];
+      }
       tr.noalias() += ws.bw_b[j] * r.g.transpose();
       br.noalias() += ws.gw_b[j] * r.g.transpose();
     }
@@ -212,7 +223,11 @@ void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double 
     const JointRows& r0 = ws.rows[j];
     const JointRows& r1 = ws.rows[j + 1];
     Mat3 tl;
-    tl.noalias() = -m.inv_mass_[b] * (r0.rt * r1.rt.transpose());
+    if (kStatic && inv_mass) {
+      tl.noalias() = -(r0.rt * (*inv_mass)[b] * r1.rt.transpose());
+    } else {
+      tl.noalias() = -m.inv_mass_[b] * (r0.rt * r1.rt.transpose());
+    }
     tl.noalias() += ws.bw_b[j] * r1.ba.transpose();
     e.topLeftCorner<3, 3>() = tl;
     e.topRightCorner<3, 3>().noalias() = -ws.bw_b[j] * r1.g.transpose();
@@ -266,15 +281,34 @@ void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double 
       gr.noalias() += r.ba.transpose() * dl.head<3>();
       gr.noalias() -= r.g.transpose() * dl.tail<3>();
     }
-    s.p[i] += m.inv_mass_[i] * gp;
+    if (kStatic && inv_mass) {
+      s.p[i] += (*inv_mass)[i] * gp;
+    } else {
+      s.p[i] += m.inv_mass_[i] * gp;
+    }
     Vec3 rot = ws.inv_inertia_world[i] * gr;
     if (external_move) {
       s.p[i] += (*external_move)[i].head<3>();
       rot += (*external_move)[i].tail<3>();
     }
-    ApplyRotation(s.q[i], rot);
+    if (kStatic) {
+      // The static solve's steps may turn a body by tenths of a radian: the exact rotation.
+      const double angle = rot.norm();
+      if (angle > 0.0) s.q[i] = (Quat(Eigen::AngleAxisd(angle, rot / angle)) * s.q[i]).normalized();
+    } else {
+      ApplyRotation(s.q[i], rot);
+    }
   }
   for (int j = 0; j < nj; ++j) ws.lambda[j] += ws.dlambda[j];
+}
+
+void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, bool damped,
+                 const StaticTerms* statics) {
+  if (statics != nullptr) {
+    SolveJointsImpl<true>(m, s, ws, h, false, statics);
+  } else {
+    SolveJointsImpl<false>(m, s, ws, h, damped, nullptr);
+  }
 }
 
 // --- Stage 4: contacts, position-level non-penetration and Coulomb friction -----------------

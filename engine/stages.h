@@ -11,11 +11,17 @@ namespace cablepath::stages {
 void Predict(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, double frac);
 // Stage 3. One linearised solve of every joint row at once (block-tridiagonal, direct).
 // `damped` = false drops Eq. 1's damping term (the static solve: equilibrium has no velocity).
-// `external_move` (per body: dp, then a world rotation vector; zero for kinematic bodies), when
-// given, is a move of the bodies the solve adds and linearises about instead of predicting it
-// (the static solve's h^2 M^-1 F_ext, engine/equilibrium.cpp); damping is then off.
+// The static solve's terms (engine/equilibrium.cpp). Per body: `external_move`, a move the solve
+// adds and linearises about instead of predicting it (dp, then a world rotation vector; zero for
+// kinematic bodies); `inv_mass` (optional), a world-frame 3x3 translational inverse mass that
+// replaces 1/m (contacts as stiff springs: (m I + h^2 sum k n n^T)^-1).
+struct StaticTerms {
+  const std::vector<Vec6>* external_move = nullptr;
+  const std::vector<Mat3>* inv_mass = nullptr;
+};
+// `statics` given: the static solve's step (damping off).
 void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, bool damped,
-                 const std::vector<Vec6>* external_move = nullptr);
+                 const StaticTerms* statics = nullptr);
 // Stage 4. Non-penetration and Coulomb friction for ws.contacts, at most `max_push` (m) of
 // depenetration per substep beyond the obstacle's own approach.
 void SolveContacts(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, double max_push);

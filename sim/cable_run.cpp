@@ -63,6 +63,7 @@ struct SettleResult {
   bool settled = false;
   int iterations = 0;
   double residual = 0.0, last_move = 0.0;
+  int touching = 0;  // sub-segments inside an obstacle's contact plane where settling ended
 };
 
 // The start state of one cable at rest between its guides: the static equilibrium
@@ -70,21 +71,64 @@ struct SettleResult {
 // pushed out, or sliding off a surface; or near an unstable shape, a buckled arch rolling over),
 // the damped dynamics for at most settle_s, until no point moves more than the move tolerance in
 // a step. Leaves the state at rest with time and step 0.
-SettleResult SettleStart(const Cable& cable, ChainState& state, ChainWorkspace& ws,
-                         CableContacts& contacts, const RunOptions& options) {
+SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB, ChainState& state,
+                         ChainWorkspace& ws, CableContacts& contacts, const RunOptions& options) {
   SettleResult r;
-  const EquilibriumReport eq = Equilibrate(cable.model(), state, options.equilibrium, ws, &contacts);
+  // The initial curve: of the bulge turned about the chord in steps of 45 deg, the first that
+  // penetrates the obstacles least (summed depth), so that the cable is laid around the arm
+  // rather than through it, where the equilibrium solve could not free it.
+  double best_depth = INFINITY;
+  for (int k = 0; k < 8 && best_depth > 0.0; ++k) {
+    ChainState trial = ChainState::AtRest(cable.InitialPoses({X_WA, X_WB}, {k * M_PI / 4}));
+    ws.contacts.clear();
+    contacts.Detect(cable.model(), trial, ws.contacts);
+    double depth = 0.0;
+    for (const ContactPlane& c : ws.contacts)
+      depth += std::max(0.0, -(trial.p[c.body] + trial.q[c.body] * c.r_local - c.point).dot(c.normal));
+    if (depth < best_depth) {
+      best_depth = depth;
+      state = std::move(trial);
+    }
+  }
+  ws.contacts.clear();
+  // 1. The static solve from the initial curve.
+  EquilibriumReport eq = Equilibrate(cable.model(), state, options.equilibrium, ws, &contacts);
   r.iterations = eq.iterations;
+  StepOptions settle_step = options.step;
+  settle_step.dt = options.equilibrium.first_step;
+  // 2. Far from equilibrium (a long cable's initial curve turned and twisted between its guides,
+  // or laid against the arm) the static solve's linearisation holds only for short steps: the
+  // damped dynamics first take out the large motion, for a tenth of settle_s, and the static
+  // solve then finishes from there.
+  if (!eq.converged && state.status.ok()) {
+    Settle(cable.model(), state, settle_step, ws, 0.1 * options.settle_time, 0.0, 1, &contacts,
+           options.equilibrium.spin_radius);
+    r.iterations += static_cast<int>(state.step);
+    state.step = 0;
+    if (state.status.ok()) {
+      eq = Equilibrate(cable.model(), state, options.equilibrium, ws, &contacts);
+      r.iterations += eq.iterations;
+    }
+  }
   r.residual = eq.residual_force;
   r.last_move = eq.last_move;
   r.settled = eq.converged;
+  // 3. Still not converged: the damped dynamics until no point moves more than the move
+  // tolerance in a step, for at most settle_s.
   if (!r.settled && state.status.ok()) {
-    StepOptions settle_step = options.step;
-    settle_step.dt = options.equilibrium.first_step;
     r.settled = Settle(cable.model(), state, settle_step, ws, options.settle_time,
                        options.equilibrium.move_tolerance / settle_step.dt, 20, &contacts,
                        options.equilibrium.spin_radius);
     r.iterations += static_cast<int>(state.step);
+  }
+  if (!r.settled) {
+    ws.contacts.clear();
+    contacts.Detect(cable.model(), state, ws.contacts);
+    std::vector<char> touches(cable.model().num_bodies(), 0);
+    for (const ContactPlane& c : ws.contacts)
+      if ((state.p[c.body] + state.q[c.body] * c.r_local - c.point).dot(c.normal) <= 0.0) touches[c.body] = 1;
+    for (char t : touches) r.touching += t;
+    ws.contacts.clear();
   }
   for (int i = 0; i < cable.model().num_bodies(); ++i) {
     state.v[i].setZero();
@@ -148,7 +192,8 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     }
     rec.max_stretch = Extreme{};
   }
-  ChainState state = ChainState::AtRest(cable.InitialPoses(GuidePoses(X_WL, guides)));
+  const std::vector<Pose> X_WG0 = GuidePoses(X_WL, guides);
+  ChainState state = ChainState::AtRest(cable.InitialPoses(X_WG0));
   ChainWorkspace ws(cable.model());
   contacts.SetLinkPoses(X_WL, dt);
   contacts.SetLinkPoses(X_WL, dt);  // twice: no obstacle velocity at rest
@@ -163,10 +208,9 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   // several segments (Sec. 5.2's whole cable) starts from exactly its segments' start states.
   SettleResult settle;
   if (cable.num_segments() == 1) {
-    settle = SettleStart(cable, state, ws, contacts, options);
+    settle = SettleStart(cable, X_WG0[0], X_WG0[1], state, ws, contacts, options);
   } else {
     settle.settled = true;
-    const std::vector<Pose> X_WG = GuidePoses(X_WL, guides);
     int first = 0;
     for (int m = 0; m < cable.num_segments() && settle.settled; ++m) {
       const Cable one = Cable::ThroughGuides(props, {sub_segments[m]}, options.gravity);
@@ -174,14 +218,15 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
       ConfigureContacts(*world, {guides[m], guides[m + 1]}, {sub_segments[m]}, options, one_contacts);
       one_contacts.SetLinkPoses(X_WL, dt);
       one_contacts.SetLinkPoses(X_WL, dt);
-      ChainState one_state = ChainState::AtRest(one.InitialPoses(X_WG[m], X_WG[m + 1]));
+      ChainState one_state;
       ChainWorkspace one_ws(one.model());
-      const SettleResult r = SettleStart(one, one_state, one_ws, one_contacts, options);
+      const SettleResult r = SettleStart(one, X_WG0[m], X_WG0[m + 1], one_state, one_ws, one_contacts, options);
       if (!one_state.status.ok()) state.status = one_state.status;
       settle.settled = r.settled && one_state.status.ok();
       settle.iterations += r.iterations;
       settle.residual = std::max(settle.residual, r.residual);
       settle.last_move = std::max(settle.last_move, r.last_move);
+      settle.touching += r.touching;
       for (int k = 0; k < sub_segments[m]; ++k) {
         state.p[cable.BodyOf(first + k)] = one_state.p[one.BodyOf(k)];
         state.q[cable.BodyOf(first + k)] = one_state.q[one.BodyOf(k)];
@@ -195,9 +240,12 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   if (!settle.settled) {
     std::ostringstream os;
     os << "start state not settled: " << settle.iterations << " iterations, residual " << settle.residual
-       << " N, last move " << settle.last_move << " m";
+       << " N, last move " << settle.last_move << " m, " << settle.touching
+       << " sub-segments against an obstacle";
     rec.status = RunStatus::kNotSettled;
     rec.message = os.str();
+    // The observer sees where settling stopped (a cable laid through the arm shows as such).
+    if (observer) observer(0.0, cable, state, ws, MeasureCable(cable, state, ws));
     return rec;
   }
   // Conditions at t = 0 (Theta(0)), then over the motion.

@@ -36,7 +36,7 @@ struct RunOptions {
   EquilibriumOptions equilibrium;
   // s, where the static solve does not converge: the longest the damped dynamics may then
   // settle the cable (in steps of equilibrium.first_step) before the PV fails as not settled.
-  double settle_time = 6.0;
+  double settle_time = 10.0;
   ContactOptions contact;
   int guide_exclusion = 1;      // sub-segments next to a guide that never touch the guide's link
   // Links and fixtures (by name) the cable never touches: which pairs may touch is configurable.

@@ -85,7 +85,7 @@ simulation:
   dt_s: 0.001
   substeps: 1
   iterations: 1
-  settle_s: 6                 # bound on the dynamic settling where the static solve fails (docs/SCENARIO.md)
+  settle_s: 10                # bound on the dynamic settling where the static solve fails (docs/SCENARIO.md)
   settle_dt_s: 0.005
   contact_margin_mm: 2
   stop_at_first_violation: true

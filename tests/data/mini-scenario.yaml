@@ -12,9 +12,9 @@ fixtures:
 motions:
   - name: nod
     poses:
-      - {joints_deg: [0, -90, 180, 0, 90, 0]}
-      - {joints_deg: [10, -85, 175, 0, 90, 10]}
-      - {joints_deg: [0, -90, 180, 0, 90, 0]}
+      - {joints_deg: [0, -90, 180, 0, 115, 180]}
+      - {joints_deg: [10, -85, 175, 0, 115, 190]}
+      - {joints_deg: [0, -90, 180, 0, 115, 180]}
 guides:
   - name: G3
     link: p3
@@ -26,8 +26,8 @@ guides:
     link: g6
     fixed: {xyz_mm: [0, 0, 0], rpy_deg: [0, 0, 0]}
 segments:
-  - {name: C3, from: G3, to: G4, sub_segments: {min: 20, max: 28, step: 4}}
-  - {name: C4, from: G4, to: G6, sub_segments: {min: 64, max: 72, step: 4}}
+  - {name: C3, from: G3, to: G4, sub_segments: {min: 32, max: 40, step: 4}}
+  - {name: C4, from: G4, to: G6, sub_segments: {min: 60, max: 68, step: 4}}
 thresholds: {impulse_ns: 1.0, stretch_percent: 110, curvature_mm: 5}
 robustness_r: 1
 simulation:

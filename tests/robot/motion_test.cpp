@@ -104,12 +104,12 @@ TEST(Motion, UnreachablePoseIsNamed) {
   const RobotModel r = LoadUrdf(kViper);
   const LinkFrame tool{r.LinkIndex("tcp"), Pose{}};
   std::vector<TransitPose> poses = PickAndPlacePoses(Start(), 0);
-  poses[3].xyz_mm = Vec3(1400, 400, 170);
+  poses[2].xyz_mm = Vec3(1400, 400, 170);
   try {
     PlanMotion("far", r, tool, poses, Start() * kDeg, ViperLimits(), 1e-3);
     FAIL();
   } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("pose 3 ('place'): unreachable"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("pose 2 ('place'): unreachable"), std::string::npos) << e.what();
   }
 }
 

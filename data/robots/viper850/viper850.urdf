@@ -70,6 +70,6 @@
   <link name="p3"/>
   <joint name="link4_to_p4" type="fixed"><parent link="link4"/><child link="p4"/><origin xyz="-0.0665 0 -0.185" rpy="0 -1.5707963267948966 0"/></joint>
   <link name="p4"/>
-  <joint name="gripper_to_g6" type="fixed"><parent link="gripper"/><child link="g6"/><origin xyz="-0.04 0 0" rpy="0 -1.5707963267948966 0"/></joint>
+  <joint name="gripper_to_g6" type="fixed"><parent link="gripper"/><child link="g6"/><origin xyz="0 0.065 0.03" rpy="-1.5707963267948966 -1.5707963267948966 0"/></joint>
   <link name="g6"/>
 </robot>
