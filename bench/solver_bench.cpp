@@ -3,6 +3,7 @@
 #include <benchmark/benchmark.h>
 
 #include "cable/cable.h"
+#include "engine/equilibrium.h"
 
 namespace cablepath {
 namespace {
@@ -56,6 +57,31 @@ void BM_SettleCantilever(benchmark::State& st) {
   st.counters["steps"] = static_cast<double>(steps) / st.iterations();
 }
 BENCHMARK(BM_SettleCantilever)->Arg(20)->Arg(60)->Arg(200)->Unit(benchmark::kMillisecond);
+
+// The start state of a PV (engine/equilibrium.h): the static equilibrium of n sub-segments from
+// the initial curve, between guides 0.7 n l_ss apart (a sag), or with the far guide turned by
+// 90 deg about the vertical (a 3-D quarter turn). Counters: implicit steps per solve.
+void BM_Equilibrium(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  const bool turned = st.range(1) != 0;
+  const Cable seg = Cable::BetweenGuides(CableProperties{}, n, Vec3(0, 0, -9.8));
+  const Quat q_b = turned ? Quat(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ())) : Quat::Identity();
+  const ChainState start =
+      ChainState::AtRest(seg.InitialPoses(Pose{}, Pose{Vec3(0.7 * n * 0.005, 0, 0), q_b}));
+  ChainWorkspace ws(seg.model());
+  int64_t iterations = 0, converged = 0;
+  for (auto _ : st) {
+    ChainState s = start;
+    const EquilibriumReport r = Equilibrate(seg.model(), s, EquilibriumOptions{}, ws);
+    iterations += r.iterations;
+    converged += r.converged;
+    benchmark::DoNotOptimize(s.p.data());
+  }
+  st.counters["iterations"] = static_cast<double>(iterations) / st.iterations();
+  st.counters["converged"] = static_cast<double>(converged) / st.iterations();
+}
+BENCHMARK(BM_Equilibrium)->Args({20, 0})->Args({60, 0})->Args({200, 0})->Args({60, 1})
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace cablepath

@@ -42,6 +42,9 @@ int Optimize(const std::vector<std::string>& argv) {
   opt.progress = !quiet;
   std::filesystem::create_directories(out);
   opt.checkpoint_dir = out + "/checkpoint";
+  // Every motion starts from its own Theta(0); where two share it, each PV settles once.
+  StartStateCache start_cache;
+  opt.start_cache = &start_cache;
   std::vector<const MotionSpec*> motions;
   if (!motion_name.empty()) {
     motions.push_back(&sc.motions[sc.MotionIndex(motion_name)]);

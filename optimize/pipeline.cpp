@@ -173,9 +173,10 @@ RunOptions PvRunOptions(const Scenario& sc) {
 // Runs one PV; never throws (No exception crosses the OpenMP region).
 RunRecord RunPv(const Scenario& sc, const std::shared_ptr<const CollisionWorld>& world,
                 const Motion& motion, const std::vector<std::vector<Pose>>& link_poses,
-                const std::vector<GuideFrame>& guides, const std::vector<int>& subs, const RunOptions& opt) {
+                const std::vector<GuideFrame>& guides, const std::vector<int>& subs, const RunOptions& opt,
+                StartState* start = nullptr) {
   try {
-    return RunCable(*sc.robot, world, sc.cable, guides, subs, motion, opt, nullptr, &link_poses);
+    return RunCable(*sc.robot, world, sc.cable, guides, subs, motion, opt, nullptr, &link_poses, start);
   } catch (const std::exception& e) {
     RunRecord r;
     r.status = RunStatus::kFailed;
@@ -263,6 +264,10 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
   }
   long long total = 0;
   for (const auto& s : res.segments) total += s.d0;
+  if (opt.start_cache != nullptr && opt.start_cache->segments.empty()) {
+    opt.start_cache->segments.resize(nseg);
+    for (int n = 0; n < nseg; ++n) opt.start_cache->segments[n].resize(res.segments[n].pvs.size());
+  }
   Progress progress(motion.name, total, opt.progress);
   long long finished = total - static_cast<long long>(todo.size());
   progress.SetFirst(finished);
@@ -278,7 +283,8 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
     const GuideSpec& gb = sc.guides[spec.to];
     const std::vector<GuideFrame> guides{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
                                          {gb.name, gb.link_index, gb.candidates[pv.config_b].ToPose()}};
-    pv.run = RunPv(sc, world, motion, link_poses, guides, {spec.sub_segments[pv.s_index]}, run_opt);
+    StartState* start = opt.start_cache ? &opt.start_cache->segments[n][idx] : nullptr;
+    pv.run = RunPv(sc, world, motion, link_poses, guides, {spec.sub_segments[pv.s_index]}, run_opt, start);
     pv.done = true;
 #pragma omp critical(cablepath_checkpoint)
     {

@@ -64,10 +64,17 @@ struct MotionResult {
   std::vector<WholePv> whole_pvs;
 };
 
+// Start states by segment and PV index, shared by the motions of one run: motions that start at
+// the same Theta(0) settle each PV once (sim/cable_run.h, StartState).
+struct StartStateCache {
+  std::vector<std::vector<StartState>> segments;
+};
+
 struct OptimizeOptions {
   int threads = 0;                   // 0: OpenMP's default
   std::string checkpoint_dir;        // "" = no checkpoint
   bool progress = true;              // progress with ETA on stderr
+  StartStateCache* start_cache = nullptr;  // optional, reused across motions (segment pipeline)
 };
 
 // Condition check of Eq. 3. Condition 1 is read as impulse <= Impulse_th (with the paper's

@@ -152,7 +152,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
                    const CableProperties& props, const std::vector<GuideFrame>& guides,
                    const std::vector<int>& sub_segments, const Motion& motion,
                    const RunOptions& options, const StepObserver& observer,
-                   const std::vector<std::vector<Pose>>* link_poses) {
+                   const std::vector<std::vector<Pose>>* link_poses, StartState* start) {
   options.Validate();
   if (guides.size() != sub_segments.size() + 1)
     throw std::invalid_argument("cable run: " + std::to_string(guides.size()) + " guides for " +
@@ -206,44 +206,79 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   // The start state: the static equilibrium at Theta(0), contacts included. The guides are
   // kinematic, so segments do not act on each other: each is settled on its own, and a cable of
   // several segments (Sec. 5.2's whole cable) starts from exactly its segments' start states.
+  const bool reuse = start != nullptr && start->valid && start->q0.size() == motion.q.front().size() &&
+                     start->q0 == motion.q.front() &&
+                     static_cast<int>(start->poses.size()) == cable.model().num_bodies();
   SettleResult settle;
-  if (cable.num_segments() == 1) {
-    settle = SettleStart(cable, X_WG0[0], X_WG0[1], state, ws, contacts, options);
+  if (reuse) {
+    for (int i = 0; i < cable.model().num_bodies(); ++i) {
+      state.p[i] = start->poses[i].p;
+      state.q[i] = start->poses[i].q;
+    }
+    settle.settled = start->settled;
+    settle.iterations = start->settle_iterations;
+    settle.residual = start->settle_residual;
+    if (start->diverged) {
+      rec.settle_iterations = settle.iterations;
+      rec.settle_residual = settle.residual;
+      rec.status = RunStatus::kDiverged;
+      rec.message = start->message;
+      return rec;
+    }
   } else {
-    settle.settled = true;
-    int first = 0;
-    for (int m = 0; m < cable.num_segments() && settle.settled; ++m) {
-      const Cable one = Cable::ThroughGuides(props, {sub_segments[m]}, options.gravity);
-      CableContacts one_contacts(world, one, options.contact);
-      ConfigureContacts(*world, {guides[m], guides[m + 1]}, {sub_segments[m]}, options, one_contacts);
-      one_contacts.SetLinkPoses(X_WL, dt);
-      one_contacts.SetLinkPoses(X_WL, dt);
-      ChainState one_state;
-      ChainWorkspace one_ws(one.model());
-      const SettleResult r = SettleStart(one, X_WG0[m], X_WG0[m + 1], one_state, one_ws, one_contacts, options);
-      if (!one_state.status.ok()) state.status = one_state.status;
-      settle.settled = r.settled && one_state.status.ok();
-      settle.iterations += r.iterations;
-      settle.residual = std::max(settle.residual, r.residual);
-      settle.last_move = std::max(settle.last_move, r.last_move);
-      settle.touching += r.touching;
-      for (int k = 0; k < sub_segments[m]; ++k) {
-        state.p[cable.BodyOf(first + k)] = one_state.p[one.BodyOf(k)];
-        state.q[cable.BodyOf(first + k)] = one_state.q[one.BodyOf(k)];
+    if (cable.num_segments() == 1) {
+      settle = SettleStart(cable, X_WG0[0], X_WG0[1], state, ws, contacts, options);
+    } else {
+      settle.settled = true;
+      int first = 0;
+      for (int m = 0; m < cable.num_segments() && settle.settled; ++m) {
+        const Cable one = Cable::ThroughGuides(props, {sub_segments[m]}, options.gravity);
+        CableContacts one_contacts(world, one, options.contact);
+        ConfigureContacts(*world, {guides[m], guides[m + 1]}, {sub_segments[m]}, options, one_contacts);
+        one_contacts.SetLinkPoses(X_WL, dt);
+        one_contacts.SetLinkPoses(X_WL, dt);
+        ChainState one_state;
+        ChainWorkspace one_ws(one.model());
+        const SettleResult r = SettleStart(one, X_WG0[m], X_WG0[m + 1], one_state, one_ws, one_contacts, options);
+        if (!one_state.status.ok()) state.status = one_state.status;
+        settle.settled = r.settled && one_state.status.ok();
+        settle.iterations += r.iterations;
+        settle.residual = std::max(settle.residual, r.residual);
+        settle.last_move = std::max(settle.last_move, r.last_move);
+        settle.touching += r.touching;
+        for (int k = 0; k < sub_segments[m]; ++k) {
+          state.p[cable.BodyOf(first + k)] = one_state.p[one.BodyOf(k)];
+          state.q[cable.BodyOf(first + k)] = one_state.q[one.BodyOf(k)];
+        }
+        first += sub_segments[m];
       }
-      first += sub_segments[m];
     }
   }
   rec.settle_iterations = settle.iterations;
   rec.settle_residual = settle.residual;
-  if (!state.status.ok()) return fail(state.status, "settling");
+  if (start != nullptr && !reuse) {
+    start->valid = true;
+    start->q0 = motion.q.front();
+    start->settled = settle.settled && state.status.ok();
+    start->diverged = !state.status.ok();
+    start->settle_iterations = settle.iterations;
+    start->settle_residual = settle.residual;
+    start->poses.resize(cable.model().num_bodies());
+    for (int i = 0; i < cable.model().num_bodies(); ++i) start->poses[i] = Pose{state.p[i], state.q[i]};
+  }
+  if (!state.status.ok()) {
+    fail(state.status, "settling");
+    if (start != nullptr && !reuse) start->message = rec.message;
+    return rec;
+  }
   if (!settle.settled) {
     std::ostringstream os;
     os << "start state not settled: " << settle.iterations << " iterations, residual " << settle.residual
        << " N, last move " << settle.last_move << " m, " << settle.touching
        << " sub-segments against an obstacle";
     rec.status = RunStatus::kNotSettled;
-    rec.message = os.str();
+    rec.message = reuse ? start->message : os.str();
+    if (start != nullptr && !reuse) start->message = rec.message;
     // The observer sees where settling stopped (a cable laid through the arm shows as such).
     if (observer) observer(0.0, cable, state, ws, MeasureCable(cable, state, ws));
     return rec;

@@ -75,6 +75,21 @@ struct RunRecord {
   double settle_residual = 0.0;
 };
 
+// The outcome of settling a cable at Theta(0), reusable by every motion that starts from the same
+// Theta(0) (the start state does not depend on what follows): RunCable fills an empty one, and
+// with a filled one computed at the same Theta(0) skips settling and starts from it. Bit for bit
+// the same run either way.
+struct StartState {
+  bool valid = false;
+  Eigen::VectorXd q0;               // Theta(0) it was computed at (rad)
+  bool settled = false;
+  bool diverged = false;
+  std::string message;              // why it did not settle
+  int settle_iterations = 0;
+  double settle_residual = 0.0;     // N
+  std::vector<Pose> poses;          // every body of the cable, where settling ended
+};
+
 // Called after every motion step (for the simulate command's CSV and snapshots).
 using StepObserver = std::function<void(double time, const Cable& cable, const ChainState& state,
                                         const ChainWorkspace& ws, const CableMetrics& metrics)>;
@@ -92,6 +107,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
                    const CableProperties& props, const std::vector<GuideFrame>& guides,
                    const std::vector<int>& sub_segments, const Motion& motion,
                    const RunOptions& options, const StepObserver& observer = nullptr,
-                   const std::vector<std::vector<Pose>>* link_poses = nullptr);
+                   const std::vector<std::vector<Pose>>* link_poses = nullptr,
+                   StartState* start = nullptr);
 
 }  // namespace cablepath

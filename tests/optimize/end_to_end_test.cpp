@@ -116,3 +116,35 @@ TEST(EndToEnd, ResumingFromACheckpointGivesTheSameResult) {
 
 }  // namespace
 }  // namespace cablepath
+
+namespace cablepath {
+namespace {
+
+// Motions that start at the same Theta(0) share each PV's start state (StartStateCache): a motion
+// run with the states another motion left must give exactly what it gives on its own.
+TEST(EndToEnd, SharedStartStatesChangeNoResult) {
+  const Scenario sc = LoadScenario(std::string(CABLEPATH_SOURCE_DIR) + "/tests/data/mini-scenario.yaml");
+  const Motion motion = sc.BuildMotion(sc.motions.front());
+  OptimizeOptions alone;
+  alone.threads = 2;
+  alone.progress = false;
+  const std::string expected = ResultJson(sc, {OptimizeMotion(sc, motion, alone)});
+  StartStateCache cache;
+  OptimizeOptions shared = alone;
+  shared.start_cache = &cache;
+  const std::string first = ResultJson(sc, {OptimizeMotion(sc, motion, shared)});
+  ASSERT_FALSE(cache.segments.empty());
+  for (const auto& seg : cache.segments)
+    for (const StartState& s : seg) EXPECT_TRUE(s.valid);
+  const std::string second = ResultJson(sc, {OptimizeMotion(sc, motion, shared)});
+  EXPECT_EQ(first, expected);
+  EXPECT_EQ(second, expected);
+  // A motion from another Theta(0) does not take them: its first sample differs.
+  Motion moved = motion;
+  for (auto& q : moved.q) q[0] += 0.01;
+  OptimizeOptions fresh = alone;
+  EXPECT_EQ(ResultJson(sc, {OptimizeMotion(sc, moved, shared)}), ResultJson(sc, {OptimizeMotion(sc, moved, fresh)}));
+}
+
+}  // namespace
+}  // namespace cablepath

@@ -95,17 +95,18 @@ namespace cablepath {
 namespace {
 
 // The paper's cell (Sec. 3.1, 3.3): at the initial pose the device attachment points on L3 and
-// L4 are about 100 mm apart (C3 from 100 mm) and those on L4 and the end effector about 200 mm
-// (C4 from 200 mm); each guide frame's x-axis runs along the cable toward the next guide, its
-// z-axis is the outward normal (so that z candidates stand the guide off the surface).
-TEST(ViperCell, AttachmentPointsAreThePapersDistancesApartAtTheInitialPose) {
+// L4 are 100 mm apart (C3 from 100 mm); the end effector's receptacle is 241 mm from P4, not the
+// paper's 200 mm (data/robots/viper850/README.md says why); each guide frame's x-axis runs along
+// the cable toward the next guide, its z-axis is the outward normal (so that z candidates stand
+// the guide off the surface).
+TEST(ViperCell, AttachmentPointDistancesAtTheInitialPose) {
   const RobotModel r = LoadUrdf(kViper);
   const std::vector<Pose> X = r.ForwardKinematics(Deg({0, -90, 180, 0, 115, 180}));
   const Pose& p3 = X[r.LinkIndex("p3")];
   const Pose& p4 = X[r.LinkIndex("p4")];
   const Pose& g6 = X[r.LinkIndex("g6")];
   EXPECT_NEAR((p4.p - p3.p).norm(), 0.100, 0.005);
-  EXPECT_NEAR((g6.p - p4.p).norm(), 0.200, 0.015);
+  EXPECT_NEAR((g6.p - p4.p).norm(), 0.241, 0.002);
   // Rigidly on L3, L4 and the end effector.
   auto parent = [&](const char* link) { return r.joints[r.links[r.LinkIndex(link)].parent_joint].parent_link; };
   EXPECT_EQ(parent("p3"), r.LinkIndex("link3"));
