@@ -30,7 +30,7 @@
     <limit lower="-0.5061454831" upper="4.4680428851" velocity="6.5449846950" effort="100"/>
   </joint>
   <link name="link3">
-    <collision><origin xyz="-0.03 0 0.02" rpy="0 0 0"/><geometry><box size="0.22 0.16 0.22"/></geometry></collision>
+    <collision><origin xyz="-0.0365 0 0.02" rpy="0 0 0"/><geometry><box size="0.22 0.16 0.22"/></geometry></collision>
   </link>
   <joint name="J4" type="revolute">
     <parent link="link3"/><child link="link4"/>
@@ -38,7 +38,7 @@
     <limit lower="-3.3161255788" upper="3.3161255788" velocity="6.5449846950" effort="100"/>
   </joint>
   <link name="link4">
-    <collision><origin xyz="0 0 -0.175" rpy="0 0 0"/><geometry><box size="0.113 0.122 0.25"/></geometry></collision>
+    <collision><origin xyz="0 0 -0.1625" rpy="0 0 0"/><geometry><box size="0.113 0.122 0.225"/></geometry></collision>
   </link>
   <joint name="J5" type="revolute">
     <parent link="link4"/><child link="link5"/>
@@ -66,7 +66,7 @@
   <link name="tcp"/>
   <!-- Device attachment points: x along the link toward the next guide, z the outward normal,
        origin 10 mm off the surface (the cable axis of a guide sitting on it). -->
-  <joint name="link3_to_p3" type="fixed"><parent link="link3"/><child link="p3"/><origin xyz="-0.15 0 0.12" rpy="0 -1.5707963267948966 0"/></joint>
+  <joint name="link3_to_p3" type="fixed"><parent link="link3"/><child link="p3"/><origin xyz="-0.1565 0 0.12" rpy="0 -1.5707963267948966 0"/></joint>
   <link name="p3"/>
   <joint name="link4_to_p4" type="fixed"><parent link="link4"/><child link="p4"/><origin xyz="-0.0665 0 -0.185" rpy="0 -1.5707963267948966 0"/></joint>
   <link name="p4"/>
