@@ -23,6 +23,23 @@ void GlbOptions::Validate() const {
     throw std::invalid_argument("view: link_cylinder_sides = " + std::to_string(link_cylinder_sides) + " (at least 3)");
 }
 
+Vec3 SceneUp(const Vec3& gravity) {
+  const double g = gravity.norm();
+  if (!(std::isfinite(g) && g > 0)) return Vec3::UnitZ();
+  return -gravity / g;
+}
+
+Quat RootRotation(const Vec3& up) {
+  const Vec3 u = up.normalized();
+  // The exact quarter turns for the axis-aligned cases (Z-up: -90 deg about x; Y-up: none), so
+  // that the usual cells carry round numbers; the shortest turn otherwise.
+  if (u == Vec3::UnitY()) return Quat::Identity();
+  if (u == Vec3::UnitZ()) return Quat(std::sqrt(0.5), -std::sqrt(0.5), 0.0, 0.0);
+  if (u == -Vec3::UnitZ()) return Quat(std::sqrt(0.5), std::sqrt(0.5), 0.0, 0.0);
+  if (u.dot(Vec3::UnitY()) < -1.0 + 1e-12) return Quat(0.0, 1.0, 0.0, 0.0);  // -Y up: half a turn about x
+  return Quat::FromTwoVectors(u, Vec3::UnitY());
+}
+
 std::vector<MotionPose> MotionPoses(const MotionSpec& spec, const Motion& motion) {
   std::vector<double> arrivals;
   bool still = false;
@@ -333,9 +350,11 @@ std::vector<unsigned char> BuildGlb(const Scenario& sc, const MotionSpec& spec, 
   std::vector<int> m_bins;
   for (const Bin& bin : kBins) m_bins.push_back(b.Material(bin.name, bin.rgb, 0.0, 0.5));
 
-  // Root: the robot's world frame is Z-up, glTF's is Y-up (a -90 deg turn about x).
+  // Root: the scenario's up (against its gravity) turned to glTF's +Y.
   const int root = b.Node("cell");
-  b.model.nodes[root].rotation = {-std::sqrt(0.5), 0.0, 0.0, std::sqrt(0.5)};
+  const Quat to_gltf = RootRotation(SceneUp(sc.run.gravity));
+  if (!to_gltf.isApprox(Quat::Identity(), 0.0))
+    b.model.nodes[root].rotation = {to_gltf.x(), to_gltf.y(), to_gltf.z(), to_gltf.w()};
 
   auto geometry_node = [&](const std::string& name, GeometryType type, const Vec3& size,
                            const std::shared_ptr<const TriangleMesh>& mesh, int material) {
@@ -513,6 +532,10 @@ std::vector<unsigned char> BuildGlb(const Scenario& sc, const MotionSpec& spec, 
   meta["motion"] = Str(motion.name);
   meta["duration_s"] = Num(motion.duration());
   meta["dt_s"] = Num(motion.dt);
+  {
+    const Vec3 up = SceneUp(sc.run.gravity);
+    meta["up"] = Arr({up.x(), up.y(), up.z()}, 1.0);  // in the robot's world frame; glTF's +Y
+  }
   meta["cable"] = Str(rec.choice.label);
   meta["cable_detail"] = Str(rec.choice.detail);
   {

@@ -1,6 +1,6 @@
 // cablepath view: a recorded cable, the robot's link geometry and the fixtures as one glTF 2.0
-// binary (.glb; docs/VIEW.md). Metres, the robot's world frame turned Z-up -> Y-up by the root
-// node "cell". The links, the cable's sub-segments and the extreme markers are animated over the
+// binary (.glb; docs/VIEW.md). Metres, the robot's world frame turned by the root node "cell" so
+// that the scenario's up (against its gravity) is glTF's +Y. The links, the cable's sub-segments and the extreme markers are animated over the
 // motion; the scene's extras ("cablepath") carry what a viewer needs besides the geometry: the
 // choice, the thresholds, per-sample curvature, stretch and contact impulse of each sub-segment,
 // the conditions' trace over time and the motion's poses.
@@ -22,6 +22,12 @@ struct MotionPose {
 // The instants at which the arm arrives at a pose and dwells (no joint moves between two samples),
 // named after the motion's transit poses when their count matches ("pose 1", ... otherwise).
 std::vector<MotionPose> MotionPoses(const MotionSpec& spec, const Motion& motion);
+
+// The scene's up in the robot's world frame: against gravity (RunOptions::gravity), +z when
+// gravity is zero or not finite.
+Vec3 SceneUp(const Vec3& gravity);
+// The root node's rotation: `up` (a unit vector in the robot's world frame) to glTF's +Y.
+Quat RootRotation(const Vec3& up);
 
 struct GlbOptions {
   int cylinder_sides = 12;    // facets of the cable's sub-segment cylinders

@@ -151,6 +151,50 @@ TEST(Gltf, SameInputSameBytes) {
   EXPECT_EQ(BuildGlb(f.sc, f.spec, f.motion, again), SharedGlb());
 }
 
+// The root node turns the scenario's up (against gravity) to glTF's +Y, whatever the gravity.
+TEST(Gltf, RootTurnsTheScenariosUpToGltfY) {
+  const Vec3 y = Vec3::UnitY();
+  for (const Vec3& g : {Vec3(0, 0, -9.8), Vec3(0, -9.8, 0), Vec3(0, 0, 9.8), Vec3(0, 9.81, 0), Vec3(-9.8, 0, 0),
+                        Vec3(3, -4, -5), Vec3(1e-3, -9.8, 2e-3)}) {
+    const Vec3 up = SceneUp(g);
+    EXPECT_LT((up + g.normalized()).norm(), 1e-15) << g.transpose();
+    EXPECT_LT((RootRotation(up) * up - y).norm(), 1e-12) << g.transpose();
+  }
+  EXPECT_EQ(SceneUp(Vec3::Zero()), Vec3::UnitZ());
+  EXPECT_EQ(SceneUp(Vec3(0, NAN, 0)), Vec3::UnitZ());
+
+  const Fixture& f = Shared();
+  for (const Vec3& g : {Vec3(0, 0, -9.8), Vec3(0, -9.8, 0), Vec3(3, -4, -5)}) {
+    Scenario sc = f.sc;
+    sc.run.gravity = g;
+    const tinygltf::Model m = Load(BuildGlb(sc, f.spec, f.motion, SharedRecording()));
+    const tinygltf::Node* cell = nullptr;
+    for (const tinygltf::Node& n : m.nodes)
+      if (n.name == "cell") cell = &n;
+    ASSERT_NE(cell, nullptr);
+    // The node's rotation (none: identity), applied to the robot-frame up, is +Y.
+    Quat q = Quat::Identity();
+    if (!cell->rotation.empty()) {
+      ASSERT_EQ(cell->rotation.size(), 4u);
+      q = Quat(cell->rotation[3], cell->rotation[0], cell->rotation[1], cell->rotation[2]);
+    }
+    const Vec3 up = -g.normalized();
+    EXPECT_LT((q * up - y).norm(), 1e-12) << g.transpose();
+    if (g == Vec3(0, -9.8, 0)) {
+      EXPECT_TRUE(cell->rotation.empty());
+    }
+    if (g == Vec3(0, 0, -9.8)) {
+      EXPECT_EQ(cell->rotation, (std::vector<double>{-std::sqrt(0.5), 0, 0, std::sqrt(0.5)}));
+    }
+    // The scene's extras name that up in the robot's world frame.
+    ASSERT_FALSE(m.scenes.empty());
+    const tinygltf::Value& u = m.scenes[0].extras.Get("cablepath").Get("up");
+    ASSERT_TRUE(u.IsArray());
+    ASSERT_EQ(u.ArrayLen(), 3u);
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(u.Get(i).GetNumberAsDouble(), up[i], 1e-9) << g.transpose();
+  }
+}
+
 TEST(Gltf, PosesOfThePickAndPlace) {
   struct {
     Scenario sc = LoadScenario(kScenario);
@@ -160,14 +204,19 @@ TEST(Gltf, PosesOfThePickAndPlace) {
   const std::vector<MotionPose> poses = MotionPoses(f.spec, f.motion);
   ASSERT_GE(poses.size(), 3u);
   EXPECT_EQ(poses[0].time, 0.0);
-  if (poses.size() == f.spec.poses.size())
+  if (poses.size() == f.spec.poses.size()) {
     for (size_t i = 0; i < poses.size(); ++i) EXPECT_EQ(poses[i].name, f.spec.poses[i].name);
+  }
   // At each pose the arm has arrived: it moved before (but at the start) and is still after (but at the end).
   const long long last = static_cast<long long>(f.motion.q.size()) - 1;
   for (const MotionPose& p : poses) {
     const long long k = std::llround(p.time / f.motion.dt);
-    if (k < last) EXPECT_EQ((f.motion.q[k] - f.motion.q[k + 1]).cwiseAbs().maxCoeff(), 0.0) << p.name;
-    if (k > 0) EXPECT_GT((f.motion.q[k] - f.motion.q[k - 1]).cwiseAbs().maxCoeff(), 0.0) << p.name;
+    if (k < last) {
+      EXPECT_EQ((f.motion.q[k] - f.motion.q[k + 1]).cwiseAbs().maxCoeff(), 0.0) << p.name;
+    }
+    if (k > 0) {
+      EXPECT_GT((f.motion.q[k] - f.motion.q[k - 1]).cwiseAbs().maxCoeff(), 0.0) << p.name;
+    }
   }
 }
 

@@ -105,7 +105,9 @@ function resize() {
 }
 new ResizeObserver(resize).observe(viewBox);
 
-// Robot frame (Z-up) to three's (Y-up), as the glb's root node turns it.
+// The views' directions are given in a right-handed frame whose z is the cell's up; the glb's
+// root node turns the robot's world so that its up (against the scenario's gravity, the scene
+// extras' `up`) is three's +Y, so that frame is (x, y, z) -> three's (x, z, -y) for any cell.
 const fromRobot = (x, y, z) => new THREE.Vector3(x, z, -y);
 const VIEWS = { iso: [1.5, -1.9, 1.25], front: [2.4, 0, 0.35], side: [0, -2.4, 0.35], top: [0.001, 0, 2.6] };
 let target = new THREE.Vector3(0.3, 0.4, 0), radius = 1.0;
