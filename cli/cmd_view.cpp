@@ -30,7 +30,7 @@ int View(const std::vector<std::string>& argv) {
   std::string motion_name, pv, best, out, html, rate;
   bool stop = false;
   app.add_option("scenario", positional, "the scenario (YAML)");
-  app.add_option("--motion", motion_name, "the motion (default: the simulate section's)");
+  app.add_option("--motion", motion_name, "the motion (default: the simulate section's, or the scenario's only one)");
   app.add_option("--pv", pv, "SEGMENT:INDEX, the PV's index as in pvs.csv");
   app.add_option("--best", best, "an optimize run's result.json: its d* for the motion, or the closest candidate");
   app.add_option("--out", out, "the .glb file to write");
@@ -43,9 +43,17 @@ int View(const std::vector<std::string>& argv) {
   if (!html.empty() && !HaveViewer()) throw std::runtime_error("--html: " + NoViewerMessage());
   const Scenario sc = LoadScenario(positional[0]);
   if (motion_name.empty()) {
-    if (!sc.simulate.present || !pv.empty() || !best.empty())
-      throw std::invalid_argument("--motion: missing (the scenario's motions: give one by name)\n" + usage);
-    motion_name = sc.simulate.motion;
+    if (sc.simulate.present && pv.empty() && best.empty()) {
+      motion_name = sc.simulate.motion;
+    } else if (sc.motions.size() == 1) {
+      motion_name = sc.motions.front().name;  // the only one
+    } else {
+      std::string list;
+      for (const MotionSpec& m : sc.motions) list += (list.empty() ? "" : ", ") + m.name;
+      throw std::invalid_argument("--motion: missing; scenario '" + sc.file + "' has " +
+                                  std::to_string(sc.motions.size()) + " motions (" + list + "): give one by name\n" +
+                                  usage);
+    }
   }
   const MotionSpec& spec = sc.motions[sc.MotionIndex(motion_name)];
   const Motion motion = sc.BuildMotion(spec);

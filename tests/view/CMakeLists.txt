@@ -39,6 +39,9 @@ add_test(NAME cli.view_bad_segment
 add_test(NAME cli.view_bad_index
   COMMAND ${EXPECT_ERROR} "--pv: index '99999999' of segment C3 is not a whole number in 0.." $<TARGET_FILE:cablepath>
           view ${scenario} --motion yaw0 --pv C3:99999999 --out /dev/null)
+add_test(NAME cli.view_needs_motion
+  COMMAND ${EXPECT_ERROR} "--motion: missing; scenario '${scenario}' has 10 motions (yaw-90, yaw-75," $<TARGET_FILE:cablepath>
+          view ${scenario} --pv C3:0 --out /dev/null)
 add_test(NAME cli.view_needs_output
   COMMAND ${EXPECT_ERROR} "usage: cablepath view" $<TARGET_FILE:cablepath> view ${scenario})
 # Every command answers --help with its own usage; --version names the project's version.
