@@ -78,9 +78,9 @@ TEST(Scenario, NaNAndInfRejected) {
 }
 
 TEST(Scenario, NegativeAndEmptyRangesNamed) {
-  std::string e = ErrorOfVariant("{min: 20, max: 28, step: 4}", "{min: 20, max: 12, step: 4}");
-  EXPECT_NE(e.find("key 'segments[0].sub_segments.max': must be >= min (20), got 12"), std::string::npos) << e;
-  e = ErrorOfVariant("{min: 20, max: 28, step: 4}", "{min: 20, max: 28, step: -4}");
+  std::string e = ErrorOfVariant("{min: 32, max: 40, step: 4}", "{min: 32, max: 24, step: 4}");
+  EXPECT_NE(e.find("key 'segments[0].sub_segments.max': must be >= min (32), got 24"), std::string::npos) << e;
+  e = ErrorOfVariant("{min: 32, max: 40, step: 4}", "{min: 32, max: 40, step: -4}");
   EXPECT_NE(e.find("key 'segments[0].sub_segments.step': must be >= 1, got -4"), std::string::npos) << e;
   e = ErrorOfVariant("candidates: {y_mm: [0, 40], z_mm: [20]}", "candidates: {y_mm: [], z_mm: [20]}");
   EXPECT_NE(e.find("key 'guides[0].candidates.y_mm': empty list"), std::string::npos) << e;
