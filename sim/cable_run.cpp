@@ -298,8 +298,10 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     if (stop) rec.stopped_early = true;
     return stop;
   };
-  // Impulses are per step (ws.impulse, zero here): a contact of the start state shows at the first
-  // step of the motion.
+  // Impulses are per step: a contact of the start state shows at the first step of the motion.
+  // (Zeroed here: settling by the dynamics leaves its last step's impulses in the workspace, and
+  // a start state reused from another motion has none.)
+  std::fill(ws.impulse.begin(), ws.impulse.end(), 0.0);
   if (measure(0.0)) {
     rec.steps = state.step;
     return rec;

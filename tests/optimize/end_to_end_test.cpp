@@ -125,25 +125,34 @@ namespace {
 TEST(EndToEnd, SharedStartStatesChangeNoResult) {
   const Scenario sc = LoadScenario(std::string(CABLEPATH_SOURCE_DIR) + "/tests/data/mini-scenario.yaml");
   const Motion motion = sc.BuildMotion(sc.motions.front());
+  // Every record, as pvs.csv writes it.
+  auto records = [&](const MotionResult& r) {
+    const std::string path = (fs::temp_directory_path() / ("cablepath-shared-" + std::to_string(::getpid()) + ".csv")).string();
+    WritePvsCsv(path, sc, {r});
+    std::ifstream in(path);
+    std::stringstream text;
+    text << in.rdbuf();
+    fs::remove(path);
+    return text.str();
+  };
   OptimizeOptions alone;
   alone.threads = 2;
   alone.progress = false;
-  const std::string expected = ResultJson(sc, {OptimizeMotion(sc, motion, alone)});
+  const std::string expected = records(OptimizeMotion(sc, motion, alone));
   StartStateCache cache;
   OptimizeOptions shared = alone;
   shared.start_cache = &cache;
-  const std::string first = ResultJson(sc, {OptimizeMotion(sc, motion, shared)});
+  const std::string first = records(OptimizeMotion(sc, motion, shared));
   ASSERT_FALSE(cache.segments.empty());
   for (const auto& seg : cache.segments)
     for (const StartState& s : seg) EXPECT_TRUE(s.valid);
-  const std::string second = ResultJson(sc, {OptimizeMotion(sc, motion, shared)});
+  const std::string second = records(OptimizeMotion(sc, motion, shared));
   EXPECT_EQ(first, expected);
   EXPECT_EQ(second, expected);
   // A motion from another Theta(0) does not take them: its first sample differs.
   Motion moved = motion;
   for (auto& q : moved.q) q[0] += 0.01;
-  OptimizeOptions fresh = alone;
-  EXPECT_EQ(ResultJson(sc, {OptimizeMotion(sc, moved, shared)}), ResultJson(sc, {OptimizeMotion(sc, moved, fresh)}));
+  EXPECT_EQ(records(OptimizeMotion(sc, moved, shared)), records(OptimizeMotion(sc, moved, alone)));
 }
 
 }  // namespace
