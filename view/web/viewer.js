@@ -3,7 +3,8 @@
 // `cablepath optimize` (every motion). Everything it shows comes from the page itself: a JSON
 // block (#cablepath-data) and the motions' .glb files embedded as base64 (#cablepath-glb-N).
 // URL parameters: t (s), view (iso, front, side, top), motion (name or index), play (1),
-// layout (view: the 3D view alone).
+// layout (view: the 3D view alone), focus (cell: the arm and the cable, the default; cable: the
+// cable alone, framed at the time shown whenever a view is chosen).
 import * as THREE from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
 import { OrbitControls } from 'three/examples/jsm/controls/OrbitControls.js';
@@ -92,7 +93,9 @@ scene.add(new THREE.HemisphereLight(0xffffff, 0x667788, 2.2));
 const sun = new THREE.DirectionalLight(0xffffff, 2.0);
 sun.position.set(2, 4, 3);
 scene.add(sun);
-const camera = new THREE.PerspectiveCamera(40, 1, 0.01, 50);
+// (focus=cable, below: a narrower view, from farther away, so that the near end of a cable that
+// fills the view is not drawn much larger than its far end)
+const camera = new THREE.PerspectiveCamera(params.get('focus') === 'cable' ? 20 : 40, 1, 0.01, 50);
 const controls = new OrbitControls(camera, renderer.domElement);
 controls.addEventListener('change', () => { needsRender = true; });
 let needsRender = true;
@@ -111,11 +114,86 @@ new ResizeObserver(resize).observe(viewBox);
 const fromRobot = (x, y, z) => new THREE.Vector3(x, z, -y);
 const VIEWS = { iso: [1.5, -1.9, 1.25], front: [2.4, 0, 0.35], side: [0, -2.4, 0.35], top: [0.001, 0, 2.6] };
 let target = new THREE.Vector3(0.3, 0.4, 0), radius = 1.0;
+// The node's name in the .glb: three.js's loader strips '[', ']', '.', ':' and '/' from
+// Object3D.name ('cable:C3:0' becomes 'cableC30') and keeps the original in userData.name.
+const gltfName = (o) => o.userData.name ?? o.name;
+// ?focus=cable frames the cable alone, for pictures of its shape; else the arm and the cable.
+const focusCable = params.get('focus') === 'cable';
+// The camera's target and radius: the box about the robot's links (with their children:
+// collision geometry, guides) and the cable's sub-segments, as they are now.
+function fitBox(root) {
+  root.updateMatrixWorld(true);
+  const box = new THREE.Box3();
+  root.traverse((o) => {
+    const n = gltfName(o);
+    // (a sub-segment node holds its meshes as children when its mesh has several primitives)
+    if (n.startsWith('cable:') || (n.startsWith('link:') && !n.includes('#'))) box.expandByObject(o);
+  });
+  if (box.isEmpty()) return;
+  target = box.getCenter(new THREE.Vector3());
+  radius = 0.5 * box.getSize(new THREE.Vector3()).length();
+}
+// The corners of the cable's sub-segments' boxes as they are now (world frame).
+function cablePoints(root) {
+  root.updateMatrixWorld(true);
+  const pts = [];
+  root.traverse((o) => {
+    if (!o.isMesh || !o.geometry) return;
+    for (let p = o; p; p = p.parent) {
+      if (!gltfName(p).startsWith('cable:')) continue;
+      if (!o.geometry.boundingBox) o.geometry.computeBoundingBox();
+      const { min, max } = o.geometry.boundingBox;
+      for (let k = 0; k < 8; ++k)
+        pts.push(new THREE.Vector3(k & 1 ? max.x : min.x, k & 2 ? max.y : min.y, k & 4 ? max.z : min.z)
+          .applyMatrix4(o.matrixWorld));
+      break;
+    }
+  });
+  return pts;
+}
 function setView(name) {
   const d = VIEWS[name] || VIEWS.iso;
+  const dir = fromRobot(d[0], d[1], d[2]).normalize();
   // Far enough that the arm and cable (a sphere of `radius` about the target) fill most of the view.
-  const dist = 0.8 * radius / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2)) / Math.min(1, camera.aspect);
-  camera.position.copy(target).add(fromRobot(d[0], d[1], d[2]).normalize().multiplyScalar(dist));
+  let dist = 0.8 * radius / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2)) / Math.min(1, camera.aspect);
+  const pts = focusCable && current ? cablePoints(current.gltf.scene) : [];
+  if (pts.length) {
+    // The cable alone, at the time shown: the nearest camera, looking along -dir, that has every
+    // point inside 90 % of the view's width and height. Per axis (x across the view, z towards
+    // the camera, the camera at a across and D along dir): |x - a| <= tan * (D - z) for all points
+    // holds for D >= (U + L) / (2 tan), U = max(x + tan z), L = max(tan z - x); at the larger
+    // of the two axes' D, a centres the points (bisection on a).
+    const right = new THREE.Vector3().crossVectors(new THREE.Vector3(0, 1, 0), dir);
+    if (right.lengthSq() < 1e-9) right.set(1, 0, 0);  // (dir along up)
+    right.normalize();
+    const camUp = new THREE.Vector3().crossVectors(dir, right);
+    const tanV = 0.9 * Math.tan(THREE.MathUtils.degToRad(camera.fov / 2)), tanH = tanV * camera.aspect;
+    const z = pts.map((p) => p.dot(dir)), across = (axis) => pts.map((p) => p.dot(axis));
+    const xs = across(right), ys = across(camUp);
+    const nearest = (x, tan) => {
+      let U = -Infinity, L = -Infinity;
+      x.forEach((v, i) => { U = Math.max(U, v + tan * z[i]); L = Math.max(L, tan * z[i] - v); });
+      return (U + L) / (2 * tan);
+    };
+    const D = Math.max(nearest(xs, tanH), nearest(ys, tanV));
+    const centre = (x) => {
+      let lo = Math.min(...x), hi = Math.max(...x);
+      for (let it = 0; it < 60; ++it) {
+        const m = (lo + hi) / 2;
+        let pos = -Infinity, neg = -Infinity;
+        x.forEach((v, i) => { pos = Math.max(pos, (v - m) / (D - z[i])); neg = Math.max(neg, (m - v) / (D - z[i])); });
+        if (pos > neg) lo = m; else hi = m;
+      }
+      return (lo + hi) / 2;
+    };
+    const zmid = (Math.min(...z) + Math.max(...z)) / 2;
+    // (the orbit target: on the view's axis at the cable's middle depth)
+    target = new THREE.Vector3().addScaledVector(right, centre(xs)).addScaledVector(camUp, centre(ys))
+      .addScaledVector(dir, zmid);
+    dist = D - zmid;
+    dist = Math.max(dist, 0.05);
+  }
+  camera.position.copy(target).add(dir.multiplyScalar(dist));
   camera.up.set(0, 1, 0);
   controls.target.copy(target);
   controls.update();
@@ -151,29 +229,28 @@ function loadMotion(index) {
       for (const clip of gltf.animations) mixer.clipAction(clip).play();
       const subs = [];
       gltf.scene.traverse((o) => {
-        if (o.isMesh && o.parent && o.parent.name === 'cable') {
-          o.material = o.material.clone();
-          subs.push(o);
-        } else if (o.isMesh && o.name.startsWith('cable:')) {
+        if (o.isMesh && (gltfName(o).startsWith('cable:') || (o.parent && gltfName(o.parent) === 'cable'))) {
           o.material = o.material.clone();
           subs.push(o);
         }
       });
-      subs.sort((a, b) => a.id - b.id);
+      // In the .glb's node order (the order of the per-sample radii and impulses): the loader
+      // creates the objects as their materials resolve, so their ids follow the materials.
+      const nodeIndex = (o) => {
+        for (let p = o; p; p = p.parent) {
+          const a = gltf.parser.associations.get(p);
+          if (a && a.nodes !== undefined) return a.nodes;
+        }
+        return Infinity;
+      };
+      subs.sort((a, b) => nodeIndex(a) - nodeIndex(b) || a.id - b.id);
       scene.add(gltf.scene);
       current = { gltf, mixer, meta, subs, duration: meta.duration_s };
       slider.max = meta.duration_s;
-      // Camera target: the middle of the cell's fixtures and robot at t = 0.
+      // Camera target: the middle of the robot's links and the cable at t = 0 (focus=cable: the
+      // cable alone, framed again by setView at the time shown).
       mixer.setTime(0);
-      gltf.scene.updateMatrixWorld(true);
-      const box = new THREE.Box3();
-      gltf.scene.traverse((o) => {
-        if (o.isMesh && (o.name.startsWith('link:') || o.name.startsWith('cable:'))) box.expandByObject(o);
-      });
-      if (!box.isEmpty()) {
-        target = box.getCenter(new THREE.Vector3());
-        radius = 0.5 * box.getSize(new THREE.Vector3()).length();
-      }
+      fitBox(gltf.scene);
       poseBar.replaceChildren('poses:');
       for (const p of meta.poses || [])
         poseBar.append(el('button', { onclick: () => setTime(p.time_s) }, `${p.name} ${fmt(p.time_s, 2)} s`));
@@ -374,8 +451,8 @@ if (params.has('motion')) {
 }
 motionSel.value = start;
 const select = (i) => loadMotion(i).then(() => {
-  setView(params.get('view') || 'iso');
   setTime(params.has('t') ? +params.get('t') : 0);
+  setView(params.get('view') || 'iso');  // (after setTime: focus=cable frames the cable at t)
 });
 motionSel.addEventListener('change', () => { playing = false; select(+motionSel.value); });
 if (window.cablepathShowStudy) window.cablepathShowStudy(start);
