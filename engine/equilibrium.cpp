@@ -80,9 +80,7 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
   std::vector<Quat> q_keep(s.q);
   // Contacts as stiff springs along their normals, active where the body is inside the plane:
   // U_c = 1/2 k min(0, depth)^2 (a constraint of compliance 1/k).
-  auto depth_of = [&](const ContactPlane& c) {
-    return (s.p[c.body] + s.q[c.body] * c.r_local - c.point).dot(c.normal);
-  };
+  auto depth_of = [&](const ContactPlane& c) { return ContactDepth(s, c); };
   // Huber: quadratic to the depth d0, linear beyond (the push on a body laid deep inside an
   // obstacle is capped at k d0, so that it is freed over several steps instead of at once).
   const double d0 = o.contact_huber_depth, k = o.contact_stiffness;

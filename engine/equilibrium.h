@@ -4,13 +4,17 @@
 // constant loads, the joints' Hooke springs (paper, Eq. 1, without its damping term: an
 // equilibrium has no velocity) and contacts, with the kinematic bodies held where they are. It is
 // a sequence of implicit (backward Euler) steps of the undamped chain, each from rest:
-//   x_{k+1} = argmin_x  1/(2 h^2) |x - x_k|_M^2 + U(x),   U = 1/2 sum_j C_j^T K_j C_j - sum_i m_i g . x_i
-// i.e. a proximal Gauss-Newton iteration on the potential energy U, with the pseudo-step h as its
-// step length. Each step is one direct block-tridiagonal solve of all joints (engine/solver.h,
-// SolveJoints) with the contacts in it, as stiff springs. The step h doubles after every accepted step and is cut
-// when a step moves a body farther than a trust radius or raises U (a line search on the energy).
-// A mode of stiffness k and mass m loses the factor 1 / (1 + k h^2 / m) per step, so the soft
-// modes that creep for seconds under the paper's damping converge in tens of steps.
+//   x_{k+1} = argmin_x  1/(2 h^2) |x - x_k|_M^2 + U(x),
+//   U = 1/2 sum_j C_j^T K_j C_j - sum_i m_i g . x_i + sum_c U_c(x),
+// a proximal Gauss-Newton iteration on the potential energy U with the pseudo-step h as its step
+// length. Each step is `inner_iterations` direct block-tridiagonal solves of all joints
+// (engine/solver.h, SolveJoints) with the loads linearised about the current state and the
+// contacts inside them as stiff springs (U_c: quadratic in the depth, linear beyond
+// contact_huber_depth). h grows after every accepted step (aiming each step's move at the trust
+// radius) and is cut when a step moves a body farther than the trust radius or raises U (a line
+// search on the energy). A mode of stiffness k and mass m loses the factor 1 / (1 + k h^2 / m) per
+// step, so the soft modes that creep for seconds under the paper's damping converge in a few
+// steps (docs/MODEL.md, "The start state").
 #pragma once
 
 #include <limits>

@@ -50,6 +50,11 @@ struct ContactPlane {
   double lambda_n = 0.0;             // kg m, accumulated normal multiplier this substep
 };
 
+// Signed distance (m) of the contact point of `c` on its body from the contact plane: < 0 inside.
+inline double ContactDepth(const ChainState& s, const ContactPlane& c) {
+  return (s.p[c.body] + s.q[c.body] * c.r_local - c.point).dot(c.normal);
+}
+
 // Supplies contacts for the predicted state of a substep (implemented by collision/).
 class ContactSource {
  public:

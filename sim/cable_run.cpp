@@ -66,11 +66,11 @@ struct SettleResult {
   int touching = 0;  // sub-segments inside an obstacle's contact plane where settling ended
 };
 
-// The start state of one cable at rest between its guides: the static equilibrium
-// (Equilibrate); where that does not converge (against obstacles: a cable laid through the arm
-// pushed out, or sliding off a surface; or near an unstable shape, a buckled arch rolling over),
-// the damped dynamics for at most settle_s, until no point moves more than the move tolerance in
-// a step. Leaves the state at rest with time and step 0.
+// The start state of one cable at rest between its guides (docs/MODEL.md, "The start state"):
+// the initial curve laid around the obstacles, then the static equilibrium (Equilibrate); where
+// that does not converge, the damped dynamics for a tenth of settle_s and the static solve again;
+// where that still does not converge, the damped dynamics for at most settle_s, until no point
+// moves more than the move tolerance in a step. Leaves the state at rest with time and step 0.
 SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB, ChainState& state,
                          ChainWorkspace& ws, CableContacts& contacts, const RunOptions& options) {
   SettleResult r;
@@ -84,7 +84,7 @@ SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB,
     contacts.Detect(cable.model(), trial, ws.contacts);
     double depth = 0.0;
     for (const ContactPlane& c : ws.contacts)
-      depth += std::max(0.0, -(trial.p[c.body] + trial.q[c.body] * c.r_local - c.point).dot(c.normal));
+      depth += std::max(0.0, -ContactDepth(trial, c));
     if (depth < best_depth) {
       best_depth = depth;
       state = std::move(trial);
@@ -126,7 +126,7 @@ SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB,
     contacts.Detect(cable.model(), state, ws.contacts);
     std::vector<char> touches(cable.model().num_bodies(), 0);
     for (const ContactPlane& c : ws.contacts)
-      if ((state.p[c.body] + state.q[c.body] * c.r_local - c.point).dot(c.normal) <= 0.0) touches[c.body] = 1;
+      if (ContactDepth(state, c) <= 0.0) touches[c.body] = 1;
     for (char t : touches) r.touching += t;
     ws.contacts.clear();
   }
