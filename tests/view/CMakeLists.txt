@@ -8,15 +8,14 @@ set(scenario ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml)
 set(mini ${PROJECT_SOURCE_DIR}/tests/data/mini-scenario.yaml)
 find_program(CABLEPATH_NODE NAMES node nodejs)
 if(CABLEPATH_HAVE_VIEWER AND CABLEPATH_NODE)
-  set(node_env ${CMAKE_COMMAND} -E env NODE_PATH=${CABLEPATH_WEB_BIN}/node_modules)
+  # NODE_PATH inside the bash string: a CMake list there would split the command at its ';'.
+  set(node_env "NODE_PATH=${CABLEPATH_WEB_BIN}/node_modules")
   # The default scenario's fixed cable as .glb: no error or warning from the glTF validator.
   add_test(NAME view.glb_validates
-    COMMAND bash -c "d=$(mktemp -d) && $<TARGET_FILE:cablepath> view ${scenario} --out $d/cell.glb >/dev/null && ${node_env} ${CABLEPATH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/validate_glb.mjs $d/cell.glb; rc=$?; rm -rf $d; exit $rc"
-    COMMAND_EXPAND_LISTS)
+    COMMAND bash -c "d=$(mktemp -d) && $<TARGET_FILE:cablepath> view ${scenario} --out $d/cell.glb >/dev/null && ${node_env} ${CABLEPATH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/validate_glb.mjs $d/cell.glb; rc=$?; rm -rf $d; exit $rc")
   # The viewer page in headless Chromium (skips, exit 77, when there is none).
   add_test(NAME view.page_in_browser
-    COMMAND bash -c "d=$(mktemp -d) && $<TARGET_FILE:cablepath> view ${scenario} --html $d/cell.html >/dev/null && ${node_env} ${CABLEPATH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/page_test.mjs $d/cell.html; rc=$?; rm -rf $d; exit $rc"
-    COMMAND_EXPAND_LISTS)
+    COMMAND bash -c "d=$(mktemp -d) && $<TARGET_FILE:cablepath> view ${scenario} --html $d/cell.html >/dev/null && ${node_env} ${CABLEPATH_NODE} ${CMAKE_CURRENT_SOURCE_DIR}/page_test.mjs $d/cell.html; rc=$?; rm -rf $d; exit $rc")
   # optimize writes a .glb per motion and report.html, which passes the same browser checks.
   add_test(NAME view.report_in_browser
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/report_test.sh $<TARGET_FILE:cablepath> ${mini} ${CABLEPATH_NODE}
