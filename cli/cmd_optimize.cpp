@@ -17,18 +17,21 @@ namespace cablepath::cli {
 
 int Optimize(const std::vector<std::string>& argv) {
   const std::string usage =
-      "usage: cablepath optimize SCENARIO.yaml [--motion NAME] [--threads N] [--whole-cable] --out DIR";
+      "usage: cablepath optimize SCENARIO.yaml [--motion NAME] [--threads N] [--whole-cable] [--exhaustive] --out DIR";
   CLI::App app("The shortest robust cable path (D0 -> D1 -> D2 -> D3 -> d*) for each motion of a scenario. "
                "Writes DIR/result.json, DIR/pvs.csv, DIR/view/<motion>.glb and DIR/report.html; resumes from "
                "DIR/checkpoint/.\n" + usage, "cablepath optimize");
   std::vector<std::string> positional;
   std::string motion_name, threads_text, out;
-  bool whole_cable = false, quiet = false, no_view = false;
+  bool whole_cable = false, quiet = false, no_view = false, exhaustive = false;
   app.add_option("scenario", positional, "the scenario (YAML)");
   app.add_option("--motion", motion_name, "only this motion (default: every motion)");
   app.add_option("--threads", threads_text, "worker threads (default 0: OpenMP's default)");
   app.add_option("--out", out, "the output folder (required)");
   app.add_flag("--whole-cable", whole_cable, "simulate whole cables instead of segments (Sec. 5.2)");
+  app.add_flag("--exhaustive", exhaustive,
+               "simulate every PV of D0 (default: skip the PVs whose every D2 window already holds a failure; "
+               "D2, D3 and d* are the same)");
   app.add_flag("--quiet", quiet, "no progress on stderr");
   app.add_flag("--no-view", no_view, "write neither the .glb files nor report.html");
   if (const int rc = Parse(app, argv, usage); rc >= 0) return rc;
@@ -40,6 +43,7 @@ int Optimize(const std::vector<std::string>& argv) {
     throw std::invalid_argument("option --threads: expected a whole number >= 0, got " + threads_text);
   opt.threads = static_cast<int>(threads);
   opt.progress = !quiet;
+  opt.exhaustive = exhaustive;
   std::filesystem::create_directories(out);
   opt.checkpoint_dir = out + "/checkpoint";
   // Every motion starts from its own Theta(0); where two share it, each PV settles once.

@@ -213,6 +213,43 @@ class Progress {
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_ = start_;
 };
 
+// Exact pruning of Eqs. 4-5. A PV (i, j, k) enters D2 only if all 2R+1 lengths of its window
+// i-R..i+R (same j, k) are in D1, so a length needs simulating only while some window holding it
+// has no known failure. Every window holds exactly one length of each residue i mod (2R+1), so
+// round r simulates, for every (j, k), the lengths of the r-th residue (fewest first) that lie in
+// a still-open window. After 2R+1 rounds every open window is fully known: D2, D3 and d* equal the
+// exhaustive run's. Returns the PV indices of the round, in index order.
+std::vector<int> PrunedRound(const SegmentResult& seg, const Thresholds& th, int r, int round) {
+  const int w = 2 * r + 1, ns = seg.num_s;
+  std::vector<int> out;
+  if (ns < w) return out;  // no window fits: D2 is empty whatever is simulated
+  // Residues ordered by how many lengths they hold (fewest first), then by value.
+  std::vector<std::pair<int, int>> order;
+  for (int a = 0; a < w; ++a) order.emplace_back((ns - 1 - a) / w + 1, a);
+  std::sort(order.begin(), order.end());
+  const int residue = order[round].second;
+  std::vector<char> failed(ns);
+  for (int j = 0; j < seg.num_a; ++j)
+    for (int k = 0; k < seg.num_b; ++k) {
+      for (int i = 0; i < ns; ++i) {
+        const PvRecord& pv = seg.pvs[seg.Index(i, j, k)];
+        failed[i] = pv.done && !MeetsConditions(pv.run, th, nullptr);
+      }
+      for (int i = residue; i < ns; i += w) {
+        if (seg.pvs[seg.Index(i, j, k)].done) continue;
+        // Windows holding i: centres c with max(R, i-R) <= c <= min(ns-1-R, i+R) (Eq. 5's border).
+        bool open = false;
+        for (int c = std::max(r, i - r); c <= std::min(ns - 1 - r, i + r) && !open; ++c) {
+          open = true;
+          for (int m = c - r; m <= c + r && open; ++m) open = !failed[m];
+        }
+        if (open) out.push_back(seg.Index(i, j, k));
+      }
+    }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 int Threads(const OptimizeOptions& opt) { return opt.threads > 0 ? opt.threads : omp_get_max_threads(); }
 
 }  // namespace
@@ -268,36 +305,56 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
     opt.start_cache->segments.resize(nseg);
     for (int n = 0; n < nseg; ++n) opt.start_cache->segments[n].resize(res.segments[n].pvs.size());
   }
+  for (SegmentResult& seg : res.segments)
+    for (const PvRecord& pv : seg.pvs) seg.restored += pv.done;
   Progress progress(motion.name, total, opt.progress);
   long long finished = total - static_cast<long long>(todo.size());
   progress.SetFirst(finished);
-  // Parallel over PVs; each writes only its own slot. Checkpoint appends and progress are
-  // serialised; neither affects any result.
-  const int count = static_cast<int>(todo.size());
-#pragma omp parallel for schedule(dynamic, 1) num_threads(Threads(opt))
-  for (int t = 0; t < count; ++t) {
-    const auto [n, idx] = todo[t];
-    const SegmentSpec& spec = sc.segments[n];
-    PvRecord& pv = res.segments[n].pvs[idx];
-    const GuideSpec& ga = sc.guides[spec.from];
-    const GuideSpec& gb = sc.guides[spec.to];
-    const std::vector<GuideFrame> guides{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
-                                         {gb.name, gb.link_index, gb.candidates[pv.config_b].ToPose()}};
-    StartState* start = opt.start_cache ? &opt.start_cache->segments[n][idx] : nullptr;
-    pv.run = RunPv(sc, world, motion, link_poses, guides, {spec.sub_segments[pv.s_index]}, run_opt, start);
-    pv.done = true;
-#pragma omp critical(cablepath_checkpoint)
-    {
-      if (ckpt[n]) ckpt[n]->Append(idx, pv.run);
-      progress.Done(++finished);
+  // Rounds of PVs, each run in parallel; each PV writes only its own slot. Checkpoint appends and
+  // progress are serialised; neither affects any result. Exhaustive: one round of every PV.
+  // Pruned: the rounds of PrunedRound, each chosen from the records of the rounds before it only,
+  // so that the set simulated does not depend on the thread count.
+  const int rounds = opt.exhaustive ? 1 : 2 * sc.robustness + 1;
+  for (int round = 0; round < rounds; ++round) {
+    if (!opt.exhaustive) {
+      todo.clear();
+      for (int n = 0; n < nseg; ++n)
+        for (int idx : PrunedRound(res.segments[n], sc.thresholds, sc.robustness, round)) todo.emplace_back(n, idx);
     }
+    const int count = static_cast<int>(todo.size());
+#pragma omp parallel for schedule(dynamic, 1) num_threads(Threads(opt))
+    for (int t = 0; t < count; ++t) {
+      const auto [n, idx] = todo[t];
+      const SegmentSpec& spec = sc.segments[n];
+      PvRecord& pv = res.segments[n].pvs[idx];
+      const GuideSpec& ga = sc.guides[spec.from];
+      const GuideSpec& gb = sc.guides[spec.to];
+      const std::vector<GuideFrame> guides{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
+                                           {gb.name, gb.link_index, gb.candidates[pv.config_b].ToPose()}};
+      StartState* start = opt.start_cache ? &opt.start_cache->segments[n][idx] : nullptr;
+      pv.run = RunPv(sc, world, motion, link_poses, guides, {spec.sub_segments[pv.s_index]}, run_opt, start);
+      pv.done = true;
+#pragma omp critical(cablepath_checkpoint)
+      {
+        if (ckpt[n]) ckpt[n]->Append(idx, pv.run);
+        progress.Done(++finished);
+      }
+    }
+    for (const auto& [n, idx] : todo) ++res.segments[n].simulated;
   }
+  // What pruning left out is decided without it: count it as finished.
+  progress.Done(total);
   // D1, D2 per segment (serial, in index order).
   for (SegmentResult& seg : res.segments) {
     std::vector<bool> d1(seg.pvs.size());
     for (size_t i = 0; i < seg.pvs.size(); ++i) {
-      seg.pvs[i].in_d1 = MeetsConditions(seg.pvs[i].run, sc.thresholds, &seg.pvs[i].violated);
-      d1[i] = seg.pvs[i].in_d1;
+      PvRecord& pv = seg.pvs[i];
+      if (!pv.done) {
+        pv.violated = "not_simulated";
+        continue;
+      }
+      pv.in_d1 = MeetsConditions(pv.run, sc.thresholds, &pv.violated);
+      d1[i] = pv.in_d1;
     }
     const std::vector<bool> d2 = RobustFilter(d1, seg.num_s, seg.num_a, seg.num_b, sc.robustness);
     seg.d1 = seg.d2 = 0;

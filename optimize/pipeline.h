@@ -20,7 +20,8 @@ struct PvRecord {
   int s_index = 0;               // i (0-based) into the segment's S candidates
   int config_a = 0, config_b = 0;  // j, k (0-based) into the two guides' candidates
   RunRecord run;
-  bool done = false;             // simulated (or read back from a checkpoint)
+  bool done = false;             // simulated (or read back from a checkpoint); false: pruned
+                                 // (not_simulated), its window decided without it
   bool in_d1 = false, in_d2 = false;
   std::string violated;          // "" or the failed conditions: impulse, stretch, curvature, diverged, ...
 };
@@ -29,7 +30,9 @@ struct SegmentResult {
   std::string name;
   int num_s = 0, num_a = 0, num_b = 0;   // I_n, J_n, J_{n+1}
   std::vector<PvRecord> pvs;             // index (i * J_n + j) * J_{n+1} + k
-  int d0 = 0, d1 = 0, d2 = 0;
+  int d0 = 0, d1 = 0, d2 = 0;            // d1: of the PVs simulated (pruning skips the rest)
+  int restored = 0;                      // PV records read back from the checkpoint
+  int simulated = 0;                     // PVs simulated by this run
   int Index(int i, int j, int k) const { return (i * num_a + j) * num_b + k; }
 };
 
@@ -75,6 +78,9 @@ struct OptimizeOptions {
   std::string checkpoint_dir;        // "" = no checkpoint
   bool progress = true;              // progress with ETA on stderr
   StartStateCache* start_cache = nullptr;  // optional, reused across motions (segment pipeline)
+  // Simulate every PV of D0. By default (false) the segment pipeline simulates only the PVs that
+  // can still change D2 (exact pruning, OptimizeMotion): D2, D3 and d* are identical either way.
+  bool exhaustive = false;
 };
 
 // Condition check of Eq. 3. Condition 1 is read as impulse <= Impulse_th (with the paper's
@@ -90,7 +96,8 @@ void JoinSegments(const std::vector<SegmentResult>& segs, const std::vector<int>
                   const Scenario& sc, long long* d3, std::optional<Combination>* best);
 
 // Runs D0..d* for one motion, in parallel over PVs. Each PV is independent: a PV whose simulation
-// throws or diverges is recorded as failed with its reason. With a checkpoint folder, finished
+// throws or diverges is recorded as failed with its reason. Unless opt.exhaustive, the PVs run in
+// 2R+1 rounds and a PV is skipped once every D2 window (Eq. 4) holding it has a failure. With a checkpoint folder, finished
 // PVs are appended there as they finish and read back on the next run with the same scenario.
 MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt);
 

@@ -68,7 +68,8 @@ std::string ResultJson(const Scenario& sc, const std::vector<MotionResult>& resu
       for (size_t n = 0; n < r.segments.size(); ++n) {
         const SegmentResult& s = r.segments[n];
         o << (n ? ", " : "") << "{\"name\": " << Quote(s.name) << ", \"D0\": " << s.d0 << ", \"D1\": " << s.d1
-          << ", \"D2\": " << s.d2 << "}";
+          << ", \"D2\": " << s.d2 << ", \"simulated\": " << s.simulated + s.restored
+          << ", \"not_simulated\": " << s.d0 - s.simulated - s.restored << "}";
       }
       o << "]";
     }
@@ -148,6 +149,10 @@ void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<
         o << r.name << "," << s.name << "," << i << "," << sub << "," << Num(sub * sc.cable.pitch * 1e3) << ","
           << sc.guides[spec.from].name << "," << pv.config_a << "," << sc.guides[spec.to].name << "," << pv.config_b
           << ",";
+        if (!pv.done) {  // pruned: its every D2 window holds a failure (OptimizeMotion)
+          o << "not_simulated,none,,,,,,,,,,,,,0,0,\n";
+          continue;
+        }
         record(pv.run, pv.violated, pv.in_d1, pv.in_d2);
       }
     }
@@ -162,11 +167,13 @@ void PrintSummary(std::ostream& out, const Scenario& sc, const std::vector<Motio
       out << "  |D0| " << r.whole_d0 << "  |D1| " << r.whole_d1 << "  |D2| " << r.whole_d2 << "\n";
     } else {
       for (const SegmentResult& s : r.segments) {
-        out << "  " << s.name << ": |D0| " << s.d0 << "  |D1| " << s.d1 << "  |D2| " << s.d2;
+        out << "  " << s.name << ": |D0| " << s.d0 << "  |D1| " << s.d1 << "  |D2| " << s.d2 << "   simulated "
+            << s.simulated + s.restored << " (" << s.restored << " from the checkpoint), "
+            << s.d0 - s.simulated - s.restored << " decided without";
         // Why candidates left D1: the most frequent violated conditions.
         std::map<std::string, int> why;
         for (const PvRecord& pv : s.pvs)
-          if (!pv.in_d1) ++why[pv.violated];
+          if (pv.done && !pv.in_d1) ++why[pv.violated];
         std::vector<std::pair<int, std::string>> ranked;
         for (const auto& [reason, n] : why) ranked.emplace_back(-n, reason);
         std::sort(ranked.begin(), ranked.end());

@@ -41,7 +41,7 @@ cablepath_test(robot_tests robot/robot_model_test.cpp robot/kinematics_test.cpp
 target_link_libraries(robot_tests PRIVATE cablepath::robot)
 
 cablepath_test(optimize_tests optimize/pipeline_test.cpp optimize/scenario_test.cpp
-  optimize/end_to_end_test.cpp)
+  optimize/end_to_end_test.cpp optimize/pruning_test.cpp)
 target_link_libraries(optimize_tests PRIVATE cablepath::optimize)
 
 # The command line: result.json byte-identical for 1 and 2 threads; errors name key and value.

@@ -40,7 +40,9 @@ std::string Optimize(int threads, const std::string& checkpoint = "") {
 
 TEST(EndToEnd, CountsFollowTheCandidateSets) {
   Mini& m = Shared();
-  const MotionResult r = OptimizeMotion(m.sc, m.motion, Quiet(2));
+  OptimizeOptions opt = Quiet(2);
+  opt.exhaustive = true;
+  const MotionResult r = OptimizeMotion(m.sc, m.motion, opt);
   ASSERT_EQ(r.segments.size(), 2u);
   EXPECT_EQ(r.segments[0].d0, 3 * 2 * 2);  // Eq. 2: I x J3 x J4
   EXPECT_EQ(r.segments[1].d0, 3 * 2 * 1);
@@ -138,6 +140,7 @@ TEST(EndToEnd, SharedStartStatesChangeNoResult) {
   OptimizeOptions alone;
   alone.threads = 2;
   alone.progress = false;
+  alone.exhaustive = true;  // every PV settles, so that every cache entry is filled
   const std::string expected = records(OptimizeMotion(sc, motion, alone));
   StartStateCache cache;
   OptimizeOptions shared = alone;
