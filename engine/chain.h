@@ -62,7 +62,9 @@ class ChainModel {
 };
 
 // Why a simulation stopped.
-enum class SimCode { kOk = 0, kNonFinite, kDiverged };
+// kSingular: a joint system S_j had a non-positive pivot (a degenerate state); `body` then names
+// the joint.
+enum class SimCode { kOk = 0, kNonFinite, kDiverged, kSingular };
 
 struct SimStatus {
   SimCode code = SimCode::kOk;

@@ -36,10 +36,6 @@ ChainWorkspace::ChainWorkspace(const ChainModel& model) {
   constraint.resize(nj);
   body_delta.resize(nb);
   rows.resize(nj);
-  bw_b.resize(nj);
-  gw_b.resize(nj);
-  diag.resize(nj);
-  off.resize(nj);
   schur_solve.resize(nj);
   factor.resize(nj);
   rhs.resize(nj);
@@ -154,37 +150,49 @@ void SolveJointsImpl(const ChainModel& m, ChainState& s, ChainWorkspace& ws, dou
   for (int i = 0; i < nb; ++i) ws.body_delta[i] = BodyDelta(s, ws, i);
   for (int j = 0; j < nj; ++j) EvaluateJointRows(m, s, j, ws.constraint[j], &ws.rows[j]);
 
-  // Assemble the diagonal blocks D_j and right-hand sides; keep (B W) and (G W) of side b for E_j.
+  // One forward sweep along the chain: assemble D_j and r_j, take the Schur complement of the
+  // joints before (block Cholesky of the block-tridiagonal matrix: L_j L_j^T = D_j - Y_{j-1}^T
+  // Y_{j-1}, z_j = L_j^{-1} (r_j - Y_{j-1}^T z_{j-1})), factor, then form E_j and Y_j = L_j^{-1}
+  // E_j for the next joint. The back sweep below gives x_j = L_j^{-T} (z_j - Y_j x_{j+1}).
+  // Only the lower triangle of the symmetric S_j is formed: the factorisation reads no more.
+  // Blocks of J W J^T (J_a = [[-rt, ba], [0, -g]], J_b = [[rt, bb], [0, g]], W = diag(w I, I^-1)):
+  //   TL = ba Ia ba^T + bb Ib bb^T + rt (wa + wb) rt^T     (rt = I for world rows)
+  //   BL = g (Ib bb^T - Ia ba^T)                          (= TR^T)
+  //   BR = g (Ia + Ib) g^T
+  ws.factor_failed = -1;
   for (int j = 0; j < nj; ++j) {
     const int a = j, b = j + 1;
     const JointRows& r = ws.rows[j];
-    Mat3 tl = Mat3::Zero(), tr = Mat3::Zero(), br = Mat3::Zero();
-    if (!m.kinematic(a)) {
+    const bool world_rows = m.isotropic_translation_[j] != 0;
+    const bool dyn_a = !m.kinematic(a), dyn_b = !m.kinematic(b);
+    Mat6 sj;
+    Mat3 tl = Mat3::Zero(), bl = Mat3::Zero(), inv_i = Mat3::Zero();
+    Mat3 xa = Mat3::Zero(), xb = Mat3::Zero();  // ba Ia, bb Ib
+    if (dyn_a) {
       const Mat3& ia = ws.inv_inertia_world[a];
-      const Mat3 bi = r.ba * ia;
-      const Mat3 gi = r.g * ia;
-      tl.noalias() += bi * r.ba.transpose();
+      xa.noalias() = r.ba * ia;
+      inv_i += ia;
       if (kStatic && inv_mass) {
         tl.noalias() += r.rt * (*inv_mass)[a] * r.rt.transpose();
       } else {
         tl.diagonal().array() += m.inv_mass_[a];  // w A A^T = w I (A orthogonal)
       }
-      tr.noalias() -= bi * r.g.transpose();
-      br.noalias() += gi * r.g.transpose();
     }
-    if (!m.kinematic(b)) {
+    if (dyn_b) {
       const Mat3& ib = ws.inv_inertia_world[b];
-      ws.bw_b[j].noalias() = r.bb * ib;
-      ws.gw_b[j].noalias() = r.g * ib;
-      tl.noalias() += ws.bw_b[j] * r.bb.transpose();
+      xb.noalias() = r.bb * ib;
+      inv_i += ib;
       if (kStatic && inv_mass) {
         tl.noalias() += r.rt * (*inv_mass)[b] * r.rt.transpose();
       } else {
         tl.diagonal().array() += m.inv_mass_[b];
       }
-      tr.noalias() += ws.bw_b[j] * r.g.transpose();
-      br.noalias() += ws.gw_b[j] * r.g.transpose();
     }
+    for (int c = 0; c < 3; ++c)
+      for (int rr = c; rr < 3; ++rr)
+        tl(rr, c) += xa.row(rr).dot(r.ba.row(c)) + xb.row(rr).dot(r.bb.row(c));
+    bl.noalias() = r.g * (xb - xa).transpose();
+    const Mat3 gi = r.g * inv_i;
     // Compliance and damping rows (Macklin et al. 2016, Eqs. 18 and 26), scaled by (1 + gamma)^-1
     // to keep the matrix symmetric: alpha~ = alpha / h^2, gamma = alpha~ zeta h = alpha zeta / h.
     const Vec6& alpha = m.compliance_[j];
@@ -195,67 +203,61 @@ void SolveJointsImpl(const ChainModel& m, ChainState& s, ChainWorkspace& ws, dou
                        : damped      ? Vec6(alpha.cwiseProduct(m.damping_[j]) / h)
                                      : Vec6::Zero();
     const Vec6 scale = external_move ? Vec6::Ones() : Vec6((Vec6::Ones() + gamma).cwiseInverse());
-    Mat6& dj = ws.diag[j];
-    dj.topLeftCorner<3, 3>() = tl;
-    dj.topRightCorner<3, 3>() = tr;
-    dj.bottomLeftCorner<3, 3>() = tr.transpose();
-    dj.bottomRightCorner<3, 3>() = br;
-    dj.diagonal() += alpha_t.cwiseProduct(scale);
+    for (int c = 0; c < 3; ++c)
+      for (int rr = c; rr < 3; ++rr) {
+        sj(rr, c) = tl(rr, c);
+        sj(rr + 3, c + 3) = gi.row(rr).dot(r.g.row(c));
+      }
+    sj.bottomLeftCorner<3, 3>() = bl;
+    sj.diagonal() += alpha_t.cwiseProduct(scale);
     // Relative motion this substep (kinematic bodies included) for Eq. 1's damping term.
     const Vec6& da = external_move ? (*external_move)[a] : ws.body_delta[a];
     const Vec6& db = external_move ? (*external_move)[b] : ws.body_delta[b];
     Vec6 jdx;
-    jdx.head<3>().noalias() = r.rt * (db.head<3>() - da.head<3>());
+    if (world_rows) {
+      jdx.head<3>() = db.head<3>() - da.head<3>();
+    } else {
+      jdx.head<3>().noalias() = r.rt * (db.head<3>() - da.head<3>());
+    }
     jdx.head<3>().noalias() += r.ba * da.tail<3>();
     jdx.head<3>().noalias() += r.bb * db.tail<3>();
     jdx.tail<3>().noalias() = r.g * (db.tail<3>() - da.tail<3>());
-    ws.rhs[j] = (-ws.constraint[j] - alpha_t.cwiseProduct(ws.lambda[j]) - gamma.cwiseProduct(jdx))
-                    .cwiseProduct(scale);
-  }
-  // Off-diagonal blocks E_j = J_{j,b} W_{j+1} J_{j+1,a}^T (shared body j + 1).
-  for (int j = 0; j + 1 < nj; ++j) {
-    const int b = j + 1;
-    Mat6& e = ws.off[j];
-    if (m.kinematic(b)) {
-      e.setZero();
-      continue;
-    }
-    const JointRows& r0 = ws.rows[j];
-    const JointRows& r1 = ws.rows[j + 1];
-    Mat3 tl;
-    if (kStatic && inv_mass) {
-      tl.noalias() = -(r0.rt * (*inv_mass)[b] * r1.rt.transpose());
-    } else {
-      tl.noalias() = -m.inv_mass_[b] * (r0.rt * r1.rt.transpose());
-    }
-    tl.noalias() += ws.bw_b[j] * r1.ba.transpose();
-    e.topLeftCorner<3, 3>() = tl;
-    e.topRightCorner<3, 3>().noalias() = -ws.bw_b[j] * r1.g.transpose();
-    e.bottomLeftCorner<3, 3>().noalias() = ws.gw_b[j] * r1.ba.transpose();
-    e.bottomRightCorner<3, 3>().noalias() = -ws.gw_b[j] * r1.g.transpose();
-  }
-  // Block Cholesky of the block-tridiagonal matrix: L_j L_j^T = D_j - Y_{j-1}^T Y_{j-1} with
-  // Y_j = L_j^{-1} E_j; forward z_j = L_j^{-1} (r_j - Y_{j-1}^T z_{j-1}); back
-  // x_j = L_j^{-T} (z_j - Y_j x_{j+1}).
-  for (int j = 0; j < nj; ++j) {
-    Mat6 sj = ws.diag[j];
-    Vec6 zj = ws.rhs[j];
+    Vec6 zj = (-ws.constraint[j] - alpha_t.cwiseProduct(ws.lambda[j]) - gamma.cwiseProduct(jdx))
+                  .cwiseProduct(scale);
     if (j > 0) {
-      // Lower triangle of Y^T Y only: the factorisation reads no more (S is symmetric).
       const Mat6& y = ws.schur_solve[j - 1];
       for (int c = 0; c < 6; ++c)
-        for (int r = c; r < 6; ++r) sj(r, c) -= y.col(r).dot(y.col(c));
+        for (int rr = c; rr < 6; ++rr) sj(rr, c) -= y.col(rr).dot(y.col(c));
       zj.noalias() -= y.transpose() * ws.y[j - 1];
     }
     // S_j is SPD (mass-weighted Gram matrix plus positive compliance); a failed pivot can only
-    // come from a non-finite state, which CheckState reports after the step.
-    ws.factor[j].Factor(sj);
+    // come from a non-finite or degenerate state: recorded, and CheckState reports it.
+    if (!ws.factor[j].Factor(sj) && ws.factor_failed < 0) ws.factor_failed = j;
     ws.factor[j].ForwardSolve(zj.data());
     ws.y[j] = zj;
-    if (j + 1 < nj) {
-      ws.schur_solve[j] = ws.off[j];
-      ws.factor[j].ForwardSolve(ws.schur_solve[j]);
+    if (j + 1 == nj) break;
+    // E_j = J_{j,b} W_{j+1} J_{j+1,a}^T (shared body j + 1), then Y_j = L_j^{-1} E_j.
+    Mat6& e = ws.schur_solve[j];
+    if (!dyn_b) {
+      e.setZero();
+      continue;
     }
+    const JointRows& r1 = ws.rows[j + 1];
+    const Mat3 gw = r.g * ws.inv_inertia_world[b];
+    Mat3 etl;
+    if (kStatic && inv_mass) {
+      etl.noalias() = -(r.rt * (*inv_mass)[b] * r1.rt.transpose());
+    } else if (world_rows && m.isotropic_translation_[j + 1]) {
+      etl = Mat3::Identity() * -m.inv_mass_[b];
+    } else {
+      etl.noalias() = -m.inv_mass_[b] * (r.rt * r1.rt.transpose());
+    }
+    etl.noalias() += xb * r1.ba.transpose();
+    e.topLeftCorner<3, 3>() = etl;
+    e.topRightCorner<3, 3>().noalias() = -xb * r1.g.transpose();
+    e.bottomLeftCorner<3, 3>().noalias() = gw * r1.ba.transpose();
+    e.bottomRightCorner<3, 3>().noalias() = -gw * r1.g.transpose();
+    ws.factor[j].ForwardSolve(e);
   }
   for (int j = nj - 1; j >= 0; --j) {
     Vec6 x = ws.y[j];
@@ -403,11 +405,23 @@ const SimStatus& Step(const ChainModel& m, ChainState& s, const StepOptions& o, 
     for (int j = 0; j < m.num_joints(); ++j) ws.lambda[j].setZero();
     const bool touching = !ws.contacts.empty();
     const int iterations = touching ? o.contact_iterations : o.iterations;
+    int singular = -1;
     for (int it = 0; it < iterations; ++it) {
       SolveJoints(m, s, ws, h, true);
+      if (singular < 0) singular = ws.factor_failed;
       if (touching) SolveContacts(m, s, ws, h, o.max_depenetration_speed * h);
     }
-    if (touching) SolveJoints(m, s, ws, h, true);
+    if (touching) {
+      SolveJoints(m, s, ws, h, true);
+      if (singular < 0) singular = ws.factor_failed;
+    }
+    if (singular >= 0) {
+      CheckState(m, s, o);  // a non-finite state (the usual cause) is reported as such
+      if (!s.status.ok()) return s.status;
+      s.status = {SimCode::kSingular, s.step, singular,
+                  "singular joint system at step " + std::to_string(s.step) + ", joint " + std::to_string(singular)};
+      return s.status;
+    }
     UpdateVelocities(m, s, ws, h);
     // Joint reactions (Eq. 1's force and torque) from the multipliers: f = lambda / h^2.
     const double inv_h2 = 1.0 / (h * h);

@@ -86,11 +86,10 @@ struct ChainWorkspace {
   std::vector<Vec6> constraint;       // C(x)
   std::vector<Vec6> body_delta;       // (p - p_prev, rotation since substep start) per body
   std::vector<JointRows> rows;        // Jacobian blocks
-  std::vector<Mat3> bw_b, gw_b;       // B_b W_b and G W_b of side b, reused by E_j
-  std::vector<Mat6> diag, off;        // block-tridiagonal system
-  std::vector<Mat6> schur_solve;      // Y_j = L_j^{-1} E_j
+  std::vector<Mat6> schur_solve;      // Y_j = L_j^{-1} E_j (E_j: off-diagonal block)
   std::vector<Cholesky6> factor;
   std::vector<Vec6> rhs, y, dlambda;  // y: forward-solved right-hand side z_j
+  int factor_failed = -1;             // first joint whose S_j had a non-positive pivot, or -1
   // N and N m: joint reaction of the last substep; rotation part in frame a, translation part in
   // frame a, or in the world frame for joints with equal x, y, z springs (see EvaluateJoint).
   std::vector<Vec6> force;
