@@ -93,6 +93,7 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
     return u;
   };
   double h = o.first_step;
+  double last_accepted_move = INFINITY;
   while (rep.iterations < o.max_iterations && rep.time < o.max_time) {
     ++rep.iterations;
     p_keep = s.p;
@@ -199,8 +200,19 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
       rep.converged = true;
       break;
     }
-    h = std::min(h * std::clamp(0.9 * std::sqrt(trust / std::max(move, 1e-300)), 1.0, kGrow),
-                 o.max_step);
+    // Near the equilibrium (moves well inside the trust radius) a long step is a Gauss-Newton
+    // step of a Hessian without the loads' geometric stiffness: where that matters (heavy,
+    // sagging cables) it overshoots and the moves stop contracting, cycling about the minimum.
+    // Then shorten the step instead (more of the proximal term M/h^2, as in Levenberg-Marquardt)
+    // until they contract again.
+    const bool local = move < 0.1 * trust;
+    if (local && move > 0.8 * last_accepted_move) {
+      h = std::max(0.5 * h, o.first_step);
+    } else {
+      h = std::min(h * std::clamp(0.9 * std::sqrt(trust / std::max(move, 1e-300)), 1.0, kGrow),
+                   o.max_step);
+    }
+    last_accepted_move = move;
   }
   for (int i = 0; i < nb; ++i) {
     s.v[i].setZero();
