@@ -12,7 +12,7 @@ option(CABLEPATH_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CABLEPATH_BUILD_BENCH "Build the Google Benchmark microbenchmarks" ON)
 
 # Determinism contract (docs/DETERMINISM.md): no FMA contraction, no fast-math.
-add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra)
+add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra -Wshadow -Wmissing-declarations)
 # GCC 12 reports a false -Wrestrict inside libstdc++ for some string concatenations (GCC bug 105329).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_compile_options(-Wno-restrict)

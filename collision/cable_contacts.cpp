@@ -246,8 +246,8 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s,
       }
       if (d_axis - m.radius > m.options.margin) continue;
       if (d_axis > 1e-9) {
-        const Vec3 n = (p_axis - p_obst) / (p_axis - p_obst).norm();
-        out.push_back(m.Plane(s, b, o, p_obst, n, p_axis - m.radius * n));
+        const Vec3 normal = (p_axis - p_obst) / (p_axis - p_obst).norm();
+        out.push_back(m.Plane(s, b, o, p_obst, normal, p_axis - m.radius * normal));
         continue;
       }
       // Axis inside the obstacle (penetration beyond one radius): FCL's contacts (MPR for

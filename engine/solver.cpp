@@ -86,7 +86,7 @@ void Predict(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, d
 // Eq. 1's relative configuration: C_pos = R_a^T (x_b - x_a), C_rot = 2 vec(q_rest^* q_a^* q_b).
 // Its Jacobian has the block structure J_a = [[-R_a^T, B_a], [0, -G]], J_b = [[R_a^T, B_b], [0, G]]
 // (columns: dp, dtheta in world frame), which the assembly below exploits.
-void EvaluateJointRows(const ChainModel& m, const ChainState& s, int j, Vec6& c, JointRows* rows) {
+static void EvaluateJointRows(const ChainModel& m, const ChainState& s, int j, Vec6& c, JointRows* rows) {
   const int a = j, b = j + 1;
   const Mat3 ra = s.q[a].toRotationMatrix();
   const Mat3 rat = ra.transpose();
@@ -346,8 +346,12 @@ void SolveContacts(const ChainModel& m, ChainState& s, ChainWorkspace& ws, doubl
     const Vec3 rt = r2.cross(t);
     const double w_t = m.inv_mass_[i] + rt.dot(iinv * rt);
     double dlt = slip_len / w_t;
-    const double limit = c.friction * c.lambda_n;
-    if (dlt > limit) dlt = limit;  // kinetic: slide, friction bounded by mu * normal
+    // Kinetic: slide, the friction of the whole substep bounded by mu * normal. The iterations
+    // share that bound (each alone allowed mu lambda_n again: `contact_iterations` passes braked a
+    // sliding body that many times harder; Friction.InclineSticksBelowTanTheta...).
+    const double limit = std::max(0.0, c.friction * c.lambda_n - c.lambda_t);
+    if (dlt > limit) dlt = limit;
+    c.lambda_t += dlt;
     s.p[i] -= m.inv_mass_[i] * dlt * t;
     ApplyRotation(s.q[i], -(iinv * (rt * dlt)));
   }

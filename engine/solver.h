@@ -48,6 +48,7 @@ struct ContactPlane {
   double friction = 0.0;             // Coulomb coefficient mu
   // Filled by the solver:
   double lambda_n = 0.0;             // kg m, accumulated normal multiplier this substep
+  double lambda_t = 0.0;             // kg m, accumulated friction multiplier this substep (<= mu lambda_n)
 };
 
 // Signed distance (m) of the contact point of `c` on its body from the contact plane: < 0 inside.

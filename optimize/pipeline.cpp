@@ -256,10 +256,12 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
         if (idx < seg.d0) {
           seg.pvs[idx].run = rec;
           seg.pvs[idx].done = true;
+          ++seg.restored;
         }
     }
     for (int idx = 0; idx < seg.d0; ++idx)
       if (!seg.pvs[idx].done) todo.emplace_back(n, idx);
+    seg.simulated = seg.d0 - seg.restored;
     res.segments.push_back(std::move(seg));
   }
   long long total = 0;

@@ -30,6 +30,9 @@ struct SegmentResult {
   int num_s = 0, num_a = 0, num_b = 0;   // I_n, J_n, J_{n+1}
   std::vector<PvRecord> pvs;             // index (i * J_n + j) * J_{n+1} + k
   int d0 = 0, d1 = 0, d2 = 0;
+  // How this invocation came by the records: read back from the checkpoint, or simulated here
+  // (restored + simulated = d0).
+  int restored = 0, simulated = 0;
   int Index(int i, int j, int k) const { return (i * num_a + j) * num_b + k; }
 };
 

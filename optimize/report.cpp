@@ -68,7 +68,8 @@ std::string ResultJson(const Scenario& sc, const std::vector<MotionResult>& resu
       for (size_t n = 0; n < r.segments.size(); ++n) {
         const SegmentResult& s = r.segments[n];
         o << (n ? ", " : "") << "{\"name\": " << Quote(s.name) << ", \"D0\": " << s.d0 << ", \"D1\": " << s.d1
-          << ", \"D2\": " << s.d2 << "}";
+          << ", \"D2\": " << s.d2 << ", \"restored\": " << s.restored << ", \"simulated\": " << s.simulated
+          << "}";
       }
       o << "]";
     }
@@ -162,7 +163,8 @@ void PrintSummary(std::ostream& out, const Scenario& sc, const std::vector<Motio
       out << "  |D0| " << r.whole_d0 << "  |D1| " << r.whole_d1 << "  |D2| " << r.whole_d2 << "\n";
     } else {
       for (const SegmentResult& s : r.segments) {
-        out << "  " << s.name << ": |D0| " << s.d0 << "  |D1| " << s.d1 << "  |D2| " << s.d2;
+        out << "  " << s.name << ": |D0| " << s.d0 << "  |D1| " << s.d1 << "  |D2| " << s.d2 << "  (restored "
+            << s.restored << ", simulated " << s.simulated << ")";
         // Why candidates left D1: the most frequent violated conditions.
         std::map<std::string, int> why;
         for (const PvRecord& pv : s.pvs)

@@ -33,22 +33,33 @@ add_test(NAME cli.cantilever_bad_number
   COMMAND ${EXPECT_ERROR} "--mass-per-m: not a finite number: 'nan'" $<TARGET_FILE:cablepath>
           cantilever --length-mm 100 --mass-per-m nan --bend-stiffness 0.071)
 
-cablepath_test(collision_tests collision/cable_contacts_test.cpp collision/segment_box_test.cpp)
+cablepath_test(collision_tests collision/cable_contacts_test.cpp collision/segment_box_test.cpp
+  collision/world_test.cpp)
 target_link_libraries(collision_tests PRIVATE cablepath::collision Threads::Threads fcl)
 
 cablepath_test(robot_tests robot/robot_model_test.cpp robot/kinematics_test.cpp
   robot/urdf_loader_test.cpp robot/motion_test.cpp)
 target_link_libraries(robot_tests PRIVATE cablepath::robot)
 
+cablepath_test(sim_tests sim/cable_run_test.cpp)
+target_link_libraries(sim_tests PRIVATE cablepath::sim cablepath::optimize)
+
+find_package(nlohmann_json 3 REQUIRED)
 cablepath_test(optimize_tests optimize/pipeline_test.cpp optimize/scenario_test.cpp
-  optimize/end_to_end_test.cpp)
-target_link_libraries(optimize_tests PRIVATE cablepath::optimize)
+  optimize/end_to_end_test.cpp optimize/report_test.cpp)
+target_link_libraries(optimize_tests PRIVATE cablepath::optimize nlohmann_json::nlohmann_json)
 
 # The command line: result.json byte-identical for 1 and 2 threads; errors name key and value.
 add_test(NAME cli.optimize_threads_identical
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/optimize_threads.sh $<TARGET_FILE:cablepath>
           ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)
 set_tests_properties(cli.optimize_threads_identical PROPERTIES TIMEOUT 300)
+# An optimize run killed (SIGKILL) part way and run again: it simulates exactly the PVs its
+# checkpoint lacks, and writes what an uninterrupted run writes.
+add_test(NAME cli.optimize_killed_and_resumed
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/optimize_resume.sh $<TARGET_FILE:cablepath>
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)
+set_tests_properties(cli.optimize_killed_and_resumed PROPERTIES TIMEOUT 300)
 add_test(NAME cli.fk_json
   COMMAND bash -c "$<TARGET_FILE:cablepath> fk ${PROJECT_SOURCE_DIR}/data/robots/viper850/viper850.urdf --joints-deg 0,-90,180,0,0,0 --json | grep -q '\"link5\": {\"xyz_m\": \\[0.48, 0, 0.79'")
 add_test(NAME cli.fk_wrong_count

@@ -1,5 +1,5 @@
 // Contacts between a cable and obstacles: resting on a box, clearing everything, dragged across an
-// edge, and determinism across threads.
+// edge, and determinism across threads on a box and on a mesh (FCL).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -147,28 +147,89 @@ TEST(Contact, CableDraggedAcrossEdgeDoesNotTunnel) {
   EXPECT_LT(d.state.p[d.cable.BodyOf(18)].z(), top - 0.01);
 }
 
-std::vector<double> RunDraped(std::shared_ptr<const CollisionWorld> world) {
+// A cylinder of radius r along y as a closed triangle mesh (n facets around), centred at c: the
+// cable meets slanted facets and their edges, through FCL's mesh (BVH) path.
+std::shared_ptr<const CollisionWorld> CylinderMeshWorld(double r, double length, int n, const Vec3& c) {
+  auto mesh = std::make_shared<TriangleMesh>();
+  for (int side = 0; side < 2; ++side)
+    for (int k = 0; k < n; ++k) {
+      const double a = 2 * M_PI * (k + 0.5) / n;
+      mesh->vertices.push_back(Vec3(r * std::cos(a), (side ? 0.5 : -0.5) * length, r * std::sin(a)));
+    }
+  mesh->vertices.push_back(Vec3(0, -0.5 * length, 0));
+  mesh->vertices.push_back(Vec3(0, 0.5 * length, 0));
+  for (int k = 0; k < n; ++k) {
+    const int k1 = (k + 1) % n;
+    // Outward winding: the sides, then the caps at -y and +y.
+    mesh->triangles.push_back(Eigen::Vector3i(k, n + k, k1));
+    mesh->triangles.push_back(Eigen::Vector3i(k1, n + k, n + k1));
+    mesh->triangles.push_back(Eigen::Vector3i(2 * n, k, k1));
+    mesh->triangles.push_back(Eigen::Vector3i(2 * n + 1, n + k1, n + k));
+  }
+  mesh->aabb_min = Vec3(-r, -0.5 * length, -r);
+  mesh->aabb_max = Vec3(r, 0.5 * length, r);
+  Fixture f;
+  f.name = "pipe";
+  f.type = GeometryType::kMesh;
+  f.mesh = mesh;
+  f.X_WF.p = c;
+  return std::make_shared<const CollisionWorld>(nullptr, std::vector<Fixture>{f});
+}
+
+struct DrapedRun {
+  std::vector<double> values;  // every body's position and orientation, then every impulse
+  double impulse = 0;          // summed over the run, N s
+  int64_t narrow_queries = 0;
+  int64_t failed_queries = 0;
+};
+
+DrapedRun RunDraped(std::shared_ptr<const CollisionWorld> world) {
   Draped d(world, 30, Guide(Vec3(0, 0, 0.04)), Guide(Vec3(0.12, 0, 0.04)));
-  for (int k = 0; k < 500; ++k) Step(d.cable.model(), d.state, StepOptions{}, d.ws, &d.contacts);
-  std::vector<double> out;
-  for (const Vec3& p : d.state.p) out.insert(out.end(), p.data(), p.data() + 3);
-  out.insert(out.end(), d.ws.impulse.begin(), d.ws.impulse.end());
+  DrapedRun out;
+  for (int k = 0; k < 500; ++k) {
+    Step(d.cable.model(), d.state, StepOptions{}, d.ws, &d.contacts);
+    out.narrow_queries += d.contacts.last_narrow_queries();
+    for (double i : d.ws.impulse) out.impulse += i;
+  }
+  EXPECT_TRUE(d.state.status.ok()) << d.state.status.message;
+  for (int i = 0; i < d.cable.model().num_bodies(); ++i) {
+    out.values.insert(out.values.end(), d.state.p[i].data(), d.state.p[i].data() + 3);
+    out.values.insert(out.values.end(), d.state.q[i].coeffs().data(), d.state.q[i].coeffs().data() + 4);
+  }
+  out.values.insert(out.values.end(), d.ws.impulse.begin(), d.ws.impulse.end());
+  out.failed_queries = d.contacts.failed_queries();
   return out;
 }
 
-TEST(Determinism, ContactResultsBitIdenticalForOneAndTwoThreads) {
-  auto world = BoxWorld(Vec3(0.3, 0.2, 0.1), Vec3(0.06, 0, -0.05));
-  const std::vector<double> serial_a = RunDraped(world);
-  const std::vector<double> serial_b = RunDraped(world);
-  std::vector<double> t1, t2;
+// The same draped cable run serially twice and on two threads at once: bit-identical. On a box
+// (the closed-form distance) and on a mesh (FCL's GJK distance and BVH collision queries).
+void ExpectDrapedRunsBitIdentical(const std::shared_ptr<const CollisionWorld>& world) {
+  const DrapedRun serial_a = RunDraped(world);
+  const DrapedRun serial_b = RunDraped(world);
+  DrapedRun t1, t2;
   std::thread x([&] { t1 = RunDraped(world); });
   std::thread y([&] { t2 = RunDraped(world); });
   x.join();
   y.join();
-  ASSERT_EQ(serial_a.size(), t1.size());
-  EXPECT_EQ(0, std::memcmp(serial_a.data(), serial_b.data(), sizeof(double) * serial_a.size()));
-  EXPECT_EQ(0, std::memcmp(serial_a.data(), t1.data(), sizeof(double) * serial_a.size()));
-  EXPECT_EQ(0, std::memcmp(serial_a.data(), t2.data(), sizeof(double) * serial_a.size()));
+  EXPECT_GT(serial_a.impulse, 0.0);  // it touched
+  EXPECT_GT(serial_a.narrow_queries, 0);
+  EXPECT_EQ(serial_a.failed_queries, 0);
+  const size_t n = serial_a.values.size();
+  for (const DrapedRun* r : std::initializer_list<const DrapedRun*>{&serial_b, &t1, &t2}) {
+    ASSERT_EQ(r->values.size(), n);
+    EXPECT_EQ(0, std::memcmp(serial_a.values.data(), r->values.data(), sizeof(double) * n));
+    EXPECT_EQ(0, std::memcmp(&serial_a.impulse, &r->impulse, sizeof(double)));
+    EXPECT_EQ(serial_a.narrow_queries, r->narrow_queries);
+  }
+}
+
+TEST(Determinism, ContactResultsBitIdenticalForOneAndTwoThreads) {
+  ExpectDrapedRunsBitIdentical(BoxWorld(Vec3(0.3, 0.2, 0.1), Vec3(0.06, 0, -0.05)));
+}
+
+TEST(Determinism, MeshContactResultsBitIdenticalForOneAndTwoThreads) {
+  // A 24-facet pipe of radius 30 mm under the cable's middle, its top at z = 0.
+  ExpectDrapedRunsBitIdentical(CylinderMeshWorld(0.03, 0.2, 24, Vec3(0.06, 0, -0.03)));
 }
 
 }  // namespace

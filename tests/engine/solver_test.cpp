@@ -1,13 +1,18 @@
-// The solver against closed forms: a damped rotational oscillator (frequency and decay), plus
-// determinism and divergence reporting.
+// The solver against closed forms and independent references: a damped rotational oscillator
+// (frequency and decay), the direct joint solve against a dense solve of the same system, Coulomb
+// friction on an incline; determinism (with and without contacts) and divergence reporting.
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstring>
 #include <vector>
 
+#include <Eigen/Dense>
+#include <random>
+
 #include "engine/chain.h"
 #include "engine/solver.h"
+#include "engine/stages.h"
 
 namespace cablepath {
 namespace {
@@ -130,6 +135,374 @@ TEST(Determinism, SameRunTwiceIsBitIdentical) {
     EXPECT_EQ(0, std::memcmp(a.p[i].data(), b.p[i].data(), sizeof(double) * 3)) << i;
     EXPECT_EQ(0, std::memcmp(a.q[i].coeffs().data(), b.q[i].coeffs().data(), sizeof(double) * 4));
     EXPECT_EQ(0, std::memcmp(a.v[i].data(), b.v[i].data(), sizeof(double) * 3));
+  }
+}
+
+// Every free body within `margin` of the plane {x : n . x = 0} gets a contact there (at its
+// centre: no lever arm), as a speculative contact source does.
+class PlaneContacts final : public ContactSource {
+ public:
+  PlaneContacts(const Vec3& normal, double friction, double margin)
+      : n_(normal.normalized()), friction_(friction), margin_(margin) {}
+  void Detect(const ChainModel& model, const ChainState& state, std::vector<ContactPlane>& out) override {
+    for (int i = 0; i < model.num_bodies(); ++i) {
+      if (model.kinematic(i) || n_.dot(state.p[i]) > margin_) continue;
+      ContactPlane c;
+      c.body = i;
+      c.point = state.p[i] - n_.dot(state.p[i]) * n_;
+      c.normal = n_;
+      c.friction = friction_;
+      out.push_back(c);
+    }
+  }
+
+ private:
+  Vec3 n_;
+  double friction_, margin_;
+};
+
+TEST(Determinism, SameRunWithContactsAndFrictionTwiceIsBitIdentical) {
+  // The rope falls onto a plane 20 mm below its clamp and slides on it with friction: contact
+  // planes, friction clamping and the extra joint solves all run.
+  const ChainModel model = Rope(30, Vec3::Zero());
+  StepOptions opt;
+  ChainState a = Straight(30), b = Straight(30);
+  ChainWorkspace wa(model), wb(model);
+  const Vec3 n = Vec3(0.2, 0, 1).normalized();
+  auto run = [&](ChainState& s, ChainWorkspace& ws) {
+    PlaneContacts plane(n, 0.3, 0.002);
+    for (auto& p : s.p) p -= 0.02 * n;  // the plane through the origin, the rope 20 mm above it
+    for (auto& t : s.kinematic_target) t.p -= 0.02 * n;
+    double impulse = 0;
+    for (int k = 0; k < 500; ++k) {
+      Step(model, s, opt, ws, &plane);
+      for (double i : ws.impulse) impulse += i;
+    }
+    return impulse;
+  };
+  const double ia = run(a, wa), ib = run(b, wb);
+  ASSERT_TRUE(a.status.ok()) << a.status.message;
+  EXPECT_GT(ia, 0.0);  // it did touch
+  EXPECT_EQ(0, std::memcmp(&ia, &ib, sizeof ia));
+  for (int i = 0; i <= 30; ++i) {
+    EXPECT_EQ(0, std::memcmp(a.p[i].data(), b.p[i].data(), sizeof(double) * 3)) << i;
+    EXPECT_EQ(0, std::memcmp(a.q[i].coeffs().data(), b.q[i].coeffs().data(), sizeof(double) * 4));
+    EXPECT_EQ(0, std::memcmp(a.v[i].data(), b.v[i].data(), sizeof(double) * 3));
+    EXPECT_EQ(0, std::memcmp(&wa.impulse[i], &wb.impulse[i], sizeof(double)));
+  }
+}
+
+// --- Coulomb friction against the closed form ----------------------------------------------
+// A sled (two bodies side by side, joined across the slope) released at rest on an incline of
+// angle theta with friction mu: it sticks while tan(theta) < mu; above, it slides down with
+// a = g (sin(theta) - mu cos(theta)) (e.g. Halliday, Resnick, Walker, "Fundamentals of Physics",
+// Ch. 6). Returns the speed along the slope after `seconds` and the largest distance slid.
+struct Slide {
+  double speed = 0, distance = 0;
+};
+
+Slide SlideOnIncline(double theta, double mu, double seconds, const StepOptions& opt) {
+  const double g = 9.8;
+  std::vector<BodySpec> bodies(2);
+  for (auto& b : bodies) {
+    b.mass = 0.01;
+    b.inertia = Vec3(2e-7, 2e-7, 2e-7);
+  }
+  JointSpec j;
+  j.anchor_a = Vec3(0, 0.01, 0);
+  j.anchor_b = Vec3(0, -0.01, 0);
+  j.stiffness << 1e7, 1e7, 1e7, 1.0, 1.0, 1.0;
+  j.damping << 5e2, 5e2, 5e2, 5e-2, 5e-2, 5e-2;
+  const ChainModel model(bodies, {j}, Vec3(0, 0, -g));
+  // The incline rises along +x: normal (-sin, 0, cos), downhill tangent (-cos, 0, -sin).
+  const Vec3 n(-std::sin(theta), 0, std::cos(theta));
+  const Vec3 down(-std::cos(theta), 0, -std::sin(theta));
+  ChainState s = ChainState::AtRest({Pose{Vec3(0, -0.01, 0), Quat::Identity()}, Pose{Vec3(0, 0.01, 0), Quat::Identity()}});
+  ChainWorkspace ws(model);
+  PlaneContacts plane(n, mu, 0.002);
+  const int steps = static_cast<int>(std::lround(seconds / opt.dt));
+  Slide out;
+  for (int k = 0; k < steps; ++k) {
+    Step(model, s, opt, ws, &plane);
+    EXPECT_TRUE(s.status.ok()) << s.status.message;
+    out.distance = std::max(out.distance, std::abs(0.5 * (s.p[0] + s.p[1]).dot(down)));
+  }
+  out.speed = 0.5 * (s.v[0] + s.v[1]).dot(down);
+  return out;
+}
+
+TEST(Friction, InclineSticksBelowTanThetaAndSlidesAboveAtClosedFormAcceleration) {
+  const double g = 9.8, seconds = 0.5;
+  for (const double theta_deg : {10.0, 30.0, 50.0}) {
+    const double theta = theta_deg * M_PI / 180;
+    for (const double ratio : {0.0, 0.5, 0.9, 1.1, 2.0}) {  // mu / tan(theta)
+      const double mu = ratio * std::tan(theta);
+      for (const int contact_iterations : {1, 4}) {
+        StepOptions opt;
+        opt.iterations = 1;
+        opt.contact_iterations = contact_iterations;
+        const Slide r = SlideOnIncline(theta, mu, seconds, opt);
+        SCOPED_TRACE("theta " + std::to_string(theta_deg) + " deg, mu/tan(theta) " + std::to_string(ratio) +
+                     ", contact_iterations " + std::to_string(contact_iterations));
+        if (ratio > 1.0) {
+          // Sticks: not a micrometre in half a second.
+          EXPECT_LT(r.distance, 1e-6);
+          EXPECT_LT(std::abs(r.speed), 1e-6);
+        } else {
+          const double a = g * (std::sin(theta) - mu * std::cos(theta));  // closed form
+          EXPECT_NEAR(r.speed / seconds, a, 0.01 * a);
+        }
+      }
+    }
+  }
+}
+
+// --- The direct joint solve against a dense reference -----------------------------------------
+// SolveJoints solves, for every joint row at once, XPBD's linearised system (Macklin et al. 2016,
+// Eq. 26, each row divided by its 1 + gamma to keep it symmetric; docs/MODEL.md "The step"):
+//   (J W J^T + diag(alpha~ / (1 + gamma))) dlambda = (-C - alpha~ lambda - gamma J dx) / (1 + gamma),
+// alpha~ = 1 / (kappa h^2), gamma = zeta / (kappa h), with C = (R_a^T (x_b - x_a), 2 vec(q_rest^* q_a^*
+// q_b)) (Eq. 1's relative configuration) and J its exact Jacobian in world-frame (dp, dtheta)
+// columns. For joints with equal translational springs the solver takes the translation rows in the
+// world frame: rows R_a C_pos, R_a J_pos (an orthogonal change of rows). Here the whole system is
+// assembled as one dense matrix and solved by Eigen's LDLT.
+struct DenseChain {
+  std::vector<BodySpec> bodies;
+  std::vector<JointSpec> joints;
+};
+
+// Eq. 1's C of joint j in body a's frame (translation) and the rest frame (rotation).
+Vec6 RelativeConfiguration(const ChainModel& m, const std::vector<Vec3>& p, const std::vector<Quat>& q, int j) {
+  const int a = j, b = j + 1;
+  const Vec3 d = (p[b] + q[b] * m.anchor_b_[j]) - (p[a] + q[a] * m.anchor_a_[j]);
+  Quat rel = m.rest_rotation_conj_[j] * q[a].conjugate() * q[b];
+  if (rel.w() < 0) rel.coeffs() = -rel.coeffs();
+  Vec6 c;
+  c.head<3>() = q[a].conjugate() * d;
+  c.tail<3>() = 2.0 * rel.vec();
+  return c;
+}
+
+// Its Jacobian: 6 rows, columns (dp_a, dtheta_a, dp_b, dtheta_b), world frame, left perturbations
+// q <- exp(dtheta) q. Derived by hand:
+//   d C_pos = R_a^T (dp_b - dp_a) + R_a^T [x_b - p_a]x dtheta_a - R_a^T [R_b anchor_b]x dtheta_b,
+//   d C_rot = G (dtheta_b - dtheta_a),  G = (w I - [v]x) R(q_rest^*) R_a^T,  (w, v) = q_rest^* q_a^* q_b.
+Eigen::Matrix<double, 6, 12> RelativeJacobian(const ChainModel& m, const ChainState& s, int j) {
+  const int a = j, b = j + 1;
+  const Mat3 rat = s.q[a].toRotationMatrix().transpose();
+  const Vec3 arm_b = s.q[b] * m.anchor_b_[j];
+  const Vec3 xb = s.p[b] + arm_b;
+  Quat rel = m.rest_rotation_conj_[j] * s.q[a].conjugate() * s.q[b];
+  if (rel.w() < 0) rel.coeffs() = -rel.coeffs();
+  const Mat3 g = (rel.w() * Mat3::Identity() - Skew(rel.vec())) * m.rest_rotation_conj_[j].toRotationMatrix() * rat;
+  Eigen::Matrix<double, 6, 12> jac = Eigen::Matrix<double, 6, 12>::Zero();
+  jac.block<3, 3>(0, 0) = -rat;
+  jac.block<3, 3>(0, 3) = rat * Skew(xb - s.p[a]);
+  jac.block<3, 3>(0, 6) = rat;
+  jac.block<3, 3>(0, 9) = -rat * Skew(arm_b);
+  jac.block<3, 3>(3, 3) = -g;
+  jac.block<3, 3>(3, 9) = g;
+  return jac;
+}
+
+// q <- exp(theta) q (exact), the perturbation the Jacobian's columns stand for.
+Quat Rotated(const Quat& q, const Vec3& theta) {
+  const double angle = theta.norm();
+  if (angle == 0) return q;
+  return (Quat(Eigen::AngleAxisd(angle, theta / angle)) * q).normalized();
+}
+
+struct DenseCase {
+  ChainModel model;
+  ChainState state;
+  std::vector<Vec3> p_prev;
+  std::vector<Quat> q_prev;
+  std::vector<Vec6> lambda;
+  double h;
+};
+
+// A chain K F F K F F K (K kinematic, F free) with random masses, inertias, anchors, stiffnesses
+// (isotropic translation on some joints), damping and rest rotations; random poses about the
+// rest configuration, random poses at the substep's start, random accumulated multipliers.
+DenseCase RandomCase(unsigned seed) {
+  std::mt19937 rng(seed);
+  auto u = [&](double lo, double hi) { return std::uniform_real_distribution<double>(lo, hi)(rng); };
+  auto rvec = [&](double r) { return Vec3(u(-r, r), u(-r, r), u(-r, r)); };
+  const std::vector<bool> kin{true, false, false, true, false, false, true};
+  const int nb = static_cast<int>(kin.size());
+  std::vector<BodySpec> bodies(nb);
+  for (int i = 0; i < nb; ++i) {
+    bodies[i].kinematic = kin[i];
+    bodies[i].mass = u(1e-4, 1e-2);
+    bodies[i].inertia = Vec3(u(1e-9, 1e-6), u(1e-9, 1e-6), u(1e-9, 1e-6));
+  }
+  std::vector<JointSpec> joints(nb - 1);
+  for (int j = 0; j < nb - 1; ++j) {
+    JointSpec& js = joints[j];
+    js.anchor_a = Vec3(u(0.001, 0.005), 0, 0) + rvec(0.001);
+    js.anchor_b = Vec3(-u(0.001, 0.005), 0, 0) + rvec(0.001);
+    const bool iso = j % 2 == 0;
+    const double kt = std::pow(10.0, u(3, 7)), zt = std::pow(10.0, u(0, 3));
+    for (int k = 0; k < 3; ++k) {
+      js.stiffness[k] = iso ? kt : std::pow(10.0, u(3, 7));
+      js.damping[k] = iso ? zt : std::pow(10.0, u(0, 3));
+      js.stiffness[3 + k] = std::pow(10.0, u(-2, 1));
+      js.damping[3 + k] = std::pow(10.0, u(-3, -1));
+    }
+    if (j % 3 != 1) js.rest_rotation = Rotated(Quat::Identity(), rvec(0.3));
+  }
+  const ChainModel model(bodies, joints, Vec3(0, 0, -9.8));
+  // Rest configuration along the chain, then perturbed.
+  std::vector<Pose> rest(nb);
+  rest[0].q = Rotated(Quat::Identity(), rvec(1.0));
+  for (int j = 0; j < nb - 1; ++j) {
+    rest[j + 1].q = (rest[j].q * joints[j].rest_rotation).normalized();
+    rest[j + 1].p = rest[j].p + rest[j].q * joints[j].anchor_a - rest[j + 1].q * joints[j].anchor_b;
+  }
+  std::vector<Pose> now(nb);
+  DenseCase c{model, ChainState{}, std::vector<Vec3>(nb), std::vector<Quat>(nb), std::vector<Vec6>(nb - 1), 0};
+  for (int i = 0; i < nb; ++i) {
+    now[i] = Pose{rest[i].p + rvec(1e-3), Rotated(rest[i].q, rvec(0.1))};
+    c.p_prev[i] = now[i].p + rvec(2e-4);
+    c.q_prev[i] = Rotated(now[i].q, rvec(0.02));
+  }
+  c.state = ChainState::AtRest(now);
+  for (auto& l : c.lambda)
+    for (int k = 0; k < 6; ++k) l[k] = u(-1e-6, 1e-6);
+  c.h = u(2e-4, 2e-3);
+  return c;
+}
+
+// The dense reference's dlambda (stacked per joint), in the solver's rows.
+Eigen::VectorXd DenseSolve(const DenseCase& c, bool damped, const std::vector<Mat3>* inv_mass,
+                           const std::vector<Vec6>* external_move) {
+  const ChainModel& m = c.model;
+  const ChainState& s = c.state;
+  const int nb = m.num_bodies(), nj = m.num_joints();
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6 * nj, 6 * nb);
+  Eigen::VectorXd C(6 * nj), dx(6 * nb), alpha_t(6 * nj), gamma(6 * nj), lambda(6 * nj);
+  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(6 * nb, 6 * nb);
+  for (int i = 0; i < nb; ++i) {
+    if (!m.kinematic(i)) {
+      const Mat3 r = s.q[i].toRotationMatrix();
+      W.block<3, 3>(6 * i, 6 * i) = inv_mass ? (*inv_mass)[i] : Mat3(Mat3::Identity() * m.inv_mass_[i]);
+      W.block<3, 3>(6 * i + 3, 6 * i + 3) = r * m.inv_inertia_[i].asDiagonal() * r.transpose();
+    }
+    if (external_move) {
+      dx.segment<6>(6 * i) = (*external_move)[i];
+    } else {
+      Quat d = s.q[i] * c.q_prev[i].conjugate();  // 2 vec(q q_prev^*), short way
+      if (d.w() < 0) d.coeffs() = -d.coeffs();
+      dx.segment<3>(6 * i) = s.p[i] - c.p_prev[i];
+      dx.segment<3>(6 * i + 3) = 2.0 * d.vec();
+    }
+  }
+  for (int j = 0; j < nj; ++j) {
+    Mat6 rows = Mat6::Identity();  // the solver's rows: world-frame translation where isotropic
+    if (m.isotropic_translation_[j]) rows.topLeftCorner<3, 3>() = s.q[j].toRotationMatrix();
+    const Eigen::Matrix<double, 6, 12> jac = rows * RelativeJacobian(m, s, j);
+    J.block<6, 12>(6 * j, 6 * j) = jac;
+    C.segment<6>(6 * j) = rows * RelativeConfiguration(m, s.p, s.q, j);
+    const Vec6 alpha = m.compliance_[j];
+    alpha_t.segment<6>(6 * j) = alpha / (c.h * c.h);
+    gamma.segment<6>(6 * j) = external_move ? Vec6::Ones()
+                              : damped      ? Vec6(alpha.cwiseProduct(m.damping_[j]) / c.h)
+                                            : Vec6::Zero();
+    lambda.segment<6>(6 * j) = c.lambda[j];
+  }
+  // The static solve (an external move) weighs its rows by one: no (1 + gamma) scaling.
+  const Eigen::VectorXd scale = external_move ? Eigen::VectorXd::Ones(6 * nj)
+                                              : Eigen::VectorXd((1.0 + gamma.array()).inverse());
+  Eigen::MatrixXd A = J * W * J.transpose();
+  A.diagonal() += alpha_t.cwiseProduct(scale);
+  const Eigen::VectorXd rhs =
+      (-C - alpha_t.cwiseProduct(lambda) - gamma.cwiseProduct(J * dx)).cwiseProduct(scale);
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(A);
+  EXPECT_EQ(ldlt.info(), Eigen::Success);
+  return ldlt.solve(rhs);
+}
+
+Eigen::VectorXd SolverDlambda(const DenseCase& c, bool damped, const stages::StaticTerms* statics) {
+  ChainState s = c.state;
+  ChainWorkspace ws(c.model);
+  ws.p_prev = c.p_prev;
+  ws.q_prev = c.q_prev;
+  ws.lambda = c.lambda;
+  stages::SolveJoints(c.model, s, ws, c.h, damped, statics);
+  Eigen::VectorXd out(6 * c.model.num_joints());
+  for (int j = 0; j < c.model.num_joints(); ++j) out.segment<6>(6 * j) = ws.dlambda[j];
+  return out;
+}
+
+TEST(DirectSolve, TestJacobianIsTheDerivativeOfTheJointConfiguration) {
+  // The reference's C agrees with the solver's EvaluateJoint, and its Jacobian with central
+  // differences of C (step 1e-6 m / rad: truncation ~1e-12 relative, rounding ~1e-10).
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    const DenseCase c = RandomCase(seed);
+    const ChainModel& m = c.model;
+    for (int j = 0; j < m.num_joints(); ++j) {
+      Vec6 solver_c;
+      EvaluateJoint(m, c.state, j, solver_c);
+      Vec6 ref = RelativeConfiguration(m, c.state.p, c.state.q, j);
+      if (m.isotropic_translation_[j]) ref.head<3>() = c.state.q[j] * Vec3(ref.head<3>());
+      EXPECT_LT((solver_c - ref).norm(), 1e-15) << "seed " << seed << " joint " << j;
+      const Eigen::Matrix<double, 6, 12> jac = RelativeJacobian(m, c.state, j);
+      for (int col = 0; col < 12; ++col) {
+        const int body = j + col / 6;
+        const double eps = 1e-6;
+        std::vector<Vec3> pp = c.state.p, pm = c.state.p;
+        std::vector<Quat> qp = c.state.q, qm = c.state.q;
+        Vec3 e = Vec3::Zero();
+        e[col % 3] = eps;
+        if (col % 6 < 3) {
+          pp[body] += e;
+          pm[body] -= e;
+        } else {
+          qp[body] = Rotated(qp[body], e);
+          qm[body] = Rotated(qm[body], -e);
+        }
+        const Vec6 fd = (RelativeConfiguration(m, pp, qp, j) - RelativeConfiguration(m, pm, qm, j)) / (2 * eps);
+        EXPECT_LT((fd - jac.col(col)).norm(), 1e-7 * (1.0 + jac.col(col).norm()))
+            << "seed " << seed << " joint " << j << " column " << col;
+      }
+    }
+  }
+}
+
+TEST(DirectSolve, BlockTridiagonalSolveEqualsDenseLdltWithin1e9) {
+  // Relative to the largest multiplier of its kind (translation rows, rotation rows): the
+  // rows' scales differ by the ratio of the springs (up to 1e9).
+  auto compare = [](const Eigen::VectorXd& got, const Eigen::VectorXd& ref, const std::string& what) {
+    for (int kind = 0; kind < 2; ++kind) {
+      double scale = 0, err = 0;
+      for (int r = 0; r < ref.size(); ++r)
+        if ((r % 6 < 3) == (kind == 0)) {
+          scale = std::max(scale, std::abs(ref[r]));
+          err = std::max(err, std::abs(got[r] - ref[r]));
+        }
+      ASSERT_GT(scale, 0.0) << what;
+      EXPECT_LT(err, 1e-9 * scale) << what << (kind == 0 ? " translation" : " rotation") << " rows";
+    }
+  };
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    const DenseCase c = RandomCase(seed);
+    const std::string what = "seed " + std::to_string(seed);
+    compare(SolverDlambda(c, true, nullptr), DenseSolve(c, true, nullptr, nullptr), what + " damped");
+    compare(SolverDlambda(c, false, nullptr), DenseSolve(c, false, nullptr, nullptr), what + " undamped");
+    // The static solve's terms: a 3x3 translational inverse mass per body (SPD) and an external move.
+    std::mt19937 rng(seed);
+    auto u = [&] { return std::uniform_real_distribution<double>(-1, 1)(rng); };
+    std::vector<Mat3> inv_mass(c.model.num_bodies(), Mat3::Zero());
+    std::vector<Vec6> move(c.model.num_bodies(), Vec6::Zero());
+    for (int i = 0; i < c.model.num_bodies(); ++i) {
+      if (c.model.kinematic(i)) continue;
+      Mat3 a;
+      for (int k = 0; k < 9; ++k) a(k / 3, k % 3) = u();
+      inv_mass[i] = c.model.inv_mass_[i] * (Mat3::Identity() + 0.5 * a * a.transpose());
+      for (int k = 0; k < 6; ++k) move[i][k] = 1e-4 * u();
+    }
+    stages::StaticTerms statics{&move, &inv_mass};
+    compare(SolverDlambda(c, false, &statics), DenseSolve(c, false, &inv_mass, &move), what + " static");
   }
 }
 

@@ -4,10 +4,14 @@
 
 #include <filesystem>
 #include <fstream>
+#include <map>
+#include <regex>
+#include <set>
 #include <sstream>
 
 #include "optimize/pipeline.h"
 #include "optimize/report.h"
+#include "tests/sim/same_record.h"
 
 namespace cablepath {
 namespace {
@@ -33,9 +37,15 @@ OptimizeOptions Quiet(int threads, const std::string& checkpoint = "") {
   return opt;
 }
 
-std::string Optimize(int threads, const std::string& checkpoint = "") {
-  Mini& m = Shared();
-  return ResultJson(m.sc, {OptimizeMotion(m.sc, m.motion, Quiet(threads, checkpoint))});
+// pvs.csv as WritePvsCsv writes it.
+std::string PvsCsv(const Scenario& sc, const MotionResult& r) {
+  const fs::path path = fs::temp_directory_path() / ("cablepath_pvs_" + std::to_string(::getpid()) + ".csv");
+  WritePvsCsv(path.string(), sc, {r});
+  std::ifstream in(path);
+  std::stringstream text;
+  text << in.rdbuf();
+  fs::remove(path);
+  return text.str();
 }
 
 TEST(EndToEnd, CountsFollowTheCandidateSets) {
@@ -83,34 +93,111 @@ TEST(EndToEnd, WholeCableModeFindsTheSameOptimum) {
   EXPECT_EQ(whole.d3, seg.d3);
 }
 
-TEST(EndToEnd, ResultIdenticalForOneAndTwoThreads) {
-  const std::string one = Optimize(1), two = Optimize(2);
-  EXPECT_EQ(one, two);
+// Every record of two runs of the same motion, field by field and bit for bit.
+void ExpectSameRecords(const MotionResult& a, const MotionResult& b, const std::string& what) {
+  ASSERT_EQ(a.segments.size(), b.segments.size());
+  for (size_t n = 0; n < a.segments.size(); ++n) {
+    ASSERT_EQ(a.segments[n].pvs.size(), b.segments[n].pvs.size());
+    for (size_t i = 0; i < a.segments[n].pvs.size(); ++i)
+      ExpectSameRecord(a.segments[n].pvs[i].run, b.segments[n].pvs[i].run,
+                       what + " " + a.segments[n].name + " PV " + std::to_string(i));
+  }
 }
 
-TEST(EndToEnd, ResumingFromACheckpointGivesTheSameResult) {
+TEST(EndToEnd, EveryRecordIdenticalForOneAndEightThreads) {
+  Mini& m = Shared();
+  const MotionResult one = OptimizeMotion(m.sc, m.motion, Quiet(1));
+  const MotionResult eight = OptimizeMotion(m.sc, m.motion, Quiet(8));
+  ExpectSameRecords(one, eight, "8 threads");
+  EXPECT_EQ(PvsCsv(m.sc, one), PvsCsv(m.sc, eight));
+  EXPECT_EQ(ResultJson(m.sc, {one}), ResultJson(m.sc, {eight}));
+}
+
+// result.json without the per-segment "restored" and "simulated" counts, which say how this
+// invocation came by its records and so differ between an interrupted and an uninterrupted run.
+std::string WithoutRunCounts(const std::string& json) {
+  return std::regex_replace(json, std::regex(", \"restored\": [0-9]+, \"simulated\": [0-9]+"), "");
+}
+
+std::vector<std::string> Lines(const fs::path& file) {
+  std::ifstream in(file);
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  return lines;
+}
+
+TEST(EndToEnd, ResumingFromACheckpointSimulatesOnlyWhatIsMissing) {
+  Mini& m = Shared();
   const fs::path dir = fs::temp_directory_path() / ("cablepath_ckpt_" + std::to_string(::getpid()));
   fs::remove_all(dir);
-  const std::string uninterrupted = Optimize(2);
-  Optimize(2, dir.string());
-  // Simulate an interruption: keep the header and a few records, then a record cut short.
+  // The uninterrupted run (writing its checkpoint as it goes).
+  const MotionResult full = OptimizeMotion(m.sc, m.motion, Quiet(2, dir.string()));
+  ASSERT_EQ(full.segments.size(), 2u);
+  for (const SegmentResult& s : full.segments) {
+    EXPECT_EQ(s.restored, 0);
+    EXPECT_EQ(s.simulated, s.d0);
+  }
+  const std::string csv = PvsCsv(m.sc, full), json = ResultJson(m.sc, {full});
+  // An interruption: each segment's file cut to its header and first K records (in the order they
+  // were appended), then a record cut short. K differs per segment.
+  const std::map<std::string, size_t> keep{{"nod.C3.ckpt", 5}, {"nod.C4.ckpt", 2}};
+  std::map<std::string, std::set<int>> kept;
   for (const auto& f : fs::directory_iterator(dir)) {
-    std::ifstream in(f.path());
-    std::vector<std::string> lines;
-    for (std::string l; std::getline(in, l);) lines.push_back(l);
-    in.close();
+    const std::string name = f.path().filename().string();
+    ASSERT_EQ(keep.count(name), 1u) << name;
+    const std::vector<std::string> lines = Lines(f.path());
     std::ofstream out(f.path(), std::ios::trunc);
-    size_t kept = 0;
-    for (size_t i = 0; i < lines.size() && kept < 4; ++i) {
-      out << lines[i] << "\n";
-      if (!lines[i].empty()) ++kept;
+    out << lines.at(0) << "\n";
+    for (size_t i = 1; i < lines.size() && kept[name].size() < keep.at(name); ++i) {
+      if (lines[i].empty()) continue;
+      out << "\n" << lines[i];
+      kept[name].insert(std::stoi(lines[i]));
     }
     out << "\n7,0,0,12,0x1.8p-3";  // half-written
   }
-  const std::string resumed = Optimize(2, dir.string());
-  EXPECT_EQ(uninterrupted, resumed);
-  // A finished checkpoint is reused as it is.
-  EXPECT_EQ(uninterrupted, Optimize(1, dir.string()));
+  const MotionResult resumed = OptimizeMotion(m.sc, m.motion, Quiet(2, dir.string()));
+  const int kept_c3 = static_cast<int>(kept["nod.C3.ckpt"].size()), kept_c4 = static_cast<int>(kept["nod.C4.ckpt"].size());
+  ASSERT_EQ(kept_c3, 5);
+  ASSERT_EQ(kept_c4, 2);
+  EXPECT_EQ(resumed.segments[0].restored, kept_c3);
+  EXPECT_EQ(resumed.segments[0].simulated, resumed.segments[0].d0 - kept_c3);
+  EXPECT_EQ(resumed.segments[1].restored, kept_c4);
+  EXPECT_EQ(resumed.segments[1].simulated, resumed.segments[1].d0 - kept_c4);
+  const std::string resumed_json = ResultJson(m.sc, {resumed});
+  EXPECT_NE(resumed_json.find("\"name\": \"C3\", \"D0\": 12, \"D1\": " + std::to_string(resumed.segments[0].d1) +
+                              ", \"D2\": " + std::to_string(resumed.segments[0].d2) + ", \"restored\": 5, \"simulated\": 7}"),
+            std::string::npos)
+      << resumed_json;
+  EXPECT_EQ(PvsCsv(m.sc, resumed), csv);
+  EXPECT_EQ(WithoutRunCounts(resumed_json), WithoutRunCounts(json));
+  EXPECT_NE(WithoutRunCounts(json), json);
+  // The checkpoint is now complete: nothing is simulated, at one thread as at two.
+  const MotionResult again = OptimizeMotion(m.sc, m.motion, Quiet(1, dir.string()));
+  for (const SegmentResult& s : again.segments) {
+    EXPECT_EQ(s.restored, s.d0);
+    EXPECT_EQ(s.simulated, 0);
+  }
+  EXPECT_EQ(PvsCsv(m.sc, again), csv);
+  // Restored records are the checkpoint's: a record of PV 0 appended with 987654 settle iterations
+  // (a later line for an index replaces the earlier) shows in pvs.csv as it is.
+  {
+    const fs::path c4 = dir / "nod.C4.ckpt";
+    std::string record;
+    for (const std::string& l : Lines(c4))
+      if (l.rfind("0,", 0) == 0) record = l;
+    ASSERT_FALSE(record.empty());
+    std::vector<std::string> f;
+    std::stringstream ss(record);
+    for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
+    ASSERT_EQ(f.size(), 18u) << record;
+    f[13] = "987654";
+    std::ofstream out(c4, std::ios::app);
+    out << "\n";
+    for (size_t i = 0; i < f.size(); ++i) out << (i ? "," : "") << f[i];
+  }
+  const MotionResult tampered = OptimizeMotion(m.sc, m.motion, Quiet(2, dir.string()));
+  EXPECT_EQ(tampered.segments[1].simulated, 0);
+  EXPECT_EQ(tampered.segments[1].pvs[0].run.settle_iterations, 987654);
   fs::remove_all(dir);
 }
 
@@ -153,6 +240,49 @@ TEST(EndToEnd, SharedStartStatesChangeNoResult) {
   Motion moved = motion;
   for (auto& q : moved.q) q[0] += 0.01;
   EXPECT_EQ(records(OptimizeMotion(sc, moved, shared)), records(OptimizeMotion(sc, moved, alone)));
+}
+
+}  // namespace
+}  // namespace cablepath
+
+namespace cablepath {
+namespace {
+
+// The KR5 cell (real STL meshes from dart-doc: every contact with the arm goes through FCL's mesh
+// queries), cut to three PVs: G1 at 280 mm with S = 63, 64, 65. Run through (no stop at the first
+// violation), 63 and 64 sag onto the forearm during the motion and stay on it; 65 rests on it
+// already while settling (not_settled). Each record bit-identical at 1, 2 and 8 threads, pvs.csv
+// byte for byte, and a PV run again on its own, after the others, gives its record again.
+TEST(Determinism, MeshContactRecordsBitIdenticalAtOneTwoAndEightThreads) {
+  Scenario sc = LoadScenario(std::string(CABLEPATH_SOURCE_DIR) + "/data/scenarios/kr5-transit.yaml");
+  for (const RobotLink& link : sc.robot->links)
+    for (const CollisionGeometry& g : link.collisions) EXPECT_EQ(g.type, GeometryType::kMesh) << link.name;
+  sc.guides[0].candidates = {sc.guides[0].candidates[0]};
+  sc.segments[0].sub_segments = {63, 64, 65};
+  sc.stop_at_first_violation = false;
+  const Motion motion = sc.BuildMotion(sc.motions.front());
+  std::vector<MotionResult> runs;
+  for (const int threads : {1, 2, 8}) runs.push_back(OptimizeMotion(sc, motion, Quiet(threads)));
+  const SegmentResult& seg = runs[0].segments[0];
+  ASSERT_EQ(seg.pvs.size(), 3u);
+  EXPECT_GT(seg.pvs[0].run.max_impulse.value, 0.0);
+  EXPECT_GT(seg.pvs[1].run.max_impulse.value, 0.0);
+  EXPECT_EQ(seg.pvs[2].run.status, RunStatus::kNotSettled) << seg.pvs[2].run.message;
+  const std::string csv = PvsCsv(sc, runs[0]);
+  for (size_t r = 1; r < runs.size(); ++r) {
+    const std::string what = std::to_string(r == 1 ? 2 : 8) + " threads";
+    ExpectSameRecords(runs[0], runs[r], what);
+    EXPECT_EQ(PvsCsv(sc, runs[r]), csv) << what;
+  }
+  // S = 64 once more, alone, after every other run in this process.
+  const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
+  const auto poses = LinkPosesOverMotion(*sc.robot, motion);
+  const GuideSpec& g1 = sc.guides[0];
+  const GuideSpec& g2 = sc.guides[1];
+  const std::vector<GuideFrame> guides{{g1.name, g1.link_index, g1.candidates[0].ToPose()},
+                                       {g2.name, g2.link_index, g2.candidates[0].ToPose()}};
+  const RunRecord again = RunCable(*sc.robot, world, sc.cable, guides, {64}, motion, sc.run, nullptr, &poses);
+  ExpectSameRecord(again, seg.pvs[1].run, "S = 64 rerun");
 }
 
 }  // namespace
