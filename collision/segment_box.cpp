@@ -26,7 +26,10 @@ SegmentBoxResult SegmentBoxDistance(const Vec3& a, const Vec3& b, const Vec3& ha
       if (t > 0.0 && t < 1.0) ts[n++] = t;
     }
   }
-  std::sort(ts, ts + n);
+  // Insertion sort of the n <= 8 breakpoints (std::sort here makes GCC 12 warn, -Warray-bounds,
+  // about its unreachable branch for more than 16 elements).
+  for (int i = 1; i < n; ++i)
+    for (int k = i; k > 0 && ts[k] < ts[k - 1]; --k) std::swap(ts[k], ts[k - 1]);
   double best_t = 0.0, best = SquaredDistance(a, half);
   for (int k = 0; k + 1 < n; ++k) {
     const double t0 = ts[k], t1 = ts[k + 1];
