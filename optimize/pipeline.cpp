@@ -293,6 +293,7 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
         if (idx < seg.d0) {
           seg.pvs[idx].run = rec;
           seg.pvs[idx].done = true;
+          ++seg.restored;
         }
     }
     for (int idx = 0; idx < seg.d0; ++idx)
@@ -305,8 +306,6 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
     opt.start_cache->segments.resize(nseg);
     for (int n = 0; n < nseg; ++n) opt.start_cache->segments[n].resize(res.segments[n].pvs.size());
   }
-  for (SegmentResult& seg : res.segments)
-    for (const PvRecord& pv : seg.pvs) seg.restored += pv.done;
   Progress progress(motion.name, total, opt.progress);
   long long finished = total - static_cast<long long>(todo.size());
   progress.SetFirst(finished);

@@ -167,13 +167,13 @@ void PrintSummary(std::ostream& out, const Scenario& sc, const std::vector<Motio
       out << "  |D0| " << r.whole_d0 << "  |D1| " << r.whole_d1 << "  |D2| " << r.whole_d2 << "\n";
     } else {
       for (const SegmentResult& s : r.segments) {
-        out << "  " << s.name << ": |D0| " << s.d0 << "  |D1| " << s.d1 << "  |D2| " << s.d2 << "   simulated "
-            << s.simulated + s.restored << " (" << s.restored << " from the checkpoint), "
-            << s.d0 - s.simulated - s.restored << " decided without";
+        out << "  " << s.name << ": |D0| " << s.d0 << "  |D1| " << s.d1 << "  |D2| " << s.d2 << "  (restored "
+            << s.restored << ", simulated " << s.simulated << ", not simulated " << s.d0 - s.restored - s.simulated
+            << ")";
         // Why candidates left D1: the most frequent violated conditions.
         std::map<std::string, int> why;
         for (const PvRecord& pv : s.pvs)
-          if (pv.done && !pv.in_d1) ++why[pv.violated];
+          if (!pv.in_d1 && pv.violated != "not_simulated") ++why[pv.violated];
         std::vector<std::pair<int, std::string>> ranked;
         for (const auto& [reason, n] : why) ranked.emplace_back(-n, reason);
         std::sort(ranked.begin(), ranked.end());
