@@ -35,6 +35,7 @@ endfunction()
 
 add_subdirectory(engine)
 add_subdirectory(cable)
+add_subdirectory(calibrate)
 add_subdirectory(robot)
 add_subdirectory(collision)
 add_subdirectory(sim)

@@ -1,11 +1,13 @@
 // `cablepath simulate SCENARIO.yaml [--out DIR]`: the scenario's fixed cable (its `simulate`
-// section) over one motion. Writes DIR/metrics.csv (per step) and DIR/snapshots.csv (sub-segment
-// poses at the chosen times); DIR defaults to out/simulate.
+// section) over one motion. Writes DIR/metrics.csv (per step), DIR/snapshots.csv (sub-segment
+// poses at the chosen times) and DIR/markers.csv (the markers at the marker times, for
+// `cablepath compare-markers`); DIR defaults to out/simulate.
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
 
+#include "calibrate/markers.h"
 #include "cli/parse.h"
 #include "cli/commands.h"
 #include "optimize/pipeline.h"
@@ -16,12 +18,12 @@ namespace cablepath::cli {
 
 int Simulate(const std::vector<std::string>& argv) {
   const std::string usage = "usage: cablepath simulate SCENARIO.yaml [--out DIR]";
-  CLI::App app("The scenario's fixed cable (its simulate section) over one motion: per-step metrics and "
-               "snapshots of the sub-segments.\n" + usage, "cablepath simulate");
+  CLI::App app("The scenario's fixed cable (its simulate section) over one motion: per-step metrics, "
+               "snapshots of the sub-segments and the markers' positions.\n" + usage, "cablepath simulate");
   std::vector<std::string> positional;
   std::string out = "out/simulate";
   app.add_option("scenario", positional, "the scenario (YAML)");
-  app.add_option("--out", out, "folder for metrics.csv and snapshots.csv (default out/simulate)");
+  app.add_option("--out", out, "folder for metrics.csv, snapshots.csv and markers.csv (default out/simulate)");
   if (const int rc = Parse(app, argv, usage); rc >= 0) return rc;
   if (positional.size() != 1) throw std::invalid_argument(usage);
   const Scenario sc = LoadScenario(positional[0]);
@@ -37,6 +39,11 @@ int Simulate(const std::vector<std::string>& argv) {
              "curvature_joint\n";
   snaps << "time_s,sub_segment,x_mm,y_mm,z_mm,qw,qx,qy,qz\n";
   std::vector<double> pending = sc.simulate.snapshot_times;
+  // Markers: at the step nearest each marker time (docs/SCENARIO.md).
+  const std::vector<double> marker_times = sc.MarkerTimes(motion);
+  std::vector<bool> marker_written(marker_times.size(), false);
+  std::ostringstream markers;
+  markers << MarkerCsvHeader();
   auto observer = [&](double t, const Cable& cable, const ChainState& s, const ChainWorkspace&, const CableMetrics& m) {
     char line[256];
     std::snprintf(line, sizeof line, "%.6f,%.9g,%d,%.9g,%d,%.9g,%d\n", t, m.max_impulse, m.max_impulse_sub_segment,
@@ -51,11 +58,20 @@ int Simulate(const std::vector<std::string>& argv) {
         snaps << line;
       }
     }
+    for (size_t i = 0; i < marker_times.size(); ++i) {
+      const double t_step = std::round(marker_times[i] / sc.run.step.dt) * sc.run.step.dt;
+      if (marker_written[i] || std::abs(t_step - t) > 0.5 * sc.run.step.dt) continue;
+      marker_written[i] = true;
+      for (const MarkerSpec& mk : sc.simulate.markers)
+        markers << MarkerCsvRow(sc.simulate.marker_times[i].label, t, mk, sc.segments[mk.segment].name,
+                                MarkerPosition(cable, s, mk));
+    }
   };
   const RunRecord r = RunCable(*sc.robot, world, sc.cable, guides, sc.simulate.sub_segments, motion, sc.run, observer);
   std::filesystem::create_directories(out);
   WriteFileAtomically(out + "/metrics.csv", metrics.str());
   WriteFileAtomically(out + "/snapshots.csv", snaps.str());
+  WriteFileAtomically(out + "/markers.csv", markers.str());
   std::string violated;
   const bool ok = MeetsConditions(r, sc.thresholds, &violated);
   std::printf("simulate %s over motion %s (%.3f s, %lld steps)\n", sc.file.c_str(), motion.name.c_str(),
@@ -68,7 +84,12 @@ int Simulate(const std::vector<std::string>& argv) {
   std::printf("  min curvature %.2f mm at %.3f s, joint %d\n", r.min_curvature.value * 1e3, r.min_curvature.time,
               r.min_curvature.index);
   std::printf("  conditions: %s\n", ok ? "all met" : ("violated: " + violated).c_str());
-  std::printf("  wrote %s/metrics.csv and %s/snapshots.csv\n", out.c_str(), out.c_str());
+  for (size_t i = 0; i < marker_times.size(); ++i)
+    if (!marker_written[i])
+      std::printf("  markers: none at %s (%.3f s): the run ended before it\n", sc.simulate.marker_times[i].label.c_str(),
+                  marker_times[i]);
+  std::printf("  wrote %s/metrics.csv, %s/snapshots.csv and %s/markers.csv (%zu markers at %zu times)\n", out.c_str(),
+              out.c_str(), out.c_str(), sc.simulate.markers.size(), marker_times.size());
   return 0;
 }
 

@@ -8,6 +8,8 @@
 namespace cablepath::cli {
 
 int Cantilever(const std::vector<std::string>& args);
+int Calibrate(const std::vector<std::string>& args);
+int CompareMarkers(const std::vector<std::string>& args);
 int Fk(const std::vector<std::string>& args);
 int MotionCsv(const std::vector<std::string>& args);
 int Simulate(const std::vector<std::string>& args);

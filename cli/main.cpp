@@ -14,9 +14,12 @@ constexpr const char* kUsage =
     "commands:\n"
     "  cantilever --length-mm L --mass-per-m M --bend-stiffness K [--segment-mm 5]\n"
     "             [--tip-load-n P] [--json]   clamped cable settling under gravity\n"
+    "  calibrate --sag-csv SAG.csv --mass-per-m M [--segment-mm 5] [--twist-csv TWIST.csv --length-mm L]\n"
+    "             [--json]   joint stiffnesses from sag and twist measurements (docs/CALIBRATION.md)\n"
+    "  compare-markers SIMULATED.csv MEASURED.csv [--json]   marker position errors per pose\n"
     "  fk ROBOT.urdf --joints-deg q1,...,qn [--json]   forward kinematics of every link\n"
     "  motion SCENARIO.yaml --motion NAME --out FILE.csv   a scenario's motion as CSV\n"
-    "  simulate SCENARIO.yaml [--out DIR]   the scenario's fixed cable over one motion\n"
+    "  simulate SCENARIO.yaml [--out DIR]   the scenario's fixed cable over one motion (metrics, markers)\n"
     "  optimize SCENARIO.yaml [--motion NAME] [--threads N] [--whole-cable] --out DIR\n"
     "             the shortest robust cable path (D0 -> D1 -> D2 -> D3 -> d*), its .glb views and report.html\n"
     "  view SCENARIO.yaml [--motion NAME] [--pv SEGMENT:INDEX | --best RESULT.json] [--out FILE.glb]\n"
@@ -34,6 +37,8 @@ int main(int argc, char** argv) {
   const std::vector<std::string> args(argv + 2, argv + argc);
   try {
     if (cmd == "cantilever") return cablepath::cli::Cantilever(args);
+    if (cmd == "calibrate") return cablepath::cli::Calibrate(args);
+    if (cmd == "compare-markers") return cablepath::cli::CompareMarkers(args);
     if (cmd == "fk") return cablepath::cli::Fk(args);
     if (cmd == "motion") return cablepath::cli::MotionCsv(args);
     if (cmd == "simulate") return cablepath::cli::Simulate(args);

@@ -3,4 +3,4 @@
 find_package(OpenMP REQUIRED)
 find_package(yaml-cpp REQUIRED)
 cablepath_module(optimize scenario.cpp pipeline.cpp checkpoint.cpp report.cpp)
-target_link_libraries(cablepath_optimize PUBLIC cablepath::sim PRIVATE yaml-cpp OpenMP::OpenMP_CXX)
+target_link_libraries(cablepath_optimize PUBLIC cablepath::sim cablepath::calibrate PRIVATE yaml-cpp OpenMP::OpenMP_CXX)

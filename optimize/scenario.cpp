@@ -1,5 +1,6 @@
 #include "optimize/scenario.h"
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -167,7 +168,137 @@ std::vector<GuideConfig> GuideCandidates(const Node& g) {
   return out;
 }
 
+// The simulate section's markers and marker times (docs/SCENARIO.md): markers by segment and arc
+// length (default: one at the middle of each segment), times in seconds or by transit pose.
+void ParseSimulateMarkers(const Node& s, Scenario& sc) {
+  SimulateSpec& sim = sc.simulate;
+  std::vector<std::string> segment_names;
+  for (const SegmentSpec& seg : sc.segments) segment_names.push_back(seg.name);
+  if (!s.Has("markers")) {
+    sim.markers = DefaultMarkers(segment_names, sim.sub_segments, sc.cable.pitch);
+  } else {
+    for (const Node& m : s.Child("markers").Items()) {
+      m.Keys({"name", "segment", "arc_mm"});
+      MarkerSpec spec;
+      const std::string seg = m.Required("segment").String();
+      const auto it = std::find(segment_names.begin(), segment_names.end(), seg);
+      if (it == segment_names.end()) m.Child("segment").Fail("no segment named '" + seg + "'");
+      spec.segment = static_cast<int>(it - segment_names.begin());
+      const double arc_mm = m.Required("arc_mm").Number();
+      const double length_mm = sim.sub_segments[spec.segment] * sc.cable.pitch * 1e3;
+      if (!(arc_mm >= 0 && arc_mm <= length_mm))
+        m.Child("arc_mm").Fail("must be in [0, " + Node::Str(length_mm) + "] (the length of " + seg + " here), got " +
+                               Node::Str(arc_mm));
+      spec.arc = arc_mm * 1e-3;
+      spec.name = m.String("name", seg + "_" + Node::Str(arc_mm) + "mm");
+      if (spec.name.empty() || spec.name.find(',') != std::string::npos)
+        m.Child("name").Fail("must be non-empty and without commas, got '" + spec.name + "'");
+      for (const MarkerSpec& o : sim.markers)
+        if (o.name == spec.name) m.Child("name").Fail("duplicate marker name '" + spec.name + "'");
+      sim.markers.push_back(spec);
+    }
+    if (sim.markers.empty()) s.Child("markers").Fail("empty list");
+  }
+  const MotionSpec& motion = sc.motions[sc.MotionIndex(sim.motion)];
+  // Index of the transit pose named `name`; -1 if none, -2 if several.
+  auto pose_index = [&](const std::string& name) {
+    int found = -1;
+    for (size_t i = 0; i < motion.poses.size(); ++i)
+      if (motion.poses[i].name == name) found = found == -1 ? static_cast<int>(i) : -2;
+    return found;
+  };
+  auto pose_names = [&]() {
+    std::string list;
+    for (const TransitPose& p : motion.poses) list += (list.empty() ? "" : ", ") + (p.name.empty() ? "(unnamed)" : p.name);
+    return list.empty() ? std::string("none: its motion is not given by transit poses") : list;
+  };
+  auto parse_time = [&](const Node& t) {
+    MarkerTime mt;
+    mt.key = t.path();
+    const std::string text = t.String();
+    double seconds = 0;
+    if (ParseWholeDouble(text, &seconds)) {
+      mt.time = t.Number();
+      if (mt.time < 0) t.Fail("must be >= 0, got " + text);
+      mt.label = Node::Str(mt.time) + "s";
+      return mt;
+    }
+    mt.label = text;
+    const size_t dots = text.find("..");
+    if (dots == std::string::npos) {
+      mt.pose = pose_index(text);
+      if (mt.pose == -1) t.Fail("no transit pose '" + text + "' in motion '" + motion.name + "' (poses: " + pose_names() + ")");
+      if (mt.pose == -2) t.Fail("motion '" + motion.name + "' passes pose '" + text + "' more than once (give a time in s)");
+      return mt;
+    }
+    const std::string a = text.substr(0, dots), b = text.substr(dots + 2);
+    for (size_t i = 0; i + 1 < motion.poses.size(); ++i) {
+      if (motion.poses[i].name != a || motion.poses[i + 1].name != b) continue;
+      if (mt.pose >= 0) t.Fail("motion '" + motion.name + "' moves from '" + a + "' to '" + b + "' more than once");
+      mt.pose = static_cast<int>(i);
+      mt.pose_to = static_cast<int>(i + 1);
+    }
+    if (mt.pose < 0)
+      t.Fail("motion '" + motion.name + "' has no move from pose '" + a + "' to the next pose '" + b + "' (poses: " +
+             pose_names() + ")");
+    return mt;
+  };
+  if (s.Has("marker_times")) {
+    for (const Node& t : s.Child("marker_times").Items()) sim.marker_times.push_back(parse_time(t));
+    if (sim.marker_times.empty()) s.Child("marker_times").Fail("empty list");
+  } else if (pose_index("pick") >= 0 && pose_index("place") >= 0) {
+    for (const char* label : {"pick", "pick..place", "place"}) {
+      MarkerTime mt;
+      mt.label = label;
+      mt.key = s.path() + ".marker_times (default)";
+      mt.pose = pose_index("pick");
+      if (std::string(label) == "place") mt.pose = pose_index("place");
+      if (std::string(label) == "pick..place") {
+        if (pose_index("place") != mt.pose + 1) continue;  // not one move: no halfway pose
+        mt.pose_to = mt.pose + 1;
+      }
+      sim.marker_times.push_back(mt);
+    }
+  } else {
+    for (double t : sim.snapshot_times) {
+      MarkerTime mt;
+      mt.label = Node::Str(t) + "s";
+      mt.key = s.path() + ".snapshot_times_s";
+      mt.time = t;
+      sim.marker_times.push_back(mt);
+    }
+  }
+  for (size_t i = 0; i < sim.marker_times.size(); ++i)
+    for (size_t j = 0; j < i; ++j)
+      if (sim.marker_times[i].label == sim.marker_times[j].label)
+        s.Child("marker_times").Fail("'" + sim.marker_times[i].label + "' given twice");
+}
+
 }  // namespace
+
+std::vector<double> Scenario::MarkerTimes(const Motion& motion) const {
+  std::vector<double> out;
+  for (const MarkerTime& mt : simulate.marker_times) {
+    double t = mt.time;
+    if (mt.pose >= 0) {
+      if (mt.pose >= static_cast<int>(motion.visits.size()) || (mt.pose_to >= static_cast<int>(motion.visits.size())))
+        throw std::runtime_error("scenario '" + file + "': key '" + mt.key + "': motion '" + motion.name +
+                                 "' has no schedule of its transit poses");
+      const PoseVisit& a = motion.visits[mt.pose];
+      // At a pose: its last sample before the arm leaves (the end of the dwell, on a step).
+      t = mt.pose_to < 0 ? std::floor(a.leave / motion.dt + 1e-9) * motion.dt
+                         : 0.5 * (a.leave + motion.visits[mt.pose_to].arrive);
+    }
+    if (t > motion.duration() + 0.5 * motion.dt) {
+      std::ostringstream os;
+      os << "scenario '" << file << "': key '" << mt.key << "': " << mt.label << " is at " << t
+         << " s, after the end of motion '" << motion.name << "' (" << motion.duration() << " s)";
+      throw std::runtime_error(os.str());
+    }
+    out.push_back(t);
+  }
+  return out;
+}
 
 Pose GuideConfig::ToPose() const { return Pose{xyz, QuatFromRpy(rpy.x(), rpy.y(), rpy.z())}; }
 
@@ -446,7 +577,7 @@ Scenario LoadScenario(const std::string& path) {
   // Optional fixed cable for `simulate`.
   if (root.Has("simulate")) {
     const Node s = root.Child("simulate");
-    s.Keys({"motion", "sub_segments", "guides", "snapshot_times_s"});
+    s.Keys({"motion", "sub_segments", "guides", "snapshot_times_s", "markers", "marker_times"});
     SimulateSpec& sim = sc.simulate;
     sim.present = true;
     sim.motion = s.Required("motion").String();
@@ -477,6 +608,7 @@ Scenario LoadScenario(const std::string& path) {
         if (v < 0) t.Fail("must be >= 0");
         sim.snapshot_times.push_back(v);
       }
+    ParseSimulateMarkers(s, sc);
   }
   for (size_t i = 0; i < sc.run.ignored_obstacles.size(); ++i) {
     const std::string& name = sc.run.ignored_obstacles[i];

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cable/properties.h"
+#include "calibrate/markers.h"
 #include "collision/world.h"
 #include "robot/motion.h"
 #include "robot/robot_model.h"
@@ -52,6 +53,17 @@ struct Thresholds {
   double curvature = 0.048;        // m, Curvature_th (Condition 3: min radius >= this)
 };
 
+// A time at which `simulate` writes the markers (docs/SCENARIO.md, `marker_times`): given in
+// seconds, or as a transit pose of the motion (the end of its dwell), or halfway between leaving
+// a pose and arriving at the next.
+struct MarkerTime {
+  std::string label;      // markers.csv's pose column: "<t>s", the pose's name, or "A..B"
+  std::string key;        // its scenario key, for errors (e.g. simulate.marker_times[1])
+  double time = -1.0;     // s, when given in seconds
+  int pose = -1;          // index of the transit pose (MotionSpec::poses)
+  int pose_to = -1;       // with `pose`: halfway from `pose` to this one (the next)
+};
+
 // Optional fixed cable for `cablepath simulate`.
 struct SimulateSpec {
   bool present = false;
@@ -59,6 +71,8 @@ struct SimulateSpec {
   std::vector<int> sub_segments;       // one per segment
   std::vector<GuideConfig> guides;     // one per guide
   std::vector<double> snapshot_times;  // s
+  std::vector<MarkerSpec> markers;     // default: one at the middle of each segment
+  std::vector<MarkerTime> marker_times;  // default: pick, pick..place, place, or the snapshot times
 };
 
 struct Scenario {
@@ -82,6 +96,9 @@ struct Scenario {
   // the motion and what failed (unreachable pose, CSV error).
   Motion BuildMotion(const MotionSpec& spec) const;
   int MotionIndex(const std::string& name) const;
+  // The simulate section's marker times in seconds on `motion` (built from simulate.motion).
+  // Throws std::runtime_error naming the file, the key and the value for a time after the end.
+  std::vector<double> MarkerTimes(const Motion& motion) const;
 };
 
 // Loads and validates. Throws std::runtime_error naming the file, the key path and the value.

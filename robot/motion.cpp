@@ -179,11 +179,14 @@ Motion PlanMotion(const std::string& name, const RobotModel& robot, const LinkFr
     bool move;
   };
   std::vector<Piece> pieces;
+  std::vector<PoseVisit> visits;
   double t = 0;
   for (size_t i = 0; i < qs.size(); ++i) {
+    visits.push_back({poses[i].name, t, t});
     if (poses[i].dwell_s > 0) {
       pieces.push_back({t, poses[i].dwell_s, qs[i], qs[i], false});
       t += poses[i].dwell_s;
+      visits.back().leave = t;
     }
     if (i + 1 == qs.size()) break;
     // Trapezoid: accelerate for f T, cruise, decelerate for f T. Peak speed |d| / ((1 - f) T) and
@@ -210,6 +213,7 @@ Motion PlanMotion(const std::string& name, const RobotModel& robot, const LinkFr
   Motion m;
   m.name = name;
   m.dt = dt;
+  m.visits = std::move(visits);
   const int samples = static_cast<int>(std::floor(t / dt + 1e-9)) + 1;
   size_t pi = 0;
   for (int k = 0; k < samples; ++k) {

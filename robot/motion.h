@@ -12,11 +12,21 @@
 
 namespace cablepath {
 
+// When a planned motion is at one of its transit poses: it arrives at `arrive`, dwells, and
+// leaves at `leave` (s from the start; equal without a dwell).
+struct PoseVisit {
+  std::string name;
+  double arrive = 0.0;
+  double leave = 0.0;
+};
+
 // Joint angles sampled at a fixed step: sample k is at t = k * dt.
 struct Motion {
   std::string name;
   double dt = 1e-3;                       // s
   std::vector<Eigen::VectorXd> q;         // rad / m, [num_dofs] each
+  // One per transit pose, in order (PlanMotion); empty for a motion read from CSV.
+  std::vector<PoseVisit> visits;
   double duration() const { return q.empty() ? 0.0 : dt * static_cast<double>(q.size() - 1); }
 };
 

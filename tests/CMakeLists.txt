@@ -15,6 +15,9 @@ endfunction()
 set(CABLEPATH_TEST_LIBS cablepath::engine cablepath::cable)
 cablepath_test(engine_tests engine/solver_test.cpp engine/chain_test.cpp engine/equilibrium_test.cpp)
 cablepath_test(cable_tests cable/cantilever_test.cpp cable/cable_test.cpp cable/elastica_test.cpp)
+cablepath_test(calibrate_tests calibrate/sag_test.cpp calibrate/twist_test.cpp calibrate/markers_test.cpp
+  calibrate/example_data_test.cpp)
+target_link_libraries(calibrate_tests PRIVATE cablepath::calibrate)
 
 # A tiny consumer built against the installed package (find_package(cablepath)).
 add_test(NAME install.consumer
@@ -43,6 +46,8 @@ target_link_libraries(robot_tests PRIVATE cablepath::robot)
 cablepath_test(optimize_tests optimize/pipeline_test.cpp optimize/scenario_test.cpp
   optimize/end_to_end_test.cpp)
 target_link_libraries(optimize_tests PRIVATE cablepath::optimize)
+cablepath_test(scenario_markers_tests optimize/scenario_markers_test.cpp)
+target_link_libraries(scenario_markers_tests PRIVATE cablepath::optimize)
 
 # The command line: result.json byte-identical for 1 and 2 threads; errors name key and value.
 add_test(NAME cli.optimize_threads_identical
@@ -61,6 +66,22 @@ add_test(NAME cli.optimize_missing_out
 add_test(NAME cli.simulate_writes_metrics
   COMMAND bash -c "d=$(mktemp -d) && $<TARGET_FILE:cablepath> simulate ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml --out $d && test $(wc -l < $d/metrics.csv) -gt 100 && head -1 $d/metrics.csv | grep -q max_impulse_ns && rm -rf $d")
 set_tests_properties(cli.simulate_writes_metrics PROPERTIES TIMEOUT 300)
+add_test(NAME cli.simulate_markers_compare
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/markers_roundtrip.sh $<TARGET_FILE:cablepath>
+          ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml)
+set_tests_properties(cli.simulate_markers_compare PROPERTIES TIMEOUT 300)
+
+# Calibration (docs/CALIBRATION.md): the example tables, and errors naming file, line and value.
+add_test(NAME cli.calibrate_example_json
+  COMMAND bash -c "$<TARGET_FILE:cablepath> calibrate --sag-csv ${PROJECT_SOURCE_DIR}/data/calibration/sag-example.csv --mass-per-m 0.08 --twist-csv ${PROJECT_SOURCE_DIR}/data/calibration/twist-example.csv --length-mm 300 --json | grep -q '\"joints\": 60'")
+add_test(NAME cli.calibrate_bad_row
+  COMMAND ${EXPECT_ERROR} "sag-drop-too-long.csv' line 4, column drop_mm: 130 is larger than the length 120"
+          $<TARGET_FILE:cablepath> calibrate --sag-csv ${CMAKE_CURRENT_SOURCE_DIR}/data/sag-drop-too-long.csv
+          --mass-per-m 0.08)
+add_test(NAME cli.calibrate_twist_needs_length
+  COMMAND ${EXPECT_ERROR} "--twist-csv and --length-mm go together" $<TARGET_FILE:cablepath> calibrate
+          --sag-csv ${PROJECT_SOURCE_DIR}/data/calibration/sag-example.csv --mass-per-m 0.08
+          --twist-csv ${PROJECT_SOURCE_DIR}/data/calibration/twist-example.csv)
 
 # A cell around the real-mesh KR5 (dart-doc): deterministic across threads, and it finds a d*.
 add_test(NAME cli.optimize_kr5_mesh_cell

@@ -45,6 +45,6 @@ add_test(NAME cli.view_needs_output
   COMMAND ${EXPECT_ERROR} "usage: cablepath view" $<TARGET_FILE:cablepath> view ${scenario})
 # Every command answers --help with its own usage; --version names the project's version.
 add_test(NAME cli.help_per_command
-  COMMAND bash -c "for c in cantilever fk motion simulate optimize view; do $<TARGET_FILE:cablepath> $c --help | grep -q \"usage: cablepath $c\" || { echo \"no usage from $c --help\"; exit 1; }; done")
+  COMMAND bash -c "for c in cantilever calibrate compare-markers fk motion simulate optimize view; do $<TARGET_FILE:cablepath> $c --help | grep -q \"usage: cablepath $c\" || { echo \"no usage from $c --help\"; exit 1; }; done")
 add_test(NAME cli.version
   COMMAND bash -c "$<TARGET_FILE:cablepath> --version | grep -qx 'cablepath ${PROJECT_VERSION}'")
