@@ -1,11 +1,13 @@
 // `cablepath fk` (forward kinematics of a URDF) and `cablepath motion` (a scenario's motion
 // written as CSV). Degrees and millimetres at this edge, SI inside.
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <sstream>
 
 #include "cli/parse.h"
 #include "cli/commands.h"
+#include "optimize/files.h"
 #include "optimize/scenario.h"
 #include "robot/kinematics.h"
 #include "robot/urdf_loader.h"
@@ -69,9 +71,16 @@ int MotionCsv(const std::vector<std::string>& argv) {
   app.add_option("--out", out, "the CSV file to write (required)");
   if (const int rc = Parse(app, argv, usage); rc >= 0) return rc;
   if (positional.size() != 1 || motion.empty() || out.empty()) throw std::invalid_argument(usage);
+  CheckValue("--out", out);
+  CheckValue("--motion", motion);
   const Scenario sc = LoadScenario(positional[0]);
+  std::vector<std::string> inputs = sc.input_files;
+  inputs.insert(inputs.end(), sc.input_folders.begin(), sc.input_folders.end());
+  CheckOutputPath("--out", out, inputs);
+  if (std::filesystem::is_directory(out))
+    throw std::invalid_argument("option --out: '" + out + "' is a folder; give the CSV file to write");
   const Motion m = sc.BuildMotion(sc.motions[sc.MotionIndex(motion)]);
-  SaveMotionCsv(out, *sc.robot, m);
+  WriteFileAtomically(out, MotionCsvText(*sc.robot, m));
   std::printf("motion %s: %zu samples, %.3f s, written to %s\n", m.name.c_str(), m.q.size(), m.duration(),
               out.c_str());
   return 0;

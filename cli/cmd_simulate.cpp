@@ -24,7 +24,13 @@ int Simulate(const std::vector<std::string>& argv) {
   app.add_option("--out", out, "folder for metrics.csv and snapshots.csv (default out/simulate)");
   if (const int rc = Parse(app, argv, usage); rc >= 0) return rc;
   if (positional.size() != 1) throw std::invalid_argument(usage);
+  CheckValue("--out", out);
   const Scenario sc = LoadScenario(positional[0]);
+  std::vector<std::string> inputs = sc.input_files;
+  inputs.insert(inputs.end(), sc.input_folders.begin(), sc.input_folders.end());
+  for (const char* f : {"", "/metrics.csv", "/snapshots.csv"}) CheckOutputPath("--out", out + f, inputs);
+  if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
+    throw std::invalid_argument("option --out: '" + out + "' exists and is not a folder");
   if (!sc.simulate.present)
     throw std::invalid_argument("scenario '" + sc.file + "': key 'simulate': missing (the fixed cable to simulate)");
   const Motion motion = sc.BuildMotion(sc.motions[sc.MotionIndex(sc.simulate.motion)]);
@@ -54,8 +60,7 @@ int Simulate(const std::vector<std::string>& argv) {
   };
   const RunRecord r = RunCable(*sc.robot, world, sc.cable, guides, sc.simulate.sub_segments, motion, sc.run, observer);
   std::filesystem::create_directories(out);
-  WriteFileAtomically(out + "/metrics.csv", metrics.str());
-  WriteFileAtomically(out + "/snapshots.csv", snaps.str());
+  WriteFilesAtomically({{out + "/metrics.csv", metrics.str()}, {out + "/snapshots.csv", snaps.str()}});
   std::string violated;
   const bool ok = MeetsConditions(r, sc.thresholds, &violated);
   std::printf("simulate %s over motion %s (%.3f s, %lld steps)\n", sc.file.c_str(), motion.name.c_str(),

@@ -41,7 +41,17 @@ int View(const std::vector<std::string>& argv) {
   if (positional.size() != 1 || (out.empty() && html.empty())) throw std::invalid_argument(usage);
   if (!pv.empty() && !best.empty()) throw std::invalid_argument("give one of --pv and --best, not both\n" + usage);
   if (!html.empty() && !HaveViewer()) throw std::runtime_error("--html: " + NoViewerMessage());
+  for (const auto& [option, value] : {std::pair<const char*, std::string>{"--out", out}, {"--html", html},
+                                      {"--motion", motion_name}, {"--best", best}, {"--pv", pv}})
+    CheckValue(option, value);
   const Scenario sc = LoadScenario(positional[0]);
+  {
+    std::vector<std::string> inputs = sc.input_files;
+    inputs.insert(inputs.end(), sc.input_folders.begin(), sc.input_folders.end());
+    if (!best.empty()) inputs.push_back(best);
+    if (!out.empty()) CheckOutputPath("--out", out, inputs);
+    if (!html.empty()) CheckOutputPath("--html", html, inputs);
+  }
   if (motion_name.empty()) {
     if (sc.simulate.present && pv.empty() && best.empty()) {
       motion_name = sc.simulate.motion;

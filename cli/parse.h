@@ -43,4 +43,22 @@ inline double NumberOr(const std::string& option, const std::string& text, doubl
   return text.empty() ? fallback : Number(option, text);
 }
 
+// A value that is another option (`--out --quiet`: CLI11 took "--quiet" as the folder) is refused.
+inline void CheckValue(const std::string& option, const std::string& value) {
+  if (value.rfind("-", 0) == 0)
+    throw std::invalid_argument("option " + option + ": expected a value, got the option '" + value + "'");
+}
+
+// The most worker threads --threads accepts (docs/RELIABILITY.md, "Limits").
+constexpr int kMaxThreads = 256;
+
+// --threads: a whole number in [0, kMaxThreads] (0: OpenMP's default).
+inline int Threads(const std::string& text) {
+  const double threads = NumberOr("--threads", text, 0);
+  if (threads < 0 || threads > kMaxThreads || threads != static_cast<int>(threads))
+    throw std::invalid_argument("option --threads: expected a whole number from 0 to " + std::to_string(kMaxThreads) +
+                                ", got " + text);
+  return static_cast<int>(threads);
+}
+
 }  // namespace cablepath::cli

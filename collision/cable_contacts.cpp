@@ -200,6 +200,10 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s,
       const Vec3 p_G = m.X_WG[o].q.conjugate() * (s.p[b] - m.X_WG[o].p) - m.local_centre[o];
       if ((p_G.cwiseAbs().array() > m.local_half[o].array() + reach).any()) continue;
       ++narrow_queries_;
+      if (m.options.inject_query_failures) {  // fault injection (docs/RELIABILITY.md)
+        ++failed_queries_;
+        continue;
+      }
       const Pose X_WC{s.p[b], (s.q[b] * m.q_BG).normalized()};
       const fcl::Transform3d X = ToFcl(X_WC);
       // Distance d_axis of the capsule's axis segment: the capsule's signed distance is that minus

@@ -26,6 +26,9 @@ namespace cablepath {
 struct ContactOptions {
   double margin = 0.002;      // m, speculative contact distance
   double friction = 0.3;      // Coulomb coefficient
+  // Fault injection for the reliability tests (docs/RELIABILITY.md): every narrow-phase query
+  // counts as failed and gives no contact. Never set from a scenario.
+  bool inject_query_failures = false;
   void Validate() const;
 };
 

@@ -1,100 +1,317 @@
 #include "optimize/checkpoint.h"
 
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <array>
+#include <cerrno>
 #include <cinttypes>
+#include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <stdexcept>
-#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "optimize/files.h"
 
 namespace cablepath {
 namespace {
 
-constexpr const char* kMagic = "cablepath-checkpoint-2";
+using nlohmann::json;
+namespace fs = std::filesystem;
 
-std::string Clean(const std::string& s) {
-  std::string out = s;
-  for (char& c : out)
-    if (c == ',' || c == '\n' || c == '\r') c = ' ';
-  return out;
+constexpr const char* kFormat = "cablepath-checkpoint-3";
+// A record is well under 1 KiB plus its message; longer lines are not parsed at all.
+constexpr size_t kMaxLine = 1 << 16;
+constexpr size_t kMaxMessage = 4096;
+
+// CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320): detects every error of up to 32
+// consecutive bits, so any single flipped byte of a line.
+uint32_t Crc32(const std::string& s) {
+  static const std::array<uint32_t, 256> table = [] {
+    std::array<uint32_t, 256> t{};
+    for (uint32_t i = 0; i < 256; ++i) {
+      uint32_t c = i;
+      for (int k = 0; k < 8; ++k) c = (c & 1) ? 0xEDB88320u ^ (c >> 1) : c >> 1;
+      t[i] = c;
+    }
+    return t;
+  }();
+  uint32_t c = 0xFFFFFFFFu;
+  for (unsigned char b : s) c = table[(c ^ b) & 0xFF] ^ (c >> 8);
+  return c ^ 0xFFFFFFFFu;
 }
 
-bool ParseLine(const std::string& line, int* index, RunRecord* r) {
-  if (line.size() < 2 || line.compare(line.size() - 2, 2, ",#") != 0) return false;
-  std::vector<std::string> f;
-  std::stringstream ss(line.substr(0, line.size() - 2));
-  std::string cell;
-  while (std::getline(ss, cell, ',')) f.push_back(cell);
-  if (f.size() != 17) return false;
+std::string Hex64(uint64_t v) {
+  char b[24];
+  std::snprintf(b, sizeof b, "%016" PRIx64, v);
+  return b;
+}
+
+std::string HexFloat(double v) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%a", v);
+  return b;
+}
+
+// The fields' text as checked: the study's fingerprint, then the line without its "crc".
+std::string CrcOf(uint64_t fingerprint, const json& fields) {
+  char b[12];
+  std::snprintf(b, sizeof b, "%08" PRIx32,
+                Crc32(Hex64(fingerprint) + "\n" + fields.dump(-1, ' ', false, json::error_handler_t::replace)));
+  return b;
+}
+
+std::string Sealed(uint64_t fingerprint, json fields) {
+  fields["crc"] = CrcOf(fingerprint, fields);
+  return fields.dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+// Parses a line and checks its CRC; returns its fields without "crc", or null with `why`.
+json Unseal(uint64_t fingerprint, const std::string& line, std::string* why) {
+  if (line.size() > kMaxLine) {
+    *why = "longer than " + std::to_string(kMaxLine) + " bytes";
+    return nullptr;
+  }
+  json j = json::parse(line, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) {
+    *why = "not a JSON object (cut short?)";
+    return nullptr;
+  }
+  const auto crc = j.find("crc");
+  if (crc == j.end() || !crc->is_string()) {
+    *why = "no checksum";
+    return nullptr;
+  }
+  const std::string expected = *crc;
+  j.erase("crc");
+  if (CrcOf(fingerprint, j) != expected) {
+    *why = "checksum mismatch (a corrupt line, or one from another study's checkpoint)";
+    return nullptr;
+  }
+  return j;
+}
+
+bool Int(const json& j, const char* key, int64_t lo, int64_t hi, int64_t* v) {
+  const auto it = j.find(key);
+  if (it == j.end() || !it->is_number_integer()) return false;
+  const int64_t x = it->get<int64_t>();
+  if (x < lo || x > hi) return false;
+  *v = x;
+  return true;
+}
+
+bool Double(const json& j, double* v) {
+  if (!j.is_string()) return false;
+  const std::string s = j;
+  if (s.empty()) return false;
   char* end = nullptr;
-  auto num = [&](const std::string& s) { return std::strtod(s.c_str(), &end); };
-  *index = std::atoi(f[0].c_str());
-  r->status = static_cast<RunStatus>(std::atoi(f[1].c_str()));
-  r->stopped_early = f[2] == "1";
-  r->steps = std::strtoll(f[3].c_str(), nullptr, 10);
-  r->max_impulse = {num(f[4]), num(f[5]), std::atoi(f[6].c_str())};
-  r->max_stretch = {num(f[7]), num(f[8]), std::atoi(f[9].c_str())};
-  r->min_curvature = {num(f[10]), num(f[11]), std::atoi(f[12].c_str())};
-  r->settle_iterations = std::atoi(f[13].c_str());
-  r->settle_residual = num(f[14]);
-  r->message = f[15];
-  return f[16] == "end";
+  *v = std::strtod(s.c_str(), &end);
+  return end == s.c_str() + s.size();
+}
+
+json ExtremeJson(const Extreme& e) { return json::array({HexFloat(e.value), HexFloat(e.time), e.index}); }
+
+bool ParseExtreme(const json& j, const char* key, Extreme* e) {
+  const auto it = j.find(key);
+  if (it == j.end() || !it->is_array() || it->size() != 3) return false;
+  int64_t index = 0;
+  const json& a = *it;
+  if (!Double(a[0], &e->value) || !Double(a[1], &e->time) || !a[2].is_number_integer()) return false;
+  index = a[2].get<int64_t>();
+  if (index < -1 || index > std::numeric_limits<int>::max()) return false;
+  e->index = static_cast<int>(index);
+  return true;
+}
+
+std::string HeaderLine(uint64_t fingerprint) {
+  return Sealed(fingerprint, json{{"format", kFormat}, {"fingerprint", Hex64(fingerprint)}});
+}
+
+// The fingerprint a header line names, or false if it is no valid header.
+bool HeaderFingerprint(const std::string& line, std::string* fingerprint_hex) {
+  json j = json::parse(line, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return false;
+  const auto f = j.find("format"), p = j.find("fingerprint");
+  if (f == j.end() || p == j.end() || !f->is_string() || !p->is_string() || *f != kFormat) return false;
+  *fingerprint_hex = p->get<std::string>();
+  return true;
+}
+
+std::vector<std::string> ReadLines(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot read checkpoint '" + path + "': " + std::strerror(errno));
+  std::vector<std::string> lines;
+  for (std::string l; std::getline(in, l);) lines.push_back(l);
+  if (in.bad()) throw std::runtime_error("cannot read checkpoint '" + path + "': " + std::strerror(errno));
+  return lines;
 }
 
 }  // namespace
 
-uint64_t Checkpoint::Fingerprint(const std::string& text) {
-  uint64_t h = 1469598103934665603ull;  // FNV-1a 64
-  for (unsigned char c : text) {
-    h ^= c;
-    h *= 1099511628211ull;
-  }
-  return h;
+std::string Checkpoint::PathOf(const std::string& dir, const std::string& name) {
+  return (fs::path(dir) / (name + ".ckpt")).string();
 }
 
-Checkpoint::Checkpoint(const std::string& dir, const std::string& name, uint64_t fingerprint) {
-  std::filesystem::create_directories(dir);
-  path_ = (std::filesystem::path(dir) / (name + ".ckpt")).string();
-  char header[96];
-  std::snprintf(header, sizeof header, "%s %016" PRIx64, kMagic, fingerprint);
-  if (std::filesystem::exists(path_)) {
-    std::ifstream in(path_);
-    std::string line;
-    std::getline(in, line);
-    if (line != header)
-      throw std::runtime_error("checkpoint '" + path_ + "' was written for another scenario or version (header '" +
-                               line + "'); remove it or choose another --out folder");
-    while (std::getline(in, line)) {
-      int index = -1;
-      RunRecord r;
-      if (ParseLine(line, &index, &r) && index >= 0) finished_[index] = r;
-    }
-    file_ = std::fopen(path_.c_str(), "a");
-  } else {
-    file_ = std::fopen(path_.c_str(), "w");
-    if (file_) {
-      std::fprintf(file_, "%s\n", header);
-      std::fflush(file_);
-    }
+std::string Checkpoint::FormatRecord(uint64_t fingerprint, int64_t index, const RunRecord& r) {
+  const std::string message = r.message.size() > kMaxMessage ? r.message.substr(0, kMaxMessage) : r.message;
+  return Sealed(fingerprint, json{{"index", index},
+                                  {"status", RunStatusName(r.status)},
+                                  {"stopped_early", r.stopped_early},
+                                  {"steps", static_cast<int64_t>(r.steps)},
+                                  {"max_impulse", ExtremeJson(r.max_impulse)},
+                                  {"max_stretch", ExtremeJson(r.max_stretch)},
+                                  {"min_curvature", ExtremeJson(r.min_curvature)},
+                                  {"settle_iterations", r.settle_iterations},
+                                  {"settle_residual", HexFloat(r.settle_residual)},
+                                  {"failed_contact_queries", r.failed_contact_queries},
+                                  {"message", message}});
+}
+
+bool Checkpoint::ParseRecord(uint64_t fingerprint, const std::string& line, int64_t num_pvs, int64_t* index,
+                             RunRecord* r, std::string* why) {
+  const json j = Unseal(fingerprint, line, why);
+  if (j.is_null()) return false;
+  if (j.size() != 11 || !j.contains("index")) {
+    *why = "not a record";
+    return false;
   }
-  if (!file_) throw std::runtime_error("checkpoint '" + path_ + "': cannot be written");
+  auto bad = [&](const char* field) {
+    *why = std::string("invalid field '") + field + "'";
+    return false;
+  };
+  int64_t v = 0;
+  if (!Int(j, "index", 0, num_pvs - 1, index)) return bad("index");
+  const auto st = j.find("status");
+  if (st == j.end() || !st->is_string() || !ParseRunStatus(st->get<std::string>(), &r->status)) return bad("status");
+  const auto se = j.find("stopped_early");
+  if (se == j.end() || !se->is_boolean()) return bad("stopped_early");
+  r->stopped_early = se->get<bool>();
+  if (!Int(j, "steps", 0, std::numeric_limits<int64_t>::max(), &v)) return bad("steps");
+  r->steps = v;
+  if (!ParseExtreme(j, "max_impulse", &r->max_impulse)) return bad("max_impulse");
+  if (!ParseExtreme(j, "max_stretch", &r->max_stretch)) return bad("max_stretch");
+  if (!ParseExtreme(j, "min_curvature", &r->min_curvature)) return bad("min_curvature");
+  if (!Int(j, "settle_iterations", 0, std::numeric_limits<int>::max(), &v)) return bad("settle_iterations");
+  r->settle_iterations = static_cast<int>(v);
+  const auto sr = j.find("settle_residual");
+  if (sr == j.end() || !Double(*sr, &r->settle_residual)) return bad("settle_residual");
+  if (!Int(j, "failed_contact_queries", 0, std::numeric_limits<int64_t>::max(), &r->failed_contact_queries))
+    return bad("failed_contact_queries");
+  const auto m = j.find("message");
+  if (m == j.end() || !m->is_string()) return bad("message");
+  r->message = m->get<std::string>();
+  return true;
+}
+
+namespace {
+
+// A `begin` line's PV index, or -1.
+int64_t BeginIndex(uint64_t fingerprint, const std::string& line, int64_t num_pvs) {
+  std::string why;
+  const json j = Unseal(fingerprint, line, &why);
+  int64_t index = -1;
+  if (j.is_null() || j.size() != 1 || !Int(j, "begin", 0, num_pvs - 1, &index)) return -1;
+  return index;
+}
+
+}  // namespace
+
+Checkpoint::Checkpoint(const std::string& dir, const std::string& name, uint64_t fingerprint, int64_t num_pvs)
+    : path_(PathOf(dir, name)), fingerprint_(fingerprint) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) throw std::runtime_error("cannot create checkpoint folder '" + dir + "': " + ec.message());
+  std::vector<std::string> kept;  // record lines, in index order
+  if (fs::exists(path_)) {
+    const std::vector<std::string> lines = ReadLines(path_);
+    std::string header_fp;
+    if (!lines.empty() && HeaderFingerprint(lines[0], &header_fp) && header_fp != Hex64(fingerprint))
+      throw std::runtime_error("checkpoint '" + path_ + "' was written for other inputs or another build "
+                               "(fingerprint " + header_fp + ", this study's is " + Hex64(fingerprint) +
+                               "); remove it or choose another --out folder");
+    if (lines.empty() || lines[0] != HeaderLine(fingerprint))
+      warnings_.push_back("checkpoint '" + path_ + "': header missing or damaged; its records are checked one by one");
+    std::map<int64_t, std::string> line_of;
+    std::set<int64_t> conflicting;
+    for (size_t n = lines.empty() ? 0 : 1; n < lines.size(); ++n) {
+      const std::string& line = lines[n];
+      if (line.empty()) continue;
+      if (n == 0 && line == HeaderLine(fingerprint)) continue;
+      if (BeginIndex(fingerprint, line, num_pvs) >= 0) continue;  // journal of an earlier run
+      int64_t index = -1;
+      RunRecord r;
+      std::string why;
+      if (!ParseRecord(fingerprint, line, num_pvs, &index, &r, &why)) {
+        const bool last = n + 1 == lines.size();
+        warnings_.push_back("checkpoint '" + path_ + "' line " + std::to_string(n + 1) + " dropped: " + why +
+                            (last ? " (the last line: an interrupted write)" : "") + "; its PV is simulated again");
+        continue;
+      }
+      const std::string canonical = FormatRecord(fingerprint, index, r);
+      auto it = line_of.find(index);
+      if (it != line_of.end() && it->second != canonical) conflicting.insert(index);
+      line_of[index] = canonical;
+      finished_[index] = r;
+    }
+    for (int64_t index : conflicting) {
+      warnings_.push_back("checkpoint '" + path_ + "': PV " + std::to_string(index) +
+                          " has two different records; both dropped, the PV is simulated again");
+      finished_.erase(index);
+      line_of.erase(index);
+    }
+    for (const auto& [index, line] : line_of) kept.push_back(line);
+  }
+  // Rewritten atomically: the header, then the records that passed (no garbage, no old journal).
+  std::string text = HeaderLine(fingerprint) + "\n";
+  for (const std::string& l : kept) text += l + "\n";
+  WriteFileAtomically(path_, text);
+  fd_ = ::open(path_.c_str(), O_WRONLY | O_APPEND | O_CLOEXEC);
+  if (fd_ < 0) throw std::runtime_error("cannot write checkpoint '" + path_ + "': " + std::strerror(errno));
 }
 
 Checkpoint::~Checkpoint() {
-  if (file_) std::fclose(file_);
+  if (fd_ >= 0) ::close(fd_);
 }
 
-void Checkpoint::Append(int index, const RunRecord& r) {
-  // A line cut short by an interruption lacks the final ",#" and is ignored when read back; the
-  // leading newline keeps such a fragment from joining the next record.
-  std::fprintf(file_, "\n%d,%d,%d,%" PRId64 ",%a,%a,%d,%a,%a,%d,%a,%a,%d,%d,%a,%s,end,#", index,
-               static_cast<int>(r.status), r.stopped_early ? 1 : 0, static_cast<int64_t>(r.steps),
-               r.max_impulse.value, r.max_impulse.time, r.max_impulse.index, r.max_stretch.value,
-               r.max_stretch.time, r.max_stretch.index, r.min_curvature.value, r.min_curvature.time,
-               r.min_curvature.index, r.settle_iterations, r.settle_residual, Clean(r.message).c_str());
-  std::fflush(file_);
+void Checkpoint::WriteLine(const std::string& line) {
+  const std::string text = line + "\n";
+  WriteAll(fd_, text.data(), text.size(), path_);
+  if (::fdatasync(fd_) != 0) throw std::runtime_error("cannot write checkpoint '" + path_ + "': " + std::strerror(errno));
+}
+
+void Checkpoint::Begin(int64_t index) { WriteLine(Sealed(fingerprint_, json{{"begin", index}})); }
+
+void Checkpoint::Append(int64_t index, const RunRecord& r) {
+  WriteLine(FormatRecord(fingerprint_, index, r));
   finished_[index] = r;
+}
+
+Checkpoint::Contents Checkpoint::Inspect(const std::string& dir, const std::string& name, uint64_t fingerprint,
+                                         int64_t num_pvs) {
+  Contents c;
+  const std::string path = PathOf(dir, name);
+  if (!fs::exists(path)) return c;
+  std::set<int64_t> begun;
+  for (const std::string& line : ReadLines(path)) {
+    const int64_t b = BeginIndex(fingerprint, line, num_pvs);
+    if (b >= 0) {
+      begun.insert(b);
+      continue;
+    }
+    int64_t index = -1;
+    RunRecord r;
+    std::string why;
+    if (ParseRecord(fingerprint, line, num_pvs, &index, &r, &why)) c.finished.insert(index);
+  }
+  for (int64_t b : begun)
+    if (!c.finished.count(b)) c.in_flight.insert(b);
+  return c;
 }
 
 }  // namespace cablepath

@@ -1,12 +1,17 @@
-// cablepath optimize: checkpoints of finished PVs. One append-only text file per motion and
-// segment; each line holds one PV's record with every number as a C99 hex float (exact), and
-// ends with a marker so that a line cut short by an interruption is recognised and ignored.
+// cablepath optimize: checkpoints of finished PVs (docs/RELIABILITY.md). One append-only JSON
+// Lines file per motion and segment: a header naming the format and the study's fingerprint,
+// then one line per event: a PV's record when it finishes, and a `begin` line (synced to disk)
+// before a PV is simulated, so that the optimize supervisor knows which PVs a crashed worker had
+// in flight. Every line carries a CRC-32 of its fields and the fingerprint: a line cut short, a
+// flipped byte or a line copied from another study's checkpoint fails the check, is dropped with
+// a warning, and its PV is simulated again. Numbers are C99 hex floats (exact), statuses names.
 #pragma once
 
 #include <cstdint>
-#include <cstdio>
 #include <map>
+#include <set>
 #include <string>
+#include <vector>
 
 #include "sim/cable_run.h"
 
@@ -14,23 +19,47 @@ namespace cablepath {
 
 class Checkpoint {
  public:
-  // Opens (creating folders) `dir/<name>.ckpt`. If the file exists it must carry the same
-  // `fingerprint` (else std::runtime_error naming the file); its complete lines are read back.
-  Checkpoint(const std::string& dir, const std::string& name, uint64_t fingerprint);
+  // Opens (creating folders) `dir/<name>.ckpt` for PV indices 0 .. num_pvs - 1. An existing file
+  // whose header carries another fingerprint belongs to another study (other inputs or another
+  // build): std::runtime_error naming the file. Otherwise its valid records are read back and the
+  // file is rewritten atomically with only those (dropped lines are reported in warnings()).
+  // Throws std::runtime_error naming the file and errno if it cannot be read or written.
+  Checkpoint(const std::string& dir, const std::string& name, uint64_t fingerprint, int64_t num_pvs);
   ~Checkpoint();
   Checkpoint(const Checkpoint&) = delete;
   Checkpoint& operator=(const Checkpoint&) = delete;
 
-  const std::map<int, RunRecord>& finished() const { return finished_; }
-  // Appends one PV and flushes it to the file. Not thread-safe: call from one thread at a time.
-  void Append(int index, const RunRecord& record);
+  const std::map<int64_t, RunRecord>& finished() const { return finished_; }
+  const std::vector<std::string>& warnings() const { return warnings_; }
+  const std::string& path() const { return path_; }
 
-  static uint64_t Fingerprint(const std::string& text);
+  // Journals that PV `index` is about to be simulated (written and synced before it returns).
+  // Appends PV `index`'s record (written and synced). Both throw std::runtime_error naming the
+  // file and errno when the write fails. Not thread-safe: call from one thread at a time.
+  void Begin(int64_t index);
+  void Append(int64_t index, const RunRecord& record);
+
+  // What a checkpoint file holds, read without changing it: finished PVs, and PVs begun since
+  // the file was last opened by a Checkpoint and not finished. Missing file: both empty.
+  struct Contents {
+    std::set<int64_t> finished, in_flight;
+  };
+  static Contents Inspect(const std::string& dir, const std::string& name, uint64_t fingerprint, int64_t num_pvs);
+
+  // The record line and its parse, for tests and the fuzzer: Parse returns false (with the
+  // reason) for anything but a line Format wrote with the same fingerprint.
+  static std::string FormatRecord(uint64_t fingerprint, int64_t index, const RunRecord& r);
+  static bool ParseRecord(uint64_t fingerprint, const std::string& line, int64_t num_pvs, int64_t* index,
+                          RunRecord* r, std::string* why);
+  static std::string PathOf(const std::string& dir, const std::string& name);
 
  private:
+  void WriteLine(const std::string& line);
   std::string path_;
-  std::FILE* file_ = nullptr;
-  std::map<int, RunRecord> finished_;
+  uint64_t fingerprint_ = 0;
+  int fd_ = -1;
+  std::map<int64_t, RunRecord> finished_;
+  std::vector<std::string> warnings_;
 };
 
 }  // namespace cablepath

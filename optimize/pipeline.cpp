@@ -7,12 +7,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <limits>
 #include <memory>
 #include <sstream>
 
 #include "optimize/checkpoint.h"
+#include "optimize/files.h"
 
 namespace cablepath {
 
@@ -23,6 +25,8 @@ bool MeetsConditions(const RunRecord& r, const Thresholds& t, std::string* viola
   if (r.status == RunStatus::kFailed) add("failed");
   if (r.status == RunStatus::kTooShort) add("too_short");
   if (r.status == RunStatus::kNotSettled) add("not_settled");
+  if (r.status == RunStatus::kContactQueryFailed) add("contact_query_failed");
+  if (r.status == RunStatus::kCrashed) add("crashed");
   if (r.max_impulse.value > t.impulse) add("impulse");          // Condition 1
   if (!(r.max_stretch.value < t.stretch)) add("stretch");       // Condition 2
   if (!(r.min_curvature.value >= t.curvature)) add("curvature");  // Condition 3
@@ -160,6 +164,68 @@ std::string FileSafe(const std::string& s) {
   return out;
 }
 
+// A checkpoint's file name: the names made safe for a file name, with a digest of the raw names
+// where that changed them, so that two names never share one file.
+std::string CheckpointName(const std::string& motion, const std::string& part) {
+  std::string name = FileSafe(motion) + "." + FileSafe(part);
+  if (FileSafe(motion) != motion || FileSafe(part) != part) {
+    char b[20];
+    std::snprintf(b, sizeof b, "~%08llx",
+                  static_cast<unsigned long long>(TextDigest(motion + '\n' + part) & 0xffffffffull));
+    name += b;
+  }
+  return name;
+}
+
+// Fault injection for the reliability tests (docs/RELIABILITY.md): the environment variable
+// `var` set to MOTION:PART:INDEX names one PV (PART a segment's name, or "whole").
+bool InjectedFault(const char* var, const std::string& motion, const std::string& part, long long index) {
+  const char* v = std::getenv(var);
+  return v != nullptr && std::string(v) == motion + ":" + part + ":" + std::to_string(index);
+}
+
+// The checkpoints of one motion's PVs: Begin before a PV is simulated, Finish after. The first
+// write that fails stops the study (no PV is started after it) and is thrown by Rethrow, naming
+// the file and errno. Calls are serialised by the caller.
+class PvJournal {
+ public:
+  PvJournal(const Scenario& sc, const std::string& motion, bool whole_cable, const std::string& dir) {
+    if (dir.empty()) return;
+    for (const CheckpointId& id : StudyCheckpoints(sc, motion, whole_cable)) {
+      files_.push_back(std::make_unique<Checkpoint>(dir, id.name, id.fingerprint, id.num_pvs));
+      for (const std::string& w : files_.back()->warnings()) std::fprintf(stderr, "cablepath: warning: %s\n", w.c_str());
+      names_.push_back(id.name);
+    }
+  }
+  bool on() const { return !files_.empty(); }
+  const std::map<int64_t, RunRecord>& Finished(int part) const { return files_[part]->finished(); }
+  const std::string& Name(int part) const { return names_[part]; }
+  bool failed() const { return !error_.empty(); }
+  void Begin(int part, int64_t index) {
+    Guard([&] { files_[part]->Begin(index); });
+  }
+  void Finish(int part, int64_t index, const RunRecord& r) {
+    Guard([&] { files_[part]->Append(index, r); });
+  }
+  void Rethrow() const {
+    if (failed()) throw std::runtime_error(error_ + " (the study stopped; the PVs written so far are kept)");
+  }
+
+ private:
+  template <typename F>
+  void Guard(F&& f) {
+    if (!on() || failed()) return;
+    try {
+      f();
+    } catch (const std::exception& e) {
+      error_ = e.what();
+    }
+  }
+  std::vector<std::unique_ptr<Checkpoint>> files_;
+  std::vector<std::string> names_;
+  std::string error_;
+};
+
 RunOptions PvRunOptions(const Scenario& sc) {
   RunOptions o = sc.run;
   if (sc.stop_at_first_violation) {
@@ -215,7 +281,63 @@ class Progress {
 
 int Threads(const OptimizeOptions& opt) { return opt.threads > 0 ? opt.threads : omp_get_max_threads(); }
 
+// RunPv with the injected faults of docs/RELIABILITY.md: a crash (abort) inside the named PV, or
+// every contact query of the named PV failing.
+RunRecord RunPvWithFaults(const std::string& motion, const std::string& part, long long index, const Scenario& sc,
+                          const std::shared_ptr<const CollisionWorld>& world, const Motion& m,
+                          const std::vector<std::vector<Pose>>& link_poses, const std::vector<GuideFrame>& guides,
+                          const std::vector<int>& subs, RunOptions opt, StartState* start) {
+  if (InjectedFault("CABLEPATH_INJECT_CRASH", motion, part, index)) std::abort();
+  if (InjectedFault("CABLEPATH_INJECT_CONTACT_FAILURE", motion, part, index)) {
+    opt.contact.inject_query_failures = true;
+    start = nullptr;  // a shared start state would hide the failing queries of settling
+  }
+  return RunPv(sc, world, m, link_poses, guides, subs, opt, start);
+}
+
+// Splits `todo` into the PVs to simulate first, one at a time (`isolate`: suspects of a crashed
+// worker, by checkpoint name and index), and the rest, each in their original order.
+template <typename Task, typename Key>
+void IsolateFirst(std::vector<Task>& todo, const OptimizeOptions& opt, Key key, size_t* num_isolated) {
+  std::vector<Task> first, rest;
+  for (const Task& t : todo) (opt.isolate.count(key(t)) ? first : rest).push_back(t);
+  *num_isolated = first.size();
+  first.insert(first.end(), rest.begin(), rest.end());
+  todo = std::move(first);
+}
+
 }  // namespace
+
+std::vector<CheckpointId> StudyCheckpoints(const Scenario& sc, const std::string& motion, bool whole_cable) {
+  // The fingerprint: the build, then every input file's path and digest (the scenario, its URDF,
+  // meshes and motion CSVs), then the motion and the segment.
+  std::string inputs = BuildId() + "\n";
+  for (const std::string& f : sc.input_files) {
+    char b[24];
+    std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(FileDigest(f)));
+    inputs += f + " " + b + "\n";
+  }
+  std::vector<CheckpointId> ids;
+  auto add = [&](const std::string& part, int64_t num_pvs) {
+    ids.push_back({CheckpointName(motion, part), TextDigest(inputs + motion + "\n" + part), num_pvs});
+  };
+  if (whole_cable) {
+    int64_t total = 1;  // saturates past the limit (OptimizeWholeCable refuses such a study)
+    for (const auto& s : sc.segments)
+      total = std::min<int64_t>(total * static_cast<int64_t>(s.sub_segments.size()), ScenarioLimits::kMaxPvs + 1);
+    for (const auto& g : sc.guides)
+      total = std::min<int64_t>(total * static_cast<int64_t>(g.candidates.size()), ScenarioLimits::kMaxPvs + 1);
+    add("whole", total);
+  } else {
+    for (size_t n = 0; n < sc.segments.size(); ++n) {
+      const SegmentSpec& spec = sc.segments[n];
+      add(spec.name, static_cast<int64_t>(spec.sub_segments.size()) *
+                         static_cast<int64_t>(sc.guides[spec.from].candidates.size()) *
+                         static_cast<int64_t>(sc.guides[spec.to].candidates.size()));
+    }
+  }
+  return ids;
+}
 
 MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt) {
   MotionResult res;
@@ -224,10 +346,7 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
   const auto link_poses = LinkPosesOverMotion(*sc.robot, motion);
   const RunOptions run_opt = PvRunOptions(sc);
   const int nseg = static_cast<int>(sc.segments.size());
-  std::vector<std::unique_ptr<Checkpoint>> ckpt(nseg);
-  std::ifstream scenario_text(sc.file);
-  std::stringstream buf;
-  buf << scenario_text.rdbuf();
+  PvJournal journal(sc, motion.name, false, opt.checkpoint_dir);
   // Flat task list over all segments: (segment, PV index) of every PV not yet finished.
   std::vector<std::pair<int, int>> todo;
   std::vector<int> subs_flat;
@@ -249,15 +368,11 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
         }
     seg.d0 = static_cast<int>(seg.pvs.size());
     subs_flat.insert(subs_flat.end(), spec.sub_segments.begin(), spec.sub_segments.end());
-    if (!opt.checkpoint_dir.empty()) {
-      ckpt[n] = std::make_unique<Checkpoint>(opt.checkpoint_dir, FileSafe(motion.name) + "." + FileSafe(spec.name),
-                                             Checkpoint::Fingerprint(buf.str() + "|" + motion.name + "|" + spec.name));
-      for (const auto& [idx, rec] : ckpt[n]->finished())
-        if (idx < seg.d0) {
-          seg.pvs[idx].run = rec;
-          seg.pvs[idx].done = true;
-        }
-    }
+    if (journal.on())
+      for (const auto& [idx, rec] : journal.Finished(n)) {
+        seg.pvs[idx].run = rec;
+        seg.pvs[idx].done = true;
+      }
     for (int idx = 0; idx < seg.d0; ++idx)
       if (!seg.pvs[idx].done) todo.emplace_back(n, idx);
     res.segments.push_back(std::move(seg));
@@ -272,10 +387,13 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
   long long finished = total - static_cast<long long>(todo.size());
   progress.SetFirst(finished);
   // Parallel over PVs; each writes only its own slot. Checkpoint appends and progress are
-  // serialised; neither affects any result.
+  // serialised; neither affects any result. Suspects of a crashed worker run first, alone.
+  size_t isolated = 0;
+  if (journal.on())
+    IsolateFirst(todo, opt, [&](const std::pair<int, int>& t) { return std::make_pair(journal.Name(t.first), int64_t{t.second}); },
+                 &isolated);
   const int count = static_cast<int>(todo.size());
-#pragma omp parallel for schedule(dynamic, 1) num_threads(Threads(opt))
-  for (int t = 0; t < count; ++t) {
+  auto run_one = [&](int t) {
     const auto [n, idx] = todo[t];
     const SegmentSpec& spec = sc.segments[n];
     PvRecord& pv = res.segments[n].pvs[idx];
@@ -284,14 +402,26 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
     const std::vector<GuideFrame> guides{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
                                          {gb.name, gb.link_index, gb.candidates[pv.config_b].ToPose()}};
     StartState* start = opt.start_cache ? &opt.start_cache->segments[n][idx] : nullptr;
-    pv.run = RunPv(sc, world, motion, link_poses, guides, {spec.sub_segments[pv.s_index]}, run_opt, start);
+    bool stopped = false;
+#pragma omp critical(cablepath_checkpoint)
+    {
+      journal.Begin(n, idx);
+      stopped = journal.failed();
+    }
+    if (stopped) return;
+    pv.run = RunPvWithFaults(motion.name, spec.name, idx, sc, world, motion, link_poses, guides,
+                             {spec.sub_segments[pv.s_index]}, run_opt, start);
     pv.done = true;
 #pragma omp critical(cablepath_checkpoint)
     {
-      if (ckpt[n]) ckpt[n]->Append(idx, pv.run);
+      journal.Finish(n, idx, pv.run);
       progress.Done(++finished);
     }
-  }
+  };
+  for (int t = 0; t < static_cast<int>(isolated); ++t) run_one(t);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(Threads(opt))
+  for (int t = static_cast<int>(isolated); t < count; ++t) run_one(t);
+  journal.Rethrow();
   // D1, D2 per segment (serial, in index order).
   for (SegmentResult& seg : res.segments) {
     std::vector<bool> d1(seg.pvs.size());
@@ -325,7 +455,11 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
   for (const auto& s : sc.segments) radix.push_back(static_cast<int>(s.sub_segments.size()));
   for (const auto& g : sc.guides) radix.push_back(static_cast<int>(g.candidates.size()));
   long long total = 1;
-  for (int r : radix) total *= r;
+  for (int r : radix) total = total > ScenarioLimits::kMaxPvs ? total : total * r;  // saturates past the limit
+  if (total > ScenarioLimits::kMaxPvs)
+    throw std::runtime_error("scenario '" + sc.file + "': whole-cable mode: more than " +
+                             std::to_string(ScenarioLimits::kMaxPvs) +
+                             " combinations of the segments' sub_segments and the guides' candidates (the limit)");
   res.whole_d0 = total;
   auto decode = [&](long long idx) {
     std::vector<int> digits(radix.size());
@@ -342,28 +476,23 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
   };
   std::vector<RunRecord> records(static_cast<size_t>(total));
   std::vector<char> done(static_cast<size_t>(total), 0);
-  std::unique_ptr<Checkpoint> ckpt;
-  if (!opt.checkpoint_dir.empty()) {
-    std::ifstream scenario_text(sc.file);
-    std::stringstream buf;
-    buf << scenario_text.rdbuf();
-    ckpt = std::make_unique<Checkpoint>(opt.checkpoint_dir, FileSafe(motion.name) + ".whole",
-                                        Checkpoint::Fingerprint(buf.str() + "|" + motion.name + "|whole"));
-    for (const auto& [idx, rec] : ckpt->finished())
-      if (idx < total) {
-        records[idx] = rec;
-        done[idx] = 1;
-      }
-  }
+  PvJournal journal(sc, motion.name, true, opt.checkpoint_dir);
+  if (journal.on())
+    for (const auto& [idx, rec] : journal.Finished(0)) {
+      records[idx] = rec;
+      done[idx] = 1;
+    }
   std::vector<long long> todo;
   for (long long i = 0; i < total; ++i)
     if (!done[i]) todo.push_back(i);
+  size_t isolated = 0;
+  if (journal.on())
+    IsolateFirst(todo, opt, [&](long long i) { return std::make_pair(journal.Name(0), int64_t{i}); }, &isolated);
   Progress progress(motion.name + " whole cable", total, opt.progress);
   long long finished = total - static_cast<long long>(todo.size());
   progress.SetFirst(finished);
   const long long count = static_cast<long long>(todo.size());
-#pragma omp parallel for schedule(dynamic, 1) num_threads(Threads(opt))
-  for (long long t = 0; t < count; ++t) {
+  auto run_one = [&](long long t) {
     const long long idx = todo[t];
     const std::vector<int> dg = decode(idx);
     std::vector<GuideFrame> guides;
@@ -371,13 +500,25 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
       guides.push_back({sc.guides[g].name, sc.guides[g].link_index, sc.guides[g].candidates[dg[nseg + g]].ToPose()});
     std::vector<int> subs;
     for (int n = 0; n < nseg; ++n) subs.push_back(sc.segments[n].sub_segments[dg[n]]);
-    records[idx] = RunPv(sc, world, motion, link_poses, guides, subs, run_opt);
+    bool stopped = false;
 #pragma omp critical(cablepath_checkpoint)
     {
-      if (ckpt) ckpt->Append(static_cast<int>(idx), records[idx]);
+      journal.Begin(0, idx);
+      stopped = journal.failed();
+    }
+    if (stopped) return;
+    records[idx] = RunPvWithFaults(motion.name, "whole", idx, sc, world, motion, link_poses, guides, subs, run_opt,
+                                   nullptr);
+#pragma omp critical(cablepath_checkpoint)
+    {
+      journal.Finish(0, idx, records[idx]);
       progress.Done(++finished);
     }
-  }
+  };
+  for (long long t = 0; t < static_cast<long long>(isolated); ++t) run_one(t);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(Threads(opt))
+  for (long long t = static_cast<long long>(isolated); t < count; ++t) run_one(t);
+  journal.Rethrow();
   std::vector<char> d1(static_cast<size_t>(total));
   res.whole_pvs.resize(static_cast<size_t>(total));
   for (long long i = 0; i < total; ++i) {

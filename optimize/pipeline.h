@@ -6,8 +6,10 @@
 //   d*   (Eq. 7): the combination with the fewest sub-segments, ties broken by the margins.
 #pragma once
 
+#include <cstdint>
 #include <functional>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -75,7 +77,21 @@ struct OptimizeOptions {
   std::string checkpoint_dir;        // "" = no checkpoint
   bool progress = true;              // progress with ETA on stderr
   StartStateCache* start_cache = nullptr;  // optional, reused across motions (segment pipeline)
+  // PVs (checkpoint name, PV index) to simulate first, one at a time: the suspects of a crashed
+  // worker (docs/RELIABILITY.md), so that a second crash names one PV. No effect on any result.
+  std::set<std::pair<std::string, int64_t>> isolate;
 };
+
+// One checkpoint file of a study: its name in the checkpoint folder, its fingerprint (the build,
+// every input file's digest, the motion and the segment) and the number of PVs it covers.
+struct CheckpointId {
+  std::string name;
+  uint64_t fingerprint = 0;
+  int64_t num_pvs = 0;
+};
+// The checkpoints OptimizeMotion (or, with `whole_cable`, OptimizeWholeCable) writes for a motion.
+// Throws std::runtime_error if an input file cannot be read.
+std::vector<CheckpointId> StudyCheckpoints(const Scenario& sc, const std::string& motion, bool whole_cable);
 
 // Condition check of Eq. 3. Condition 1 is read as impulse <= Impulse_th (with the paper's
 // Impulse_th = 0 the strict form would reject every PV, contact-free ones included).

@@ -43,18 +43,6 @@ std::string Vec(const Vec3& v, double scale) {
 
 }  // namespace
 
-void WriteFileAtomically(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw std::runtime_error("cannot write '" + tmp + "'");
-    out << text;
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write '" + tmp + "'");
-  }
-  std::filesystem::rename(tmp, path);
-}
-
 std::string ResultJson(const Scenario& sc, const std::vector<MotionResult>& results) {
   std::ostringstream o;
   o << "{\"scenario\": " << Quote(sc.file) << ", \"motions\": [";
@@ -104,17 +92,24 @@ void WriteResultJson(const std::string& path, const Scenario& sc, const std::vec
 }
 
 void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<MotionResult>& results) {
+  WriteFileAtomically(path, PvsCsv(sc, results));
+}
+
+void WriteResults(const std::string& dir, const Scenario& sc, const std::vector<MotionResult>& results) {
+  WriteFilesAtomically({{dir + "/pvs.csv", PvsCsv(sc, results)}, {dir + "/result.json", ResultJson(sc, results)}});
+}
+
+std::string PvsCsv(const Scenario& sc, const std::vector<MotionResult>& results) {
   std::ostringstream o;
   o << "motion,segment,index,sub_segments,length_mm,guide_a,config_a,guide_b,config_b,status,violated,"
        "stopped_early,max_impulse_ns,impulse_time_s,impulse_sub_segment,max_stretch_percent,stretch_time_s,"
        "stretch_joint,min_curvature_mm,curvature_time_s,curvature_joint,settle_iterations,settle_residual_n,in_D1,in_D2,"
        "message\n";
-  static const char* kStatus[] = {"ok", "diverged", "failed", "too_short", "not_settled"};
   auto record = [&](const RunRecord& rr, const std::string& violated, bool d1, bool d2) {
     std::string msg = rr.message;
     for (char& c : msg)
       if (c == ',' || c == '\n' || c == '"') c = ' ';
-    o << kStatus[static_cast<int>(rr.status)] << "," << (violated.empty() ? "none" : violated) << ","
+    o << RunStatusName(rr.status) << "," << (violated.empty() ? "none" : violated) << ","
       << (rr.stopped_early ? 1 : 0) << "," << Num(rr.max_impulse.value) << "," << Num(rr.max_impulse.time) << ","
       << rr.max_impulse.index << "," << Num(rr.max_stretch.value * 100) << "," << Num(rr.max_stretch.time) << ","
       << rr.max_stretch.index << "," << Num(rr.min_curvature.value * 1e3) << "," << Num(rr.min_curvature.time)
@@ -152,7 +147,7 @@ void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<
       }
     }
   }
-  WriteFileAtomically(path, o.str());
+  return o.str();
 }
 
 void PrintSummary(std::ostream& out, const Scenario& sc, const std::vector<MotionResult>& results) {

@@ -7,17 +7,18 @@
 #include <string>
 #include <vector>
 
+#include "optimize/files.h"
 #include "optimize/pipeline.h"
 
 namespace cablepath {
 
 void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<MotionResult>& results);
+std::string PvsCsv(const Scenario& sc, const std::vector<MotionResult>& results);
+// result.json and pvs.csv written as one (optimize/files.h, WriteFilesAtomically): both new or both old.
+void WriteResults(const std::string& dir, const Scenario& sc, const std::vector<MotionResult>& results);
 // Written to a temporary file in the same folder and renamed: never a half-written file.
 void WriteResultJson(const std::string& path, const Scenario& sc, const std::vector<MotionResult>& results);
 std::string ResultJson(const Scenario& sc, const std::vector<MotionResult>& results);
 void PrintSummary(std::ostream& out, const Scenario& sc, const std::vector<MotionResult>& results);
-
-// Writes `text` to `path` atomically (temporary file + rename). Throws std::runtime_error.
-void WriteFileAtomically(const std::string& path, const std::string& text);
 
 }  // namespace cablepath

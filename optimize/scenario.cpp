@@ -127,6 +127,27 @@ class Node {
   const std::string* file_;
 };
 
+// yaml-cpp keeps both entries of a key given twice in one mapping and its lookups find the
+// first: a duplicate would silently win or lose. Every mapping of the file is walked for them.
+void CheckDuplicateKeys(const YAML::Node& n, const std::string& path, const std::string& file, int depth = 0) {
+  if (depth > 64)
+    throw std::runtime_error("scenario '" + file + "': key '" + path + "': nested more than 64 levels deep");
+  if (n.IsMap()) {
+    std::set<std::string> seen;
+    for (const auto& kv : n) {
+      const std::string k = kv.first.IsScalar() ? kv.first.Scalar() : "?";
+      const std::string child = path.empty() ? k : path + "." + k;
+      if (!seen.insert(k).second)
+        throw std::runtime_error("scenario '" + file + "': key '" + child + "': given twice (line " +
+                                 std::to_string(kv.first.Mark().line + 1) + ")");
+      CheckDuplicateKeys(kv.second, child, file, depth + 1);
+    }
+  } else if (n.IsSequence()) {
+    for (size_t i = 0; i < n.size(); ++i)
+      CheckDuplicateKeys(n[i], path + "[" + std::to_string(i) + "]", file, depth + 1);
+  }
+}
+
 std::string ResolveFile(const Node& n, const std::string& base_dir) {
   const std::string rel = n.String();
   const fs::path p = fs::path(rel).is_absolute() ? fs::path(rel) : fs::path(base_dir) / rel;
@@ -157,6 +178,11 @@ std::vector<GuideConfig> GuideCandidates(const Node& g) {
     if (v.empty()) c.Child(k).Fail("empty list");
     axes.push_back(v);
   }
+  long long count = 1;
+  for (const auto& a : axes) count *= static_cast<long long>(a.size());  // each at most the file's size
+  if (count > ScenarioLimits::kMaxGuideCandidates)
+    c.Fail(std::to_string(count) + " configurations, more than the limit " +
+           std::to_string(ScenarioLimits::kMaxGuideCandidates));
   // Order: x, y, z, roll, pitch, yaw, the last varying fastest.
   for (double x : axes[0])
     for (double y : axes[1])
@@ -199,6 +225,8 @@ Scenario LoadScenario(const std::string& path) {
   }
   Scenario sc;
   sc.file = path;
+  sc.input_files.push_back(path);
+  CheckDuplicateKeys(root_yaml, "", path);
   const std::string base_dir = fs::path(path).parent_path().string();
   const Node root(root_yaml, "", &sc.file);
   root.Keys({"robot", "fixtures", "motions", "cable", "guides", "segments", "thresholds",
@@ -213,12 +241,21 @@ Scenario LoadScenario(const std::string& path) {
       const fs::path p = fs::path(r.String()).is_absolute() ? fs::path(r.String()) : fs::path(base_dir) / r.String();
       if (!fs::is_directory(p)) r.Fail("not a folder: '" + p.string() + "'");
       uo.search_roots.push_back(p.string());
+      sc.input_folders.push_back(p.string());
     }
   try {
-    sc.robot = std::make_shared<const RobotModel>(LoadUrdf(ResolveFile(rn.Required("urdf"), base_dir), uo));
+    const std::string urdf = ResolveFile(rn.Required("urdf"), base_dir);
+    sc.input_files.push_back(urdf);
+    sc.robot = std::make_shared<const RobotModel>(LoadUrdf(urdf, uo));
   } catch (const std::runtime_error& e) {
     if (std::string(e.what()).rfind("scenario", 0) == 0) throw;
     rn.Child("urdf").Fail(e.what());
+  }
+  {
+    std::set<std::string> meshes;
+    for (const RobotLink& l : sc.robot->links)
+      for (const CollisionGeometry& g : l.collisions)
+        if (g.mesh && meshes.insert(g.mesh->source).second) sc.input_files.push_back(g.mesh->source);
   }
   const RobotModel& robot = *sc.robot;
   const int dofs = robot.num_dofs();
@@ -266,8 +303,12 @@ Scenario LoadScenario(const std::string& path) {
       } else {
         fx.type = GeometryType::kMesh;
         try {
-          fx.mesh = std::make_shared<const TriangleMesh>(
-              LoadMesh(ResolveFile(f.Child("mesh"), base_dir), f.Vector3("scale", Vec3::Ones())));
+          // Confined as the URDF's meshes are: inside a search root or the scenario's folder.
+          std::vector<std::string> roots = uo.search_roots;
+          roots.push_back(base_dir.empty() ? std::string(".") : base_dir);
+          const std::string file = ResolveMeshPath(f.Child("mesh").String(), base_dir, roots);
+          fx.mesh = std::make_shared<const TriangleMesh>(LoadMesh(file, f.Vector3("scale", Vec3::Ones())));
+          sc.input_files.push_back(file);
         } catch (const std::runtime_error& e) {
           if (std::string(e.what()).rfind("scenario", 0) == 0) throw;
           f.Child("mesh").Fail(e.what());
@@ -286,14 +327,28 @@ Scenario LoadScenario(const std::string& path) {
     sc.run.step.dt = s.Positive("dt_s", sc.run.step.dt);
     sc.run.step.substeps = s.Integer("substeps", sc.run.step.substeps);
     if (sc.run.step.substeps < 1) s.Child("substeps").Fail("must be >= 1");
+    if (sc.run.step.substeps > ScenarioLimits::kMaxSubsteps)
+      s.Child("substeps").Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSubsteps) + ", got " +
+                               std::to_string(sc.run.step.substeps));
     sc.run.step.iterations = s.Integer("iterations", sc.run.step.iterations);
     if (sc.run.step.iterations < 1) s.Child("iterations").Fail("must be >= 1");
+    if (sc.run.step.iterations > ScenarioLimits::kMaxIterations)
+      s.Child("iterations").Fail("must be <= " + std::to_string(ScenarioLimits::kMaxIterations) + ", got " +
+                                 std::to_string(sc.run.step.iterations));
+    sc.run.step.contact_iterations = std::max(sc.run.step.contact_iterations, sc.run.step.iterations);
     EquilibriumOptions& eq = sc.run.equilibrium;
     sc.run.settle_time = s.NonNegative("settle_s", sc.run.settle_time);
     eq.first_step = s.Positive("settle_dt_s", eq.first_step);
     if (eq.first_step > eq.max_step) s.Child("settle_dt_s").Fail("must be <= " + std::to_string(eq.max_step));
     eq.max_iterations = s.Integer("settle_max_iterations", eq.max_iterations);
     if (eq.max_iterations < 1) s.Child("settle_max_iterations").Fail("must be >= 1");
+    if (eq.max_iterations > ScenarioLimits::kMaxSettleIterations)
+      s.Child("settle_max_iterations").Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSettleIterations) +
+                                            ", got " + std::to_string(eq.max_iterations));
+    if (sc.run.settle_time / eq.first_step > static_cast<double>(ScenarioLimits::kMaxSettleSteps))
+      s.Child("settle_s").Fail(Node::Str(sc.run.settle_time) + " s in steps of settle_dt_s = " +
+                               Node::Str(eq.first_step) + " s is more than the limit of " +
+                               std::to_string(ScenarioLimits::kMaxSettleSteps) + " settling steps");
     eq.force_tolerance = s.Positive("settle_tolerance_n", eq.force_tolerance);
     eq.move_tolerance = s.Positive("settle_move_tolerance_mm", eq.move_tolerance * 1e3) * 1e-3;
     sc.run.contact.margin = s.NonNegative("contact_margin_mm", sc.run.contact.margin * 1e3) * 1e-3;
@@ -318,6 +373,7 @@ Scenario LoadScenario(const std::string& path) {
     if (m.Has("csv")) {
       ms.kind = MotionSpec::Kind::kCsv;
       ms.csv = ResolveFile(m.Child("csv"), base_dir);
+      sc.input_files.push_back(ms.csv);
     } else if (m.Has("poses")) {
       ms.kind = MotionSpec::Kind::kTransit;
       for (const Node& p : m.Child("poses").Items()) {
@@ -369,6 +425,28 @@ Scenario LoadScenario(const std::string& path) {
     if (p.cylinder_length > p.pitch) c.Child("cylinder_length_mm").Fail("longer than pitch_mm");
   }
   sc.run.contact.friction = sc.cable.friction;
+  {
+    // The springs against the inertia they act on (a clamp-face joint lumps twice the spring,
+    // cable/cable.cpp) at the longest step the solvers take (docs/RELIABILITY.md, "Limits").
+    const CableProperties& p = sc.cable;
+    const double h = std::max(sc.run.equilibrium.max_step, sc.run.step.dt);
+    const double m = p.mass_per_length * p.pitch, r = 0.5 * p.diameter;
+    const double i_twist = 0.5 * m * r * r, i_bend = m * (3 * r * r + p.pitch * p.pitch) / 12.0;
+    const Node c = root.Child("cable");
+    auto check = [&](const char* key, double k, double inertia, double power) {
+      const double ratio = 2.0 * k * std::pow(h, power) / inertia;
+      if (!(std::isfinite(ratio) && ratio <= ScenarioLimits::kMaxStiffnessRatio))
+        c.Child(key).Fail(Node::Str(k) + " against the sub-segment's inertia " + Node::Str(inertia) +
+                          " (from mass_per_m_kg, pitch_mm, diameter_mm) gives a ratio " + Node::Str(ratio) +
+                          " at the solver's longest step " + Node::Str(h) + " s, more than the limit " +
+                          Node::Str(ScenarioLimits::kMaxStiffnessRatio) + ": the model would lose every digit");
+    };
+    check("stiffness_xyz_n_per_m", p.stiffness_xyz, m, 2);
+    check("stiffness_twist_nm_per_rad", p.stiffness_twist, i_twist, 2);
+    check("stiffness_bend_nm_per_rad", p.stiffness_bend, i_bend, 2);
+    check("damping_xyz_ns_per_m", p.damping_xyz, m, 1);
+    check("damping_rot_nms_per_rad", p.damping_rot, std::min(i_twist, i_bend), 1);
+  }
 
   // Guides.
   for (const Node& g : root.Required("guides").Items()) {
@@ -419,6 +497,8 @@ Scenario LoadScenario(const std::string& path) {
     s.Keys({"name", "from", "to", "sub_segments"});
     SegmentSpec ss;
     ss.name = s.Required("name").String();
+    for (const SegmentSpec& o : sc.segments)
+      if (o.name == ss.name) s.Child("name").Fail("duplicate segment name '" + ss.name + "'");
     ss.from = static_cast<int>(i);
     ss.to = static_cast<int>(i) + 1;
     if (s.Has("from") && s.Child("from").String() != sc.guides[i].name)
@@ -433,6 +513,12 @@ Scenario LoadScenario(const std::string& path) {
     if (lo < 2) r.Child("min").Fail("must be >= 2, got " + std::to_string(lo));
     if (hi < lo) r.Child("max").Fail("must be >= min (" + std::to_string(lo) + "), got " + std::to_string(hi));
     if (step < 1) r.Child("step").Fail("must be >= 1, got " + std::to_string(step));
+    if (hi > ScenarioLimits::kMaxSubSegments)
+      r.Child("max").Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSubSegments) + ", got " +
+                          std::to_string(hi));
+    if ((hi - lo) / step + 1 > ScenarioLimits::kMaxSubSegmentCandidates)
+      r.Fail(std::to_string((hi - lo) / step + 1) + " candidates, more than the limit " +
+             std::to_string(ScenarioLimits::kMaxSubSegmentCandidates));
     if ((hi - lo) % step != 0)
       r.Fail("max - min (" + std::to_string(hi - lo) + ") is not a multiple of step " + std::to_string(step));
     for (int v = lo; v <= hi; v += step) ss.sub_segments.push_back(v);
@@ -440,6 +526,12 @@ Scenario LoadScenario(const std::string& path) {
       r.Fail(std::to_string(ss.sub_segments.size()) + " candidates leave no room for R = " +
              std::to_string(sc.robustness) + " on both sides (need at least " +
              std::to_string(2 * sc.robustness + 1) + ")");
+    const long long pvs = static_cast<long long>(ss.sub_segments.size()) *
+                          static_cast<long long>(sc.guides[i].candidates.size()) *
+                          static_cast<long long>(sc.guides[i + 1].candidates.size());
+    if (pvs > ScenarioLimits::kMaxPvs)
+      s.Fail(std::to_string(pvs) + " PVs (S candidates x both guides' configurations), more than the limit " +
+             std::to_string(ScenarioLimits::kMaxPvs));
     sc.segments.push_back(ss);
   }
 
@@ -462,6 +554,14 @@ Scenario LoadScenario(const std::string& path) {
       sim.sub_segments.push_back(v);
     }
     const Node gs = s.Child("guides");
+    {
+      std::set<std::string> names;
+      for (const GuideSpec& g : sc.guides) names.insert(g.name);
+      if (gs.Has(sc.guides.front().name) || s.Has("guides")) gs.Keys(names);
+      std::set<std::string> seg_names;
+      for (const SegmentSpec& seg : sc.segments) seg_names.insert(seg.name);
+      subs.Keys(seg_names);
+    }
     for (const GuideSpec& g : sc.guides) {
       if (gs.Has(g.name)) {
         const Node c = gs.Child(g.name);

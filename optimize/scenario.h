@@ -61,8 +61,31 @@ struct SimulateSpec {
   std::vector<double> snapshot_times;  // s
 };
 
+// Limits on every count derived from a scenario, checked at load before anything is allocated
+// or run (docs/RELIABILITY.md, "Limits"); an input beyond one is refused naming its key.
+struct ScenarioLimits {
+  static constexpr int kMaxSubSegments = 10000;          // per segment (50 m at the 5 mm pitch)
+  static constexpr int kMaxSubSegmentCandidates = 1000;  // S candidates per segment
+  static constexpr long long kMaxGuideCandidates = 100000;  // configurations per guide
+  static constexpr long long kMaxPvs = 10000000;         // PVs per segment, and whole cables per motion
+  static constexpr int kMaxSubsteps = 1000;
+  static constexpr int kMaxIterations = 1000;            // iterations per substep
+  static constexpr int kMaxSettleIterations = 100000;    // settle_max_iterations
+  static constexpr long long kMaxSettleSteps = 1000000;  // settle_s / settle_dt_s
+  static constexpr long long kMaxMotionSamples = kMaxMotionSamplesOfAnyMotion;  // robot/motion.h
+  // Largest stiffness-to-inertia ratio k h^2 / m of a joint spring at the longest step h of the
+  // solvers (the equilibrium solve's max_step): beyond it the step's mass term falls below the
+  // rounding of k h^2 (1e16 relative) and the linear solves lose every digit.
+  static constexpr double kMaxStiffnessRatio = 1e14;
+};
+
 struct Scenario {
   std::string file;                    // the scenario's path
+  // Every file the scenario reads (itself, the URDF, its collision meshes, fixture meshes, motion
+  // CSVs) and the folders meshes are looked up in: the inputs that outputs may never overwrite,
+  // and the files whose digests the checkpoints' fingerprint covers.
+  std::vector<std::string> input_files;
+  std::vector<std::string> input_folders;
   std::shared_ptr<const RobotModel> robot;
   std::string tool_link;
   MotionLimits limits;

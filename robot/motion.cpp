@@ -3,6 +3,7 @@
 #include "robot/parse.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -43,6 +44,8 @@ Motion LoadMotionCsv(const std::string& path, const RobotModel& robot, double dt
     ++lineno;
     if (line.find_first_not_of(" \t\r") != std::string::npos && line[0] != '#') break;
   }
+  // A UTF-8 byte order mark (spreadsheet exports) is not part of the first column's name.
+  if (line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
   const std::vector<std::string> header = SplitCsv(line);
   int time_col = -1;
   std::vector<int> col_of_dof(robot.num_dofs(), -1);
@@ -50,6 +53,7 @@ Motion LoadMotionCsv(const std::string& path, const RobotModel& robot, double dt
   for (size_t c = 0; c < header.size(); ++c) {
     const std::string& h = header[c];
     if (h == "time_s" || h == "t_s") {
+      if (time_col >= 0) fail(lineno, "column '" + h + "': a second time column (the first is '" + header[time_col] + "')");
       time_col = static_cast<int>(c);
       continue;
     }
@@ -101,7 +105,14 @@ Motion LoadMotionCsv(const std::string& path, const RobotModel& robot, double dt
   m.name = path;
   m.dt = dt;
   const double t0 = times.front();
-  const int n = static_cast<int>(std::floor((times.back() - t0) / dt + 1e-9)) + 1;
+  const double samples = std::floor((times.back() - t0) / dt + 1e-9) + 1;
+  if (!(samples <= static_cast<double>(kMaxMotionSamplesOfAnyMotion))) {
+    std::ostringstream os;
+    os << "motion CSV '" << path << "': " << times.back() - t0 << " s at the step dt_s = " << dt << " s is " << samples
+       << " samples, more than the limit " << kMaxMotionSamplesOfAnyMotion;
+    throw std::runtime_error(os.str());
+  }
+  const int n = static_cast<int>(samples);
   size_t seg = 0;
   for (int k = 0; k < n; ++k) {
     const double t = t0 + k * dt;
@@ -113,10 +124,26 @@ Motion LoadMotionCsv(const std::string& path, const RobotModel& robot, double dt
 }
 
 void SaveMotionCsv(const std::string& path, const RobotModel& robot, const Motion& motion) {
+  const std::string text = MotionCsvText(robot, motion);
   const std::string tmp = path + ".tmp";
   {
-    std::ofstream out(tmp);
-    if (!out) throw std::runtime_error("motion CSV '" + path + "': cannot be written");
+    std::ofstream out(tmp, std::ios::binary);
+    out << text;
+    out.flush();
+    if (!out) {
+      std::remove(tmp.c_str());
+      throw std::runtime_error("motion CSV '" + path + "': cannot be written");
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    throw std::runtime_error("motion CSV '" + path + "': cannot be written (is it a folder?)");
+  }
+}
+
+std::string MotionCsvText(const RobotModel& robot, const Motion& motion) {
+  std::ostringstream out;
+  {
     out << "time_s";
     for (int d = 0; d < robot.num_dofs(); ++d) {
       const RobotJoint& j = robot.joints[robot.dof_joints[d]];
@@ -132,7 +159,7 @@ void SaveMotionCsv(const std::string& path, const RobotModel& robot, const Motio
       out << "\n";
     }
   }
-  std::rename(tmp.c_str(), path.c_str());
+  return out.str();
 }
 
 Motion PlanMotion(const std::string& name, const RobotModel& robot, const LinkFrame& tool,
@@ -210,7 +237,15 @@ Motion PlanMotion(const std::string& name, const RobotModel& robot, const LinkFr
   Motion m;
   m.name = name;
   m.dt = dt;
-  const int samples = static_cast<int>(std::floor(t / dt + 1e-9)) + 1;
+  const double num_samples = std::floor(t / dt + 1e-9) + 1;
+  if (!(num_samples <= static_cast<double>(kMaxMotionSamplesOfAnyMotion))) {
+    std::ostringstream os;
+    os << "motion '" << name << "': " << t << " s (the dwells dwell_s and the moves at the velocity and acceleration "
+       << "limits) at the step dt_s = " << dt << " s is " << num_samples << " samples, more than the limit "
+       << kMaxMotionSamplesOfAnyMotion;
+    throw std::runtime_error(os.str());
+  }
+  const int samples = static_cast<int>(num_samples);
   size_t pi = 0;
   for (int k = 0; k < samples; ++k) {
     const double tk = k * dt;

@@ -12,6 +12,10 @@
 
 namespace cablepath {
 
+// The most samples a motion may have (duration / dt + 1): checked before any is allocated, by
+// LoadMotionCsv and PlanMotion (docs/RELIABILITY.md, "Limits").
+constexpr long long kMaxMotionSamplesOfAnyMotion = 1000000;
+
 // Joint angles sampled at a fixed step: sample k is at t = k * dt.
 struct Motion {
   std::string name;
@@ -26,8 +30,10 @@ struct Motion {
 // std::runtime_error naming the file, line, column and value for anything malformed, and for
 // angles outside the joint limits.
 Motion LoadMotionCsv(const std::string& path, const RobotModel& robot, double dt);
-// Writes `time_s,<joint>_deg,...` (degrees, revolute; metres for prismatic as `<joint>_m`).
+// Writes `time_s,<joint>_deg,...` (degrees, revolute; metres for prismatic as `<joint>_m`), to a
+// temporary beside `path` renamed into place. Throws std::runtime_error naming the file.
 void SaveMotionCsv(const std::string& path, const RobotModel& robot, const Motion& motion);
+std::string MotionCsvText(const RobotModel& robot, const Motion& motion);
 
 // One transit pose: joint space (degrees) or Cartesian (tool position in mm and roll/pitch/yaw
 // in degrees in the base frame), with a dwell time spent at it.

@@ -3,11 +3,16 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <cstring>
 #include <map>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 
+#include <tinyxml.h>
 #include <urdf_parser/urdf_parser.h>
+
+#include "robot/parse.h"
 
 namespace cablepath {
 namespace fs = std::filesystem;
@@ -32,6 +37,127 @@ bool Inside(const fs::path& file, const fs::path& root) {
     if (fi == f.end() || *fi != *ri) return false;
   }
   return true;
+}
+
+// Elements nested deeper than this are refused before any XML parser sees the file (a URDF is
+// four levels deep; the parsers recurse once per level and a deep file exhausts the stack).
+constexpr int kMaxXmlDepth = 32;
+
+// The nesting depth of the XML text, scanning tags only (comments, CDATA, declarations and
+// quoted attribute values skipped). Fails at the first element deeper than kMaxXmlDepth.
+void CheckXmlDepth(const std::string& file, const std::string& xml) {
+  int depth = 0, line = 1;
+  const size_t n = xml.size();
+  auto skip_to = [&](size_t i, const char* end) {
+    const size_t e = xml.find(end, i);
+    const size_t stop = e == std::string::npos ? n : e + std::strlen(end);
+    for (size_t k = i; k < stop; ++k) line += xml[k] == '\n';
+    return stop;
+  };
+  for (size_t i = 0; i < n;) {
+    if (xml[i] != '<') {
+      line += xml[i] == '\n';
+      ++i;
+      continue;
+    }
+    if (xml.compare(i, 4, "<!--") == 0) { i = skip_to(i, "-->"); continue; }
+    if (xml.compare(i, 9, "<![CDATA[") == 0) { i = skip_to(i, "]]>"); continue; }
+    if (xml.compare(i, 2, "<?") == 0 || xml.compare(i, 2, "<!") == 0) { i = skip_to(i, ">"); continue; }
+    const bool closing = i + 1 < n && xml[i + 1] == '/';
+    // To the tag's end, past quoted attribute values.
+    size_t k = i + 1;
+    char quote = 0;
+    for (; k < n; ++k) {
+      const char c = xml[k];
+      line += c == '\n';
+      if (quote) {
+        if (c == quote) quote = 0;
+      } else if (c == '"' || c == '\'') {
+        quote = c;
+      } else if (c == '>') {
+        break;
+      }
+    }
+    const bool self_closing = k < n && k > i && xml[k - 1] == '/';
+    if (closing) {
+      --depth;
+    } else if (!self_closing && ++depth > kMaxXmlDepth) {
+      Fail(file, "elements nested more than " + std::to_string(kMaxXmlDepth) + " deep (line " + std::to_string(line) +
+                     "); a URDF needs four levels");
+    }
+    i = k + 1;
+  }
+}
+
+// A geometry element's problem that makes urdfdom drop it, or "".
+std::string GeometryProblem(const TiXmlElement* geometry) {
+  const TiXmlElement* shape = geometry ? geometry->FirstChildElement() : nullptr;
+  if (!shape) return "no shape inside <geometry>";
+  const std::string type = shape->Value();
+  auto numbers = [&](const char* attr, int count, bool positive, bool nonzero) -> std::string {
+    const char* v = shape->Attribute(attr);
+    if (!v) return "<" + type + "> has no " + attr;
+    std::istringstream in(v);
+    std::string cell;
+    int got = 0;
+    while (in >> cell) {
+      double x = 0;
+      if (!ParseWholeDouble(cell, &x) || !std::isfinite(x) || (positive && !(x > 0)) || (nonzero && x == 0))
+        return "<" + type + " " + attr + "=\"" + v + "\">: '" + cell + "' is not a finite" +
+               (positive ? " positive" : nonzero ? " non-zero" : "") + " number";
+      ++got;
+    }
+    if (got != count) return "<" + type + " " + attr + "=\"" + v + "\">: expected " + std::to_string(count) + " numbers";
+    return "";
+  };
+  if (type == "box") return numbers("size", 3, true, false);
+  if (type == "cylinder") {
+    const std::string r = numbers("radius", 1, true, false);
+    return r.empty() ? numbers("length", 1, true, false) : r;
+  }
+  if (type == "sphere") return numbers("radius", 1, true, false);
+  if (type == "mesh") {
+    if (!shape->Attribute("filename")) return "<mesh> has no filename";
+    return shape->Attribute("scale") ? numbers("scale", 3, false, true) : "";
+  }
+  return "unknown shape <" + type + ">";
+}
+
+// urdfdom drops a <collision> it cannot parse with only a log line: each link's collisions are
+// counted in the XML (TinyXML, the parser urdfdom uses) and compared with what urdfdom kept.
+// Also every <link> must be reached from the root (a cycle that skips the root is not).
+void CheckAgainstXml(const std::string& file, const std::string& xml, const urdf::ModelInterface& model,
+                     size_t links_reached) {
+  TiXmlDocument doc;
+  doc.Parse(xml.c_str());
+  if (doc.Error()) Fail(file, std::string("malformed XML: ") + doc.ErrorDesc() + " (line " + std::to_string(doc.ErrorRow()) + ")");
+  const TiXmlElement* robot = doc.FirstChildElement("robot");
+  if (!robot) Fail(file, "not a URDF: no <robot> element");
+  size_t links = 0;
+  for (const TiXmlElement* l = robot->FirstChildElement("link"); l; l = l->NextSiblingElement("link")) {
+    ++links;
+    const char* name = l->Attribute("name");
+    const urdf::LinkConstSharedPtr link = name ? model.getLink(name) : nullptr;
+    if (!link) Fail(file, std::string("link '") + (name ? name : "") + "' was not read by urdfdom");
+    size_t in_xml = 0, index = 0;
+    for (const TiXmlElement* c = l->FirstChildElement("collision"); c; c = c->NextSiblingElement("collision")) {
+      ++in_xml;
+      const std::string why = GeometryProblem(c->FirstChildElement("geometry"));
+      if (!why.empty())
+        Fail(file, "link '" + std::string(name) + "' collision " + std::to_string(index) + " (line " +
+                       std::to_string(c->Row()) + "): " + why);
+      ++index;
+    }
+    size_t kept = 0;
+    for (const auto& c : link->collision_array) kept += (c && c->geometry) ? 1 : 0;
+    if (kept != in_xml)
+      Fail(file, "link '" + std::string(name) + "': " + std::to_string(in_xml) + " <collision> elements, urdfdom read " +
+                     std::to_string(kept) + " (see its message above)");
+  }
+  if (links != links_reached)
+    Fail(file, std::to_string(links) + " links, " + std::to_string(links_reached) +
+                   " of them reached from the root link '" + model.getRoot()->name +
+                   "' (a joint cycle, or links joined to nothing)");
 }
 
 }  // namespace
@@ -79,6 +205,7 @@ RobotModel LoadUrdf(const std::string& path, const UrdfLoadOptions& options) {
   buf << in.rdbuf();
   const std::string xml = buf.str();
   if (xml.find("<robot") == std::string::npos) Fail(path, "not a URDF: no <robot> element");
+  CheckXmlDepth(path, xml);
   const urdf::ModelInterfaceSharedPtr urdf = urdf::parseURDF(xml);
   if (!urdf) Fail(path, "urdfdom could not parse it (malformed XML or URDF; see the message above)");
   if (!urdf->getRoot()) Fail(path, "no root link");
@@ -115,9 +242,11 @@ RobotModel LoadUrdf(const std::string& path, const UrdfLoadOptions& options) {
 
   // Depth-first from the root, children in the URDF's order: parents come before children.
   std::vector<std::pair<urdf::LinkConstSharedPtr, int>> stack{{urdf->getRoot(), -1}};
+  std::set<std::string> visited;
   while (!stack.empty()) {
     auto [link, parent_joint] = stack.back();
     stack.pop_back();
+    if (!visited.insert(link->name).second) Fail(path, "link '" + link->name + "' is reached twice: a joint cycle");
     RobotLink rl;
     rl.name = link->name;
     rl.parent_joint = parent_joint;
@@ -210,6 +339,7 @@ RobotModel LoadUrdf(const std::string& path, const UrdfLoadOptions& options) {
       stack.push_back({child, static_cast<int>(model.joints.size()) - 1});
     }
   }
+  CheckAgainstXml(path, xml, *urdf, model.links.size());
   // Degrees of freedom numbered in link (topological) order.
   for (const RobotLink& l : model.links) {
     if (l.parent_joint < 0) continue;

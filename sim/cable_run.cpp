@@ -8,6 +8,29 @@
 
 namespace cablepath {
 
+const char* RunStatusName(RunStatus s) {
+  switch (s) {
+    case RunStatus::kOk: return "ok";
+    case RunStatus::kDiverged: return "diverged";
+    case RunStatus::kFailed: return "failed";
+    case RunStatus::kTooShort: return "too_short";
+    case RunStatus::kNotSettled: return "not_settled";
+    case RunStatus::kContactQueryFailed: return "contact_query_failed";
+    case RunStatus::kCrashed: return "crashed";
+  }
+  return "unknown";
+}
+
+bool ParseRunStatus(const std::string& name, RunStatus* s) {
+  for (RunStatus c : {RunStatus::kOk, RunStatus::kDiverged, RunStatus::kFailed, RunStatus::kTooShort,
+                      RunStatus::kNotSettled, RunStatus::kContactQueryFailed, RunStatus::kCrashed})
+    if (name == RunStatusName(c)) {
+      *s = c;
+      return true;
+    }
+  return false;
+}
+
 void RunOptions::Validate() const {
   step.Validate();
   contact.Validate();
@@ -174,7 +197,22 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   const Cable cable = Cable::ThroughGuides(props, sub_segments, options.gravity);
   CableContacts contacts(world, cable, options.contact);
   ConfigureContacts(*world, guides, sub_segments, options, contacts);
+  // Queries FCL could not answer in the start states of the segments settled on their own.
+  int64_t settle_failed_queries = 0;
   RunRecord rec;
+  // Every return passes here: a run in which a contact query failed (no impulse where there may
+  // have been one) is not trusted (kContactQueryFailed), whatever else it recorded.
+  auto finish = [&](RunRecord& r) -> RunRecord& {
+    r.failed_contact_queries = contacts.failed_queries() + settle_failed_queries;
+    if (r.failed_contact_queries > 0 && r.status != RunStatus::kContactQueryFailed) {
+      std::ostringstream os;
+      os << r.failed_contact_queries << " contact queries failed (FCL gave an exception or a non-finite result)";
+      if (r.status != RunStatus::kOk) os << "; then " << RunStatusName(r.status) << ": " << r.message;
+      r.status = RunStatus::kContactQueryFailed;
+      r.message = os.str();
+    }
+    return r;
+  };
   rec.min_curvature.value = std::numeric_limits<double>::infinity();
   const double dt = options.step.dt;
   std::vector<Pose> X_WL = link_poses ? link_poses->front() : robot.ForwardKinematics(motion.q.front());
@@ -188,7 +226,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
       rec.status = RunStatus::kTooShort;
       rec.stopped_early = true;
       rec.message = "too short to reach between its guides at Theta(0)";
-      return rec;
+      return finish(rec);
     }
     rec.max_stretch = Extreme{};
   }
@@ -201,7 +239,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     rec.status = RunStatus::kDiverged;
     rec.message = std::string(phase) + ": " + st.message;
     rec.steps = state.step;
-    return rec;
+    return finish(rec);
   };
   // The start state: the static equilibrium at Theta(0), contacts included. The guides are
   // kinematic, so segments do not act on each other: each is settled on its own, and a cable of
@@ -223,7 +261,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
       rec.settle_residual = settle.residual;
       rec.status = RunStatus::kDiverged;
       rec.message = start->message;
-      return rec;
+      return finish(rec);
     }
   } else {
     if (cable.num_segments() == 1) {
@@ -240,6 +278,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
         ChainState one_state;
         ChainWorkspace one_ws(one.model());
         const SettleResult r = SettleStart(one, X_WG0[m], X_WG0[m + 1], one_state, one_ws, one_contacts, options);
+        settle_failed_queries += one_contacts.failed_queries();
         if (!one_state.status.ok()) state.status = one_state.status;
         settle.settled = r.settled && one_state.status.ok();
         settle.iterations += r.iterations;
@@ -269,7 +308,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   if (!state.status.ok()) {
     fail(state.status, "settling");
     if (start != nullptr && !reuse) start->message = rec.message;
-    return rec;
+    return finish(rec);
   }
   if (!settle.settled) {
     std::ostringstream os;
@@ -281,7 +320,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     if (start != nullptr && !reuse) start->message = rec.message;
     // The observer sees where settling stopped (a cable laid through the arm shows as such).
     if (observer) observer(0.0, cable, state, ws, MeasureCable(cable, state, ws));
-    return rec;
+    return finish(rec);
   }
   // Conditions at t = 0 (Theta(0)), then over the motion.
   auto measure = [&](double t) {
@@ -304,7 +343,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   std::fill(ws.impulse.begin(), ws.impulse.end(), 0.0);
   if (measure(0.0)) {
     rec.steps = state.step;
-    return rec;
+    return finish(rec);
   }
   // The motion.
   for (size_t k = 1; k < motion.q.size(); ++k) {
@@ -317,7 +356,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     if (measure(k * dt)) break;
   }
   rec.steps = state.step;
-  return rec;
+  return finish(rec);
 }
 
 }  // namespace cablepath

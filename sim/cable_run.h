@@ -58,8 +58,18 @@ struct Extreme {
 
 // kTooShort: a segment is shorter than the distance between its guides at Theta(0), so the cable
 // cannot be installed (not simulated). kNotSettled: the start state did not converge to a static
-// equilibrium within the settling bounds (the motion is not run).
-enum class RunStatus { kOk = 0, kDiverged, kFailed, kTooShort, kNotSettled };
+// equilibrium within the settling bounds (the motion is not run). kContactQueryFailed: FCL could
+// not answer a contact query (an exception or a non-finite distance); a query that failed gives no
+// impulse, so the record cannot be trusted for Condition 1. kCrashed: the process simulating the
+// candidate died (an FCL assertion, a signal); written by the optimize supervisor
+// (docs/RELIABILITY.md). Values are never stored as numbers (checkpoints and files use the names).
+enum class RunStatus { kOk = 0, kDiverged, kFailed, kTooShort, kNotSettled, kContactQueryFailed = 16, kCrashed = 17 };
+
+// The status's name in files (pvs.csv, checkpoints): ok, diverged, failed, too_short,
+// not_settled, contact_query_failed, crashed.
+const char* RunStatusName(RunStatus s);
+// The status named `name`; false if no status has that name.
+bool ParseRunStatus(const std::string& name, RunStatus* s);
 
 struct RunRecord {
   RunStatus status = RunStatus::kOk;
@@ -73,6 +83,8 @@ struct RunRecord {
   // a sub-segment at its end (N).
   int settle_iterations = 0;
   double settle_residual = 0.0;
+  // Contact queries FCL could not answer (CableContacts::failed_queries), over the whole run.
+  int64_t failed_contact_queries = 0;
 };
 
 // The outcome of settling a cable at Theta(0), reusable by every motion that starts from the same

@@ -166,9 +166,7 @@ std::vector<std::vector<PvSummary>> ReadPvsCsv(const Scenario& sc, const std::st
     const int index = static_cast<int>(num(c_index));
     RunRecord r;
     const std::string& st = cells[c_status];
-    r.status = st == "ok" ? RunStatus::kOk : st == "diverged" ? RunStatus::kDiverged
-               : st == "too_short"                           ? RunStatus::kTooShort
-                                                             : RunStatus::kFailed;
+    if (!ParseRunStatus(st, &r.status)) r.status = RunStatus::kFailed;
     r.stopped_early = num(c_stop) != 0;
     r.max_impulse = {num(c_imp), num(c_imp_t), -1};
     r.max_stretch = {num(c_str) / 100, num(c_str_t), -1};

@@ -2,6 +2,8 @@
 
 #include <tiny_gltf.h>
 
+#include "optimize/files.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -59,15 +61,7 @@ std::vector<MotionPose> MotionPoses(const MotionSpec& spec, const Motion& motion
 }
 
 void WriteBinaryFile(const std::string& path, const std::vector<unsigned char>& bytes) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out) throw std::runtime_error("cannot write '" + tmp + "'");
-    out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
-    out.flush();
-    if (!out) throw std::runtime_error("cannot write '" + tmp + "'");
-  }
-  std::filesystem::rename(tmp, path);
+  WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
 }
 
 namespace {
@@ -572,10 +566,8 @@ std::vector<unsigned char> BuildGlb(const Scenario& sc, const MotionSpec& spec, 
     meta["thresholds"] = Value(t);
   }
   {
-    static const char* kStatus[] = {"ok", "diverged", "failed", "too_short", "not_settled"};
-    const int status = static_cast<int>(rr.status);
     Value::Object r;
-    r["status"] = Str(status >= 0 && status < 5 ? kStatus[status] : "unknown");
+    r["status"] = Str(RunStatusName(rr.status));
     r["message"] = Str(rr.message);
     r["steps"] = Int(rr.steps);
     r["max_impulse_ns"] = ExtremeValue(rr.max_impulse, 1.0);

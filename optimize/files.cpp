@@ -1,0 +1,178 @@
+#include "optimize/files.h"
+
+#include <fcntl.h>
+#include <sys/file.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+
+#ifndef CABLEPATH_BUILD_ID
+#error "CABLEPATH_BUILD_ID is set by optimize/CMakeLists.txt"
+#endif
+
+namespace cablepath {
+namespace fs = std::filesystem;
+namespace {
+
+[[noreturn]] void Fail(const std::string& what, const std::string& path, int err) {
+  throw std::runtime_error(what + " '" + path + "': " + std::strerror(err));
+}
+
+// The temporary beside `path`: same folder, so that the rename is atomic.
+std::string TempOf(const std::string& path) { return path + ".tmp"; }
+
+// Writes and syncs the temporary of `path`; removes it on failure.
+void WriteTemp(const std::string& path, const std::string& text) {
+  const std::string tmp = TempOf(path);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd < 0) Fail("cannot write", tmp, errno);
+  try {
+    WriteAll(fd, text.data(), text.size(), tmp);
+    if (::fsync(fd) != 0) Fail("cannot write", tmp, errno);
+  } catch (...) {
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    throw;
+  }
+  if (::close(fd) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    Fail("cannot write", tmp, err);
+  }
+}
+
+std::string FolderOf(const std::string& path) {
+  const fs::path parent = fs::path(path).parent_path();
+  return parent.empty() ? std::string(".") : parent.string();
+}
+
+fs::path Resolved(const std::string& p) {
+  std::error_code ec;
+  fs::path r = fs::weakly_canonical(fs::absolute(p, ec), ec);
+  return ec ? fs::absolute(p).lexically_normal() : r;
+}
+
+bool IsInside(const fs::path& inner, const fs::path& outer) {
+  auto i = inner.begin();
+  for (auto o = outer.begin(); o != outer.end(); ++o, ++i) {
+    if (o->empty()) continue;  // trailing separator
+    if (i == inner.end() || *i != *o) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+void WriteAll(int fd, const char* data, size_t size, const std::string& path) {
+  while (size > 0) {
+    const ssize_t n = ::write(fd, data, size);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      Fail("cannot write", path, errno);
+    }
+    if (n == 0) Fail("cannot write", path, ENOSPC);
+    data += n;
+    size -= static_cast<size_t>(n);
+  }
+}
+
+void SyncDirectory(const std::string& dir) {
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) Fail("cannot open folder", dir, errno);
+  const int rc = ::fsync(fd);
+  const int err = errno;
+  ::close(fd);
+  if (rc != 0 && err != EINVAL) Fail("cannot sync folder", dir, err);
+}
+
+void WriteFileAtomically(const std::string& path, const std::string& text) {
+  WriteFilesAtomically({{path, text}});
+}
+
+void WriteFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files) {
+  for (size_t i = 0; i < files.size(); ++i) {
+    std::error_code ec;
+    if (fs::is_directory(files[i].first, ec))
+      throw std::runtime_error("cannot write '" + files[i].first + "': it is a folder");
+    try {
+      WriteTemp(files[i].first, files[i].second);
+    } catch (...) {
+      for (size_t k = 0; k < i; ++k) ::unlink(TempOf(files[k].first).c_str());
+      throw;
+    }
+  }
+  for (size_t i = 0; i < files.size(); ++i) {
+    const std::string tmp = TempOf(files[i].first);
+    if (::rename(tmp.c_str(), files[i].first.c_str()) != 0) {
+      const int err = errno;
+      for (size_t k = i; k < files.size(); ++k) ::unlink(TempOf(files[k].first).c_str());
+      Fail("cannot rename '" + tmp + "' to", files[i].first, err);
+    }
+  }
+  for (const auto& f : files) SyncDirectory(FolderOf(f.first));
+}
+
+uint64_t TextDigest(const std::string& text, uint64_t h) {
+  for (unsigned char c : text) {  // FNV-1a 64
+    h ^= c;
+    h *= 1099511628211ull;
+  }
+  return h;
+}
+
+uint64_t FileDigest(const std::string& path) {
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) Fail("cannot read", path, errno);
+  uint64_t h = 1469598103934665603ull;
+  char buf[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof buf);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      Fail("cannot read", path, err);
+    }
+    if (n == 0) break;
+    h = TextDigest(std::string(buf, static_cast<size_t>(n)), h);
+  }
+  ::close(fd);
+  return h;
+}
+
+std::string BuildId() { return CABLEPATH_BUILD_ID; }
+
+DirectoryLock::DirectoryLock(const std::string& dir) {
+  const std::string path = (fs::path(dir) / ".lock").string();
+  fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0) Fail("cannot open the lock file", path, errno);
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(fd_);
+    fd_ = -1;
+    if (err == EWOULDBLOCK)
+      throw std::runtime_error("output folder '" + dir + "' is in use by another cablepath run (it holds '" + path +
+                               "'); wait for it or choose another --out folder");
+    Fail("cannot lock", path, err);
+  }
+}
+
+DirectoryLock::~DirectoryLock() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+void CheckOutputPath(const std::string& what, const std::string& output, const std::vector<std::string>& inputs) {
+  const fs::path out = Resolved(output);
+  for (const std::string& in : inputs) {
+    const fs::path p = Resolved(in);
+    if (out == p || IsInside(out, p))
+      throw std::invalid_argument("option " + what + ": '" + output + "' " + (out == p ? "is" : "lies inside") +
+                                  " the input '" + in + "'; write the outputs elsewhere");
+  }
+}
+
+}  // namespace cablepath
