@@ -557,13 +557,13 @@ Scenario LoadScenario(const std::string& path) {
     {
       std::set<std::string> names;
       for (const GuideSpec& g : sc.guides) names.insert(g.name);
-      if (gs.Has(sc.guides.front().name) || s.Has("guides")) gs.Keys(names);
+      if (s.Has("guides")) gs.Keys(names);
       std::set<std::string> seg_names;
       for (const SegmentSpec& seg : sc.segments) seg_names.insert(seg.name);
       subs.Keys(seg_names);
     }
     for (const GuideSpec& g : sc.guides) {
-      if (gs.Has(g.name)) {
+      if (s.Has("guides") && gs.Has(g.name)) {
         const Node c = gs.Child(g.name);
         c.Keys({"xyz_mm", "rpy_deg"});
         sim.guides.push_back({c.Vector3("xyz_mm", Vec3::Zero()) * 1e-3, c.Vector3("rpy_deg", Vec3::Zero()) * kDeg});

@@ -37,12 +37,15 @@ cablepath_test(collision_tests collision/cable_contacts_test.cpp collision/segme
 target_link_libraries(collision_tests PRIVATE cablepath::collision Threads::Threads fcl)
 
 cablepath_test(robot_tests robot/robot_model_test.cpp robot/kinematics_test.cpp
-  robot/urdf_loader_test.cpp robot/motion_test.cpp)
+  robot/urdf_loader_test.cpp robot/motion_test.cpp robot/hostile_robot_test.cpp)
 target_link_libraries(robot_tests PRIVATE cablepath::robot)
 
 cablepath_test(optimize_tests optimize/pipeline_test.cpp optimize/scenario_test.cpp
-  optimize/end_to_end_test.cpp)
+  optimize/end_to_end_test.cpp optimize/checkpoint_test.cpp optimize/files_test.cpp
+  optimize/hostile_scenario_test.cpp)
 target_link_libraries(optimize_tests PRIVATE cablepath::optimize)
+cablepath_test(sim_tests sim/cable_run_test.cpp)
+target_link_libraries(sim_tests PRIVATE cablepath::optimize)
 
 # The command line: result.json byte-identical for 1 and 2 threads; errors name key and value.
 add_test(NAME cli.optimize_threads_identical
@@ -70,3 +73,29 @@ set_tests_properties(cli.optimize_kr5_mesh_cell PROPERTIES TIMEOUT 300)
 
 # The cable seen: glTF export, the viewer page and the report (tests/view/).
 add_subdirectory(view)
+
+# The fault model (docs/RELIABILITY.md): a crashing candidate, a full disk, two runs on one folder.
+foreach(mode crash disk_full lock)
+  add_test(NAME cli.fault_${mode}
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/faults.sh ${mode} $<TARGET_FILE:cablepath>
+            ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)
+  set_tests_properties(cli.fault_${mode} PROPERTIES TIMEOUT 300)
+endforeach()
+# Outputs never over inputs; option values that are options; counts beyond their limits.
+add_test(NAME cli.motion_out_is_the_scenario
+  COMMAND ${EXPECT_ERROR} "is the input" $<TARGET_FILE:cablepath> motion
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml --motion nod
+          --out ${CMAKE_CURRENT_SOURCE_DIR}/data/../data/mini-scenario.yaml)
+add_test(NAME cli.motion_out_is_a_folder
+  COMMAND ${EXPECT_ERROR} "is a folder; give the CSV file to write" $<TARGET_FILE:cablepath> motion
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml --motion nod --out ${PROJECT_BINARY_DIR})
+add_test(NAME cli.optimize_out_is_the_urdf
+  COMMAND ${EXPECT_ERROR} "is the input" $<TARGET_FILE:cablepath> optimize
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml --out ${PROJECT_SOURCE_DIR}/data/robots/viper850/viper850.urdf)
+add_test(NAME cli.optimize_out_takes_no_option
+  COMMAND ${EXPECT_ERROR} "option --out: expected a value, got the option '--quiet'" $<TARGET_FILE:cablepath>
+          optimize ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml --out --quiet)
+add_test(NAME cli.optimize_threads_limit
+  COMMAND ${EXPECT_ERROR} "option --threads: expected a whole number from 0 to 256, got 100000"
+          $<TARGET_FILE:cablepath> optimize ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml --threads 100000
+          --out ${PROJECT_BINARY_DIR}/never-written)

@@ -1,0 +1,119 @@
+// Checked, atomic output: a write that fails (here: the file-size limit, as a full disk would)
+// names the file and the reason, leaves the old files as they were and no temporary behind; the
+// output-folder lock; outputs never over inputs.
+#include <gtest/gtest.h>
+
+#include <sys/resource.h>
+#include <unistd.h>
+
+#include <csignal>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "optimize/files.h"
+
+namespace cablepath {
+namespace {
+
+namespace fs = std::filesystem;
+
+fs::path TempDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("cablepath-files-" + name + "-" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string Read(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Sets RLIMIT_FSIZE for the scope (SIGXFSZ ignored, so that a write past it fails with EFBIG).
+class FileSizeLimit {
+ public:
+  explicit FileSizeLimit(rlim_t bytes) {
+    getrlimit(RLIMIT_FSIZE, &old_);
+    old_handler_ = std::signal(SIGXFSZ, SIG_IGN);
+    rlimit l = old_;
+    l.rlim_cur = bytes;
+    setrlimit(RLIMIT_FSIZE, &l);
+  }
+  ~FileSizeLimit() {
+    setrlimit(RLIMIT_FSIZE, &old_);
+    std::signal(SIGXFSZ, old_handler_);
+  }
+
+ private:
+  rlimit old_{};
+  void (*old_handler_)(int) = nullptr;
+};
+
+TEST(Files, AFailedWriteChangesNothingAndLeavesNoTemporary) {
+  const fs::path d = TempDir("limit");
+  const std::string a = (d / "pvs.csv").string(), b = (d / "result.json").string();
+  WriteFilesAtomically({{a, "old a"}, {b, "old b"}});
+  std::string error;
+  {
+    FileSizeLimit limit(4096);
+    try {
+      WriteFilesAtomically({{a, "new a"}, {b, std::string(10000, 'x')}});
+    } catch (const std::runtime_error& e) {
+      error = e.what();
+    }
+  }
+  EXPECT_NE(error.find(b + ".tmp"), std::string::npos) << error;
+  EXPECT_NE(error.find("File too large"), std::string::npos) << error;
+  // Both old (never one new and one old), and nothing else in the folder.
+  EXPECT_EQ(Read(a), "old a");
+  EXPECT_EQ(Read(b), "old b");
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(d)) files += e.is_regular_file();
+  EXPECT_EQ(files, 2);
+  WriteFilesAtomically({{a, "new a"}, {b, "new b"}});
+  EXPECT_EQ(Read(a), "new a");
+  EXPECT_EQ(Read(b), "new b");
+  fs::remove_all(d);
+}
+
+TEST(Files, AFolderIsNotOverwritten) {
+  const fs::path d = TempDir("folder");
+  fs::create_directories(d / "out.csv");
+  EXPECT_THROW(WriteFileAtomically((d / "out.csv").string(), "x"), std::runtime_error);
+  EXPECT_FALSE(fs::exists(d / "out.csv.tmp"));
+  fs::remove_all(d);
+}
+
+TEST(Files, OneRunPerOutputFolder) {
+  const fs::path d = TempDir("lock");
+  {
+    const DirectoryLock first(d.string());
+    try {
+      const DirectoryLock second(d.string());
+      ADD_FAILURE() << "two locks on one folder";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("in use by another cablepath run"), std::string::npos) << e.what();
+    }
+  }
+  const DirectoryLock again(d.string());  // released with the first
+  fs::remove_all(d);
+}
+
+TEST(Files, OutputsNeverOverInputs) {
+  const fs::path d = TempDir("inputs");
+  std::ofstream(d / "s.yaml") << "x";
+  fs::create_directories(d / "meshes");
+  const std::vector<std::string> inputs{(d / "s.yaml").string(), (d / "meshes").string()};
+  EXPECT_THROW(CheckOutputPath("--out", (d / "s.yaml").string(), inputs), std::invalid_argument);
+  EXPECT_THROW(CheckOutputPath("--out", (d / "meshes" / ".." / "s.yaml").string(), inputs), std::invalid_argument);
+  EXPECT_THROW(CheckOutputPath("--out", (d / "meshes" / "out").string(), inputs), std::invalid_argument);
+  EXPECT_NO_THROW(CheckOutputPath("--out", (d / "out").string(), inputs));
+  EXPECT_NO_THROW(CheckOutputPath("--out", d.string(), inputs));  // beside the inputs is fine
+  fs::remove_all(d);
+}
+
+}  // namespace
+}  // namespace cablepath
