@@ -10,12 +10,30 @@ endif()
 
 option(CABLEPATH_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(CABLEPATH_BUILD_BENCH "Build the Google Benchmark microbenchmarks" ON)
+# docs/RELIABILITY.md: the whole suite under AddressSanitizer + UndefinedBehaviorSanitizer, every
+# finding fatal (scripts/test-sanitized, run by CI in build-asan).
+option(CABLEPATH_SANITIZE "Build with ASan + UBSan, errors fatal" OFF)
+# libFuzzer targets (tests/fuzz/, scripts/fuzz); needs clang (CC=clang CXX=clang++).
+option(CABLEPATH_FUZZ "Build the libFuzzer targets (clang)" OFF)
 
 # Determinism contract (docs/DETERMINISM.md): no FMA contraction, no fast-math.
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra)
 # GCC 12 reports a false -Wrestrict inside libstdc++ for some string concatenations (GCC bug 105329).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
   add_compile_options(-Wno-restrict)
+endif()
+
+if(CABLEPATH_SANITIZE OR CABLEPATH_FUZZ)
+  set(cablepath_sanitizers -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+  if(CABLEPATH_FUZZ)
+    if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+      message(FATAL_ERROR "CABLEPATH_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+    endif()
+    # Every library instrumented for coverage; the fuzz targets link libFuzzer's main.
+    list(APPEND cablepath_sanitizers -fsanitize=fuzzer-no-link)
+  endif()
+  add_compile_options(${cablepath_sanitizers})
+  add_link_options(-fsanitize=address,undefined)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -48,6 +66,9 @@ endif()
 if(CABLEPATH_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(CABLEPATH_FUZZ)
+  add_subdirectory(tests/fuzz)
 endif()
 
 # Installable, exported package: find_package(cablepath) gives cablepath::engine, cablepath::cable, ...

@@ -158,6 +158,13 @@ std::string Checkpoint::PathOf(const std::string& dir, const std::string& name) 
   return (fs::path(dir) / (name + ".ckpt")).string();
 }
 
+std::string Checkpoint::SealForTesting(uint64_t fingerprint, const std::string& json_object) {
+  json j = json::parse(json_object, nullptr, false);
+  if (j.is_discarded() || !j.is_object()) return "";
+  j.erase("crc");
+  return Sealed(fingerprint, j);
+}
+
 std::string Checkpoint::FormatRecord(uint64_t fingerprint, int64_t index, const RunRecord& r) {
   const std::string message = r.message.size() > kMaxMessage ? r.message.substr(0, kMaxMessage) : r.message;
   return Sealed(fingerprint, json{{"index", index},
@@ -204,7 +211,7 @@ bool Checkpoint::ParseRecord(uint64_t fingerprint, const std::string& line, int6
   if (!Int(j, "failed_contact_queries", 0, std::numeric_limits<int64_t>::max(), &r->failed_contact_queries))
     return bad("failed_contact_queries");
   const auto m = j.find("message");
-  if (m == j.end() || !m->is_string()) return bad("message");
+  if (m == j.end() || !m->is_string() || m->get_ref<const std::string&>().size() > kMaxMessage) return bad("message");
   r->message = m->get<std::string>();
   return true;
 }

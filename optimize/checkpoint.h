@@ -52,6 +52,9 @@ class Checkpoint {
   static bool ParseRecord(uint64_t fingerprint, const std::string& line, int64_t num_pvs, int64_t* index,
                           RunRecord* r, std::string* why);
   static std::string PathOf(const std::string& dir, const std::string& name);
+  // `json_object` (text) with a valid checksum for `fingerprint`, or "" if it is not a JSON
+  // object: lets the fuzzer reach the field checks behind the checksum.
+  static std::string SealForTesting(uint64_t fingerprint, const std::string& json_object);
 
  private:
   void WriteLine(const std::string& line);

@@ -309,13 +309,14 @@ void IsolateFirst(std::vector<Task>& todo, const OptimizeOptions& opt, Key key, 
 }  // namespace
 
 std::vector<CheckpointId> StudyCheckpoints(const Scenario& sc, const std::string& motion, bool whole_cable) {
-  // The fingerprint: the build, then every input file's path and digest (the scenario, its URDF,
-  // meshes and motion CSVs), then the motion and the segment.
+  // The fingerprint: the build, then every input file's digest in the scenario's order (the
+  // scenario, its URDF, meshes and motion CSVs: their contents, not their paths, so that the same
+  // study named by another path resumes), then the motion and the segment.
   std::string inputs = BuildId() + "\n";
   for (const std::string& f : sc.input_files) {
     char b[24];
     std::snprintf(b, sizeof b, "%016llx", static_cast<unsigned long long>(FileDigest(f)));
-    inputs += f + " " + b + "\n";
+    inputs += std::string(b) + "\n";
   }
   std::vector<CheckpointId> ids;
   auto add = [&](const std::string& part, int64_t num_pvs) {

@@ -19,7 +19,7 @@ cablepath_test(cable_tests cable/cantilever_test.cpp cable/cable_test.cpp cable/
 # A tiny consumer built against the installed package (find_package(cablepath)).
 add_test(NAME install.consumer
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run_consumer.sh ${PROJECT_BINARY_DIR}
-          ${CMAKE_CURRENT_SOURCE_DIR}/install/consumer)
+          ${CMAKE_CURRENT_SOURCE_DIR}/install/consumer "$<$<BOOL:${CABLEPATH_SANITIZE}>:-fsanitize=address,undefined>")
 set_tests_properties(install.consumer PROPERTIES TIMEOUT 300)
 
 # The command line, end to end.

@@ -197,5 +197,30 @@ TEST(Checkpoint, JournalNamesThePvsInFlight) {
   fs::remove_all(dir);
 }
 
+// The fuzzer's seed checkpoint was written by an independent implementation of the format
+// (Python's json and zlib.crc32, fingerprint 0123456789abcdef): the reader accepts every line of
+// it, and a record formatted here is byte for byte the line there.
+TEST(Checkpoint, ReadsTheFormatAsWrittenIndependently) {
+  constexpr uint64_t kSeedFingerprint = 0x0123456789abcdefull;
+  const std::string dir = std::string(CABLEPATH_SOURCE_DIR) + "/tests/fuzz/checkpoint";
+  const Checkpoint::Contents c = Checkpoint::Inspect(dir, "segment", kSeedFingerprint, 1000);
+  EXPECT_EQ(c.finished, (std::set<int64_t>{0, 1, 2, 3, 4, 5}));
+  EXPECT_TRUE(c.in_flight.empty());  // PV 4 was begun, then finished
+  const std::vector<std::string> lines = Lines(fs::path(dir) / "segment.ckpt");
+  ASSERT_EQ(lines.size(), 8u);
+  int64_t index = -1;
+  RunRecord r;
+  std::string why;
+  ASSERT_TRUE(Checkpoint::ParseRecord(kSeedFingerprint, lines[1], 1000, &index, &r, &why)) << why;
+  EXPECT_EQ(index, 0);
+  EXPECT_EQ(r.max_impulse.value, 0.1875);
+  EXPECT_EQ(r.max_stretch.value, 1.04);
+  EXPECT_EQ(Checkpoint::FormatRecord(kSeedFingerprint, index, r), lines[1]);
+  ASSERT_TRUE(Checkpoint::ParseRecord(kSeedFingerprint, lines[5], 1000, &index, &r, &why)) << why;
+  EXPECT_EQ(r.status, RunStatus::kCrashed);
+  EXPECT_EQ(r.message, "why, \"quoted\" \u00e9");
+  EXPECT_TRUE(std::isinf(r.min_curvature.value));
+}
+
 }  // namespace
 }  // namespace cablepath
