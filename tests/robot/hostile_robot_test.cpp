@@ -8,6 +8,7 @@
 #include <fstream>
 #include <functional>
 
+#include "robot/mesh.h"
 #include "robot/motion.h"
 #include "robot/urdf_loader.h"
 
@@ -76,6 +77,14 @@ TEST(HostileUrdf, JointCyclesRefused) {
       "<joint name=\"ja\" type=\"fixed\"><parent link=\"a\"/><child link=\"b\"/></joint>"
       "<joint name=\"jb\" type=\"fixed\"><parent link=\"b\"/><child link=\"a\"/></joint>";
   EXPECT_HAS(UrdfError("<box size=\"1 1 1\"/>", apart), "4 links, 2 of them reached from the root link 'base'");
+}
+
+// Found by fuzz_robot: an ASCII STL with a '$' in a facet normal. assimp gives up on it (and
+// leaks, tests/sanitizer/lsan.supp); the loader's error names the file.
+TEST(HostileMesh, MalformedAsciiStlNamed) {
+  const std::string path = std::string(CABLEPATH_SOURCE_DIR) + "/tests/data/fuzz/ascii-stl-bad-normal.stl";
+  const std::string e = ErrorOf([&] { LoadMesh(path, Vec3::Ones()); });
+  EXPECT_HAS(e, "mesh '" + path + "'");
 }
 
 class HostileCsv : public ::testing::Test {
