@@ -11,10 +11,13 @@ trap 'rm -rf "$tmp"' EXIT
 args=(optimize "$scenario" --threads 2 --quiet --no-view --out)
 "$bin" "${args[@]}" "$tmp/full" >"$tmp/full-summary.txt"
 
-# Started directly (no subshell), so that the kill reaches the process that writes.
-"$bin" "${args[@]}" "$tmp/cut" >/dev/null &
+# Started directly (no subshell) and without the supervisor process, so that the kill reaches the
+# process that writes.
+"$bin" "${args[@]}" "$tmp/cut" --no-supervisor >/dev/null &
 pid=$!
-records() { cat "$tmp"/cut/checkpoint/*.ckpt 2>/dev/null | grep -c ',end,#$' || true; }
+# A complete record: a whole JSON line with a PV index (journal lines hold "begin" instead).
+complete='^\{.*"index":[0-9]+.*\}$'
+records() { cat "$tmp"/cut/checkpoint/*.ckpt 2>/dev/null | grep -cE "$complete" || true; }
 for _ in $(seq 1 12000); do
   [ "$(records)" -ge 1 ] && break
   kill -0 "$pid" 2>/dev/null || break
@@ -32,7 +35,7 @@ declare -A kept
 total_kept=0
 for f in "$tmp"/cut/checkpoint/*.ckpt; do
   name=$(basename "$f" .ckpt)
-  kept[${name#*.}]=$({ grep ',end,#$' "$f" || true; } | cut -d, -f1 | sort -u | wc -l)
+  kept[${name#*.}]=$({ grep -E "$complete" "$f" | grep -oE '"index":[0-9]+' || true; } | sort -u | wc -l)
   total_kept=$((total_kept + kept[${name#*.}]))
 done
 echo "interrupted with ${total_kept} PV(s) in the checkpoint: ${!kept[*]} -> ${kept[*]}"

@@ -2,6 +2,8 @@
 // and resuming from a checkpoint.
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -147,13 +149,14 @@ TEST(EndToEnd, ResumingFromACheckpointSimulatesOnlyWhatIsMissing) {
     ASSERT_EQ(keep.count(name), 1u) << name;
     const std::vector<std::string> lines = Lines(f.path());
     std::ofstream out(f.path(), std::ios::trunc);
-    out << lines.at(0) << "\n";
+    out << lines.at(0) << "\n";  // the header
     for (size_t i = 1; i < lines.size() && kept[name].size() < keep.at(name); ++i) {
-      if (lines[i].empty()) continue;
-      out << "\n" << lines[i];
-      kept[name].insert(std::stoi(lines[i]));
+      const nlohmann::json j = nlohmann::json::parse(lines[i]);
+      if (!j.contains("index")) continue;  // a journal line ("begin"), not a record
+      out << lines[i] << "\n";
+      kept[name].insert(j["index"].get<int>());
     }
-    out << "\n7,0,0,12,0x1.8p-3";  // half-written
+    out << "{\"crc\":\"5c54241c\",\"failed_contact_queries\":0,\"index\":7,\"max_imp";  // half-written
   }
   const MotionResult resumed = OptimizeMotion(m.sc, m.motion, all);
   const int kept_c3 = static_cast<int>(kept["nod.C3.ckpt"].size()), kept_c4 = static_cast<int>(kept["nod.C4.ckpt"].size());
@@ -175,26 +178,30 @@ TEST(EndToEnd, ResumingFromACheckpointSimulatesOnlyWhatIsMissing) {
     EXPECT_EQ(s.simulated, 0);
   }
   EXPECT_EQ(PvsCsv(m.sc, again), csv);
-  // Restored records are the checkpoint's: a record of PV 0 appended with 987654 settle iterations
-  // (a later line for an index replaces the earlier) shows in pvs.csv as it is.
+  // Restored records are the checkpoint's: PV 0's record with its settle iterations changed to
+  // 987654 fails its checksum, so it is not restored but simulated again (docs/RELIABILITY.md).
   {
     const fs::path c4 = dir / "nod.C4.ckpt";
-    std::string record;
-    for (const std::string& l : Lines(c4))
-      if (l.rfind("0,", 0) == 0) record = l;
-    ASSERT_FALSE(record.empty());
-    std::vector<std::string> f;
-    std::stringstream ss(record);
-    for (std::string cell; std::getline(ss, cell, ',');) f.push_back(cell);
-    ASSERT_EQ(f.size(), 18u) << record;
-    f[13] = "987654";
-    std::ofstream out(c4, std::ios::app);
-    out << "\n";
-    for (size_t i = 0; i < f.size(); ++i) out << (i ? "," : "") << f[i];
+    std::vector<std::string> lines = Lines(c4);
+    bool changed = false;
+    for (std::string& l : lines) {
+      if (l.empty()) continue;
+      nlohmann::json j = nlohmann::json::parse(l);
+      if (j.contains("index") && j["index"] == 0) {
+        j["settle_iterations"] = 987654;
+        l = j.dump();
+        changed = true;
+      }
+    }
+    ASSERT_TRUE(changed);
+    std::ofstream out(c4, std::ios::trunc);
+    for (const std::string& l : lines) out << l << "\n";
   }
-  const MotionResult tampered = OptimizeMotion(m.sc, m.motion, Quiet(2, dir.string()));
-  EXPECT_EQ(tampered.segments[1].simulated, 0);
-  EXPECT_EQ(tampered.segments[1].pvs[0].run.settle_iterations, 987654);
+  const MotionResult tampered = OptimizeMotion(m.sc, m.motion, one);
+  EXPECT_EQ(tampered.segments[1].restored, tampered.segments[1].d0 - 1);
+  EXPECT_EQ(tampered.segments[1].simulated, 1);
+  EXPECT_NE(tampered.segments[1].pvs[0].run.settle_iterations, 987654);
+  EXPECT_EQ(PvsCsv(m.sc, tampered), csv);
   fs::remove_all(dir);
 }
 

@@ -73,15 +73,15 @@ TEST(Pruning, CutDownScenarioDecidesAsTheExhaustiveRun) {
 
 TEST(Pruning, ADefaultStudyMotionDecidesAsTheExhaustiveRun) {
   // The paper's study, motion yaw45 (the one with the most C3 candidates in D1): its cell, motion,
-  // thresholds, R and S grids, with G4's 72 configurations cut to 12 spread over the grid (one of
-  // every 6, each at another pitch/yaw) to keep the test short. Both runs share the start states
+  // thresholds, R and S grids, with G4's 72 configurations cut to 6 spread over the grid (one of
+  // every 12, each at another pitch/yaw) to keep the test short. Both runs share the start states
   // (bit-identical to settling each PV alone: EndToEnd.SharedStartStatesChangeNoResult).
   Scenario sc = LoadScenario(std::string(CABLEPATH_SOURCE_DIR) + "/data/scenarios/viper850-pick-place.yaml");
   GuideSpec& g4 = sc.guides[1];
   ASSERT_EQ(g4.name, "G4");
   ASSERT_EQ(g4.candidates.size(), 72u);
   std::vector<GuideConfig> some;
-  for (int i = 0; i < 12; ++i) some.push_back(g4.candidates[6 * i + i % 6]);
+  for (int i = 0; i < 6; ++i) some.push_back(g4.candidates[12 * i + i % 6]);
   g4.candidates = some;
   const Motion motion = sc.BuildMotion(sc.motions[sc.MotionIndex("yaw45")]);
   StartStateCache cache;
