@@ -17,8 +17,10 @@ struct Cell {
   std::vector<Pose> X_WL;
   Cell() {
     std::vector<Fixture> fx(3);
-    fx[0] = {"pick_table", GeometryType::kBox, Vec3(0.3, 0.3, 0.12), nullptr, Pose{Vec3(0.5, 0, 0.06), Quat::Identity()}};
-    fx[1] = {"place_table", GeometryType::kBox, Vec3(0.3, 0.3, 0.12), nullptr, Pose{Vec3(0.4, 0.4, 0.06), Quat::Identity()}};
+    fx[0] = {"pick_table", GeometryType::kBox, Vec3(0.3, 0.3, 0.12), nullptr,
+             Pose{Vec3(0.5, 0, 0.06), Quat::Identity()}};
+    fx[1] = {"place_table", GeometryType::kBox, Vec3(0.3, 0.3, 0.12), nullptr,
+             Pose{Vec3(0.4, 0.4, 0.06), Quat::Identity()}};
     fx[2] = {"floor", GeometryType::kBox, Vec3(2, 2, 0.02), nullptr, Pose{Vec3(0, 0, -0.01), Quat::Identity()}};
     world = std::make_shared<const CollisionWorld>(&robot, fx);
     Eigen::VectorXd q(6);

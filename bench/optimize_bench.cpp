@@ -47,8 +47,14 @@ void BM_Pv(benchmark::State& st) {
   st.counters["steps_per_pv"] = static_cast<double>(steps) / st.iterations();
   st.counters["pv_per_s"] = benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_Pv)->Args({0, 1})->Args({1, 1})->Args({0, 0})->Args({1, 0})->ArgNames({"segment", "stop"})
-    ->Unit(benchmark::kMillisecond)->Iterations(12);
+BENCHMARK(BM_Pv)
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->ArgNames({"segment", "stop"})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(12);
 
 }  // namespace
 }  // namespace cablepath

@@ -12,8 +12,7 @@ namespace {
 struct HangingCable {
   explicit HangingCable(int n)
       : seg(Cable::BetweenGuides(CableProperties{}, n, Vec3(0, 0, -9.8))),
-        state(ChainState::AtRest(seg.InitialPoses(
-            Pose{}, Pose{Vec3(0.7 * n * 0.005, 0, 0), Quat::Identity()}))),
+        state(ChainState::AtRest(seg.InitialPoses(Pose{}, Pose{Vec3(0.7 * n * 0.005, 0, 0), Quat::Identity()}))),
         ws(seg.model()) {
     for (int k = 0; k < 200; ++k) Step(seg.model(), state, opt, ws);
   }
@@ -35,9 +34,8 @@ void BM_Step(benchmark::State& st) {
     benchmark::DoNotOptimize(c.state.p.data());
   }
   st.SetItemsProcessed(st.iterations() * n);
-  st.counters["us_per_step"] =
-      benchmark::Counter(static_cast<double>(st.iterations()) * 1e-6,
-                         benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  st.counters["us_per_step"] = benchmark::Counter(static_cast<double>(st.iterations()) * 1e-6,
+                                                  benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_Step)->Arg(20)->Arg(60)->Arg(200);
 
@@ -66,8 +64,7 @@ void BM_Equilibrium(benchmark::State& st) {
   const bool turned = st.range(1) != 0;
   const Cable seg = Cable::BetweenGuides(CableProperties{}, n, Vec3(0, 0, -9.8));
   const Quat q_b = turned ? Quat(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitZ())) : Quat::Identity();
-  const ChainState start =
-      ChainState::AtRest(seg.InitialPoses(Pose{}, Pose{Vec3(0.7 * n * 0.005, 0, 0), q_b}));
+  const ChainState start = ChainState::AtRest(seg.InitialPoses(Pose{}, Pose{Vec3(0.7 * n * 0.005, 0, 0), q_b}));
   ChainWorkspace ws(seg.model());
   int64_t iterations = 0, converged = 0;
   for (auto _ : st) {
@@ -80,8 +77,7 @@ void BM_Equilibrium(benchmark::State& st) {
   st.counters["iterations"] = static_cast<double>(iterations) / st.iterations();
   st.counters["converged"] = static_cast<double>(converged) / st.iterations();
 }
-BENCHMARK(BM_Equilibrium)->Args({20, 0})->Args({60, 0})->Args({200, 0})->Args({60, 1})
-    ->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Equilibrium)->Args({20, 0})->Args({60, 0})->Args({200, 0})->Args({60, 1})->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace cablepath

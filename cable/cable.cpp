@@ -16,21 +16,18 @@ BodySpec SubSegmentBody(const CableProperties& p) {
   b.mass = p.mass_per_length * p.pitch;
   const double r = 0.5 * p.diameter;
   const double l = p.pitch;
-  b.inertia = Vec3(0.5 * b.mass * r * r, b.mass * (3 * r * r + l * l) / 12.0,
-                   b.mass * (3 * r * r + l * l) / 12.0);
+  b.inertia = Vec3(0.5 * b.mass * r * r, b.mass * (3 * r * r + l * l) / 12.0, b.mass * (3 * r * r + l * l) / 12.0);
   return b;
 }
 
 // Joint springs of Eq. 1; `factor` = 2 for a joint at a clamp face (it lumps half a pitch).
-JointSpec CableJoint(const CableProperties& p, double factor, const Vec3& anchor_a,
-                     const Vec3& anchor_b) {
+JointSpec CableJoint(const CableProperties& p, double factor, const Vec3& anchor_a, const Vec3& anchor_b) {
   JointSpec j;
   j.anchor_a = anchor_a;
   j.anchor_b = anchor_b;
-  j.stiffness << p.stiffness_xyz, p.stiffness_xyz, p.stiffness_xyz, p.stiffness_twist,
-      p.stiffness_bend, p.stiffness_bend;
-  j.damping << p.damping_xyz, p.damping_xyz, p.damping_xyz, p.damping_rot, p.damping_rot,
-      p.damping_rot;
+  j.stiffness << p.stiffness_xyz, p.stiffness_xyz, p.stiffness_xyz, p.stiffness_twist, p.stiffness_bend,
+      p.stiffness_bend;
+  j.damping << p.damping_xyz, p.damping_xyz, p.damping_xyz, p.damping_rot, p.damping_rot, p.damping_rot;
   j.stiffness *= factor;
   j.damping *= factor;
   return j;
@@ -38,8 +35,7 @@ JointSpec CableJoint(const CableProperties& p, double factor, const Vec3& anchor
 
 void CheckCount(int s) {
   if (s < 2)
-    throw std::invalid_argument("invalid sub_segments = " + std::to_string(s) +
-                                " (a cable segment needs at least 2)");
+    throw std::invalid_argument("invalid sub_segments = " + std::to_string(s) + " (a cable segment needs at least 2)");
 }
 
 // Cubic Hermite curve from p0 (tangent t0) to p1 (tangent t1), tangents scaled by k, plus a bulge
@@ -53,8 +49,8 @@ struct Hermite {
   Vec3 At(double u) const {
     const double u2 = u * u, u3 = u2 * u;
     const double w = u * (1 - u);
-    return (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * k * t0 + (-2 * u3 + 3 * u2) * p1 +
-           (u3 - u2) * k * t1 + 64.0 * b * w * w * w * n;
+    return (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * k * t0 + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * k * t1 +
+           64.0 * b * w * w * w * n;
   }
 };
 
@@ -72,15 +68,12 @@ double ArcLength(const Hermite& h) {
 }
 
 // Minimal rotation taking unit vector a to unit vector b.
-Quat AlignAxis(const Vec3& a, const Vec3& b) {
-  return Quat::FromTwoVectors(a, b).normalized();
-}
+Quat AlignAxis(const Vec3& a, const Vec3& b) { return Quat::FromTwoVectors(a, b).normalized(); }
 
 }  // namespace
 
-Cable::Cable(const CableProperties& props, std::vector<int> sizes, ChainModel model,
-             std::vector<double> rest, std::vector<double> lumped, std::vector<int> sub_body,
-             std::vector<int> guide_body)
+Cable::Cable(const CableProperties& props, std::vector<int> sizes, ChainModel model, std::vector<double> rest,
+             std::vector<double> lumped, std::vector<int> sub_body, std::vector<int> guide_body)
     : props_(props),
       segment_sizes_(std::move(sizes)),
       model_(std::move(model)),
@@ -93,8 +86,7 @@ Cable Cable::BetweenGuides(const CableProperties& p, int s, const Vec3& gravity)
   return ThroughGuides(p, {s}, gravity);
 }
 
-Cable Cable::ThroughGuides(const CableProperties& p, const std::vector<int>& sizes,
-                           const Vec3& gravity) {
+Cable Cable::ThroughGuides(const CableProperties& p, const std::vector<int>& sizes, const Vec3& gravity) {
   p.Validate();
   if (sizes.empty()) throw std::invalid_argument("invalid cable: no segments");
   for (int s : sizes) CheckCount(s);
@@ -131,8 +123,8 @@ Cable Cable::ThroughGuides(const CableProperties& p, const std::vector<int>& siz
   return Cable(p, sizes, ChainModel(bodies, joints, gravity), rest, lumped, sub_body, guide_body);
 }
 
-Cable Cable::Cantilever(const CableProperties& p, int s, const Vec3& gravity,
-                        const Vec3& tip_force, const Vec3& tip_torque) {
+Cable Cable::Cantilever(const CableProperties& p, int s, const Vec3& gravity, const Vec3& tip_force,
+                        const Vec3& tip_torque) {
   p.Validate();
   CheckCount(s);
   if (!tip_force.allFinite() || !tip_torque.allFinite())
@@ -172,16 +164,15 @@ std::vector<Pose> Cable::StraightPoses(const Pose& X_WC) const {
   return poses;
 }
 
-std::vector<Pose> Cable::InitialPoses(const std::vector<Pose>& X_WG,
-                                      const std::vector<double>& bulge_roll) const {
+std::vector<Pose> Cable::InitialPoses(const std::vector<Pose>& X_WG, const std::vector<double>& bulge_roll) const {
   if (static_cast<int>(X_WG.size()) != num_guides())
-    throw std::invalid_argument("invalid guide poses: " + std::to_string(X_WG.size()) +
-                                " given, cable has " + std::to_string(num_guides()) + " guides");
+    throw std::invalid_argument("invalid guide poses: " + std::to_string(X_WG.size()) + " given, cable has " +
+                                std::to_string(num_guides()) + " guides");
   std::vector<Pose> poses(model_.num_bodies());
   for (int g = 0; g < num_guides(); ++g) poses[guide_body_[g]] = X_WG[g];
   if (!bulge_roll.empty() && static_cast<int>(bulge_roll.size()) != num_segments())
-    throw std::invalid_argument("invalid bulge_roll: " + std::to_string(bulge_roll.size()) +
-                                " given, cable has " + std::to_string(num_segments()) + " segments");
+    throw std::invalid_argument("invalid bulge_roll: " + std::to_string(bulge_roll.size()) + " given, cable has " +
+                                std::to_string(num_segments()) + " segments");
   for (int m = 0; m < num_segments(); ++m)
     LaySegment(X_WG[m], X_WG[m + 1], segment_sizes_[m], bulge_roll.empty() ? 0.0 : bulge_roll[m],
                &poses[guide_body_[m] + 1]);
@@ -266,8 +257,7 @@ void Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_r
   const double roll = 2.0 * std::atan2(mismatch.vec().x(), mismatch.w());
   for (int k = 0; k < s; ++k) {
     const double frac = (k + 0.5) / s;
-    out[k] = Pose{centres[k],
-                  (frames[k] * Quat(Eigen::AngleAxisd(frac * roll, Vec3::UnitX()))).normalized()};
+    out[k] = Pose{centres[k], (frames[k] * Quat(Eigen::AngleAxisd(frac * roll, Vec3::UnitX()))).normalized()};
   }
 }
 
@@ -309,9 +299,8 @@ CableMetrics MeasureCable(const Cable& seg, const ChainState& s, const ChainWork
   return m;
 }
 
-bool Settle(const ChainModel& model, ChainState& state, const StepOptions& options,
-            ChainWorkspace& ws, double max_time, double speed_tol, int calm_steps,
-            ContactSource* contacts, double spin_radius) {
+bool Settle(const ChainModel& model, ChainState& state, const StepOptions& options, ChainWorkspace& ws, double max_time,
+            double speed_tol, int calm_steps, ContactSource* contacts, double spin_radius) {
   int calm = 0;
   const double t_end = state.time + max_time;
   while (state.time < t_end) {

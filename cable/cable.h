@@ -24,17 +24,14 @@ class Cable {
  public:
   // One segment between two guides (bodies 0 and S+1 kinematic). Throws std::invalid_argument
   // for S < 2.
-  static Cable BetweenGuides(const CableProperties& props, int sub_segments,
-                                    const Vec3& gravity);
+  static Cable BetweenGuides(const CableProperties& props, int sub_segments, const Vec3& gravity);
   // Segments m = 0..k-1 of S_m sub-segments through k+1 guides: guide g is a kinematic body, and
   // segment m runs from guide m to guide m+1 (the paper's whole cable, Sec. 5.2).
-  static Cable ThroughGuides(const CableProperties& props, const std::vector<int>& sub_segments,
-                             const Vec3& gravity);
+  static Cable ThroughGuides(const CableProperties& props, const std::vector<int>& sub_segments, const Vec3& gravity);
   // Cantilever: a clamp (body 0) and S free sub-segments; an optional tip force (N, world) at
   // the free end and a tip torque (N m, world) on the last sub-segment.
-  static Cable Cantilever(const CableProperties& props, int sub_segments,
-                                 const Vec3& gravity, const Vec3& tip_force = Vec3::Zero(),
-                                 const Vec3& tip_torque = Vec3::Zero());
+  static Cable Cantilever(const CableProperties& props, int sub_segments, const Vec3& gravity,
+                          const Vec3& tip_force = Vec3::Zero(), const Vec3& tip_torque = Vec3::Zero());
 
   const ChainModel& model() const { return model_; }
   const CableProperties& properties() const { return props_; }
@@ -56,8 +53,7 @@ class Cable {
   // stretched (the stretch metric then reports it).
   // `bulge_roll` (rad, one per segment, or empty = 0): the bulge's direction turned by this angle
   // about the chord (to lay a segment around an obstacle instead of through it).
-  std::vector<Pose> InitialPoses(const std::vector<Pose>& X_WG,
-                                 const std::vector<double>& bulge_roll = {}) const;
+  std::vector<Pose> InitialPoses(const std::vector<Pose>& X_WG, const std::vector<double>& bulge_roll = {}) const;
   std::vector<Pose> InitialPoses(const Pose& X_WA, const Pose& X_WB) const {
     return InitialPoses(std::vector<Pose>{X_WA, X_WB});
   }
@@ -65,9 +61,8 @@ class Cable {
   std::vector<Pose> StraightPoses(const Pose& X_WC) const;
 
  private:
-  Cable(const CableProperties& props, std::vector<int> sizes, ChainModel model,
-        std::vector<double> rest, std::vector<double> lumped, std::vector<int> sub_body,
-        std::vector<int> guide_body);
+  Cable(const CableProperties& props, std::vector<int> sizes, ChainModel model, std::vector<double> rest,
+        std::vector<double> lumped, std::vector<int> sub_body, std::vector<int> guide_body);
   // Poses of one segment's sub-segments between two guide poses.
   void LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_roll, Pose* out) const;
   CableProperties props_;
@@ -80,11 +75,11 @@ class Cable {
 
 // Per-step measurements along a cable (paper, Conditions 1-3).
 struct CableMetrics {
-  double max_stretch = 0.0;        // ratio (1 = rest), max over joints: centre distance / rest
+  double max_stretch = 0.0;  // ratio (1 = rest), max over joints: centre distance / rest
   int max_stretch_joint = -1;
   double min_curvature_radius = 0.0;  // m, min over joints (infinity when straight)
   int min_curvature_joint = -1;
-  double max_impulse = 0.0;        // N s, max over sub-segments of the normal contact impulse
+  double max_impulse = 0.0;  // N s, max over sub-segments of the normal contact impulse
   int max_impulse_sub_segment = -1;
 };
 
@@ -100,8 +95,8 @@ CableMetrics MeasureCable(const Cable& seg, const ChainState& s, const ChainWork
 // `speed_tol` (m/s) for `calm_steps` steps in a row, or `max_time` (s) has passed. A body's speed
 // is the larger of its centre's and |omega| * spin_radius (m). Returns whether it settled; the
 // state's status tells a divergence.
-bool Settle(const ChainModel& model, ChainState& state, const StepOptions& options,
-            ChainWorkspace& ws, double max_time, double speed_tol = 1e-5, int calm_steps = 20,
-            ContactSource* contacts = nullptr, double spin_radius = 0.005);
+bool Settle(const ChainModel& model, ChainState& state, const StepOptions& options, ChainWorkspace& ws, double max_time,
+            double speed_tol = 1e-5, int calm_steps = 20, ContactSource* contacts = nullptr,
+            double spin_radius = 0.005);
 
 }  // namespace cablepath

@@ -5,15 +5,14 @@
 namespace cablepath {
 
 struct ElasticaSolution {
-  double tip_drop = 0.0;    // m, positive downwards
-  double tip_reach = 0.0;   // m, horizontal distance of the tip from the clamp
+  double tip_drop = 0.0;      // m, positive downwards
+  double tip_reach = 0.0;     // m, horizontal distance of the tip from the clamp
   double clamp_moment = 0.0;  // N m, bending moment at the clamp
 };
 
 // EI theta'' = -V(s) cos(theta) with V(s) = w (L - s) + P, theta(0) = 0, theta'(L) = 0.
 // length L [m], ei [N m^2], weight_per_length w [N/m], tip_load P [N] (downwards).
 // Throws std::invalid_argument for non-positive L or EI, negative w or P.
-ElasticaSolution SolveCantileverElastica(double length, double ei, double weight_per_length,
-                                         double tip_load);
+ElasticaSolution SolveCantileverElastica(double length, double ei, double weight_per_length, double tip_load);
 
 }  // namespace cablepath

@@ -20,18 +20,16 @@ void CableProperties::Validate() const {
   positive("stiffness_xyz [N/m]", stiffness_xyz);
   positive("stiffness_twist [N m/rad]", stiffness_twist);
   positive("stiffness_bend [N m/rad]", stiffness_bend);
-  if (!(std::isfinite(damping_xyz) && damping_xyz >= 0.0) ||
-      !(std::isfinite(damping_rot) && damping_rot >= 0.0) ||
+  if (!(std::isfinite(damping_xyz) && damping_xyz >= 0.0) || !(std::isfinite(damping_rot) && damping_rot >= 0.0) ||
       !(std::isfinite(friction) && friction >= 0.0)) {
     std::ostringstream os;
-    os << "invalid cable property damping_xyz/damping_rot/friction = " << damping_xyz << "/"
-       << damping_rot << "/" << friction << " (must be finite and >= 0)";
+    os << "invalid cable property damping_xyz/damping_rot/friction = " << damping_xyz << "/" << damping_rot << "/"
+       << friction << " (must be finite and >= 0)";
     throw std::invalid_argument(os.str());
   }
   if (cylinder_length > pitch) {
     std::ostringstream os;
-    os << "invalid cable property cylinder_length [m] = " << cylinder_length
-       << " (longer than pitch " << pitch << ")";
+    os << "invalid cable property cylinder_length [m] = " << cylinder_length << " (longer than pitch " << pitch << ")";
     throw std::invalid_argument(os.str());
   }
 }

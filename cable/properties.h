@@ -8,25 +8,25 @@
 namespace cablepath {
 
 struct CableProperties {
-  double pitch = 0.005;            // m, sub-segment pitch l_ss (Sec. 3.3: 3.5 mm cylinder + 1.5 mm joint)
-  double cylinder_length = 0.0035; // m, rigid cylinder of a sub-segment (collision geometry)
-  double diameter = 0.008;         // m, cable diameter (Sec. 3.3)
-  double mass_per_length = 0.08;   // kg/m, assumption: not given in the paper
-  double stiffness_xyz = 1.0e7;    // N/m, kappa_x,y,z (Appendix)
-  double stiffness_twist = 1.5;    // N m/rad, kappa_phi (Appendix, from kappa'_phi = kappa_phi / N)
-  double stiffness_bend = 7.1e-2;  // N m/rad, kappa_theta = kappa_psi (Appendix)
-  double damping_xyz = 5.0e2;      // N s/m, zeta_x,y,z (Appendix)
-  double damping_rot = 5.0e-2;     // N m s/rad, zeta_phi,theta,psi (Appendix)
-  double friction = 0.3;           // Coulomb coefficient against the arm and fixtures (assumption)
+  double pitch = 0.005;             // m, sub-segment pitch l_ss (Sec. 3.3: 3.5 mm cylinder + 1.5 mm joint)
+  double cylinder_length = 0.0035;  // m, rigid cylinder of a sub-segment (collision geometry)
+  double diameter = 0.008;          // m, cable diameter (Sec. 3.3)
+  double mass_per_length = 0.08;    // kg/m, assumption: not given in the paper
+  double stiffness_xyz = 1.0e7;     // N/m, kappa_x,y,z (Appendix)
+  double stiffness_twist = 1.5;     // N m/rad, kappa_phi (Appendix, from kappa'_phi = kappa_phi / N)
+  double stiffness_bend = 7.1e-2;   // N m/rad, kappa_theta = kappa_psi (Appendix)
+  double damping_xyz = 5.0e2;       // N s/m, zeta_x,y,z (Appendix)
+  double damping_rot = 5.0e-2;      // N m s/rad, zeta_phi,theta,psi (Appendix)
+  double friction = 0.3;            // Coulomb coefficient against the arm and fixtures (assumption)
 
   // Throws std::invalid_argument naming the field and its value.
   void Validate() const;
 
   // Continuum equivalents of one joint's springs (docs/MODEL.md): EI = kappa_theta l_ss,
   // GJ = kappa_phi l_ss, EA = kappa_x l_ss.
-  double BendingRigidity() const { return stiffness_bend * pitch; }   // N m^2
+  double BendingRigidity() const { return stiffness_bend * pitch; }     // N m^2
   double TorsionalRigidity() const { return stiffness_twist * pitch; }  // N m^2
-  double AxialRigidity() const { return stiffness_xyz * pitch; }       // N
+  double AxialRigidity() const { return stiffness_xyz * pitch; }        // N
 };
 
 }  // namespace cablepath

@@ -27,8 +27,8 @@ Vec3 MarkerPosition(const Cable& cable, const ChainState& state, const MarkerSpe
   const double h = cable.properties().pitch;
   if (!(marker.arc >= 0 && marker.arc <= s * h * (1 + 1e-12))) {
     std::ostringstream os;
-    os << "marker '" << marker.name << "': arc " << marker.arc * 1e3 << " mm outside its segment (0 to "
-       << s * h * 1e3 << " mm)";
+    os << "marker '" << marker.name << "': arc " << marker.arc * 1e3 << " mm outside its segment (0 to " << s * h * 1e3
+       << " mm)";
     throw std::invalid_argument(os.str());
   }
   int first = 0;  // first sub-segment of the segment, over the whole cable

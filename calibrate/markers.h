@@ -15,8 +15,8 @@ namespace cablepath {
 // `segment` (its first guide's clamp face), 0 <= arc <= the segment's length.
 struct MarkerSpec {
   std::string name;
-  int segment = 0;     // index of the segment (C_n in cable order)
-  double arc = 0.0;    // m
+  int segment = 0;   // index of the segment (C_n in cable order)
+  double arc = 0.0;  // m
 };
 
 // One marker per segment at its middle (arc = S l_ss / 2), named "<segment>_mid".
@@ -30,10 +30,10 @@ Vec3 MarkerPosition(const Cable& cable, const ChainState& state, const MarkerSpe
 
 // A marker's position at a pose: a row of markers.csv (simulated) or of a measured file.
 struct MarkerSample {
-  std::string pose;          // the pose's label (a transit pose's name, "A..B", or "<t>s")
+  std::string pose;  // the pose's label (a transit pose's name, "A..B", or "<t>s")
   std::string marker;
-  Vec3 p = Vec3::Zero();     // m
-  int line = 0;              // line in the file
+  Vec3 p = Vec3::Zero();  // m
+  int line = 0;           // line in the file
 };
 
 // The header of markers.csv: pose,time_s,marker,segment,arc_mm,x_mm,y_mm,z_mm.
@@ -51,25 +51,25 @@ std::vector<MarkerSample> ReadMarkerCsv(const std::string& path);
 struct MarkerPair {
   std::string pose, marker;
   Vec3 simulated = Vec3::Zero(), measured = Vec3::Zero();  // m
-  double error = 0.0;        // m, |simulated - measured|
+  double error = 0.0;                                      // m, |simulated - measured|
 };
 
 struct PoseErrors {
   std::string pose;
-  int count = 0;             // markers matched at this pose
-  double mean = 0.0;         // m
-  double max = 0.0;          // m
+  int count = 0;      // markers matched at this pose
+  double mean = 0.0;  // m
+  double max = 0.0;   // m
   std::string max_marker;
 };
 
 struct MarkerComparison {
-  std::vector<std::string> poses;    // in the simulated file's order (then measured-only poses)
-  std::vector<std::string> markers;  // likewise
-  std::vector<MarkerPair> pairs;     // matched by (pose, marker), in the simulated file's order
-  std::vector<PoseErrors> per_pose;  // one per pose with at least one match, in `poses` order
-  std::vector<MarkerSample> missing; // simulated, not in the measured file
-  std::vector<MarkerSample> extra;   // measured, not in the simulated file
-  double mean = 0.0, max = 0.0;      // m, over all pairs
+  std::vector<std::string> poses;     // in the simulated file's order (then measured-only poses)
+  std::vector<std::string> markers;   // likewise
+  std::vector<MarkerPair> pairs;      // matched by (pose, marker), in the simulated file's order
+  std::vector<PoseErrors> per_pose;   // one per pose with at least one match, in `poses` order
+  std::vector<MarkerSample> missing;  // simulated, not in the measured file
+  std::vector<MarkerSample> extra;    // measured, not in the simulated file
+  double mean = 0.0, max = 0.0;       // m, over all pairs
 };
 
 // Matches the two files' rows by (pose, marker). Throws std::runtime_error when no row matches

@@ -35,13 +35,12 @@ SagTable ReadSagCsv(const std::string& path) {
   out.file = path;
   for (const CsvTable::Row& r : t.rows) {
     const double length_mm = t.Number(r, cl), drop_mm = t.Number(r, cd);
-    if (!(length_mm > 0))
-      throw std::runtime_error(t.Where(r) + ", column length_mm: must be > 0, got " + r.cells[cl]);
+    if (!(length_mm > 0)) throw std::runtime_error(t.Where(r) + ", column length_mm: must be > 0, got " + r.cells[cl]);
     if (drop_mm < 0)
       throw std::runtime_error(t.Where(r) + ", column drop_mm: must be >= 0 (downwards), got " + r.cells[cd]);
     if (drop_mm > length_mm)
-      throw std::runtime_error(t.Where(r) + ", column drop_mm: " + r.cells[cd] +
-                               " is larger than the length " + r.cells[cl] + " (a cable cannot drop further)");
+      throw std::runtime_error(t.Where(r) + ", column drop_mm: " + r.cells[cd] + " is larger than the length " +
+                               r.cells[cl] + " (a cable cannot drop further)");
     out.rows.push_back({length_mm * 1e-3, drop_mm * 1e-3, r.line});
   }
   if (out.rows.size() < 2)
@@ -75,12 +74,14 @@ void SagOptions::Validate() const {
     throw std::invalid_argument(os.str());
   };
   if (!(std::isfinite(pitch) && pitch > 0)) bad("pitch [m]", pitch, "must be > 0");
-  if (!(std::isfinite(mass_per_length) && mass_per_length > 0)) bad("mass_per_length [kg/m]", mass_per_length, "must be > 0");
+  if (!(std::isfinite(mass_per_length) && mass_per_length > 0))
+    bad("mass_per_length [kg/m]", mass_per_length, "must be > 0");
   if (!(std::isfinite(gravity) && gravity > 0)) bad("gravity [m/s^2]", gravity, "must be > 0");
   if (!(std::isfinite(min_load_ratio) && min_load_ratio > 0)) bad("min_load_ratio", min_load_ratio, "must be > 0");
   if (!(std::isfinite(max_load_ratio) && max_load_ratio > min_load_ratio))
     bad("max_load_ratio", max_load_ratio, "must be > min_load_ratio");
-  if (!(std::isfinite(tolerance) && tolerance > 0 && tolerance < 0.1)) bad("tolerance", tolerance, "must be in (0, 0.1)");
+  if (!(std::isfinite(tolerance) && tolerance > 0 && tolerance < 0.1))
+    bad("tolerance", tolerance, "must be in (0, 0.1)");
   equilibrium.Validate();
 }
 
@@ -126,8 +127,8 @@ SagResult IdentifyBendStiffness(const SagTable& table, const SagOptions& options
   props.mass_per_length = options.mass_per_length;
   const double w = options.mass_per_length * options.gravity;  // N/m
   auto where = [&](const SagRow& r) {
-    return "file '" + table.file + "' line " + std::to_string(r.line) + " (length_mm " + Mm(r.length) +
-           ", drop_mm " + Mm(r.drop) + ")";
+    return "file '" + table.file + "' line " + std::to_string(r.line) + " (length_mm " + Mm(r.length) + ", drop_mm " +
+           Mm(r.drop) + ")";
   };
   // The chain's drop at kappa_theta = exp(u), for one row.
   auto drop_at = [&](const SagRow& r, double u) {
@@ -159,7 +160,7 @@ SagResult IdentifyBendStiffness(const SagTable& table, const SagOptions& options
                                  u_stiff_end);
     const double log_d = std::log(r.drop);
     auto f = [&](double u) { return std::log(drop_at(r, u)) - log_d; };
-    double u_a = u0, f_a = f(u_a);   // f > 0: the drop is too large, the cable too soft
+    double u_a = u0, f_a = f(u_a);  // f > 0: the drop is too large, the cable too soft
     double u_b = u_a, f_b = f_a;
     const double widen = std::log(2.0);
     auto unreachable = [&](double u_end, double drop_end) {

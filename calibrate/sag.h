@@ -36,15 +36,15 @@ struct SagTable {
 SagTable ReadSagCsv(const std::string& path);
 
 struct SagOptions {
-  double pitch = 0.005;            // m, sub-segment pitch l_ss; every length must be a multiple
-  double mass_per_length = 0.08;   // kg/m
-  double gravity = 9.8;            // m/s^2 (the Appendix's)
+  double pitch = 0.005;           // m, sub-segment pitch l_ss; every length must be a multiple
+  double mass_per_length = 0.08;  // kg/m
+  double gravity = 9.8;           // m/s^2 (the Appendix's)
   // The range the root find may search, as w L^3 / EI (w = mass per metre x g,
   // EI = kappa_theta l_ss): from a nearly straight cable (drop L / 8000) to one hanging nearly
   // down (drop 0.94 L). A drop outside what that range gives is unreachable.
   double min_load_ratio = 1e-3;
   double max_load_ratio = 1e2;
-  double tolerance = 1e-9;         // relative, on kappa_theta: the root find stops below this
+  double tolerance = 1e-9;  // relative, on kappa_theta: the root find stops below this
   // Static solve of each cantilever, tighter than the simulation's start state (the drop must
   // be converged well below the root find's resolution).
   EquilibriumOptions equilibrium = TightEquilibrium();
@@ -61,18 +61,18 @@ double ChainCantileverDrop(const CableProperties& props, double length, double g
 
 struct SagRowResult {
   SagRow row;
-  double stiffness = 0.0;       // N m/rad, kappa_theta whose simulated drop is this row's drop
-  double residual_fit = 0.0;    // m, simulated drop at the fitted kappa minus the measured drop
-  double residual_mean = 0.0;   // m, the same at the mean kappa
+  double stiffness = 0.0;      // N m/rad, kappa_theta whose simulated drop is this row's drop
+  double residual_fit = 0.0;   // m, simulated drop at the fitted kappa minus the measured drop
+  double residual_mean = 0.0;  // m, the same at the mean kappa
 };
 
 struct SagResult {
   std::vector<SagRowResult> rows;
-  double mean = 0.0;            // N m/rad, mean of the rows' kappa_theta (the paper's choice)
-  double fit = 0.0;             // N m/rad, least squares: minimises sum (drop_i(kappa) - d_i)^2
-  double rms_fit = 0.0;         // m, root mean square of the residuals at the fit
-  double rms_mean = 0.0;        // m, the same at the mean
-  int solves = 0;               // static cantilever solves used
+  double mean = 0.0;      // N m/rad, mean of the rows' kappa_theta (the paper's choice)
+  double fit = 0.0;       // N m/rad, least squares: minimises sum (drop_i(kappa) - d_i)^2
+  double rms_fit = 0.0;   // m, root mean square of the residuals at the fit
+  double rms_mean = 0.0;  // m, the same at the mean
+  int solves = 0;         // static cantilever solves used
 };
 
 // Identifies kappa_theta from the table. Throws std::invalid_argument for invalid options and

@@ -30,9 +30,7 @@ std::vector<std::string> SplitCells(const std::string& line) {
 
 }  // namespace
 
-std::string CsvTable::Where(const Row& row) const {
-  return "file '" + file + "' line " + std::to_string(row.line);
-}
+std::string CsvTable::Where(const Row& row) const { return "file '" + file + "' line " + std::to_string(row.line); }
 
 int CsvTable::Column(const std::string& name) const {
   for (size_t i = 0; i < header.size(); ++i)
@@ -73,8 +71,8 @@ CsvTable ReadCsv(const std::string& path) {
                                    std::to_string(i + 1) + " has no name");
         for (size_t j = 0; j < i; ++j)
           if (cells[j] == cells[i])
-            throw std::runtime_error("file '" + path + "' line " + std::to_string(lineno) +
-                                     ": duplicate column '" + cells[i] + "'");
+            throw std::runtime_error("file '" + path + "' line " + std::to_string(lineno) + ": duplicate column '" +
+                                     cells[i] + "'");
       }
       t.header = std::move(cells);
       have_header = true;

@@ -13,8 +13,7 @@ TwistTable ReadTwistCsv(const std::string& path) {
   const int ca = t.Column("angle_deg"), cm = t.Column("moment_nm");
   TwistTable out;
   out.file = path;
-  for (const CsvTable::Row& r : t.rows)
-    out.rows.push_back({t.Number(r, ca) * M_PI / 180.0, t.Number(r, cm), r.line});
+  for (const CsvTable::Row& r : t.rows) out.rows.push_back({t.Number(r, ca) * M_PI / 180.0, t.Number(r, cm), r.line});
   if (out.rows.size() < 2)
     throw std::runtime_error("file '" + path + "': " + std::to_string(out.rows.size()) +
                              " rows, at least 2 measurements are needed");
@@ -29,8 +28,8 @@ int TwistJointCount(double length, double pitch) {
   const double n = length / pitch;
   if (!(std::isfinite(n) && std::abs(n - std::round(n)) <= 1e-6 * std::max(1.0, n) && std::round(n) >= 2)) {
     std::ostringstream os;
-    os << "twist test length " << length * 1e3 << " mm is not a whole number (>= 2) of sub-segments of "
-       << pitch * 1e3 << " mm";
+    os << "twist test length " << length * 1e3 << " mm is not a whole number (>= 2) of sub-segments of " << pitch * 1e3
+       << " mm";
     throw std::invalid_argument(os.str());
   }
   return static_cast<int>(std::lround(n));
@@ -55,8 +54,8 @@ TwistResult IdentifyTwistStiffness(const TwistTable& table, double length, doubl
   r.offset = mean_m - r.whole_cable * mean_a;
   if (!(r.whole_cable > 0)) {
     std::ostringstream os;
-    os << "file '" << table.file << "': the moment does not grow with the twist (least-squares slope "
-       << r.whole_cable << " N m/rad)";
+    os << "file '" << table.file << "': the moment does not grow with the twist (least-squares slope " << r.whole_cable
+       << " N m/rad)";
     throw std::runtime_error(os.str());
   }
   double ss = 0.0;

@@ -20,7 +20,8 @@ int Calibrate(const std::vector<std::string>& argv) {
   CLI::App app(
       "The joint stiffnesses of the cable model from measurements (the paper's Appendix): kappa_theta from the "
       "drop of a horizontally clamped cable at several lengths (SAG.csv: length_mm,drop_mm), kappa_phi from a "
-      "twist test of a cable L long (TWIST.csv: angle_deg,moment_nm).\n" + usage,
+      "twist test of a cable L long (TWIST.csv: angle_deg,moment_nm).\n" +
+          usage,
       "cablepath calibrate");
   std::string sag_csv, mass, segment, twist_csv, length;
   bool json = false;
@@ -118,8 +119,7 @@ int Calibrate(const std::vector<std::string>& argv) {
   std::printf("cable:\n");
   std::printf("  pitch_mm: %g\n", pitch_mm);
   std::printf("  mass_per_m_kg: %g\n", opt.mass_per_length);
-  std::printf("  stiffness_bend_nm_per_rad: %.4g   # least-squares fit; mean of the rows %.4g\n", bend.fit,
-              bend.mean);
+  std::printf("  stiffness_bend_nm_per_rad: %.4g   # least-squares fit; mean of the rows %.4g\n", bend.fit, bend.mean);
   if (!twist_csv.empty()) std::printf("  stiffness_twist_nm_per_rad: %.4g\n", tw.joint);
   return 0;
 }

@@ -13,8 +13,11 @@ int Cantilever(const std::vector<std::string>& argv) {
   const std::string usage =
       "usage: cablepath cantilever --length-mm L --mass-per-m M --bend-stiffness K [--segment-mm 5] "
       "[--tip-load-n P] [--dt S] [--max-time S] [--json]";
-  CLI::App app("A clamped cable settling under gravity (the Appendix's cantilever experiment), against the "
-               "elastica reference.\n" + usage, "cablepath cantilever");
+  CLI::App app(
+      "A clamped cable settling under gravity (the Appendix's cantilever experiment), against the "
+      "elastica reference.\n" +
+          usage,
+      "cablepath cantilever");
   std::string length, mass, bend, segment, tip, dt, max_time;
   bool json = false;
   app.add_option("--length-mm", length, "cable length L [mm] (required)");
@@ -50,14 +53,12 @@ int Cantilever(const std::vector<std::string>& argv) {
         "{\"sub_segments\": %d, \"tip_drop_mm\": %.6f, \"tip_reach_mm\": %.6f, "
         "\"reference_drop_mm\": %.6f, \"reference_reach_mm\": %.6f, \"settled\": %s, "
         "\"settle_time_s\": %.4f}\n",
-        r.sub_segments, r.tip_drop * 1e3, r.tip_reach * 1e3, r.reference_drop * 1e3,
-        r.reference_reach * 1e3, r.settled ? "true" : "false", r.settle_time);
+        r.sub_segments, r.tip_drop * 1e3, r.tip_reach * 1e3, r.reference_drop * 1e3, r.reference_reach * 1e3,
+        r.settled ? "true" : "false", r.settle_time);
   } else {
     std::printf("cantilever: %d sub-segments, L = %.1f mm\n", r.sub_segments, run.length * 1e3);
-    std::printf("  tip drop   %10.3f mm   (elastica %10.3f mm)\n", r.tip_drop * 1e3,
-                r.reference_drop * 1e3);
-    std::printf("  tip reach  %10.3f mm   (elastica %10.3f mm)\n", r.tip_reach * 1e3,
-                r.reference_reach * 1e3);
+    std::printf("  tip drop   %10.3f mm   (elastica %10.3f mm)\n", r.tip_drop * 1e3, r.reference_drop * 1e3);
+    std::printf("  tip reach  %10.3f mm   (elastica %10.3f mm)\n", r.tip_reach * 1e3, r.reference_reach * 1e3);
     std::printf("  settled    %s after %.2f s simulated\n", r.settled ? "yes" : "NO", r.settle_time);
   }
   return r.settled ? 0 : 4;

@@ -17,7 +17,8 @@ int CompareMarkers(const std::vector<std::string>& argv) {
   CLI::App app(
       "Each marker's position error [mm] between a simulated markers.csv (from `cablepath simulate`) and a measured "
       "file (columns pose, marker, x_mm, y_mm, z_mm), matched by pose and marker name, with each pose's mean and "
-      "maximum.\n" + usage,
+      "maximum.\n" +
+          usage,
       "cablepath compare-markers");
   std::vector<std::string> positional;
   bool json = false;
@@ -36,12 +37,18 @@ int CompareMarkers(const std::vector<std::string>& argv) {
     j["measured"] = positional[1];
     j["pairs"] = nlohmann::ordered_json::array();
     for (const MarkerPair& p : c.pairs)
-      j["pairs"].push_back({{"pose", p.pose}, {"marker", p.marker}, {"error_mm", p.error * 1e3},
-                            {"simulated_mm", mm(p.simulated)}, {"measured_mm", mm(p.measured)}});
+      j["pairs"].push_back({{"pose", p.pose},
+                            {"marker", p.marker},
+                            {"error_mm", p.error * 1e3},
+                            {"simulated_mm", mm(p.simulated)},
+                            {"measured_mm", mm(p.measured)}});
     j["per_pose"] = nlohmann::ordered_json::array();
     for (const PoseErrors& e : c.per_pose)
-      j["per_pose"].push_back({{"pose", e.pose}, {"markers", e.count}, {"mean_error_mm", e.mean * 1e3},
-                               {"max_error_mm", e.max * 1e3}, {"max_marker", e.max_marker}});
+      j["per_pose"].push_back({{"pose", e.pose},
+                               {"markers", e.count},
+                               {"mean_error_mm", e.mean * 1e3},
+                               {"max_error_mm", e.max * 1e3},
+                               {"max_marker", e.max_marker}});
     j["mean_error_mm"] = c.mean * 1e3;
     j["max_error_mm"] = c.max * 1e3;
     auto keys = [](const std::vector<MarkerSample>& v) {
@@ -72,8 +79,10 @@ int CompareMarkers(const std::vector<std::string>& argv) {
       const MarkerPair* found = nullptr;
       for (const MarkerPair& p : c.pairs)
         if (p.marker == m && p.pose == pose) found = &p;
-      if (found) std::printf(" %14.2f", found->error * 1e3);
-      else std::printf(" %14s", "-");
+      if (found)
+        std::printf(" %14.2f", found->error * 1e3);
+      else
+        std::printf(" %14s", "-");
     }
     std::printf("\n");
   }

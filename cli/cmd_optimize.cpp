@@ -25,9 +25,12 @@ int Study(const Scenario& sc, const std::vector<const MotionSpec*>& motions, con
 int Optimize(const std::vector<std::string>& argv) {
   const std::string usage =
       "usage: cablepath optimize SCENARIO.yaml [--motion NAME] [--threads N] [--whole-cable] [--exhaustive] --out DIR";
-  CLI::App app("The shortest robust cable path (D0 -> D1 -> D2 -> D3 -> d*) for each motion of a scenario. "
-               "Writes DIR/result.json, DIR/pvs.csv, DIR/view/<motion>.glb and DIR/report.html; resumes from "
-               "DIR/checkpoint/.\n" + usage, "cablepath optimize");
+  CLI::App app(
+      "The shortest robust cable path (D0 -> D1 -> D2 -> D3 -> d*) for each motion of a scenario. "
+      "Writes DIR/result.json, DIR/pvs.csv, DIR/view/<motion>.glb and DIR/report.html; resumes from "
+      "DIR/checkpoint/.\n" +
+          usage,
+      "cablepath optimize");
   std::vector<std::string> positional;
   std::string motion_name, threads_text, out;
   bool whole_cable = false, quiet = false, no_view = false, no_supervisor = false, exhaustive = false;
@@ -122,8 +125,9 @@ int Study(const Scenario& sc, const std::vector<const MotionSpec*>& motions, con
   PageStudy study;
   study.scenario = scenario_path;
   const std::string html = ViewerHtml("cablepath report: " + sc.file,
-                                      std::to_string(results.size()) + " motion(s); the shown cable per motion is its "
-                                      "d*, or with none the closest candidate (docs/VIEW.md)",
+                                      std::to_string(results.size()) +
+                                          " motion(s); the shown cable per motion is its "
+                                          "d*, or with none the closest candidate (docs/VIEW.md)",
                                       pages, &study);
   WriteFileAtomically(out + "/report.html", html);
   std::cout << "wrote " << out << "/report.html (" << html.size() / 1024 << " KiB)\n";

@@ -81,8 +81,7 @@ int MotionCsv(const std::vector<std::string>& argv) {
     throw std::invalid_argument("option --out: '" + out + "' is a folder; give the CSV file to write");
   const Motion m = sc.BuildMotion(sc.motions[sc.MotionIndex(motion)]);
   WriteFileAtomically(out, MotionCsvText(*sc.robot, m));
-  std::printf("motion %s: %zu samples, %.3f s, written to %s\n", m.name.c_str(), m.q.size(), m.duration(),
-              out.c_str());
+  std::printf("motion %s: %zu samples, %.3f s, written to %s\n", m.name.c_str(), m.q.size(), m.duration(), out.c_str());
   return 0;
 }
 

@@ -18,8 +18,11 @@ namespace cablepath::cli {
 
 int Simulate(const std::vector<std::string>& argv) {
   const std::string usage = "usage: cablepath simulate SCENARIO.yaml [--out DIR]";
-  CLI::App app("The scenario's fixed cable (its simulate section) over one motion: per-step metrics, "
-               "snapshots of the sub-segments and the markers' positions.\n" + usage, "cablepath simulate");
+  CLI::App app(
+      "The scenario's fixed cable (its simulate section) over one motion: per-step metrics, "
+      "snapshots of the sub-segments and the markers' positions.\n" +
+          usage,
+      "cablepath simulate");
   std::vector<std::string> positional;
   std::string out = "out/simulate";
   app.add_option("scenario", positional, "the scenario (YAML)");
@@ -75,7 +78,8 @@ int Simulate(const std::vector<std::string>& argv) {
   };
   const RunRecord r = RunCable(*sc.robot, world, sc.cable, guides, sc.simulate.sub_segments, motion, sc.run, observer);
   std::filesystem::create_directories(out);
-  WriteFilesAtomically({{out + "/metrics.csv", metrics.str()}, {out + "/snapshots.csv", snaps.str()},
+  WriteFilesAtomically({{out + "/metrics.csv", metrics.str()},
+                        {out + "/snapshots.csv", snaps.str()},
                         {out + "/markers.csv", markers.str()}});
   std::string violated;
   const bool ok = MeetsConditions(r, sc.thresholds, &violated);
@@ -91,8 +95,8 @@ int Simulate(const std::vector<std::string>& argv) {
   std::printf("  conditions: %s\n", ok ? "all met" : ("violated: " + violated).c_str());
   for (size_t i = 0; i < marker_times.size(); ++i)
     if (!marker_written[i])
-      std::printf("  markers: none at %s (%.3f s): the run ended before it\n", sc.simulate.marker_times[i].label.c_str(),
-                  marker_times[i]);
+      std::printf("  markers: none at %s (%.3f s): the run ended before it\n",
+                  sc.simulate.marker_times[i].label.c_str(), marker_times[i]);
   std::printf("  wrote %s/metrics.csv, %s/snapshots.csv and %s/markers.csv (%zu markers at %zu times)\n", out.c_str(),
               out.c_str(), out.c_str(), sc.simulate.markers.size(), marker_times.size());
   return 0;

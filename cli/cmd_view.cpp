@@ -24,7 +24,8 @@ int View(const std::vector<std::string>& argv) {
       "self-contained viewer page.\n"
       "The cable: --pv SEGMENT:INDEX is that PV of pvs.csv, its segment alone between its two guides; --best "
       "RESULT.json is the motion's d* (or, with none, the closest candidate from the pvs.csv beside it); with "
-      "neither, the scenario's simulate section (its motion by default).\n" + usage,
+      "neither, the scenario's simulate section (its motion by default).\n" +
+          usage,
       "cablepath view");
   std::vector<std::string> positional;
   std::string motion_name, pv, best, out, html, rate;
@@ -36,13 +37,17 @@ int View(const std::vector<std::string>& argv) {
   app.add_option("--out", out, "the .glb file to write");
   app.add_option("--html", html, "a self-contained page (viewer and glb inlined) to write");
   app.add_option("--rate-hz", rate, "animation samples per second (default 50; plus the extremes' steps)");
-  app.add_flag("--stop-at-violation", stop, "stop at the first violation as the optimizer does (default: whole motion)");
+  app.add_flag("--stop-at-violation", stop,
+               "stop at the first violation as the optimizer does (default: whole motion)");
   if (const int rc = Parse(app, argv, usage); rc >= 0) return rc;
   if (positional.size() != 1 || (out.empty() && html.empty())) throw std::invalid_argument(usage);
   if (!pv.empty() && !best.empty()) throw std::invalid_argument("give one of --pv and --best, not both\n" + usage);
   if (!html.empty() && !HaveViewer()) throw std::runtime_error("--html: " + NoViewerMessage());
-  for (const auto& [option, value] : {std::pair<const char*, std::string>{"--out", out}, {"--html", html},
-                                      {"--motion", motion_name}, {"--best", best}, {"--pv", pv}})
+  for (const auto& [option, value] : {std::pair<const char*, std::string>{"--out", out},
+                                      {"--html", html},
+                                      {"--motion", motion_name},
+                                      {"--best", best},
+                                      {"--pv", pv}})
     CheckValue(option, value);
   const Scenario sc = LoadScenario(positional[0]);
   {
@@ -77,11 +82,12 @@ int View(const std::vector<std::string>& argv) {
   const std::vector<unsigned char> glb = BuildGlb(sc, spec, motion, rec);
   std::printf("view %s, motion %s: %s (%s)\n", sc.file.c_str(), motion.name.c_str(), choice.label.c_str(),
               choice.detail.c_str());
-  std::printf("  %zu samples over %.3f s; max impulse %.6g N s at %.3f s, max stretch %.4f %% at %.3f s, "
-              "min curvature %.2f mm at %.3f s\n",
-              rec.samples.size(), motion.duration(), rec.record.max_impulse.value, rec.record.max_impulse.time,
-              rec.record.max_stretch.value * 100, rec.record.max_stretch.time, rec.record.min_curvature.value * 1e3,
-              rec.record.min_curvature.time);
+  std::printf(
+      "  %zu samples over %.3f s; max impulse %.6g N s at %.3f s, max stretch %.4f %% at %.3f s, "
+      "min curvature %.2f mm at %.3f s\n",
+      rec.samples.size(), motion.duration(), rec.record.max_impulse.value, rec.record.max_impulse.time,
+      rec.record.max_stretch.value * 100, rec.record.max_stretch.time, rec.record.min_curvature.value * 1e3,
+      rec.record.min_curvature.time);
   if (rec.record.status != RunStatus::kOk) std::printf("  status: %s\n", rec.record.message.c_str());
   if (!out.empty()) {
     WriteBinaryFile(out, glb);
@@ -92,8 +98,8 @@ int View(const std::vector<std::string>& argv) {
     pm.name = motion.name;
     pm.cable = choice.label;
     pm.glb = glb;
-    const std::string page =
-        ViewerHtml("cablepath view: " + motion.name + ", " + choice.label, sc.file + " — " + choice.detail, {pm}, nullptr);
+    const std::string page = ViewerHtml("cablepath view: " + motion.name + ", " + choice.label,
+                                        sc.file + " — " + choice.detail, {pm}, nullptr);
     WriteFileAtomically(html, page);
     std::printf("  wrote %s (%zu bytes)\n", html.c_str(), page.size());
   }

@@ -56,24 +56,24 @@ struct CableContacts::Impl {
   std::shared_ptr<const CollisionWorld> world;
   ContactOptions options;
   double radius = 0, half_length = 0;
-  std::vector<int> sub_body;                    // body index of each sub-segment
+  std::vector<int> sub_body;  // body index of each sub-segment
   int num_obstacles = 0;
-  std::vector<uint8_t> excluded;                // [sub_segments * obstacles]
-  std::shared_ptr<fcl::Capsuled> capsule, axis;   // the sub-segment, and its axis segment
+  std::vector<uint8_t> excluded;                 // [sub_segments * obstacles]
+  std::shared_ptr<fcl::Capsuled> capsule, axis;  // the sub-segment, and its axis segment
   std::unique_ptr<fcl::CollisionObjectd> capsule_object, axis_object;
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> obstacle_objects;
-  std::vector<Pose> X_WG, X_WG_prev;            // obstacle poses, now and one step before
-  std::vector<Box3> aabb;                       // world AABB per obstacle
-  std::vector<Vec3> local_centre, local_half;   // obstacle's AABB in its own frame
-  std::vector<char> is_box;                     // boxes get the closed-form distance
-  std::vector<char> is_cylinder;                // cylinders a convex line search
-  std::vector<Vec3> cylinder;                   // (radius, half length, -) of cylinders
+  std::vector<Pose> X_WG, X_WG_prev;           // obstacle poses, now and one step before
+  std::vector<Box3> aabb;                      // world AABB per obstacle
+  std::vector<Vec3> local_centre, local_half;  // obstacle's AABB in its own frame
+  std::vector<char> is_box;                    // boxes get the closed-form distance
+  std::vector<char> is_cylinder;               // cylinders a convex line search
+  std::vector<Vec3> cylinder;                  // (radius, half length, -) of cylinders
   double dt = 1e-3;
   fcl::DistanceRequestd distance_request;
   fcl::DistanceResultd distance_result;
   fcl::CollisionRequestd collision_request;
   fcl::CollisionResultd collision_result;
-  Quat q_BG;                                    // capsule axis (z) onto the body axis (x)
+  Quat q_BG;  // capsule axis (z) onto the body axis (x)
 
   void RefreshAabb(int o) {
     obstacle_objects[o]->setTransform(ToFcl(X_WG[o]));
@@ -171,8 +171,7 @@ void CableContacts::SetLinkPoses(const std::vector<Pose>& X_WL, double dt) {
   }
 }
 
-void CableContacts::Detect(const ChainModel& model, const ChainState& s,
-                           std::vector<ContactPlane>& out) {
+void CableContacts::Detect(const ChainModel& model, const ChainState& s, std::vector<ContactPlane>& out) {
   (void)model;
   Impl& m = *impl_;
   narrow_queries_ = 0;
@@ -216,8 +215,9 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s,
         const Vec3 half_axis = s.q[b] * Vec3(m.half_length, 0, 0);
         const Vec3 a_G = q_GW * (s.p[b] - half_axis - m.X_WG[o].p);
         const Vec3 b_G = q_GW * (s.p[b] + half_axis - m.X_WG[o].p);
-        const SegmentBoxResult sb = m.is_box[o] ? SegmentBoxDistance(a_G, b_G, m.local_half[o])
-                                                : SegmentCylinderDistance(a_G, b_G, m.cylinder[o].x(), m.cylinder[o].y());
+        const SegmentBoxResult sb = m.is_box[o]
+                                        ? SegmentBoxDistance(a_G, b_G, m.local_half[o])
+                                        : SegmentCylinderDistance(a_G, b_G, m.cylinder[o].x(), m.cylinder[o].y());
         d_axis = sb.distance;
         p_axis = m.X_WG[o] * sb.on_segment;
         p_obst = m.X_WG[o] * sb.on_box;
@@ -269,8 +269,7 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s,
       for (size_t i = 0; i < m.collision_result.numContacts(); ++i) {
         const fcl::Contactd& fc = m.collision_result.getContact(i);
         Vec3 nrm = fc.normal;
-        if (!(nrm.allFinite() && nrm.norm() > 0.5 && fc.pos.allFinite() &&
-              std::isfinite(fc.penetration_depth))) {
+        if (!(nrm.allFinite() && nrm.norm() > 0.5 && fc.pos.allFinite() && std::isfinite(fc.penetration_depth))) {
           ++failed_queries_;
           continue;
         }

@@ -24,8 +24,8 @@ class CollisionObject;
 namespace cablepath {
 
 struct ContactOptions {
-  double margin = 0.002;      // m, speculative contact distance
-  double friction = 0.3;      // Coulomb coefficient
+  double margin = 0.002;  // m, speculative contact distance
+  double friction = 0.3;  // Coulomb coefficient
   // Fault injection for the reliability tests (docs/RELIABILITY.md): every narrow-phase query
   // counts as failed and gives no contact. Never set from a scenario.
   bool inject_query_failures = false;
@@ -35,8 +35,7 @@ struct ContactOptions {
 class CableContacts final : public ContactSource {
  public:
   // `world` is shared and read-only; this object owns per-simulation FCL objects and requests.
-  CableContacts(std::shared_ptr<const CollisionWorld> world, const Cable& cable,
-                const ContactOptions& options);
+  CableContacts(std::shared_ptr<const CollisionWorld> world, const Cable& cable, const ContactOptions& options);
   ~CableContacts() override;
 
   // Sub-segment (cable index k) never touches obstacle o.
@@ -44,8 +43,7 @@ class CableContacts final : public ContactSource {
   // Poses of the robot links at the end of the coming step (X_WL from ForwardKinematics) and the
   // step length (s), for the obstacles' velocities. Fixtures never move.
   void SetLinkPoses(const std::vector<Pose>& X_WL, double dt);
-  void Detect(const ChainModel& model, const ChainState& state,
-              std::vector<ContactPlane>& out) override;
+  void Detect(const ChainModel& model, const ChainState& state, std::vector<ContactPlane>& out) override;
 
   // Diagnostics of the last Detect: narrow-phase queries run.
   int last_narrow_queries() const { return narrow_queries_; }

@@ -40,9 +40,12 @@ SegmentBoxResult SegmentBoxDistance(const Vec3& a, const Vec3& b, const Vec3& ha
     double c2 = 0.0, c1 = 0.0;
     for (int i = 0; i < 3; ++i) {
       double face;
-      if (mid[i] > half[i]) face = half[i];
-      else if (mid[i] < -half[i]) face = -half[i];
-      else continue;
+      if (mid[i] > half[i])
+        face = half[i];
+      else if (mid[i] < -half[i])
+        face = -half[i];
+      else
+        continue;
       const double e = a[i] - face;
       c2 += d[i] * d[i];
       c1 += 2.0 * e * d[i];

@@ -24,10 +24,17 @@ std::shared_ptr<fcl::CollisionGeometryd> MakeMeshGeometry(const TriangleMesh& me
 std::shared_ptr<fcl::CollisionGeometryd> MakeGeometry(const CollisionGeometry& g) {
   std::shared_ptr<fcl::CollisionGeometryd> out;
   switch (g.type) {
-    case GeometryType::kBox: out = std::make_shared<fcl::Boxd>(g.size.x(), g.size.y(), g.size.z()); break;
-    case GeometryType::kCylinder: out = std::make_shared<fcl::Cylinderd>(g.size.x(), g.size.y()); break;
-    case GeometryType::kSphere: out = std::make_shared<fcl::Sphered>(g.size.x()); break;
-    case GeometryType::kMesh: return MakeMeshGeometry(*g.mesh);
+    case GeometryType::kBox:
+      out = std::make_shared<fcl::Boxd>(g.size.x(), g.size.y(), g.size.z());
+      break;
+    case GeometryType::kCylinder:
+      out = std::make_shared<fcl::Cylinderd>(g.size.x(), g.size.y());
+      break;
+    case GeometryType::kSphere:
+      out = std::make_shared<fcl::Sphered>(g.size.x());
+      break;
+    case GeometryType::kMesh:
+      return MakeMeshGeometry(*g.mesh);
   }
   out->computeLocalAABB();
   return out;
@@ -56,8 +63,7 @@ CollisionWorld::CollisionWorld(const RobotModel* robot, const std::vector<Fixtur
       os << "fixture '" << f.name << "': invalid box size_mm (" << (f.size * 1e3).transpose() << ")";
       throw std::invalid_argument(os.str());
     }
-    if (f.type == GeometryType::kMesh && !f.mesh)
-      throw std::invalid_argument("fixture '" + f.name + "': mesh missing");
+    if (f.type == GeometryType::kMesh && !f.mesh) throw std::invalid_argument("fixture '" + f.name + "': mesh missing");
     Obstacle o;
     o.name = "fixture:" + f.name;
     o.owner = f.name;

@@ -28,10 +28,10 @@ struct Fixture {
 class CollisionWorld {
  public:
   struct Obstacle {
-    std::string name;          // "link:<name>#k" or "fixture:<name>"
-    std::string owner;         // the link's or the fixture's own name
-    int link = -1;             // robot link it moves with, -1 for a fixture
-    Pose X_LG;                 // geometry pose in the link frame (world frame for fixtures)
+    std::string name;   // "link:<name>#k" or "fixture:<name>"
+    std::string owner;  // the link's or the fixture's own name
+    int link = -1;      // robot link it moves with, -1 for a fixture
+    Pose X_LG;          // geometry pose in the link frame (world frame for fixtures)
     std::shared_ptr<fcl::CollisionGeometry<double>> geometry;  // immutable once built
   };
 

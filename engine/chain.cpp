@@ -18,8 +18,7 @@ bool FiniteVec(const Eigen::Ref<const Eigen::VectorXd>& v) { return v.allFinite(
 
 }  // namespace
 
-ChainModel::ChainModel(const std::vector<BodySpec>& bodies, const std::vector<JointSpec>& joints,
-                       const Vec3& gravity)
+ChainModel::ChainModel(const std::vector<BodySpec>& bodies, const std::vector<JointSpec>& joints, const Vec3& gravity)
     : gravity_(gravity) {
   Require(bodies.size() >= 2, "number of bodies", static_cast<double>(bodies.size()));
   Require(joints.size() + 1 == bodies.size(), "number of joints (must be bodies - 1)",
@@ -34,8 +33,7 @@ ChainModel::ChainModel(const std::vector<BodySpec>& bodies, const std::vector<Jo
   for (int i = 0; i < nb; ++i) {
     const BodySpec& b = bodies[i];
     const std::string name = "body[" + std::to_string(i) + "]";
-    Require(FiniteVec(b.force) && FiniteVec(b.torque), name + ".force/torque norm",
-            b.force.norm() + b.torque.norm());
+    Require(FiniteVec(b.force) && FiniteVec(b.torque), name + ".force/torque norm", b.force.norm() + b.torque.norm());
     force_[i] = b.force;
     force_point_[i] = b.force_point;
     torque_[i] = b.torque;
@@ -46,8 +44,8 @@ ChainModel::ChainModel(const std::vector<BodySpec>& bodies, const std::vector<Jo
     }
     Require(std::isfinite(b.mass) && b.mass > 0.0, name + ".mass [kg]", b.mass);
     for (int k = 0; k < 3; ++k)
-      Require(std::isfinite(b.inertia[k]) && b.inertia[k] > 0.0,
-              name + ".inertia[" + std::to_string(k) + "] [kg m^2]", b.inertia[k]);
+      Require(std::isfinite(b.inertia[k]) && b.inertia[k] > 0.0, name + ".inertia[" + std::to_string(k) + "] [kg m^2]",
+              b.inertia[k]);
     inv_mass_[i] = 1.0 / b.mass;
     inv_inertia_[i] = b.inertia.cwiseInverse();
   }
@@ -69,10 +67,10 @@ ChainModel::ChainModel(const std::vector<BodySpec>& bodies, const std::vector<Jo
     Require(std::isfinite(s.rest_rotation.norm()) && std::abs(s.rest_rotation.norm() - 1.0) < 1e-9,
             name + ".rest_rotation norm", s.rest_rotation.norm());
     for (int k = 0; k < 6; ++k) {
-      Require(std::isfinite(s.stiffness[k]) && s.stiffness[k] > 0.0,
-              name + ".stiffness[" + std::to_string(k) + "]", s.stiffness[k]);
-      Require(std::isfinite(s.damping[k]) && s.damping[k] >= 0.0,
-              name + ".damping[" + std::to_string(k) + "]", s.damping[k]);
+      Require(std::isfinite(s.stiffness[k]) && s.stiffness[k] > 0.0, name + ".stiffness[" + std::to_string(k) + "]",
+              s.stiffness[k]);
+      Require(std::isfinite(s.damping[k]) && s.damping[k] >= 0.0, name + ".damping[" + std::to_string(k) + "]",
+              s.damping[k]);
     }
     anchor_a_[j] = s.anchor_a;
     anchor_b_[j] = s.anchor_b;

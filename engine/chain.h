@@ -15,50 +15,49 @@ namespace cablepath {
 
 // One rigid body of the chain, as given when the model is built.
 struct BodySpec {
-  double mass = 0.0;                  // kg; ignored for kinematic bodies
-  Vec3 inertia = Vec3::Zero();        // kg m^2, principal moments in the body frame
-  bool kinematic = false;             // pose prescribed by the caller, infinite mass
-  Vec3 force = Vec3::Zero();          // N, constant external force in world frame (e.g. a tip load)
-  Vec3 force_point = Vec3::Zero();    // m, where `force` acts, body frame (0 = centre of mass)
-  Vec3 torque = Vec3::Zero();         // N m, constant external torque in world frame
+  double mass = 0.0;                // kg; ignored for kinematic bodies
+  Vec3 inertia = Vec3::Zero();      // kg m^2, principal moments in the body frame
+  bool kinematic = false;           // pose prescribed by the caller, infinite mass
+  Vec3 force = Vec3::Zero();        // N, constant external force in world frame (e.g. a tip load)
+  Vec3 force_point = Vec3::Zero();  // m, where `force` acts, body frame (0 = centre of mass)
+  Vec3 torque = Vec3::Zero();       // N m, constant external torque in world frame
 };
 
 // The paper's 6-DoF virtual joint (Eq. 1): three translational and three rotational Hooke springs
 // about the rest relative pose, each with stiffness and damping. Axis order: x, y, z (translation,
 // in body a's frame) then phi (twist about x), theta (about y), psi (about z).
 struct JointSpec {
-  Vec3 anchor_a = Vec3::Zero();       // m, joint point in body a's frame
-  Vec3 anchor_b = Vec3::Zero();       // m, joint point in body b's frame
+  Vec3 anchor_a = Vec3::Zero();           // m, joint point in body a's frame
+  Vec3 anchor_b = Vec3::Zero();           // m, joint point in body b's frame
   Quat rest_rotation = Quat::Identity();  // rest orientation of b relative to a (q_a^* q_b)
-  Vec6 stiffness = Vec6::Zero();      // N/m (x, y, z) and N m/rad (phi, theta, psi); > 0
-  Vec6 damping = Vec6::Zero();        // N s/m and N m s/rad; >= 0
+  Vec6 stiffness = Vec6::Zero();          // N/m (x, y, z) and N m/rad (phi, theta, psi); > 0
+  Vec6 damping = Vec6::Zero();            // N s/m and N m s/rad; >= 0
 };
 
 // Immutable chain model: flat arrays, one entry per body / joint.
 class ChainModel {
  public:
   // Builds and validates. Throws std::invalid_argument naming the body/joint and value.
-  ChainModel(const std::vector<BodySpec>& bodies, const std::vector<JointSpec>& joints,
-             const Vec3& gravity);
+  ChainModel(const std::vector<BodySpec>& bodies, const std::vector<JointSpec>& joints, const Vec3& gravity);
 
   int num_bodies() const { return static_cast<int>(inv_mass_.size()); }
   int num_joints() const { return static_cast<int>(anchor_a_.size()); }
   bool kinematic(int i) const { return inv_mass_[i] == 0.0; }
 
   // Per body [num_bodies].
-  std::vector<double> inv_mass_;      // 1/kg, 0 for kinematic
-  std::vector<Vec3> inv_inertia_;     // 1/(kg m^2), body frame, 0 for kinematic
-  std::vector<Vec3> force_;           // N, world
-  std::vector<Vec3> force_point_;     // m, body frame
-  std::vector<Vec3> torque_;          // N m, world
+  std::vector<double> inv_mass_;   // 1/kg, 0 for kinematic
+  std::vector<Vec3> inv_inertia_;  // 1/(kg m^2), body frame, 0 for kinematic
+  std::vector<Vec3> force_;        // N, world
+  std::vector<Vec3> force_point_;  // m, body frame
+  std::vector<Vec3> torque_;       // N m, world
   // Per joint [num_joints].
   std::vector<Vec3> anchor_a_, anchor_b_;
-  std::vector<Quat> rest_rotation_conj_;   // (q_rest)^*
-  std::vector<Vec6> compliance_;      // 1/stiffness
+  std::vector<Quat> rest_rotation_conj_;  // (q_rest)^*
+  std::vector<Vec6> compliance_;          // 1/stiffness
   std::vector<Vec6> damping_;
   std::vector<char> isotropic_translation_;  // x, y, z springs and dampers equal
   std::vector<char> rest_identity_;          // rest rotation is the identity
-  Vec3 gravity_;                      // m/s^2
+  Vec3 gravity_;                             // m/s^2
 };
 
 // Why a simulation stopped.
@@ -68,20 +67,20 @@ enum class SimCode { kOk = 0, kNonFinite, kDiverged, kSingular };
 
 struct SimStatus {
   SimCode code = SimCode::kOk;
-  int64_t step = -1;                  // step index at which the failure was detected
-  int body = -1;                      // sub-segment / body index
+  int64_t step = -1;  // step index at which the failure was detected
+  int body = -1;      // sub-segment / body index
   std::string message;
   bool ok() const { return code == SimCode::kOk; }
 };
 
 // Mutable state of one simulation [num_bodies] each.
 struct ChainState {
-  std::vector<Vec3> p;                // m, body origin (centre of mass) in world
-  std::vector<Quat> q;                // body orientation in world
-  std::vector<Vec3> v;                // m/s
-  std::vector<Vec3> w;                // rad/s, world frame
-  std::vector<Pose> kinematic_target; // pose the kinematic bodies reach at the end of the next step
-  double time = 0.0;                  // s
+  std::vector<Vec3> p;                 // m, body origin (centre of mass) in world
+  std::vector<Quat> q;                 // body orientation in world
+  std::vector<Vec3> v;                 // m/s
+  std::vector<Vec3> w;                 // rad/s, world frame
+  std::vector<Pose> kinematic_target;  // pose the kinematic bodies reach at the end of the next step
+  double time = 0.0;                   // s
   int64_t step = 0;
   SimStatus status;
 

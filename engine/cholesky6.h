@@ -10,8 +10,8 @@
 namespace cablepath {
 
 struct Cholesky6 {
-  double l[6][6];     // lower factor, row-major; only i >= j used
-  double inv_diag[6]; // 1 / l[i][i]
+  double l[6][6];      // lower factor, row-major; only i >= j used
+  double inv_diag[6];  // 1 / l[i][i]
 
   // Factors a symmetric positive definite A = L L^T. Returns false if a pivot is not positive.
   bool Factor(const Mat6& a) {

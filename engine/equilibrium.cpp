@@ -56,8 +56,8 @@ double PotentialEnergy(const ChainModel& m, const ChainState& s) {
   return u;
 }
 
-EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const EquilibriumOptions& o,
-                              ChainWorkspace& ws, ContactSource* source) {
+EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const EquilibriumOptions& o, ChainWorkspace& ws,
+                              ContactSource* source) {
   o.Validate();
   const int nb = m.num_bodies();
   EquilibriumReport rep;
@@ -209,8 +209,7 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
     if (local && move > 0.8 * last_accepted_move) {
       h = std::max(0.5 * h, o.first_step);
     } else {
-      h = std::min(h * std::clamp(0.9 * std::sqrt(trust / std::max(move, 1e-300)), 1.0, kGrow),
-                   o.max_step);
+      h = std::min(h * std::clamp(0.9 * std::sqrt(trust / std::max(move, 1e-300)), 1.0, kGrow), o.max_step);
     }
     last_accepted_move = move;
   }

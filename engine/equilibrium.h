@@ -25,33 +25,33 @@
 namespace cablepath {
 
 struct EquilibriumOptions {
-  double first_step = 0.005;       // s, pseudo-time of the first implicit step
-  double max_step = 0.5;           // s, largest pseudo-time step
-  double max_time = 60.0;          // s, upper bound on the summed pseudo-time of the accepted steps
-  int max_iterations = 400;        // implicit steps, accepted or retried
+  double first_step = 0.005;  // s, pseudo-time of the first implicit step
+  double max_step = 0.5;      // s, largest pseudo-time step
+  double max_time = 60.0;     // s, upper bound on the summed pseudo-time of the accepted steps
+  int max_iterations = 400;   // implicit steps, accepted or retried
   // Converged when, after an accepted step, every free body's residual force (N) is below
   // force_tolerance and no point of any body within spin_radius of its axis moved more than
   // move_tolerance (m) in that step.
-  double force_tolerance = 1e-6;   // N
-  double move_tolerance = 1e-7;    // m
-  double spin_radius = 0.005;      // m
+  double force_tolerance = 1e-6;  // N
+  double move_tolerance = 1e-7;   // m
+  double spin_radius = 0.005;     // m
   // m, a step that moves any body farther is retried with a shorter step: trust_radius while a
   // contact plane is in the step (at most the contact margin), free_trust_radius otherwise.
   double trust_radius = 0.002;
   double free_trust_radius = 0.008;
   // N/m, contacts as springs along their normals where a body is inside an obstacle's plane
   // (a weight of 4e-3 N, one sub-segment's, then sinks 4e-9 m).
-  int inner_iterations = 2;        // joint solves per implicit step (Gauss-Newton iterations)
+  int inner_iterations = 2;  // joint solves per implicit step (Gauss-Newton iterations)
   double contact_stiffness = 1e6;
   double contact_huber_depth = 5e-4;  // m, beyond this depth the contact's push stays k * this
-  void Validate() const;           // throws std::invalid_argument naming the field and value
+  void Validate() const;              // throws std::invalid_argument naming the field and value
 };
 
 struct EquilibriumReport {
   bool converged = false;
-  int iterations = 0;              // implicit steps taken, accepted or retried
+  int iterations = 0;  // implicit steps taken, accepted or retried
   int accepted = 0;
-  double time = 0.0;               // s, summed pseudo-time of the accepted steps
+  double time = 0.0;  // s, summed pseudo-time of the accepted steps
   // Of the last accepted step: the largest residual force M dx / h^2 (N) and torque
   // I dtheta / h^2 (N m) over the free bodies (the net force on each body at the new state, to
   // the step's linearisation error), and the largest move (m).
@@ -67,8 +67,7 @@ double PotentialEnergy(const ChainModel& model, const ChainState& state);
 // leaves velocities zero and the kinematic targets at the current poses. A non-finite state sets
 // state.status (as Step does). `contacts` may be null. Throws std::invalid_argument for invalid
 // options.
-EquilibriumReport Equilibrate(const ChainModel& model, ChainState& state,
-                              const EquilibriumOptions& options, ChainWorkspace& ws,
-                              ContactSource* contacts = nullptr);
+EquilibriumReport Equilibrate(const ChainModel& model, ChainState& state, const EquilibriumOptions& options,
+                              ChainWorkspace& ws, ContactSource* contacts = nullptr);
 
 }  // namespace cablepath

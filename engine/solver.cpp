@@ -189,8 +189,7 @@ void SolveJointsImpl(const ChainModel& m, ChainState& s, ChainWorkspace& ws, dou
       }
     }
     for (int c = 0; c < 3; ++c)
-      for (int rr = c; rr < 3; ++rr)
-        tl(rr, c) += xa.row(rr).dot(r.ba.row(c)) + xb.row(rr).dot(r.bb.row(c));
+      for (int rr = c; rr < 3; ++rr) tl(rr, c) += xa.row(rr).dot(r.ba.row(c)) + xb.row(rr).dot(r.bb.row(c));
     bl.noalias() = r.g * (xb - xa).transpose();
     const Mat3 gi = r.g * inv_i;
     // Compliance and damping rows (Macklin et al. 2016, Eqs. 18 and 26), scaled by (1 + gamma)^-1
@@ -222,8 +221,7 @@ void SolveJointsImpl(const ChainModel& m, ChainState& s, ChainWorkspace& ws, dou
     jdx.head<3>().noalias() += r.ba * da.tail<3>();
     jdx.head<3>().noalias() += r.bb * db.tail<3>();
     jdx.tail<3>().noalias() = r.g * (db.tail<3>() - da.tail<3>());
-    Vec6 zj = (-ws.constraint[j] - alpha_t.cwiseProduct(ws.lambda[j]) - gamma.cwiseProduct(jdx))
-                  .cwiseProduct(scale);
+    Vec6 zj = (-ws.constraint[j] - alpha_t.cwiseProduct(ws.lambda[j]) - gamma.cwiseProduct(jdx)).cwiseProduct(scale);
     if (j > 0) {
       const Mat6& y = ws.schur_solve[j - 1];
       for (int c = 0; c < 6; ++c)
@@ -316,8 +314,7 @@ void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double 
 // --- Stage 4: contacts, position-level non-penetration and Coulomb friction -----------------
 // (Mueller et al. 2020, "Detailed rigid body simulation with extended position based dynamics",
 // Sec. 3.5: normal correction with zero compliance, static friction clamped by mu lambda_n.)
-void SolveContacts(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h,
-                   double max_push) {
+void SolveContacts(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, double max_push) {
   for (ContactPlane& c : ws.contacts) {
     const int i = c.body;
     const Mat3 iinv = InvInertiaWorld(m, s, i);
@@ -371,18 +368,16 @@ void UpdateVelocities(const ChainModel& m, ChainState& s, const ChainWorkspace& 
 // --- Stage 6: finite and bounded -------------------------------------------------------------
 void CheckState(const ChainModel& m, ChainState& s, const StepOptions& o) {
   for (int i = 0; i < m.num_bodies(); ++i) {
-    const bool finite = s.p[i].allFinite() && s.q[i].coeffs().allFinite() && s.v[i].allFinite() &&
-                        s.w[i].allFinite();
+    const bool finite = s.p[i].allFinite() && s.q[i].coeffs().allFinite() && s.v[i].allFinite() && s.w[i].allFinite();
     if (!finite) {
       s.status = {SimCode::kNonFinite, s.step, i,
-                  "non-finite state at step " + std::to_string(s.step) + ", body " +
-                      std::to_string(i)};
+                  "non-finite state at step " + std::to_string(s.step) + ", body " + std::to_string(i)};
       return;
     }
     if (s.v[i].norm() > o.max_speed || s.p[i].norm() > o.max_distance) {
       std::ostringstream os;
-      os << "diverged at step " << s.step << ", body " << i << ": speed " << s.v[i].norm()
-         << " m/s, distance " << s.p[i].norm() << " m";
+      os << "diverged at step " << s.step << ", body " << i << ": speed " << s.v[i].norm() << " m/s, distance "
+         << s.p[i].norm() << " m";
       s.status = {SimCode::kDiverged, s.step, i, os.str()};
       return;
     }

@@ -23,14 +23,14 @@ namespace cablepath {
 
 // Options of a step. Units in comments; Validate() throws std::invalid_argument naming the field.
 struct StepOptions {
-  double dt = 1e-3;          // s, one step
-  int substeps = 1;          // substeps per step, >= 1
-  int iterations = 1;        // joint+contact iterations per substep, >= 1
+  double dt = 1e-3;    // s, one step
+  int substeps = 1;    // substeps per step, >= 1
+  int iterations = 1;  // joint+contact iterations per substep, >= 1
   // Iterations per substep while any contact is active, >= iterations: joints and contacts are
   // alternated this many times and the substep ends with a joint solve, so that contact pushes
   // do not leave the stiff joints stretched.
   int contact_iterations = 4;
-  double max_speed = 50.0;   // m/s, a body faster than this is reported as diverged
+  double max_speed = 50.0;      // m/s, a body faster than this is reported as diverged
   double max_distance = 100.0;  // m, a body farther than this from the origin is diverged
   // m/s, the fastest a contact may push a body out of an obstacle (deep initial penetration is
   // resolved over several steps instead of at once).
@@ -40,15 +40,15 @@ struct StepOptions {
 
 // One contact against a static or moving obstacle, linearised as a plane for one substep.
 struct ContactPlane {
-  int body = -1;                     // dynamic body index
-  Vec3 r_local = Vec3::Zero();       // m, contact point on the body, body frame
-  Vec3 point = Vec3::Zero();         // m, closest point on the obstacle surface, world
-  Vec3 normal = Vec3::UnitZ();       // unit, world, pointing from the obstacle to the body
+  int body = -1;                          // dynamic body index
+  Vec3 r_local = Vec3::Zero();            // m, contact point on the body, body frame
+  Vec3 point = Vec3::Zero();              // m, closest point on the obstacle surface, world
+  Vec3 normal = Vec3::UnitZ();            // unit, world, pointing from the obstacle to the body
   Vec3 obstacle_velocity = Vec3::Zero();  // m/s, world, of the obstacle surface point
-  double friction = 0.0;             // Coulomb coefficient mu
+  double friction = 0.0;                  // Coulomb coefficient mu
   // Filled by the solver:
-  double lambda_n = 0.0;             // kg m, accumulated normal multiplier this substep
-  double lambda_t = 0.0;             // kg m, accumulated friction multiplier this substep (<= mu lambda_n)
+  double lambda_n = 0.0;  // kg m, accumulated normal multiplier this substep
+  double lambda_t = 0.0;  // kg m, accumulated friction multiplier this substep (<= mu lambda_n)
 };
 
 // Signed distance (m) of the contact point of `c` on its body from the contact plane: < 0 inside.
@@ -62,8 +62,7 @@ class ContactSource {
   virtual ~ContactSource() = default;
   // Appends the contacts of `state` to `out` (which the caller has cleared). Must not allocate
   // once warmed up if the step is to stay allocation-free.
-  virtual void Detect(const ChainModel& model, const ChainState& state,
-                      std::vector<ContactPlane>& out) = 0;
+  virtual void Detect(const ChainModel& model, const ChainState& state, std::vector<ContactPlane>& out) = 0;
 };
 
 // Jacobian blocks of one joint: J_a = [[-rt, ba], [0, -g]], J_b = [[rt, bb], [0, g]] (rows: the
@@ -79,15 +78,15 @@ struct ChainWorkspace {
   // Per body.
   std::vector<Vec3> p_prev;
   std::vector<Quat> q_prev;
-  std::vector<Pose> kin_start;        // kinematic body pose at the start of the step
+  std::vector<Pose> kin_start;          // kinematic body pose at the start of the step
   std::vector<Mat3> inv_inertia_world;  // 1/(kg m^2), refreshed each joint solve
-  std::vector<double> impulse;        // N s, normal contact impulse received in the last step
+  std::vector<double> impulse;          // N s, normal contact impulse received in the last step
   // Per joint.
-  std::vector<Vec6> lambda;           // accumulated multipliers this substep
-  std::vector<Vec6> constraint;       // C(x)
-  std::vector<Vec6> body_delta;       // (p - p_prev, rotation since substep start) per body
-  std::vector<JointRows> rows;        // Jacobian blocks
-  std::vector<Mat6> schur_solve;      // Y_j = L_j^{-1} E_j (E_j: off-diagonal block)
+  std::vector<Vec6> lambda;       // accumulated multipliers this substep
+  std::vector<Vec6> constraint;   // C(x)
+  std::vector<Vec6> body_delta;   // (p - p_prev, rotation since substep start) per body
+  std::vector<JointRows> rows;    // Jacobian blocks
+  std::vector<Mat6> schur_solve;  // Y_j = L_j^{-1} E_j (E_j: off-diagonal block)
   std::vector<Cholesky6> factor;
   std::vector<Vec6> rhs, y, dlambda;  // y: forward-solved right-hand side z_j
   int factor_failed = -1;             // first joint whose S_j had a non-positive pivot, or -1
@@ -100,8 +99,8 @@ struct ChainWorkspace {
 
 // Advances `state` by options.dt. Returns state.status (also stored in the state). Once the status
 // is not ok, further calls do nothing.
-const SimStatus& Step(const ChainModel& model, ChainState& state, const StepOptions& options,
-                      ChainWorkspace& work, ContactSource* contacts = nullptr);
+const SimStatus& Step(const ChainModel& model, ChainState& state, const StepOptions& options, ChainWorkspace& work,
+                      ContactSource* contacts = nullptr);
 
 // Joint constraint C_j (6) for the current poses: relative position (m; in body a's frame, or in the
 // world frame when the joint's x, y, z springs are equal) and 2 vec(q_rest^* q_a^* q_b) (about

@@ -239,8 +239,10 @@ Checkpoint::Checkpoint(const std::string& dir, const std::string& name, uint64_t
     const std::vector<std::string> lines = ReadLines(path_);
     std::string header_fp;
     if (!lines.empty() && HeaderFingerprint(lines[0], &header_fp) && header_fp != Hex64(fingerprint))
-      throw std::runtime_error("checkpoint '" + path_ + "' was written for other inputs or another build "
-                               "(fingerprint " + header_fp + ", this study's is " + Hex64(fingerprint) +
+      throw std::runtime_error("checkpoint '" + path_ +
+                               "' was written for other inputs or another build "
+                               "(fingerprint " +
+                               header_fp + ", this study's is " + Hex64(fingerprint) +
                                "); remove it or choose another --out folder");
     if (lines.empty() || lines[0] != HeaderLine(fingerprint))
       warnings_.push_back("checkpoint '" + path_ + "': header missing or damaged; its records are checked one by one");
@@ -289,7 +291,8 @@ Checkpoint::~Checkpoint() {
 void Checkpoint::WriteLine(const std::string& line) {
   const std::string text = line + "\n";
   WriteAll(fd_, text.data(), text.size(), path_);
-  if (::fdatasync(fd_) != 0) throw std::runtime_error("cannot write checkpoint '" + path_ + "': " + std::strerror(errno));
+  if (::fdatasync(fd_) != 0)
+    throw std::runtime_error("cannot write checkpoint '" + path_ + "': " + std::strerror(errno));
 }
 
 void Checkpoint::Begin(int64_t index) { WriteLine(Sealed(fingerprint_, json{{"begin", index}})); }

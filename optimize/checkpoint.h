@@ -49,8 +49,8 @@ class Checkpoint {
   // The record line and its parse, for tests and the fuzzer: Parse returns false (with the
   // reason) for anything but a line Format wrote with the same fingerprint.
   static std::string FormatRecord(uint64_t fingerprint, int64_t index, const RunRecord& r);
-  static bool ParseRecord(uint64_t fingerprint, const std::string& line, int64_t num_pvs, int64_t* index,
-                          RunRecord* r, std::string* why);
+  static bool ParseRecord(uint64_t fingerprint, const std::string& line, int64_t num_pvs, int64_t* index, RunRecord* r,
+                          std::string* why);
   static std::string PathOf(const std::string& dir, const std::string& name);
   // `json_object` (text) with a valid checksum for `fingerprint`, or "" if it is not a JSON
   // object: lets the fuzzer reach the field checks behind the checksum.

@@ -89,9 +89,7 @@ void SyncDirectory(const std::string& dir) {
   if (rc != 0 && err != EINVAL) Fail("cannot sync folder", dir, err);
 }
 
-void WriteFileAtomically(const std::string& path, const std::string& text) {
-  WriteFilesAtomically({{path, text}});
-}
+void WriteFileAtomically(const std::string& path, const std::string& text) { WriteFilesAtomically({{path, text}}); }
 
 void WriteFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files) {
   for (size_t i = 0; i < files.size(); ++i) {

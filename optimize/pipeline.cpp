@@ -27,16 +27,15 @@ bool MeetsConditions(const RunRecord& r, const Thresholds& t, std::string* viola
   if (r.status == RunStatus::kNotSettled) add("not_settled");
   if (r.status == RunStatus::kContactQueryFailed) add("contact_query_failed");
   if (r.status == RunStatus::kCrashed) add("crashed");
-  if (r.max_impulse.value > t.impulse) add("impulse");          // Condition 1
-  if (!(r.max_stretch.value < t.stretch)) add("stretch");       // Condition 2
+  if (r.max_impulse.value > t.impulse) add("impulse");            // Condition 1
+  if (!(r.max_stretch.value < t.stretch)) add("stretch");         // Condition 2
   if (!(r.min_curvature.value >= t.curvature)) add("curvature");  // Condition 3
   if (violated) *violated = v;
   return v.empty();
 }
 
 Margins MarginsOf(const RunRecord& r, const Thresholds& t) {
-  return Margins{t.impulse - r.max_impulse.value, t.stretch - r.max_stretch.value,
-                 r.min_curvature.value - t.curvature};
+  return Margins{t.impulse - r.max_impulse.value, t.stretch - r.max_stretch.value, r.min_curvature.value - t.curvature};
 }
 
 std::vector<bool> RobustFilter(const std::vector<bool>& d1, int num_s, int num_a, int num_b, int r) {
@@ -58,15 +57,17 @@ std::vector<bool> RobustFilter(const std::vector<bool>& d1, int num_s, int num_a
 namespace {
 
 Margins Worst(const Margins& a, const Margins& b) {
-  return Margins{std::min(a.impulse, b.impulse), std::min(a.stretch, b.stretch),
-                 std::min(a.curvature, b.curvature)};
+  return Margins{std::min(a.impulse, b.impulse), std::min(a.stretch, b.stretch), std::min(a.curvature, b.curvature)};
 }
 
 double MarginValue(const Margins& m, Margin which) {
   switch (which) {
-    case Margin::kImpulse: return m.impulse;
-    case Margin::kStretch: return m.stretch;
-    case Margin::kCurvature: return m.curvature;
+    case Margin::kImpulse:
+      return m.impulse;
+    case Margin::kStretch:
+      return m.stretch;
+    case Margin::kCurvature:
+      return m.curvature;
   }
   return 0;
 }
@@ -117,8 +118,8 @@ struct JoinSearch {
 
 }  // namespace
 
-void JoinSegments(const std::vector<SegmentResult>& segs, const std::vector<int>& sub_segments_of,
-                  const Scenario& sc, long long* d3, std::optional<Combination>* best) {
+void JoinSegments(const std::vector<SegmentResult>& segs, const std::vector<int>& sub_segments_of, const Scenario& sc,
+                  long long* d3, std::optional<Combination>* best) {
   const int n = static_cast<int>(segs.size());
   std::vector<int> offset(n, 0);
   for (int m = 1; m < n; ++m) offset[m] = offset[m - 1] + segs[m - 1].num_s;
@@ -193,7 +194,8 @@ class PvJournal {
     if (dir.empty()) return;
     for (const CheckpointId& id : StudyCheckpoints(sc, motion, whole_cable)) {
       files_.push_back(std::make_unique<Checkpoint>(dir, id.name, id.fingerprint, id.num_pvs));
-      for (const std::string& w : files_.back()->warnings()) std::fprintf(stderr, "cablepath: warning: %s\n", w.c_str());
+      for (const std::string& w : files_.back()->warnings())
+        std::fprintf(stderr, "cablepath: warning: %s\n", w.c_str());
       names_.push_back(id.name);
     }
   }
@@ -237,10 +239,9 @@ RunOptions PvRunOptions(const Scenario& sc) {
 }
 
 // Runs one PV; never throws (No exception crosses the OpenMP region).
-RunRecord RunPv(const Scenario& sc, const std::shared_ptr<const CollisionWorld>& world,
-                const Motion& motion, const std::vector<std::vector<Pose>>& link_poses,
-                const std::vector<GuideFrame>& guides, const std::vector<int>& subs, const RunOptions& opt,
-                StartState* start = nullptr) {
+RunRecord RunPv(const Scenario& sc, const std::shared_ptr<const CollisionWorld>& world, const Motion& motion,
+                const std::vector<std::vector<Pose>>& link_poses, const std::vector<GuideFrame>& guides,
+                const std::vector<int>& subs, const RunOptions& opt, StartState* start = nullptr) {
   try {
     return RunCable(*sc.robot, world, sc.cable, guides, subs, motion, opt, nullptr, &link_poses, start);
   } catch (const std::exception& e) {
@@ -266,8 +267,8 @@ class Progress {
     const double el = std::chrono::duration<double>(now - start_).count();
     const double rate = (n_done - first_) / std::max(el, 1e-9);
     const double eta = rate > 0 ? (total_ - n_done) / rate : 0;
-    std::fprintf(stderr, "%s[%s] %lld/%lld PVs  %.1f PV/s  ETA %dm%02ds%s", tty_ ? "\r" : "", label_.c_str(),
-                 n_done, total_, rate, static_cast<int>(eta) / 60, static_cast<int>(eta) % 60, tty_ ? "   " : "\n");
+    std::fprintf(stderr, "%s[%s] %lld/%lld PVs  %.1f PV/s  ETA %dm%02ds%s", tty_ ? "\r" : "", label_.c_str(), n_done,
+                 total_, rate, static_cast<int>(eta) / 60, static_cast<int>(eta) % 60, tty_ ? "   " : "\n");
     if (tty_ && n_done >= total_) std::fprintf(stderr, "\n");
   }
   void SetFirst(long long n) { first_ = n; }
@@ -465,7 +466,8 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
     size_t isolated = 0;
     if (journal.on())
       IsolateFirst(
-          todo, opt, [&](const std::pair<int, int>& t) { return std::make_pair(journal.Name(t.first), int64_t{t.second}); },
+          todo, opt,
+          [&](const std::pair<int, int>& t) { return std::make_pair(journal.Name(t.first), int64_t{t.second}); },
           &isolated);
     const int count = static_cast<int>(todo.size());
     for (int t = 0; t < static_cast<int>(isolated); ++t) run_one(t);
@@ -547,7 +549,8 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
     if (!done[i]) todo.push_back(i);
   size_t isolated = 0;
   if (journal.on())
-    IsolateFirst(todo, opt, [&](long long i) { return std::make_pair(journal.Name(0), int64_t{i}); }, &isolated);
+    IsolateFirst(
+        todo, opt, [&](long long i) { return std::make_pair(journal.Name(0), int64_t{i}); }, &isolated);
   Progress progress(motion.name + " whole cable", total, opt.progress);
   long long finished = total - static_cast<long long>(todo.size());
   progress.SetFirst(finished);

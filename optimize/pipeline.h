@@ -19,20 +19,20 @@ namespace cablepath {
 
 // One parameter vector of a segment and what its simulation gave.
 struct PvRecord {
-  int s_index = 0;               // i (0-based) into the segment's S candidates
+  int s_index = 0;                 // i (0-based) into the segment's S candidates
   int config_a = 0, config_b = 0;  // j, k (0-based) into the two guides' candidates
   RunRecord run;
-  bool done = false;             // simulated (or read back from a checkpoint); false: pruned
-                                 // (not_simulated), its window decided without it
+  bool done = false;  // simulated (or read back from a checkpoint); false: pruned
+                      // (not_simulated), its window decided without it
   bool in_d1 = false, in_d2 = false;
-  std::string violated;          // "" or the failed conditions: impulse, stretch, curvature, diverged, ...
+  std::string violated;  // "" or the failed conditions: impulse, stretch, curvature, diverged, ...
 };
 
 struct SegmentResult {
   std::string name;
-  int num_s = 0, num_a = 0, num_b = 0;   // I_n, J_n, J_{n+1}
-  std::vector<PvRecord> pvs;             // index (i * J_n + j) * J_{n+1} + k
-  int d0 = 0, d1 = 0, d2 = 0;            // d1: of the PVs simulated (pruning skips the rest)
+  int num_s = 0, num_a = 0, num_b = 0;  // I_n, J_n, J_{n+1}
+  std::vector<PvRecord> pvs;            // index (i * J_n + j) * J_{n+1} + k
+  int d0 = 0, d1 = 0, d2 = 0;           // d1: of the PVs simulated (pruning skips the rest)
   // How this invocation came by the records: read back from the checkpoint, or simulated here;
   // d0 - restored - simulated were decided without simulating (pruning, OptimizeMotion).
   int restored = 0, simulated = 0;
@@ -46,10 +46,10 @@ struct Margins {
 };
 
 struct Combination {
-  std::vector<int> s_index;      // per segment
-  std::vector<int> config;       // per guide
+  std::vector<int> s_index;  // per segment
+  std::vector<int> config;   // per guide
   int total_sub_segments = 0;
-  Margins margins;               // the worst over the segments
+  Margins margins;  // the worst over the segments
 };
 
 struct MotionResult {
@@ -77,9 +77,9 @@ struct StartStateCache {
 };
 
 struct OptimizeOptions {
-  int threads = 0;                   // 0: OpenMP's default
-  std::string checkpoint_dir;        // "" = no checkpoint
-  bool progress = true;              // progress with ETA on stderr
+  int threads = 0;                         // 0: OpenMP's default
+  std::string checkpoint_dir;              // "" = no checkpoint
+  bool progress = true;                    // progress with ETA on stderr
   StartStateCache* start_cache = nullptr;  // optional, reused across motions (segment pipeline)
   // Simulate every PV of D0. By default (false) the segment pipeline simulates only the PVs that
   // can still change D2 (exact pruning, OptimizeMotion): D2, D3 and d* are identical either way.
@@ -109,8 +109,8 @@ Margins MarginsOf(const RunRecord& r, const Thresholds& t);
 std::vector<bool> RobustFilter(const std::vector<bool>& d1, int num_s, int num_a, int num_b, int r);
 
 // Eqs. 6-7: counts D3 and finds d* among the segments' D2 sets. `num_configs` per guide.
-void JoinSegments(const std::vector<SegmentResult>& segs, const std::vector<int>& sub_segments_of,
-                  const Scenario& sc, long long* d3, std::optional<Combination>* best);
+void JoinSegments(const std::vector<SegmentResult>& segs, const std::vector<int>& sub_segments_of, const Scenario& sc,
+                  long long* d3, std::optional<Combination>* best);
 
 // Runs D0..d* for one motion, in parallel over PVs. Each PV is independent: a PV whose simulation
 // throws or diverges is recorded as failed with its reason. Unless opt.exhaustive, the PVs run in

@@ -48,8 +48,8 @@ std::string ResultJson(const Scenario& sc, const std::vector<MotionResult>& resu
   o << "{\"scenario\": " << Quote(sc.file) << ", \"motions\": [";
   for (size_t m = 0; m < results.size(); ++m) {
     const MotionResult& r = results[m];
-    o << (m ? ", " : "") << "\n  {\"name\": " << Quote(r.name) << ", \"mode\": "
-      << Quote(r.whole_cable ? "whole_cable" : "segments") << ", \"segments\": [";
+    o << (m ? ", " : "") << "\n  {\"name\": " << Quote(r.name)
+      << ", \"mode\": " << Quote(r.whole_cable ? "whole_cable" : "segments") << ", \"segments\": [";
     if (r.whole_cable) {
       o << "], \"D0\": " << r.whole_d0 << ", \"D1\": " << r.whole_d1 << ", \"D2\": " << r.whole_d2;
     } else {
@@ -67,8 +67,8 @@ std::string ResultJson(const Scenario& sc, const std::vector<MotionResult>& resu
       continue;
     }
     const Combination& c = *r.best;
-    o << "{\"total_sub_segments\": " << c.total_sub_segments << ", \"total_length_mm\": "
-      << Num(c.total_sub_segments * sc.cable.pitch * 1e3) << ", \"segments\": [";
+    o << "{\"total_sub_segments\": " << c.total_sub_segments
+      << ", \"total_length_mm\": " << Num(c.total_sub_segments * sc.cable.pitch * 1e3) << ", \"segments\": [";
     for (size_t n = 0; n < sc.segments.size(); ++n) {
       const int s = sc.segments[n].sub_segments[c.s_index[n]];
       o << (n ? ", " : "") << "{\"name\": " << Quote(sc.segments[n].name) << ", \"sub_segments\": " << s
@@ -81,8 +81,9 @@ std::string ResultJson(const Scenario& sc, const std::vector<MotionResult>& resu
         << ", \"candidate\": " << c.config[g] << ", \"xyz_mm\": " << Vec(gc.xyz, 1e3)
         << ", \"rpy_deg\": " << Vec(gc.rpy, kRad) << "}";
     }
-    o << "], \"margins\": {\"impulse_ns\": " << Num(c.margins.impulse) << ", \"stretch_percent\": "
-      << Num(c.margins.stretch * 100) << ", \"curvature_mm\": " << Num(c.margins.curvature * 1e3) << "}}}";
+    o << "], \"margins\": {\"impulse_ns\": " << Num(c.margins.impulse)
+      << ", \"stretch_percent\": " << Num(c.margins.stretch * 100)
+      << ", \"curvature_mm\": " << Num(c.margins.curvature * 1e3) << "}}}";
   }
   o << "\n]}\n";
   return o.str();
@@ -110,12 +111,11 @@ std::string PvsCsv(const Scenario& sc, const std::vector<MotionResult>& results)
     std::string msg = rr.message;
     for (char& c : msg)
       if (c == ',' || c == '\n' || c == '"') c = ' ';
-    o << RunStatusName(rr.status) << "," << (violated.empty() ? "none" : violated) << ","
-      << (rr.stopped_early ? 1 : 0) << "," << Num(rr.max_impulse.value) << "," << Num(rr.max_impulse.time) << ","
-      << rr.max_impulse.index << "," << Num(rr.max_stretch.value * 100) << "," << Num(rr.max_stretch.time) << ","
-      << rr.max_stretch.index << "," << Num(rr.min_curvature.value * 1e3) << "," << Num(rr.min_curvature.time)
-      << "," << rr.min_curvature.index << "," << rr.settle_iterations << "," << Num(rr.settle_residual) << "," << d1
-      << "," << d2 << "," << msg << "\n";
+    o << RunStatusName(rr.status) << "," << (violated.empty() ? "none" : violated) << "," << (rr.stopped_early ? 1 : 0)
+      << "," << Num(rr.max_impulse.value) << "," << Num(rr.max_impulse.time) << "," << rr.max_impulse.index << ","
+      << Num(rr.max_stretch.value * 100) << "," << Num(rr.max_stretch.time) << "," << rr.max_stretch.index << ","
+      << Num(rr.min_curvature.value * 1e3) << "," << Num(rr.min_curvature.time) << "," << rr.min_curvature.index << ","
+      << rr.settle_iterations << "," << Num(rr.settle_residual) << "," << d1 << "," << d2 << "," << msg << "\n";
   };
   for (const MotionResult& r : results) {
     // Whole-cable mode: segment "whole"; sub_segments and configurations joined with '+'.
@@ -129,8 +129,7 @@ std::string PvsCsv(const Scenario& sc, const std::vector<MotionResult>& results)
         total += s;
         subs += (n ? "+" : "") + std::to_string(s);
       }
-      for (size_t g = 0; g < sc.guides.size(); ++g)
-        configs += (g ? "+" : "") + std::to_string(pv.digits[nseg + g]);
+      for (size_t g = 0; g < sc.guides.size(); ++g) configs += (g ? "+" : "") + std::to_string(pv.digits[nseg + g]);
       o << r.name << ",whole," << i << "," << subs << "," << Num(total * sc.cable.pitch * 1e3) << ",all," << configs
         << ",all," << configs << ",";
       record(pv.run, pv.violated, pv.in_d1, pv.in_d2);

@@ -235,7 +235,8 @@ void ParseSimulateMarkers(const Node& s, Scenario& sc) {
   };
   auto pose_names = [&]() {
     std::string list;
-    for (const TransitPose& p : motion.poses) list += (list.empty() ? "" : ", ") + (p.name.empty() ? "(unnamed)" : p.name);
+    for (const TransitPose& p : motion.poses)
+      list += (list.empty() ? "" : ", ") + (p.name.empty() ? "(unnamed)" : p.name);
     return list.empty() ? std::string("none: its motion is not given by transit poses") : list;
   };
   auto parse_time = [&](const Node& t) {
@@ -253,8 +254,10 @@ void ParseSimulateMarkers(const Node& s, Scenario& sc) {
     const size_t dots = text.find("..");
     if (dots == std::string::npos) {
       mt.pose = pose_index(text);
-      if (mt.pose == -1) t.Fail("no transit pose '" + text + "' in motion '" + motion.name + "' (poses: " + pose_names() + ")");
-      if (mt.pose == -2) t.Fail("motion '" + motion.name + "' passes pose '" + text + "' more than once (give a time in s)");
+      if (mt.pose == -1)
+        t.Fail("no transit pose '" + text + "' in motion '" + motion.name + "' (poses: " + pose_names() + ")");
+      if (mt.pose == -2)
+        t.Fail("motion '" + motion.name + "' passes pose '" + text + "' more than once (give a time in s)");
       return mt;
     }
     const std::string a = text.substr(0, dots), b = text.substr(dots + 2);
@@ -265,8 +268,8 @@ void ParseSimulateMarkers(const Node& s, Scenario& sc) {
       mt.pose_to = static_cast<int>(i + 1);
     }
     if (mt.pose < 0)
-      t.Fail("motion '" + motion.name + "' has no move from pose '" + a + "' to the next pose '" + b + "' (poses: " +
-             pose_names() + ")");
+      t.Fail("motion '" + motion.name + "' has no move from pose '" + a + "' to the next pose '" + b +
+             "' (poses: " + pose_names() + ")");
     return mt;
   };
   if (s.Has("marker_times")) {
@@ -360,8 +363,8 @@ Scenario LoadScenario(const std::string& path) {
   CheckDuplicateKeys(root_yaml, "", path);
   const std::string base_dir = fs::path(path).parent_path().string();
   const Node root(root_yaml, "", &sc.file);
-  root.Keys({"robot", "fixtures", "motions", "cable", "guides", "segments", "thresholds",
-             "robustness_r", "tie_break", "simulation", "simulate"});
+  root.Keys({"robot", "fixtures", "motions", "cable", "guides", "segments", "thresholds", "robustness_r", "tie_break",
+             "simulation", "simulate"});
 
   // Robot.
   const Node rn = root.Required("robot");
@@ -403,8 +406,9 @@ Scenario LoadScenario(const std::string& path) {
     } else {
       for (int d = 0; d < dofs; ++d) {
         const double urdf_v = robot.joints[robot.dof_joints[d]].max_velocity;
-        if (!(urdf_v > 0)) rn.Child(key).Fail("missing, and the URDF gives no velocity for joint '" +
-                                              robot.joints[robot.dof_joints[d]].name + "'");
+        if (!(urdf_v > 0))
+          rn.Child(key).Fail("missing, and the URDF gives no velocity for joint '" +
+                             robot.joints[robot.dof_joints[d]].name + "'");
         v[d] = urdf_v * def_factor;
       }
     }
@@ -452,20 +456,22 @@ Scenario LoadScenario(const std::string& path) {
   if (root.Has("simulation")) {
     const Node s = root.Child("simulation");
     s.Keys({"dt_s", "substeps", "iterations", "settle_s", "settle_dt_s", "settle_max_iterations", "settle_tolerance_n",
-            "settle_move_tolerance_mm", "contact_margin_mm", "max_speed_m_s",
-            "stop_at_first_violation", "guide_exclusion", "ignore_contacts", "gravity_m_s2"});
+            "settle_move_tolerance_mm", "contact_margin_mm", "max_speed_m_s", "stop_at_first_violation",
+            "guide_exclusion", "ignore_contacts", "gravity_m_s2"});
     sc.run.gravity = s.Vector3("gravity_m_s2", sc.run.gravity);
     sc.run.step.dt = s.Positive("dt_s", sc.run.step.dt);
     sc.run.step.substeps = s.Integer("substeps", sc.run.step.substeps);
     if (sc.run.step.substeps < 1) s.Child("substeps").Fail("must be >= 1");
     if (sc.run.step.substeps > ScenarioLimits::kMaxSubsteps)
-      s.Child("substeps").Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSubsteps) + ", got " +
-                               std::to_string(sc.run.step.substeps));
+      s.Child("substeps")
+          .Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSubsteps) + ", got " +
+                std::to_string(sc.run.step.substeps));
     sc.run.step.iterations = s.Integer("iterations", sc.run.step.iterations);
     if (sc.run.step.iterations < 1) s.Child("iterations").Fail("must be >= 1");
     if (sc.run.step.iterations > ScenarioLimits::kMaxIterations)
-      s.Child("iterations").Fail("must be <= " + std::to_string(ScenarioLimits::kMaxIterations) + ", got " +
-                                 std::to_string(sc.run.step.iterations));
+      s.Child("iterations")
+          .Fail("must be <= " + std::to_string(ScenarioLimits::kMaxIterations) + ", got " +
+                std::to_string(sc.run.step.iterations));
     sc.run.step.contact_iterations = std::max(sc.run.step.contact_iterations, sc.run.step.iterations);
     EquilibriumOptions& eq = sc.run.equilibrium;
     sc.run.settle_time = s.NonNegative("settle_s", sc.run.settle_time);
@@ -474,12 +480,13 @@ Scenario LoadScenario(const std::string& path) {
     eq.max_iterations = s.Integer("settle_max_iterations", eq.max_iterations);
     if (eq.max_iterations < 1) s.Child("settle_max_iterations").Fail("must be >= 1");
     if (eq.max_iterations > ScenarioLimits::kMaxSettleIterations)
-      s.Child("settle_max_iterations").Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSettleIterations) +
-                                            ", got " + std::to_string(eq.max_iterations));
+      s.Child("settle_max_iterations")
+          .Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSettleIterations) + ", got " +
+                std::to_string(eq.max_iterations));
     if (sc.run.settle_time / eq.first_step > static_cast<double>(ScenarioLimits::kMaxSettleSteps))
-      s.Child("settle_s").Fail(Node::Str(sc.run.settle_time) + " s in steps of settle_dt_s = " +
-                               Node::Str(eq.first_step) + " s is more than the limit of " +
-                               std::to_string(ScenarioLimits::kMaxSettleSteps) + " settling steps");
+      s.Child("settle_s")
+          .Fail(Node::Str(sc.run.settle_time) + " s in steps of settle_dt_s = " + Node::Str(eq.first_step) +
+                " s is more than the limit of " + std::to_string(ScenarioLimits::kMaxSettleSteps) + " settling steps");
     eq.force_tolerance = s.Positive("settle_tolerance_n", eq.force_tolerance);
     eq.move_tolerance = s.Positive("settle_move_tolerance_mm", eq.move_tolerance * 1e3) * 1e-3;
     sc.run.contact.margin = s.NonNegative("contact_margin_mm", sc.run.contact.margin * 1e3) * 1e-3;
@@ -611,18 +618,23 @@ Scenario LoadScenario(const std::string& path) {
     sc.tie_break.clear();
     for (const Node& t : root.Child("tie_break").Items()) {
       const std::string s = t.String();
-      if (s == "impulse") sc.tie_break.push_back(Margin::kImpulse);
-      else if (s == "stretch") sc.tie_break.push_back(Margin::kStretch);
-      else if (s == "curvature") sc.tie_break.push_back(Margin::kCurvature);
-      else t.Fail("expected impulse, stretch or curvature, got '" + s + "'");
+      if (s == "impulse")
+        sc.tie_break.push_back(Margin::kImpulse);
+      else if (s == "stretch")
+        sc.tie_break.push_back(Margin::kStretch);
+      else if (s == "curvature")
+        sc.tie_break.push_back(Margin::kCurvature);
+      else
+        t.Fail("expected impulse, stretch or curvature, got '" + s + "'");
     }
   }
 
   // Segments: C_n joins guides n and n+1 in the order the guides are listed.
   const auto segs = root.Required("segments").Items();
   if (segs.size() + 1 != sc.guides.size())
-    root.Child("segments").Fail(std::to_string(segs.size()) + " segments for " + std::to_string(sc.guides.size()) +
-                                " guides (a cable through N guides has N - 1 segments)");
+    root.Child("segments")
+        .Fail(std::to_string(segs.size()) + " segments for " + std::to_string(sc.guides.size()) +
+              " guides (a cable through N guides has N - 1 segments)");
   for (size_t i = 0; i < segs.size(); ++i) {
     const Node& s = segs[i];
     s.Keys({"name", "from", "to", "sub_segments"});
@@ -654,8 +666,8 @@ Scenario LoadScenario(const std::string& path) {
       r.Fail("max - min (" + std::to_string(hi - lo) + ") is not a multiple of step " + std::to_string(step));
     for (int v = lo; v <= hi; v += step) ss.sub_segments.push_back(v);
     if (static_cast<int>(ss.sub_segments.size()) < 2 * sc.robustness + 1)
-      r.Fail(std::to_string(ss.sub_segments.size()) + " candidates leave no room for R = " +
-             std::to_string(sc.robustness) + " on both sides (need at least " +
+      r.Fail(std::to_string(ss.sub_segments.size()) +
+             " candidates leave no room for R = " + std::to_string(sc.robustness) + " on both sides (need at least " +
              std::to_string(2 * sc.robustness + 1) + ")");
     const long long pvs = static_cast<long long>(ss.sub_segments.size()) *
                           static_cast<long long>(sc.guides[i].candidates.size()) *
@@ -716,8 +728,9 @@ Scenario LoadScenario(const std::string& path) {
     for (const RobotLink& l : robot.links) known = known || l.name == name;
     for (const Fixture& f : sc.fixtures) known = known || f.name == name;
     if (!known)
-      root.Child("simulation").Child("ignore_contacts[" + std::to_string(i) + "]").Fail(
-          "no link or fixture named '" + name + "'");
+      root.Child("simulation")
+          .Child("ignore_contacts[" + std::to_string(i) + "]")
+          .Fail("no link or fixture named '" + name + "'");
   }
   try {
     sc.run.Validate();

@@ -33,8 +33,8 @@ struct GuideSpec {
 
 struct SegmentSpec {
   std::string name;
-  int from = -1, to = -1;          // guide indices
-  std::vector<int> sub_segments;   // S_{n,1..I_n}, an arithmetic progression
+  int from = -1, to = -1;         // guide indices
+  std::vector<int> sub_segments;  // S_{n,1..I_n}, an arithmetic progression
 };
 
 struct MotionSpec {
@@ -48,44 +48,44 @@ struct MotionSpec {
 enum class Margin { kImpulse, kStretch, kCurvature };
 
 struct Thresholds {
-  double impulse = 0.0;            // N s, Impulse_th (Condition 1: max impulse <= this)
-  double stretch = 1.02;           // ratio, Stretch_th (Condition 2: max stretch < this)
-  double curvature = 0.048;        // m, Curvature_th (Condition 3: min radius >= this)
+  double impulse = 0.0;      // N s, Impulse_th (Condition 1: max impulse <= this)
+  double stretch = 1.02;     // ratio, Stretch_th (Condition 2: max stretch < this)
+  double curvature = 0.048;  // m, Curvature_th (Condition 3: min radius >= this)
 };
 
 // A time at which `simulate` writes the markers (docs/SCENARIO.md, `marker_times`): given in
 // seconds, or as a transit pose of the motion (the end of its dwell), or halfway between leaving
 // a pose and arriving at the next.
 struct MarkerTime {
-  std::string label;      // markers.csv's pose column: "<t>s", the pose's name, or "A..B"
-  std::string key;        // its scenario key, for errors (e.g. simulate.marker_times[1])
-  double time = -1.0;     // s, when given in seconds
-  int pose = -1;          // index of the transit pose (MotionSpec::poses)
-  int pose_to = -1;       // with `pose`: halfway from `pose` to this one (the next)
+  std::string label;   // markers.csv's pose column: "<t>s", the pose's name, or "A..B"
+  std::string key;     // its scenario key, for errors (e.g. simulate.marker_times[1])
+  double time = -1.0;  // s, when given in seconds
+  int pose = -1;       // index of the transit pose (MotionSpec::poses)
+  int pose_to = -1;    // with `pose`: halfway from `pose` to this one (the next)
 };
 
 // Optional fixed cable for `cablepath simulate`.
 struct SimulateSpec {
   bool present = false;
   std::string motion;
-  std::vector<int> sub_segments;       // one per segment
-  std::vector<GuideConfig> guides;     // one per guide
-  std::vector<double> snapshot_times;  // s
-  std::vector<MarkerSpec> markers;     // default: one at the middle of each segment
+  std::vector<int> sub_segments;         // one per segment
+  std::vector<GuideConfig> guides;       // one per guide
+  std::vector<double> snapshot_times;    // s
+  std::vector<MarkerSpec> markers;       // default: one at the middle of each segment
   std::vector<MarkerTime> marker_times;  // default: pick, pick..place, place, or the snapshot times
 };
 
 // Limits on every count derived from a scenario, checked at load before anything is allocated
 // or run (docs/RELIABILITY.md, "Limits"); an input beyond one is refused naming its key.
 struct ScenarioLimits {
-  static constexpr int kMaxSubSegments = 10000;          // per segment (50 m at the 5 mm pitch)
-  static constexpr int kMaxSubSegmentCandidates = 1000;  // S candidates per segment
+  static constexpr int kMaxSubSegments = 10000;             // per segment (50 m at the 5 mm pitch)
+  static constexpr int kMaxSubSegmentCandidates = 1000;     // S candidates per segment
   static constexpr long long kMaxGuideCandidates = 100000;  // configurations per guide
-  static constexpr long long kMaxPvs = 10000000;         // PVs per segment, and whole cables per motion
+  static constexpr long long kMaxPvs = 10000000;            // PVs per segment, and whole cables per motion
   static constexpr int kMaxSubsteps = 1000;
-  static constexpr int kMaxIterations = 1000;            // iterations per substep
-  static constexpr int kMaxSettleIterations = 100000;    // settle_max_iterations
-  static constexpr long long kMaxSettleSteps = 1000000;  // settle_s / settle_dt_s
+  static constexpr int kMaxIterations = 1000;                                   // iterations per substep
+  static constexpr int kMaxSettleIterations = 100000;                           // settle_max_iterations
+  static constexpr long long kMaxSettleSteps = 1000000;                         // settle_s / settle_dt_s
   static constexpr long long kMaxMotionSamples = kMaxMotionSamplesOfAnyMotion;  // robot/motion.h
   // Largest stiffness-to-inertia ratio k h^2 / m of a joint spring at the longest step h of the
   // solvers (the equilibrium solve's max_step): beyond it the step's mass term falls below the
@@ -94,7 +94,7 @@ struct ScenarioLimits {
 };
 
 struct Scenario {
-  std::string file;                    // the scenario's path
+  std::string file;  // the scenario's path
   // Every file the scenario reads (itself, the URDF, its collision meshes, fixture meshes, motion
   // CSVs) and the folders meshes are looked up in: the inputs that outputs may never overwrite,
   // and the files whose digests the checkpoints' fingerprint covers.
@@ -106,12 +106,12 @@ struct Scenario {
   std::vector<Fixture> fixtures;
   std::vector<MotionSpec> motions;
   CableProperties cable;
-  std::vector<GuideSpec> guides;       // in cable order G_1 .. G_N
-  std::vector<SegmentSpec> segments;   // C_n between guides n and n+1
+  std::vector<GuideSpec> guides;      // in cable order G_1 .. G_N
+  std::vector<SegmentSpec> segments;  // C_n between guides n and n+1
   Thresholds thresholds;
-  int robustness = 2;                  // R
+  int robustness = 2;  // R
   std::vector<Margin> tie_break = {Margin::kImpulse, Margin::kStretch, Margin::kCurvature};
-  RunOptions run;                      // simulation settings
+  RunOptions run;  // simulation settings
   bool stop_at_first_violation = true;
   SimulateSpec simulate;
 

@@ -79,8 +79,8 @@ int RunSupervised(const std::function<int(const std::set<PvKey>& isolate)>& work
       Checkpoint ckpt(options.checkpoint_dir, id->name, id->fingerprint, id->num_pvs);
       ckpt.Append(index, r);
       isolate.erase({id->name, index});
-      std::cerr << "cablepath optimize: warning: " << died << " while simulating PV " << index << " of "
-                << id->name << "; it is recorded as crashed and the study goes on\n";
+      std::cerr << "cablepath optimize: warning: " << died << " while simulating PV " << index << " of " << id->name
+                << "; it is recorded as crashed and the study goes on\n";
     } else {
       for (const auto& [id, index] : in_flight) isolate.insert({id->name, index});
       std::cerr << "cablepath optimize: warning: " << died << " with " << in_flight.size()

@@ -45,8 +45,8 @@ bool Descend(const RobotModel& robot, const LinkFrame& tool, const Pose& target,
       return true;
     }
     const Eigen::MatrixXd j = robot.PointJacobian(X, tool.link, X_WT.p);
-    const Eigen::Matrix<double, 6, 6> jjt =
-        j * j.transpose() + o.damping * o.damping * Eigen::Matrix<double, 6, 6>::Identity();
+    const Eigen::Matrix<double, 6, 6> jjt = j * j.transpose() +
+                                            o.damping * o.damping * Eigen::Matrix<double, 6, 6>::Identity();
     Eigen::VectorXd dq = j.transpose() * jjt.ldlt().solve(e);
     // Limit the step so the linearisation holds (0.3 rad per iteration at most).
     const double m = dq.cwiseAbs().maxCoeff();
@@ -58,8 +58,8 @@ bool Descend(const RobotModel& robot, const LinkFrame& tool, const Pose& target,
 
 }  // namespace
 
-bool SolveIk(const RobotModel& robot, const LinkFrame& tool, const Pose& target,
-             const Eigen::VectorXd& seed, Eigen::VectorXd* q, const IkOptions& o) {
+bool SolveIk(const RobotModel& robot, const LinkFrame& tool, const Pose& target, const Eigen::VectorXd& seed,
+             Eigen::VectorXd* q, const IkOptions& o) {
   Eigen::VectorXd sol;
   if (Descend(robot, tool, target, seed, &sol, o)) {
     *q = sol;

@@ -24,8 +24,8 @@ struct IkOptions {
 // Solves X_WL(q) X_LT = X_WT_target starting from `seed` [num_dofs], respecting joint limits.
 // Returns true and sets *q on success. Tries the seed first, then deterministic perturbations of
 // it, and returns the converged solution closest to the seed.
-bool SolveIk(const RobotModel& robot, const LinkFrame& tool, const Pose& X_WT_target,
-             const Eigen::VectorXd& seed, Eigen::VectorXd* q, const IkOptions& options = {});
+bool SolveIk(const RobotModel& robot, const LinkFrame& tool, const Pose& X_WT_target, const Eigen::VectorXd& seed,
+             Eigen::VectorXd* q, const IkOptions& options = {});
 
 // Roll-pitch-yaw (URDF convention: R = Rz(yaw) Ry(pitch) Rx(roll)), radians.
 Quat QuatFromRpy(double roll, double pitch, double yaw);

@@ -44,16 +44,16 @@ void CheckStl(const std::string& path) {
     const bool ascii = head.rfind("solid", 0) == 0 && head.find("facet") != std::string::npos;
     if (ascii) return;
     std::ostringstream os;
-    os << "binary STL header says " << faces << " faces (" << 84 + 50ull * faces
-       << " bytes) but the file has " << size << " bytes";
+    os << "binary STL header says " << faces << " faces (" << 84 + 50ull * faces << " bytes) but the file has " << size
+       << " bytes";
     Fail(path, os.str());
   }
   const bool ascii = head.rfind("solid", 0) == 0 && head.find("facet") != std::string::npos;
   if (!ascii) Fail(path, "not an STL file (" + std::to_string(size) + " bytes, no 'solid'/'facet')");
 }
 
-void Collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent,
-             const Vec3& scale, TriangleMesh& out, const std::string& path) {
+void Collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent, const Vec3& scale, TriangleMesh& out,
+             const std::string& path) {
   const aiMatrix4x4 x = parent * node->mTransformation;
   for (unsigned m = 0; m < node->mNumMeshes; ++m) {
     const aiMesh* mesh = scene->mMeshes[node->mMeshes[m]];
@@ -63,8 +63,7 @@ void Collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
       const Vec3 q(p.x * scale.x(), p.y * scale.y(), p.z * scale.z());
       if (!q.allFinite()) {
         std::ostringstream os;
-        os << "vertex " << v << " of sub-mesh " << m << " is not finite (" << p.x << ", " << p.y
-           << ", " << p.z << ")";
+        os << "vertex " << v << " of sub-mesh " << m << " is not finite (" << p.x << ", " << p.y << ", " << p.z << ")";
         Fail(path, os.str());
       }
       out.vertices.push_back(q);
@@ -72,13 +71,11 @@ void Collect(const aiScene* scene, const aiNode* node, const aiMatrix4x4& parent
     for (unsigned f = 0; f < mesh->mNumFaces; ++f) {
       const aiFace& face = mesh->mFaces[f];
       if (face.mNumIndices != 3) continue;  // points and lines carry no surface
-      out.triangles.emplace_back(base + static_cast<int>(face.mIndices[0]),
-                                 base + static_cast<int>(face.mIndices[1]),
+      out.triangles.emplace_back(base + static_cast<int>(face.mIndices[0]), base + static_cast<int>(face.mIndices[1]),
                                  base + static_cast<int>(face.mIndices[2]));
     }
   }
-  for (unsigned c = 0; c < node->mNumChildren; ++c)
-    Collect(scene, node->mChildren[c], x, scale, out, path);
+  for (unsigned c = 0; c < node->mNumChildren; ++c) Collect(scene, node->mChildren[c], x, scale, out, path);
 }
 
 }  // namespace
@@ -114,8 +111,7 @@ TriangleMesh LoadMesh(const std::string& path, const Vec3& scale) {
   const double min_area2 = std::pow(1e-9 * extent, 4);
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     const auto& tri = mesh.triangles[t];
-    const Vec3 n = (mesh.vertices[tri[1]] - mesh.vertices[tri[0]])
-                       .cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]]);
+    const Vec3 n = (mesh.vertices[tri[1]] - mesh.vertices[tri[0]]).cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]]);
     if (n.squaredNorm() <= min_area2) {
       std::ostringstream os;
       os << "triangle " << t << " is degenerate (zero area; vertices " << tri.transpose() << ")";

@@ -9,10 +9,10 @@
 namespace cablepath {
 
 struct TriangleMesh {
-  std::vector<Vec3> vertices;              // m, in the mesh's own frame (URDF scale applied)
-  std::vector<Eigen::Vector3i> triangles;  // vertex indices
+  std::vector<Vec3> vertices;                             // m, in the mesh's own frame (URDF scale applied)
+  std::vector<Eigen::Vector3i> triangles;                 // vertex indices
   Vec3 aabb_min = Vec3::Zero(), aabb_max = Vec3::Zero();  // m
-  std::string source;                      // file it came from
+  std::string source;                                     // file it came from
 };
 
 // Loads an STL (binary or ASCII), COLLADA (.dae) or OBJ file and scales it by `scale`.

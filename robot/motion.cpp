@@ -53,7 +53,8 @@ Motion LoadMotionCsv(const std::string& path, const RobotModel& robot, double dt
   for (size_t c = 0; c < header.size(); ++c) {
     const std::string& h = header[c];
     if (h == "time_s" || h == "t_s") {
-      if (time_col >= 0) fail(lineno, "column '" + h + "': a second time column (the first is '" + header[time_col] + "')");
+      if (time_col >= 0)
+        fail(lineno, "column '" + h + "': a second time column (the first is '" + header[time_col] + "')");
       time_col = static_cast<int>(c);
       continue;
     }
@@ -68,9 +69,12 @@ Motion LoadMotionCsv(const std::string& path, const RobotModel& robot, double dt
     }
     const int dof = robot.joints[ji].dof;
     if (dof < 0) fail(lineno, "column '" + h + "': joint '" + joint + "' is fixed");
-    if (unit == "deg") scale[dof] = kDeg;
-    else if (unit == "rad" || unit == "m") scale[dof] = 1.0;
-    else fail(lineno, "column '" + h + "': unit '" + unit + "' (use deg, rad or m)");
+    if (unit == "deg")
+      scale[dof] = kDeg;
+    else if (unit == "rad" || unit == "m")
+      scale[dof] = 1.0;
+    else
+      fail(lineno, "column '" + h + "': unit '" + unit + "' (use deg, rad or m)");
     if (col_of_dof[dof] >= 0) fail(lineno, "column '" + h + "': joint given twice");
     col_of_dof[dof] = static_cast<int>(c);
   }
@@ -92,8 +96,7 @@ Motion LoadMotionCsv(const std::string& path, const RobotModel& robot, double dt
       return v;
     };
     const double t = number(time_col);
-    if (!times.empty() && !(t > times.back()))
-      fail(lineno, "time_s = " + cells[time_col] + " does not increase");
+    if (!times.empty() && !(t > times.back())) fail(lineno, "time_s = " + cells[time_col] + " does not increase");
     Eigen::VectorXd q(robot.num_dofs());
     for (int d = 0; d < robot.num_dofs(); ++d) q[d] = number(col_of_dof[d]) * scale[d];
     robot.CheckLimits(q, "motion CSV '" + path + "' line " + std::to_string(lineno));
@@ -163,8 +166,8 @@ std::string MotionCsvText(const RobotModel& robot, const Motion& motion) {
 }
 
 Motion PlanMotion(const std::string& name, const RobotModel& robot, const LinkFrame& tool,
-                  const std::vector<TransitPose>& poses, const Eigen::VectorXd& seed,
-                  const MotionLimits& limits, double dt) {
+                  const std::vector<TransitPose>& poses, const Eigen::VectorXd& seed, const MotionLimits& limits,
+                  double dt) {
   const int n = robot.num_dofs();
   if (poses.empty()) throw std::runtime_error("motion '" + name + "': no transit poses");
   if (limits.max_velocity.size() != n || limits.max_acceleration.size() != n ||
@@ -181,18 +184,16 @@ Motion PlanMotion(const std::string& name, const RobotModel& robot, const LinkFr
                               (p.name.empty() ? "" : " ('" + p.name + "')");
     Eigen::VectorXd q(n);
     if (p.cartesian) {
-      const Pose target{p.xyz_mm * 1e-3, QuatFromRpy(p.rpy_deg.x() * kDeg, p.rpy_deg.y() * kDeg,
-                                                     p.rpy_deg.z() * kDeg)};
+      const Pose target{p.xyz_mm * 1e-3, QuatFromRpy(p.rpy_deg.x() * kDeg, p.rpy_deg.y() * kDeg, p.rpy_deg.z() * kDeg)};
       if (!SolveIk(robot, tool, target, prev, &q)) {
         std::ostringstream os;
-        os << where << ": unreachable (xyz_mm " << p.xyz_mm.transpose() << ", rpy_deg "
-           << p.rpy_deg.transpose() << ")";
+        os << where << ": unreachable (xyz_mm " << p.xyz_mm.transpose() << ", rpy_deg " << p.rpy_deg.transpose() << ")";
         throw std::runtime_error(os.str());
       }
     } else {
       if (p.joints_deg.size() != n)
-        throw std::runtime_error(where + ": " + std::to_string(p.joints_deg.size()) +
-                                 " joint values, robot has " + std::to_string(n));
+        throw std::runtime_error(where + ": " + std::to_string(p.joints_deg.size()) + " joint values, robot has " +
+                                 std::to_string(n));
       q = p.joints_deg * kDeg;
     }
     robot.CheckLimits(q, where);
@@ -266,8 +267,7 @@ Motion PlanMotion(const std::string& name, const RobotModel& robot, const LinkFr
   return m;
 }
 
-std::vector<TransitPose> PickAndPlacePoses(const Eigen::VectorXd& start_deg, double yaw_deg,
-                                           double dwell_s) {
+std::vector<TransitPose> PickAndPlacePoses(const Eigen::VectorXd& start_deg, double yaw_deg, double dwell_s) {
   TransitPose start;
   start.name = "start";
   start.joints_deg = start_deg;

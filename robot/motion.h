@@ -27,8 +27,8 @@ constexpr long long kMaxMotionSamplesOfAnyMotion = 1000000;
 // Joint angles sampled at a fixed step: sample k is at t = k * dt.
 struct Motion {
   std::string name;
-  double dt = 1e-3;                       // s
-  std::vector<Eigen::VectorXd> q;         // rad / m, [num_dofs] each
+  double dt = 1e-3;                // s
+  std::vector<Eigen::VectorXd> q;  // rad / m, [num_dofs] each
   // One per transit pose, in order (PlanMotion); empty for a motion read from CSV.
   std::vector<PoseVisit> visits;
   double duration() const { return q.empty() ? 0.0 : dt * static_cast<double>(q.size() - 1); }
@@ -50,16 +50,16 @@ std::string MotionCsvText(const RobotModel& robot, const Motion& motion);
 struct TransitPose {
   std::string name;
   bool cartesian = false;
-  Eigen::VectorXd joints_deg;             // joint space [num_dofs]
-  Vec3 xyz_mm = Vec3::Zero();             // Cartesian
+  Eigen::VectorXd joints_deg;  // joint space [num_dofs]
+  Vec3 xyz_mm = Vec3::Zero();  // Cartesian
   Vec3 rpy_deg = Vec3::Zero();
   double dwell_s = 0.0;
 };
 
 struct MotionLimits {
-  Eigen::VectorXd max_velocity;           // rad/s per dof
-  Eigen::VectorXd max_acceleration;       // rad/s^2 per dof
-  double accel_fraction = 0.25;           // share of a move spent accelerating (and decelerating)
+  Eigen::VectorXd max_velocity;      // rad/s per dof
+  Eigen::VectorXd max_acceleration;  // rad/s^2 per dof
+  double accel_fraction = 0.25;      // share of a move spent accelerating (and decelerating)
 };
 
 // Turns transit poses into a motion: Cartesian poses solved by IK seeded with the previous pose
@@ -67,14 +67,13 @@ struct MotionLimits {
 // and stops together, none exceeds its velocity or acceleration limit), sampled at dt.
 // Throws std::runtime_error naming the pose that is unreachable or outside the limits.
 Motion PlanMotion(const std::string& name, const RobotModel& robot, const LinkFrame& tool,
-                  const std::vector<TransitPose>& poses, const Eigen::VectorXd& seed,
-                  const MotionLimits& limits, double dt);
+                  const std::vector<TransitPose>& poses, const Eigen::VectorXd& seed, const MotionLimits& limits,
+                  double dt);
 
 // The paper's pick-and-place (Sec. 3.2) with place yaw alpha: start -> pick at (500, 0, 170) mm
 // -> place at (400, 400, 170) mm with yaw alpha -> start. The tool (grasp) axis points down
 // (roll 180); yaw 0 is the tool's x-axis along the base's x-axis.
 // `start` is the start pose (joint space, degrees).
-std::vector<TransitPose> PickAndPlacePoses(const Eigen::VectorXd& start_deg, double yaw_deg,
-                                           double dwell_s = 0.2);
+std::vector<TransitPose> PickAndPlacePoses(const Eigen::VectorXd& start_deg, double yaw_deg, double dwell_s = 0.2);
 
 }  // namespace cablepath

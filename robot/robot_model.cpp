@@ -21,8 +21,7 @@ int RobotModel::JointIndex(const std::string& n) const {
 std::vector<Pose> RobotModel::ForwardKinematics(const Eigen::VectorXd& q) const {
   if (q.size() != num_dofs()) {
     std::ostringstream os;
-    os << "robot '" << name << "': joint vector has " << q.size() << " values, expected "
-       << num_dofs();
+    os << "robot '" << name << "': joint vector has " << q.size() << " values, expected " << num_dofs();
     throw std::invalid_argument(os.str());
   }
   if (!q.allFinite()) throw std::invalid_argument("robot '" + name + "': joint vector not finite");
@@ -49,15 +48,14 @@ void RobotModel::CheckLimits(const Eigen::VectorXd& q, const std::string& where)
       const bool rev = j.type == JointType::kRevolute;
       const double k = rev ? 180.0 / M_PI : 1.0;
       std::ostringstream os;
-      os << where << ": joint '" << j.name << "' = " << q[d] * k << (rev ? " deg" : " m")
-         << " is outside its limits [" << j.lower * k << ", " << j.upper * k << "]";
+      os << where << ": joint '" << j.name << "' = " << q[d] * k << (rev ? " deg" : " m") << " is outside its limits ["
+         << j.lower * k << ", " << j.upper * k << "]";
       throw std::invalid_argument(os.str());
     }
   }
 }
 
-Eigen::MatrixXd RobotModel::PointJacobian(const std::vector<Pose>& X_WL, int link,
-                                          const Vec3& p_W) const {
+Eigen::MatrixXd RobotModel::PointJacobian(const std::vector<Pose>& X_WL, int link, const Vec3& p_W) const {
   Eigen::MatrixXd jac = Eigen::MatrixXd::Zero(6, num_dofs());
   // Walk from the link to the root; each moving joint contributes its column.
   for (int l = link; links[l].parent_joint >= 0;) {

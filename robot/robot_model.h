@@ -19,35 +19,35 @@ struct RobotJoint {
   std::string name;
   JointType type = JointType::kFixed;
   int parent_link = -1, child_link = -1;
-  Pose X_PJ;                          // joint frame in the parent link's frame (URDF origin)
-  Vec3 axis = Vec3::UnitZ();          // unit, joint frame
-  double lower = 0.0, upper = 0.0;    // rad or m; +-inf for continuous
-  double max_velocity = 0.0;          // rad/s or m/s from the URDF (0 = not given)
-  int dof = -1;                       // index in the joint vector, -1 for fixed joints
+  Pose X_PJ;                        // joint frame in the parent link's frame (URDF origin)
+  Vec3 axis = Vec3::UnitZ();        // unit, joint frame
+  double lower = 0.0, upper = 0.0;  // rad or m; +-inf for continuous
+  double max_velocity = 0.0;        // rad/s or m/s from the URDF (0 = not given)
+  int dof = -1;                     // index in the joint vector, -1 for fixed joints
 };
 
 enum class GeometryType { kBox, kCylinder, kSphere, kMesh };
 
 struct CollisionGeometry {
   GeometryType type = GeometryType::kBox;
-  Vec3 size = Vec3::Zero();           // m: box full extents; cylinder (radius, length, -); sphere (radius, -, -)
+  Vec3 size = Vec3::Zero();                  // m: box full extents; cylinder (radius, length, -); sphere (radius, -, -)
   std::shared_ptr<const TriangleMesh> mesh;  // for kMesh
-  Pose X_LG;                          // geometry frame in the link frame
+  Pose X_LG;                                 // geometry frame in the link frame
 };
 
 struct RobotLink {
   std::string name;
-  int parent_joint = -1;              // -1 for the root
+  int parent_joint = -1;  // -1 for the root
   std::vector<CollisionGeometry> collisions;
 };
 
 class RobotModel {
  public:
   std::string name;
-  std::string source;                  // URDF file
-  std::vector<RobotLink> links;        // topological order: a parent before its children
-  std::vector<RobotJoint> joints;      // in the order of their child links
-  std::vector<int> dof_joints;         // joint index of each degree of freedom
+  std::string source;              // URDF file
+  std::vector<RobotLink> links;    // topological order: a parent before its children
+  std::vector<RobotJoint> joints;  // in the order of their child links
+  std::vector<int> dof_joints;     // joint index of each degree of freedom
 
   int num_dofs() const { return static_cast<int>(dof_joints.size()); }
   // Throws std::invalid_argument naming the link if there is none of that name.

@@ -60,9 +60,18 @@ void CheckXmlDepth(const std::string& file, const std::string& xml) {
       ++i;
       continue;
     }
-    if (xml.compare(i, 4, "<!--") == 0) { i = skip_to(i, "-->"); continue; }
-    if (xml.compare(i, 9, "<![CDATA[") == 0) { i = skip_to(i, "]]>"); continue; }
-    if (xml.compare(i, 2, "<?") == 0 || xml.compare(i, 2, "<!") == 0) { i = skip_to(i, ">"); continue; }
+    if (xml.compare(i, 4, "<!--") == 0) {
+      i = skip_to(i, "-->");
+      continue;
+    }
+    if (xml.compare(i, 9, "<![CDATA[") == 0) {
+      i = skip_to(i, "]]>");
+      continue;
+    }
+    if (xml.compare(i, 2, "<?") == 0 || xml.compare(i, 2, "<!") == 0) {
+      i = skip_to(i, ">");
+      continue;
+    }
     const bool closing = i + 1 < n && xml[i + 1] == '/';
     // To the tag's end, past quoted attribute values.
     size_t k = i + 1;
@@ -104,10 +113,14 @@ std::string GeometryProblem(const TiXmlElement* geometry) {
       double x = 0;
       if (!ParseWholeDouble(cell, &x) || !std::isfinite(x) || (positive && !(x > 0)) || (nonzero && x == 0))
         return "<" + type + " " + attr + "=\"" + v + "\">: '" + cell + "' is not a finite" +
-               (positive ? " positive" : nonzero ? " non-zero" : "") + " number";
+               (positive  ? " positive"
+                : nonzero ? " non-zero"
+                          : "") +
+               " number";
       ++got;
     }
-    if (got != count) return "<" + type + " " + attr + "=\"" + v + "\">: expected " + std::to_string(count) + " numbers";
+    if (got != count)
+      return "<" + type + " " + attr + "=\"" + v + "\">: expected " + std::to_string(count) + " numbers";
     return "";
   };
   if (type == "box") return numbers("size", 3, true, false);
@@ -130,7 +143,8 @@ void CheckAgainstXml(const std::string& file, const std::string& xml, const urdf
                      size_t links_reached) {
   TiXmlDocument doc;
   doc.Parse(xml.c_str());
-  if (doc.Error()) Fail(file, std::string("malformed XML: ") + doc.ErrorDesc() + " (line " + std::to_string(doc.ErrorRow()) + ")");
+  if (doc.Error())
+    Fail(file, std::string("malformed XML: ") + doc.ErrorDesc() + " (line " + std::to_string(doc.ErrorRow()) + ")");
   const TiXmlElement* robot = doc.FirstChildElement("robot");
   if (!robot) Fail(file, "not a URDF: no <robot> element");
   size_t links = 0;
@@ -151,8 +165,8 @@ void CheckAgainstXml(const std::string& file, const std::string& xml, const urdf
     size_t kept = 0;
     for (const auto& c : link->collision_array) kept += (c && c->geometry) ? 1 : 0;
     if (kept != in_xml)
-      Fail(file, "link '" + std::string(name) + "': " + std::to_string(in_xml) + " <collision> elements, urdfdom read " +
-                     std::to_string(kept) + " (see its message above)");
+      Fail(file, "link '" + std::string(name) + "': " + std::to_string(in_xml) +
+                     " <collision> elements, urdfdom read " + std::to_string(kept) + " (see its message above)");
   }
   if (links != links_reached)
     Fail(file, std::to_string(links) + " links, " + std::to_string(links_reached) +
@@ -187,8 +201,7 @@ std::string ResolveMeshPath(const std::string& ref, const std::string& base_dir,
     bool inside = false;
     for (const std::string& r : roots) inside = inside || Inside(c, r);
     if (!inside) {
-      throw std::runtime_error("mesh reference '" + ref + "' resolves to '" +
-                               fs::weakly_canonical(c).string() +
+      throw std::runtime_error("mesh reference '" + ref + "' resolves to '" + fs::weakly_canonical(c).string() +
                                "', outside every search root");
     }
     if (fs::is_regular_file(c)) return fs::weakly_canonical(c).string();
@@ -303,10 +316,18 @@ RobotModel LoadUrdf(const std::string& path, const UrdfLoadOptions& options) {
       rj.X_PJ = ToPose(j.parent_to_joint_origin_transform);
       rj.axis = Vec3(j.axis.x, j.axis.y, j.axis.z);
       switch (j.type) {
-        case urdf::Joint::REVOLUTE: rj.type = JointType::kRevolute; break;
-        case urdf::Joint::CONTINUOUS: rj.type = JointType::kContinuous; break;
-        case urdf::Joint::PRISMATIC: rj.type = JointType::kPrismatic; break;
-        case urdf::Joint::FIXED: rj.type = JointType::kFixed; break;
+        case urdf::Joint::REVOLUTE:
+          rj.type = JointType::kRevolute;
+          break;
+        case urdf::Joint::CONTINUOUS:
+          rj.type = JointType::kContinuous;
+          break;
+        case urdf::Joint::PRISMATIC:
+          rj.type = JointType::kPrismatic;
+          break;
+        case urdf::Joint::FIXED:
+          rj.type = JointType::kFixed;
+          break;
         default:
           Fail(path, "joint '" + j.name + "': unsupported type (floating and planar are not)");
       }

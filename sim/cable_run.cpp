@@ -10,13 +10,20 @@ namespace cablepath {
 
 const char* RunStatusName(RunStatus s) {
   switch (s) {
-    case RunStatus::kOk: return "ok";
-    case RunStatus::kDiverged: return "diverged";
-    case RunStatus::kFailed: return "failed";
-    case RunStatus::kTooShort: return "too_short";
-    case RunStatus::kNotSettled: return "not_settled";
-    case RunStatus::kContactQueryFailed: return "contact_query_failed";
-    case RunStatus::kCrashed: return "crashed";
+    case RunStatus::kOk:
+      return "ok";
+    case RunStatus::kDiverged:
+      return "diverged";
+    case RunStatus::kFailed:
+      return "failed";
+    case RunStatus::kTooShort:
+      return "too_short";
+    case RunStatus::kNotSettled:
+      return "not_settled";
+    case RunStatus::kContactQueryFailed:
+      return "contact_query_failed";
+    case RunStatus::kCrashed:
+      return "crashed";
   }
   return "unknown";
 }
@@ -45,8 +52,7 @@ void RunOptions::Validate() const {
     os << "invalid gravity [m/s^2] = (" << gravity.transpose() << ")";
     throw std::invalid_argument(os.str());
   }
-  if (guide_exclusion < 0)
-    throw std::invalid_argument("invalid guide_exclusion = " + std::to_string(guide_exclusion));
+  if (guide_exclusion < 0) throw std::invalid_argument("invalid guide_exclusion = " + std::to_string(guide_exclusion));
 }
 
 namespace {
@@ -60,8 +66,7 @@ std::vector<Pose> GuidePoses(const std::vector<Pose>& X_WL, const std::vector<Gu
 // Which sub-segment may touch which obstacle: sub-segments next to a guide never touch that
 // guide's own link, and the scenario's ignored obstacles touch nothing.
 void ConfigureContacts(const CollisionWorld& world, const std::vector<GuideFrame>& guides,
-                       const std::vector<int>& sub_segments, const RunOptions& options,
-                       CableContacts& contacts) {
+                       const std::vector<int>& sub_segments, const RunOptions& options, CableContacts& contacts) {
   int total = 0;
   for (int s : sub_segments) total += s;
   const int num_segments = static_cast<int>(sub_segments.size());
@@ -94,8 +99,8 @@ struct SettleResult {
 // that does not converge, the damped dynamics for a tenth of settle_s and the static solve again;
 // where that still does not converge, the damped dynamics for at most settle_s, until no point
 // moves more than the move tolerance in a step. Leaves the state at rest with time and step 0.
-SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB, ChainState& state,
-                         ChainWorkspace& ws, CableContacts& contacts, const RunOptions& options) {
+SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB, ChainState& state, ChainWorkspace& ws,
+                         CableContacts& contacts, const RunOptions& options) {
   SettleResult r;
   // The initial curve: of the bulge turned about the chord in steps of 45 deg, the first that
   // penetrates the obstacles least (summed depth), so that the cable is laid around the arm
@@ -106,8 +111,7 @@ SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB,
     ws.contacts.clear();
     contacts.Detect(cable.model(), trial, ws.contacts);
     double depth = 0.0;
-    for (const ContactPlane& c : ws.contacts)
-      depth += std::max(0.0, -ContactDepth(trial, c));
+    for (const ContactPlane& c : ws.contacts) depth += std::max(0.0, -ContactDepth(trial, c));
     if (depth < best_depth) {
       best_depth = depth;
       state = std::move(trial);
@@ -173,9 +177,8 @@ std::vector<std::vector<Pose>> LinkPosesOverMotion(const RobotModel& robot, cons
 
 RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
                    const CableProperties& props, const std::vector<GuideFrame>& guides,
-                   const std::vector<int>& sub_segments, const Motion& motion,
-                   const RunOptions& options, const StepObserver& observer,
-                   const std::vector<std::vector<Pose>>* link_poses, StartState* start) {
+                   const std::vector<int>& sub_segments, const Motion& motion, const RunOptions& options,
+                   const StepObserver& observer, const std::vector<std::vector<Pose>>* link_poses, StartState* start) {
   options.Validate();
   if (guides.size() != sub_segments.size() + 1)
     throw std::invalid_argument("cable run: " + std::to_string(guides.size()) + " guides for " +
@@ -183,8 +186,8 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   if (motion.q.size() < 2) throw std::invalid_argument("cable run: motion '" + motion.name + "' is empty");
   if (std::abs(motion.dt - options.step.dt) > 1e-12) {
     std::ostringstream os;
-    os << "cable run: motion '" << motion.name << "' is sampled at " << motion.dt
-       << " s, the step is " << options.step.dt << " s";
+    os << "cable run: motion '" << motion.name << "' is sampled at " << motion.dt << " s, the step is "
+       << options.step.dt << " s";
     throw std::invalid_argument(os.str());
   }
   for (const GuideFrame& g : guides)
@@ -313,8 +316,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   if (!settle.settled) {
     std::ostringstream os;
     os << "start state not settled: " << settle.iterations << " iterations, residual " << settle.residual
-       << " N, last move " << settle.last_move << " m, " << settle.touching
-       << " sub-segments against an obstacle";
+       << " N, last move " << settle.last_move << " m, " << settle.touching << " sub-segments against an obstacle";
     rec.status = RunStatus::kNotSettled;
     rec.message = reuse ? start->message : os.str();
     if (start != nullptr && !reuse) start->message = rec.message;

@@ -30,7 +30,7 @@ struct GuideFrame {
 };
 
 struct RunOptions {
-  StepOptions step;             // step.dt must equal the motion's dt
+  StepOptions step;                 // step.dt must equal the motion's dt
   Vec3 gravity = Vec3(0, 0, -9.8);  // m/s^2, in the robot's world (root link) frame
   // The start state: the static equilibrium at Theta(0) (engine/equilibrium.h), with contacts.
   EquilibriumOptions equilibrium;
@@ -38,22 +38,22 @@ struct RunOptions {
   // settle the cable (in steps of equilibrium.first_step) before the PV fails as not settled.
   double settle_time = 10.0;
   ContactOptions contact;
-  int guide_exclusion = 1;      // sub-segments next to a guide that never touch the guide's link
+  int guide_exclusion = 1;  // sub-segments next to a guide that never touch the guide's link
   // Links and fixtures (by name) the cable never touches: which pairs may touch is configurable.
   std::vector<std::string> ignored_obstacles;
   // Stop at the first step that violates a limit below (the record then holds the extremes up
   // to that step): a candidate that fails once fails (paper, Eq. 3). Infinity / -1 = no limit.
-  double stop_impulse = INFINITY;     // N s: stop when an impulse exceeds this
-  double stop_stretch = INFINITY;     // ratio: stop when a stretch rate reaches this
-  double stop_curvature = -1.0;       // m: stop when a curvature radius falls below this
+  double stop_impulse = INFINITY;  // N s: stop when an impulse exceeds this
+  double stop_stretch = INFINITY;  // ratio: stop when a stretch rate reaches this
+  double stop_curvature = -1.0;    // m: stop when a curvature radius falls below this
   void Validate() const;
 };
 
 // Where and when an extreme occurred.
 struct Extreme {
   double value = 0.0;
-  double time = -1.0;           // s from the start of the motion
-  int index = -1;               // sub-segment (impulse) or joint (stretch, curvature)
+  double time = -1.0;  // s from the start of the motion
+  int index = -1;      // sub-segment (impulse) or joint (stretch, curvature)
 };
 
 // kTooShort: a segment is shorter than the distance between its guides at Theta(0), so the cable
@@ -73,12 +73,12 @@ bool ParseRunStatus(const std::string& name, RunStatus* s);
 
 struct RunRecord {
   RunStatus status = RunStatus::kOk;
-  std::string message;          // why it diverged or failed
-  Extreme max_impulse;          // N s per step, over sub-segments
-  Extreme max_stretch;          // ratio
-  Extreme min_curvature;        // m
+  std::string message;    // why it diverged or failed
+  Extreme max_impulse;    // N s per step, over sub-segments
+  Extreme max_stretch;    // ratio
+  Extreme min_curvature;  // m
   int64_t steps = 0;
-  bool stopped_early = false;   // a stop_* limit was crossed (RunOptions)
+  bool stopped_early = false;  // a stop_* limit was crossed (RunOptions)
   // The start state's equilibrium solve: implicit steps taken and the largest residual force on
   // a sub-segment at its end (N).
   int settle_iterations = 0;
@@ -93,13 +93,13 @@ struct RunRecord {
 // the same run either way.
 struct StartState {
   bool valid = false;
-  Eigen::VectorXd q0;               // Theta(0) it was computed at (rad)
+  Eigen::VectorXd q0;  // Theta(0) it was computed at (rad)
   bool settled = false;
   bool diverged = false;
-  std::string message;              // why it did not settle
+  std::string message;  // why it did not settle
   int settle_iterations = 0;
-  double settle_residual = 0.0;     // N
-  std::vector<Pose> poses;          // every body of the cable, where settling ended
+  double settle_residual = 0.0;  // N
+  std::vector<Pose> poses;       // every body of the cable, where settling ended
 };
 
 // Called after every motion step (for the simulate command's CSV and snapshots).
@@ -117,9 +117,8 @@ std::vector<std::vector<Pose>> LinkPosesOverMotion(const RobotModel& robot, cons
 // `link_poses` (from LinkPosesOverMotion) saves the forward kinematics at every step.
 RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
                    const CableProperties& props, const std::vector<GuideFrame>& guides,
-                   const std::vector<int>& sub_segments, const Motion& motion,
-                   const RunOptions& options, const StepObserver& observer = nullptr,
-                   const std::vector<std::vector<Pose>>* link_poses = nullptr,
+                   const std::vector<int>& sub_segments, const Motion& motion, const RunOptions& options,
+                   const StepObserver& observer = nullptr, const std::vector<std::vector<Pose>>* link_poses = nullptr,
                    StartState* start = nullptr);
 
 }  // namespace cablepath

@@ -66,6 +66,12 @@ add_test(NAME cli.optimize_killed_and_resumed
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/optimize_resume.sh $<TARGET_FILE:cablepath>
           ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)
 set_tests_properties(cli.optimize_killed_and_resumed PROPERTIES TIMEOUT 300)
+# Code style: every tracked C++ file as .clang-format formats it (scripts/format fixes it).
+find_program(CLANG_FORMAT_BIN NAMES clang-format clang-format-14)
+if(CLANG_FORMAT_BIN)
+  add_test(NAME style.clang_format COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/format --check)
+  set_tests_properties(style.clang_format PROPERTIES ENVIRONMENT "CLANG_FORMAT=${CLANG_FORMAT_BIN}")
+endif()
 add_test(NAME cli.fk_json
   COMMAND bash -c "$<TARGET_FILE:cablepath> fk ${PROJECT_SOURCE_DIR}/data/robots/viper850/viper850.urdf --joints-deg 0,-90,180,0,0,0 --json | grep -q '\"link5\": {\"xyz_m\": \\[0.48, 0, 0.79'")
 add_test(NAME cli.fk_wrong_count

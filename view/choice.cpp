@@ -17,8 +17,8 @@ namespace cablepath {
 CableChoice PvChoice(const Scenario& sc, const std::string& arg) {
   const size_t colon = arg.rfind(':');
   if (colon == std::string::npos || colon == 0 || colon + 1 == arg.size())
-    throw std::invalid_argument("--pv: expected SEGMENT:INDEX (e.g. " + sc.segments.front().name + ":0), got '" +
-                                arg + "'");
+    throw std::invalid_argument("--pv: expected SEGMENT:INDEX (e.g. " + sc.segments.front().name + ":0), got '" + arg +
+                                "'");
   const std::string name = arg.substr(0, colon), idx_text = arg.substr(colon + 1);
   int seg = -1;
   std::string list;
@@ -40,9 +40,9 @@ CableChoice PvChoice(const Scenario& sc, const std::string& arg) {
   c.label = name + ":" + std::to_string(index);
   const int i = static_cast<int>(index / (na * nb)), j = static_cast<int>(index / nb % na),
             k = static_cast<int>(index % nb);
-  c.detail = "PV " + c.label + " of pvs.csv: segment " + name + " alone, S = " +
-             std::to_string(spec.sub_segments[i]) + ", " + sc.guides[spec.from].name + " candidate " +
-             std::to_string(j) + ", " + sc.guides[spec.to].name + " candidate " + std::to_string(k);
+  c.detail = "PV " + c.label + " of pvs.csv: segment " + name + " alone, S = " + std::to_string(spec.sub_segments[i]) +
+             ", " + sc.guides[spec.from].name + " candidate " + std::to_string(j) + ", " + sc.guides[spec.to].name +
+             " candidate " + std::to_string(k);
   c.guides = {spec.from, spec.to};
   c.configs = {j, k};
   c.sub_segments = {spec.sub_segments[i]};
@@ -80,8 +80,8 @@ bool Closer(const PvSummary& a, const PvSummary& b) {
 
 namespace {
 
-PvSummary FromRecord(int index, int s, int a, int b, const RunRecord& r, bool d1, bool d2,
-                     const std::string& violated, double duration) {
+PvSummary FromRecord(int index, int s, int a, int b, const RunRecord& r, bool d1, bool d2, const std::string& violated,
+                     double duration) {
   PvSummary p;
   p.index = index;
   p.s_index = s;
@@ -115,8 +115,8 @@ std::vector<std::vector<PvSummary>> Summaries(const Scenario& sc, const MotionRe
   return out;
 }
 
-std::vector<std::vector<PvSummary>> ReadPvsCsv(const Scenario& sc, const std::string& path,
-                                               const std::string& motion, double duration) {
+std::vector<std::vector<PvSummary>> ReadPvsCsv(const Scenario& sc, const std::string& path, const std::string& motion,
+                                               double duration) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot read '" + path + "' (the closest candidate needs the run's pvs.csv)");
   std::string line;
@@ -145,8 +145,9 @@ std::vector<std::vector<PvSummary>> ReadPvsCsv(const Scenario& sc, const std::st
     std::stringstream ss(line);
     std::string cell;
     while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    if (cells.size() < header.size() - 1) throw std::runtime_error("'" + path + "' line " + std::to_string(line_no) +
-                                                                   ": " + std::to_string(cells.size()) + " columns");
+    if (cells.size() < header.size() - 1)
+      throw std::runtime_error("'" + path + "' line " + std::to_string(line_no) + ": " + std::to_string(cells.size()) +
+                               " columns");
     cells.resize(header.size());
     if (cells[c_motion] != motion) continue;
     int seg = -1;
@@ -181,9 +182,10 @@ CableChoice ClosestChoice(const Scenario& sc, const std::vector<std::vector<PvSu
   const int nseg = static_cast<int>(sc.segments.size());
   for (int n = 0; n < nseg; ++n) {
     if (sc.segments[n].from != n || sc.segments[n].to != n + 1)
-      throw std::invalid_argument("closest candidate: segment " + sc.segments[n].name +
-                                  " does not join guides " + std::to_string(n) + " and " + std::to_string(n + 1));
-    if (pvs[n].empty()) throw std::invalid_argument("closest candidate: segment " + sc.segments[n].name + " has no PVs");
+      throw std::invalid_argument("closest candidate: segment " + sc.segments[n].name + " does not join guides " +
+                                  std::to_string(n) + " and " + std::to_string(n + 1));
+    if (pvs[n].empty())
+      throw std::invalid_argument("closest candidate: segment " + sc.segments[n].name + " has no PVs");
   }
   // Per segment and configuration pair (a, b): its closest PV.
   std::vector<std::map<std::pair<int, int>, const PvSummary*>> best(nseg);
@@ -235,7 +237,10 @@ CableChoice ClosestChoice(const Scenario& sc, const std::vector<std::vector<PvSu
     ch.segments.push_back(n);
     char line[160];
     std::snprintf(line, sizeof line, " %s:%d (%s, %.3f s)", sc.segments[n].name.c_str(), p.index,
-                  p.in_d2 ? "D2" : p.in_d1 ? "D1" : "not in D1", p.survived);
+                  p.in_d2   ? "D2"
+                  : p.in_d1 ? "D1"
+                            : "not in D1",
+                  p.survived);
     why << line;
   }
   ch.guides.push_back(nseg);

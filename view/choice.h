@@ -17,12 +17,12 @@ CableChoice PvChoice(const Scenario& sc, const std::string& segment_colon_index)
 
 // The record of one PV as the closest-candidate rule needs it (from a MotionResult or pvs.csv).
 struct PvSummary {
-  int index = 0;                 // as in pvs.csv
+  int index = 0;  // as in pvs.csv
   int s_index = 0, config_a = 0, config_b = 0;
-  bool ok = false;               // status ok (simulated, not diverged/failed/too short)
+  bool ok = false;  // status ok (simulated, not diverged/failed/too short)
   bool in_d1 = false, in_d2 = false;
-  int violated = 0;              // how many conditions and failures it violated
-  double survived = 0;           // s of the motion simulated before its first violation
+  int violated = 0;                                            // how many conditions and failures it violated
+  double survived = 0;                                         // s of the motion simulated before its first violation
   double min_curvature = 0, max_stretch = 0, max_impulse = 0;  // m, ratio, N s
 };
 
@@ -34,8 +34,8 @@ std::vector<std::vector<PvSummary>> Summaries(const Scenario& sc, const MotionRe
 
 // Reads the summaries of motion `motion` from a pvs.csv. Throws std::runtime_error naming the
 // file, line and column that is malformed.
-std::vector<std::vector<PvSummary>> ReadPvsCsv(const Scenario& sc, const std::string& path,
-                                               const std::string& motion, double duration);
+std::vector<std::vector<PvSummary>> ReadPvsCsv(const Scenario& sc, const std::string& path, const std::string& motion,
+                                               double duration);
 
 // The candidate that came closest: per segment, PVs ranked by (in D2, in D1, ok; longest
 // survived; fewest violations; largest curvature radius; smallest stretch; smallest impulse;

@@ -55,8 +55,8 @@ std::vector<MotionPose> MotionPoses(const MotionSpec& spec, const Motion& motion
   std::vector<MotionPose> out;
   const bool named = arrivals.size() == spec.poses.size();
   for (size_t i = 0; i < arrivals.size(); ++i)
-    out.push_back({named && !spec.poses[i].name.empty() ? spec.poses[i].name : "pose " + std::to_string(i + 1),
-                   arrivals[i]});
+    out.push_back(
+        {named && !spec.poses[i].name.empty() ? spec.poses[i].name : "pose " + std::to_string(i + 1), arrivals[i]});
   return out;
 }
 
@@ -87,8 +87,8 @@ int BinOf(double r, double th) {
 }
 
 struct Geometry {
-  std::vector<float> pos, nrm;   // xyz per vertex
-  std::vector<uint32_t> idx;     // empty: not indexed
+  std::vector<float> pos, nrm;  // xyz per vertex
+  std::vector<uint32_t> idx;    // empty: not indexed
 };
 
 void Push(Geometry& g, const Vec3& p, const Vec3& n) {
@@ -113,8 +113,10 @@ Geometry Box(const Vec3& size) {
         Push(g, p, n);
       }
       // Counter-clockwise seen from outside.
-      if (sign > 0) g.idx.insert(g.idx.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
-      else g.idx.insert(g.idx.end(), {base, base + 2, base + 1, base, base + 3, base + 2});
+      if (sign > 0)
+        g.idx.insert(g.idx.end(), {base, base + 1, base + 2, base, base + 2, base + 3});
+      else
+        g.idx.insert(g.idx.end(), {base, base + 2, base + 1, base, base + 3, base + 2});
     }
   return g;
 }
@@ -151,8 +153,10 @@ Geometry Cylinder(double radius, double length, int sides, int axis) {
     }
     for (uint32_t i = 0; i < static_cast<uint32_t>(sides); ++i) {
       const uint32_t p0 = centre + 1 + i, p1 = centre + 1 + (i + 1) % sides;
-      if (end > 0) g.idx.insert(g.idx.end(), {centre, p0, p1});
-      else g.idx.insert(g.idx.end(), {centre, p1, p0});
+      if (end > 0)
+        g.idx.insert(g.idx.end(), {centre, p0, p1});
+      else
+        g.idx.insert(g.idx.end(), {centre, p1, p0});
     }
   }
   return g;
@@ -335,9 +339,8 @@ std::vector<unsigned char> BuildGlb(const Scenario& sc, const MotionSpec& spec, 
   Builder b;
   const double th = sc.thresholds.curvature;
 
-  const double link_rgb[3] = {0.80, 0.42, 0.12}, fixture_rgb[3] = {0.55, 0.57, 0.60},
-               guide_rgb[3] = {0.15, 0.35, 0.90}, stretch_rgb[3] = {0.85, 0.10, 0.85},
-               bend_rgb[3] = {0.95, 0.05, 0.05}, contact_rgb[3] = {1.0, 0.95, 0.0};
+  const double link_rgb[3] = {0.80, 0.42, 0.12}, fixture_rgb[3] = {0.55, 0.57, 0.60}, guide_rgb[3] = {0.15, 0.35, 0.90},
+               stretch_rgb[3] = {0.85, 0.10, 0.85}, bend_rgb[3] = {0.95, 0.05, 0.05}, contact_rgb[3] = {1.0, 0.95, 0.0};
   const int m_link = b.Material("link", link_rgb, 0.1, 0.6);
   const int m_fixture = b.Material("fixture", fixture_rgb, 0.0, 0.9);
   const int m_guide = b.Material("guide", guide_rgb, 0.2, 0.5);
@@ -354,10 +357,18 @@ std::vector<unsigned char> BuildGlb(const Scenario& sc, const MotionSpec& spec, 
                            const std::shared_ptr<const TriangleMesh>& mesh, int material) {
     Geometry g;
     switch (type) {
-      case GeometryType::kBox: g = Box(size); break;
-      case GeometryType::kCylinder: g = Cylinder(size.x(), size.y(), options.link_cylinder_sides, 2); break;
-      case GeometryType::kSphere: g = Sphere(size.x(), 24, 12); break;
-      case GeometryType::kMesh: g = FromMesh(*mesh); break;
+      case GeometryType::kBox:
+        g = Box(size);
+        break;
+      case GeometryType::kCylinder:
+        g = Cylinder(size.x(), size.y(), options.link_cylinder_sides, 2);
+        break;
+      case GeometryType::kSphere:
+        g = Sphere(size.x(), 24, 12);
+        break;
+      case GeometryType::kMesh:
+        g = FromMesh(*mesh);
+        break;
     }
     return b.Node(name, b.Mesh(name, g, {material}));
   };
@@ -490,10 +501,11 @@ std::vector<unsigned char> BuildGlb(const Scenario& sc, const MotionSpec& spec, 
   };
   const RunRecord& rr = rec.record;
   std::vector<ExtremeMarker> markers = {{"marker:worst_stretch", &rr.max_stretch, sub_of_joint(rr.max_stretch.index),
-                                      stretch_rgb},
-                                     {"marker:tightest_bend", &rr.min_curvature, sub_of_joint(rr.min_curvature.index),
-                                      bend_rgb}};
-  if (rr.max_impulse.value > 0) markers.push_back({"marker:max_contact", &rr.max_impulse, rr.max_impulse.index, contact_rgb});
+                                         stretch_rgb},
+                                        {"marker:tightest_bend", &rr.min_curvature,
+                                         sub_of_joint(rr.min_curvature.index), bend_rgb}};
+  if (rr.max_impulse.value > 0)
+    markers.push_back({"marker:max_contact", &rr.max_impulse, rr.max_impulse.index, contact_rgb});
   for (const ExtremeMarker& m : markers) {
     if (m.sub < 0 || m.e->time < 0) continue;
     const CableSample* at = nullptr;

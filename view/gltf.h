@@ -16,7 +16,7 @@ namespace cablepath {
 // A named instant of the motion (a transit pose reached: start, pick, place, ...).
 struct MotionPose {
   std::string name;
-  double time = 0.0;   // s
+  double time = 0.0;  // s
 };
 
 // The instants at which the arm arrives at a pose and dwells (no joint moves between two samples),
@@ -30,9 +30,9 @@ Vec3 SceneUp(const Vec3& gravity);
 Quat RootRotation(const Vec3& up);
 
 struct GlbOptions {
-  int cylinder_sides = 12;    // facets of the cable's sub-segment cylinders
+  int cylinder_sides = 12;  // facets of the cable's sub-segment cylinders
   int link_cylinder_sides = 32;
-  void Validate() const;      // throws std::invalid_argument naming the field and value
+  void Validate() const;  // throws std::invalid_argument naming the field and value
 };
 
 // The .glb bytes. Deterministic: the same inputs give the same bytes. Throws std::runtime_error

@@ -12,11 +12,11 @@ namespace cablepath {
 
 // A candidate listed in the report's picker.
 struct PageCandidate {
-  int index = 0;            // as in pvs.csv
+  int index = 0;  // as in pvs.csv
   int sub_segments = 0;
-  std::string configs;      // "G3 #1, G4 #17"
-  std::string set;          // "D2", "D1", "not in D1"
-  double survived = 0;      // s
+  std::string configs;  // "G3 #1, G4 #17"
+  std::string set;      // "D2", "D1", "not in D1"
+  double survived = 0;  // s
   std::string violated;
 };
 
@@ -29,8 +29,8 @@ struct PageSegment {
 
 struct PageMotion {
   std::string name;
-  std::string cable;                  // the shown cable's label ("d*", "closest candidate", ...)
-  std::vector<unsigned char> glb;     // from BuildGlb
+  std::string cable;               // the shown cable's label ("d*", "closest candidate", ...)
+  std::vector<unsigned char> glb;  // from BuildGlb
   long long d3 = 0;
   bool has_best = false;
   std::vector<PageSegment> segments;  // empty outside a report

@@ -13,41 +13,41 @@ namespace cablepath {
 // Which cable to show: the guides it runs through (scenario guide indices, in cable order), the
 // candidate configuration of each, and the sub-segment count of each segment between them.
 struct CableChoice {
-  std::string label;               // how the file and page name it: "d*", "closest candidate", "C3:123"
-  std::string detail;              // one line on how it was chosen
-  std::vector<int> guides;         // scenario guide indices, consecutive
-  std::vector<int> configs;        // candidate index per entry of `guides`; -1: the simulate section's pose
-  std::vector<int> sub_segments;   // per segment, guides.size() - 1 entries
-  std::vector<int> segments;       // scenario segment index per segment
+  std::string label;              // how the file and page name it: "d*", "closest candidate", "C3:123"
+  std::string detail;             // one line on how it was chosen
+  std::vector<int> guides;        // scenario guide indices, consecutive
+  std::vector<int> configs;       // candidate index per entry of `guides`; -1: the simulate section's pose
+  std::vector<int> sub_segments;  // per segment, guides.size() - 1 entries
+  std::vector<int> segments;      // scenario segment index per segment
   // Throws std::invalid_argument naming the scenario, guide or segment that does not fit.
   void Validate(const Scenario& sc) const;
 };
 
 // The per-sub-segment state of the cable at one motion step.
 struct CableSample {
-  double time = 0.0;               // s from the start of the motion
-  long long step = 0;              // motion step k (time = k dt)
-  std::vector<Pose> X_WS;          // pose of each sub-segment in the robot's world frame (m)
-  std::vector<double> curvature;   // m, per sub-segment: the smaller radius of its two joints
-  std::vector<double> stretch;     // ratio, per sub-segment: the larger stretch of its two joints
-  std::vector<double> impulse;     // N s, per sub-segment: normal contact impulse of that step
+  double time = 0.0;              // s from the start of the motion
+  long long step = 0;             // motion step k (time = k dt)
+  std::vector<Pose> X_WS;         // pose of each sub-segment in the robot's world frame (m)
+  std::vector<double> curvature;  // m, per sub-segment: the smaller radius of its two joints
+  std::vector<double> stretch;    // ratio, per sub-segment: the larger stretch of its two joints
+  std::vector<double> impulse;    // N s, per sub-segment: normal contact impulse of that step
 };
 
 // Extremes of the three conditions per chart window (a viewer's chart of the whole motion).
 struct ConditionTrace {
-  double window = 0.01;            // s, width of each window
-  std::vector<double> time;        // s, end of each window
-  std::vector<double> max_impulse; // N s
-  std::vector<double> max_stretch; // ratio
+  double window = 0.01;               // s, width of each window
+  std::vector<double> time;           // s, end of each window
+  std::vector<double> max_impulse;    // N s
+  std::vector<double> max_stretch;    // ratio
   std::vector<double> min_curvature;  // m
 };
 
 struct RecordOptions {
-  double sample_rate = 50.0;       // Hz, animation samples (plus the extremes' steps)
-  double chart_window = 0.01;      // s, ConditionTrace::window
+  double sample_rate = 50.0;   // Hz, animation samples (plus the extremes' steps)
+  double chart_window = 0.01;  // s, ConditionTrace::window
   // Stop at the first violation as the optimizer does (false: the whole motion, to see it all).
   bool stop_at_first_violation = false;
-  void Validate() const;           // throws std::invalid_argument naming the field and value
+  void Validate() const;  // throws std::invalid_argument naming the field and value
 };
 
 struct Recording {
@@ -56,9 +56,9 @@ struct Recording {
   RunRecord record;
   std::vector<CableSample> samples;  // increasing time: the rate's grid and the extremes' steps
   ConditionTrace trace;
-  std::vector<int> segment_of;     // per sub-segment: index into choice.segments
-  double dt = 0.0;                 // s, the motion's step
-  double sample_rate = 50.0;       // Hz, RecordOptions::sample_rate
+  std::vector<int> segment_of;  // per sub-segment: index into choice.segments
+  double dt = 0.0;              // s, the motion's step
+  double sample_rate = 50.0;    // Hz, RecordOptions::sample_rate
 };
 
 // Runs RunCable for `choice` over `motion` with an observer that keeps the samples. Throws

@@ -28,21 +28,17 @@ namespace cablepath::peers {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 btVector3 Bt(const Vec3& v) { return btVector3(v.x(), v.y(), v.z()); }
 Vec3 Ei(const btVector3& v) { return Vec3(v.x(), v.y(), v.z()); }
-btTransform Bt(const Pose& p) {
-  return btTransform(btQuaternion(p.q.x(), p.q.y(), p.q.z(), p.q.w()), Bt(p.p));
-}
+btTransform Bt(const Pose& p) { return btTransform(btQuaternion(p.q.x(), p.q.y(), p.q.z(), p.q.w()), Bt(p.p)); }
 
 // A 6-DoF joint whose six locked rows are Eq. 1's springs and dampers (implicit, see above).
 class SpringJoint : public btGeneric6DofSpring2Constraint {
  public:
-  SpringJoint(btRigidBody& a, btRigidBody& b, const btTransform& fa, const btTransform& fb,
-              const JointConstants& j, double h)
+  SpringJoint(btRigidBody& a, btRigidBody& b, const btTransform& fa, const btTransform& fb, const JointConstants& j,
+              double h)
       : btGeneric6DofSpring2Constraint(a, b, fa, fb, RO_XYZ) {
     // Rows in the order getInfo2 emits them: angular x, y, z, then linear x, y, z.
     const double k[6] = {j.k_twist, j.k_bend, j.k_bend, j.k_lin, j.k_lin, j.k_lin};
@@ -60,14 +56,10 @@ class SpringJoint : public btGeneric6DofSpring2Constraint {
     const btRigidBody& b = getRigidBodyB();
     for (int r = 0; r < 6; ++r) {
       const int s = r * info->rowskip;
-      const btVector3 la(info->m_J1linearAxis[s], info->m_J1linearAxis[s + 1],
-                         info->m_J1linearAxis[s + 2]);
-      const btVector3 aa(info->m_J1angularAxis[s], info->m_J1angularAxis[s + 1],
-                         info->m_J1angularAxis[s + 2]);
-      const btVector3 lb(info->m_J2linearAxis[s], info->m_J2linearAxis[s + 1],
-                         info->m_J2linearAxis[s + 2]);
-      const btVector3 ab(info->m_J2angularAxis[s], info->m_J2angularAxis[s + 1],
-                         info->m_J2angularAxis[s + 2]);
+      const btVector3 la(info->m_J1linearAxis[s], info->m_J1linearAxis[s + 1], info->m_J1linearAxis[s + 2]);
+      const btVector3 aa(info->m_J1angularAxis[s], info->m_J1angularAxis[s + 1], info->m_J1angularAxis[s + 2]);
+      const btVector3 lb(info->m_J2linearAxis[s], info->m_J2linearAxis[s + 1], info->m_J2linearAxis[s + 2]);
+      const btVector3 ab(info->m_J2angularAxis[s], info->m_J2angularAxis[s + 1], info->m_J2angularAxis[s + 2]);
       const double A = a.getInvMass() * la.length2() + aa.dot(a.getInvInertiaTensorWorld() * aa) +
                        b.getInvMass() * lb.length2() + ab.dot(b.getInvInertiaTensorWorld() * ab);
       info->cfm[s] = cfm_[r] / A;
@@ -108,8 +100,8 @@ struct World {
     bodies.push_back(std::move(b));
     return bodies.back().get();
   }
-  void Join(btRigidBody* a, btRigidBody* b, const Vec3& anchor_a, const Vec3& anchor_b,
-            const JointConstants& j, double h) {
+  void Join(btRigidBody* a, btRigidBody* b, const Vec3& anchor_a, const Vec3& anchor_b, const JointConstants& j,
+            double h) {
     btTransform fa, fb;
     fa.setIdentity();
     fb.setIdentity();
@@ -122,13 +114,12 @@ struct World {
 
 bool Finite(const btRigidBody* b) {
   const btVector3 p = b->getCenterOfMassPosition();
-  return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()) &&
-         p.length() < 100.0;
+  return std::isfinite(p.x()) && std::isfinite(p.y()) && std::isfinite(p.z()) && p.length() < 100.0;
 }
 
 // Bodies: clamp/guide A, S sub-segments at `poses[1..S]`, optionally guide B (kinematic).
-std::vector<btRigidBody*> Build(World& w, const CableProperties& p, const std::vector<Pose>& poses,
-                                bool guide_b, double h_step) {
+std::vector<btRigidBody*> Build(World& w, const CableProperties& p, const std::vector<Pose>& poses, bool guide_b,
+                                double h_step) {
   const double h = p.pitch;
   std::vector<btRigidBody*> b;
   b.push_back(w.Add(0.0, Vec3::Zero(), poses[0]));
@@ -139,8 +130,7 @@ std::vector<btRigidBody*> Build(World& w, const CableProperties& p, const std::v
   }
   if (guide_b) {
     b.push_back(w.Add(0.0, Vec3::Zero(), poses[kSubSegments + 1], true));
-    w.Join(b[kSubSegments], b[kSubSegments + 1], Vec3(0.5 * h, 0, 0), Vec3::Zero(), Joint(p, true),
-           h_step);
+    w.Join(b[kSubSegments], b[kSubSegments + 1], Vec3(0.5 * h, 0, 0), Vec3::Zero(), Joint(p, true), h_step);
   }
   return b;
 }
@@ -213,8 +203,7 @@ Outcome RunHanging(const HangingScene& sc, const Setting& set, double cap) {
 
 Engine BulletEngine() {
   Engine e;
-  e.name = "Bullet " + std::to_string(btGetVersion() / 100) + "." +
-           std::to_string(btGetVersion() % 100);
+  e.name = "Bullet " + std::to_string(btGetVersion() / 100) + "." + std::to_string(btGetVersion() % 100);
   const double dts[] = {20e-3, 10e-3, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5};
   // PGS needs about N^2 iterations on a stiff chain of N bodies (measured: 2 and 5 sub-segments
   // converge to cablepath's statics at 1000 iterations, 60 do not at 30 000).
@@ -222,9 +211,8 @@ Engine BulletEngine() {
   // Cheapest first: by iterations per simulated second.
   for (double dt : dts)
     for (int it : iters) e.settings.push_back(Setting{dt, it, 0, "6Dof2 ERP/CFM, PGS"});
-  std::stable_sort(e.settings.begin(), e.settings.end(), [](const Setting& a, const Setting& b) {
-    return a.iterations / a.dt < b.iterations / b.dt;
-  });
+  std::stable_sort(e.settings.begin(), e.settings.end(),
+                   [](const Setting& a, const Setting& b) { return a.iterations / a.dt < b.iterations / b.dt; });
   e.cantilever = RunCantilever;
   e.hanging = RunHanging;
   return e;

@@ -27,9 +27,7 @@ namespace cablepath::peers {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point a, Clock::time_point b) {
-  return std::chrono::duration<double>(b - a).count();
-}
+double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
 
 std::string Vec(const Vec3& v) {
   std::ostringstream os;
@@ -45,21 +43,20 @@ std::string QuatStr(const Quat& q) {
 }
 
 // Three hinges of one virtual joint at `pos` (child frame).
-void Hinges(std::ostringstream& x, const std::string& name, const Vec3& pos,
-            const JointConstants& j) {
+void Hinges(std::ostringstream& x, const std::string& name, const Vec3& pos, const JointConstants& j) {
   const char* axes[3] = {"1 0 0", "0 1 0", "0 0 1"};
   const double k[3] = {j.k_twist, j.k_bend, j.k_bend};
   for (int a = 0; a < 3; ++a)
-    x << "<joint name='" << name << "xyz"[a] << "' type='hinge' axis='" << axes[a] << "' pos='"
-      << Vec(pos) << "' stiffness='" << k[a] << "' damping='" << j.c_rot << "'/>\n";
+    x << "<joint name='" << name << "xyz"[a] << "' type='hinge' axis='" << axes[a] << "' pos='" << Vec(pos)
+      << "' stiffness='" << k[a] << "' damping='" << j.c_rot << "'/>\n";
 }
 
 constexpr double kEndMass = 1.0;      // kg, the body welded to guide B (scene b)
 constexpr double kEndInertia = 1e-3;  // kg m^2
 
 // The model: `hanging` adds guide A's body, the far clamp joint, the end body and its weld.
-std::string Xml(const CableProperties& p, double gravity, const Setting& s, bool hanging,
-                const Pose& guide_a, const Pose& guide_b) {
+std::string Xml(const CableProperties& p, double gravity, const Setting& s, bool hanging, const Pose& guide_a,
+                const Pose& guide_b) {
   const double h = p.pitch, m = SubMass(p);
   const Vec3 I = SubInertia(p);
   std::ostringstream x;
@@ -68,12 +65,11 @@ std::string Xml(const CableProperties& p, double gravity, const Setting& s, bool
     << "<option timestep='" << s.dt << "' gravity='0 0 " << -gravity << "' integrator='"
     << (s.variant == 0 ? "Euler" : "implicit") << "' iterations='" << s.iterations
     << "' tolerance='1e-10'>\n<flag contact='disable'/>\n</option>\n<worldbody>\n";
-  if (hanging)
-    x << "<body name='ga' pos='" << Vec(guide_a.p) << "' quat='" << QuatStr(guide_a.q) << "'>\n";
+  if (hanging) x << "<body name='ga' pos='" << Vec(guide_a.p) << "' quat='" << QuatStr(guide_a.q) << "'>\n";
   for (int k = 0; k < kSubSegments; ++k) {
     const Vec3 pos = k == 0 ? Vec3(0.5 * h, 0, 0) : Vec3(h, 0, 0);
-    x << "<body name='s" << k << "' pos='" << Vec(pos) << "'>\n<inertial pos='0 0 0' mass='" << m
-      << "' diaginertia='" << Vec(I) << "'/>\n";
+    x << "<body name='s" << k << "' pos='" << Vec(pos) << "'>\n<inertial pos='0 0 0' mass='" << m << "' diaginertia='"
+      << Vec(I) << "'/>\n";
     Hinges(x, "j" + std::to_string(k), Vec3(-0.5 * h, 0, 0), Joint(p, k == 0));
   }
   if (hanging) {
@@ -81,16 +77,15 @@ std::string Xml(const CableProperties& p, double gravity, const Setting& s, bool
     // acceleration space, so a weld on a body as light as a sub-segment (3e-9 kg m^2) is 1e6
     // times softer than the clamp joint's springs behind it and lets the end turn by 1 rad;
     // a guide-like 1 kg, 1e-3 kg m^2 body (its weight cancelled by an applied force) keeps it.
-    x << "<body name='gb' pos='" << Vec(Vec3(0.5 * h, 0, 0)) << "'>\n<inertial pos='0 0 0' mass='"
-      << kEndMass << "' diaginertia='" << kEndInertia << ' ' << kEndInertia << ' ' << kEndInertia
-      << "'/>\n";
+    x << "<body name='gb' pos='" << Vec(Vec3(0.5 * h, 0, 0)) << "'>\n<inertial pos='0 0 0' mass='" << kEndMass
+      << "' diaginertia='" << kEndInertia << ' ' << kEndInertia << ' ' << kEndInertia << "'/>\n";
     Hinges(x, "jb", Vec3::Zero(), Joint(p, true));
     x << "</body>\n";
   }
   for (int k = 0; k < kSubSegments; ++k) x << "</body>\n";
   if (hanging) {
-    x << "</body>\n<body name='gbm' mocap='true' pos='" << Vec(guide_b.p) << "' quat='"
-      << QuatStr(guide_b.q) << "'/>\n";
+    x << "</body>\n<body name='gbm' mocap='true' pos='" << Vec(guide_b.p) << "' quat='" << QuatStr(guide_b.q)
+      << "'/>\n";
   }
   x << "</worldbody>\n";
   if (hanging)
@@ -239,8 +234,7 @@ Engine MujocoEngine() {
   e.name = std::string("MuJoCo ") + mj_versionString();
   // Semi-implicit Euler (joint damping implicit) first, then the implicit-in-velocity integrator.
   for (double dt : {20e-3, 10e-3, 5e-3, 2e-3, 1e-3, 5e-4, 2e-4, 1e-4, 5e-5, 2e-5, 1e-5})
-    for (int variant : {0, 1})
-      e.settings.push_back(Setting{dt, 100, variant, variant == 0 ? "Euler" : "implicit"});
+    for (int variant : {0, 1}) e.settings.push_back(Setting{dt, 100, variant, variant == 0 ? "Euler" : "implicit"});
   e.cantilever = RunCantilever;
   e.hanging = RunHanging;
   return e;

@@ -18,9 +18,7 @@ CantileverScene MakeCantilever() {
   return s;
 }
 
-int HangingScene::samples() const {
-  return static_cast<int>(std::lround(duration() / sample_dt));
-}
+int HangingScene::samples() const { return static_cast<int>(std::lround(duration() / sample_dt)); }
 
 Pose HangingScene::GuideB(double t) const {
   const double tau = std::clamp(t / motion_s, 0.0, 1.0);
@@ -37,14 +35,12 @@ HangingScene MakeHanging() {
   s.b_start = Pose{Vec3(0.7 * L, 0, 0), Quat::Identity()};
   // Guide B moves 60 mm back, 60 mm sideways and 40 mm up while turning 60 deg about the vertical
   // and rolling 30 deg about its own axis (bending in 3-D and twist): peak speed about 0.1 m/s.
-  const Quat turn = Quat(Eigen::AngleAxisd(M_PI / 3, Vec3::UnitZ())) *
-                    Quat(Eigen::AngleAxisd(M_PI / 6, Vec3::UnitX()));
+  const Quat turn = Quat(Eigen::AngleAxisd(M_PI / 3, Vec3::UnitZ())) * Quat(Eigen::AngleAxisd(M_PI / 6, Vec3::UnitX()));
   s.b_end = Pose{Vec3(0.7 * L - 0.06, 0.06, 0.04), turn.normalized()};
   const Cable cable = Cable::BetweenGuides(s.props, kSubSegments, Vec3(0, 0, -s.gravity));
   // Laid bulging down (the initial curve's bulge turned half a turn about the chord): a cable
   // laid bulging up settles in a standing arch, which snaps through when the guide moves.
-  ChainState state =
-      ChainState::AtRest(cable.InitialPoses({s.guide_a, s.b_start}, std::vector<double>{M_PI}));
+  ChainState state = ChainState::AtRest(cable.InitialPoses({s.guide_a, s.b_start}, std::vector<double>{M_PI}));
   ChainWorkspace ws(cable.model());
   EquilibriumOptions eo;
   eo.force_tolerance = 1e-8;

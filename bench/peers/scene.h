@@ -24,8 +24,7 @@ struct JointConstants {
 };
 inline JointConstants Joint(const CableProperties& p, bool clamp) {
   const double f = clamp ? 2.0 : 1.0;
-  return {f * p.stiffness_xyz, f * p.stiffness_twist, f * p.stiffness_bend, f * p.damping_xyz,
-          f * p.damping_rot};
+  return {f * p.stiffness_xyz, f * p.stiffness_twist, f * p.stiffness_bend, f * p.damping_xyz, f * p.damping_rot};
 }
 // A sub-segment's mass and principal inertia (cable/cable.cpp, SubSegmentBody).
 inline double SubMass(const CableProperties& p) { return p.mass_per_length * p.pitch; }
@@ -38,8 +37,8 @@ inline Vec3 SubInertia(const CableProperties& p) {
 // the tip (far end of the last sub-segment) after `duration` s is compared with the elastica.
 struct CantileverScene {
   CableProperties props;
-  double gravity = 9.8;     // m/s^2 (Appendix)
-  double duration = 0.0;    // s simulated, set by MakeCantilever
+  double gravity = 9.8;   // m/s^2 (Appendix)
+  double duration = 0.0;  // s simulated, set by MakeCantilever
   double length() const { return kSubSegments * props.pitch; }
 };
 
@@ -55,7 +54,7 @@ struct HangingScene {
   std::vector<Pose> start;  // poses of all bodies (guide A, S sub-segments, guide B) at rest
   double length() const { return kSubSegments * props.pitch; }
   double duration() const { return motion_s + hold_s; }
-  int samples() const;      // number of sample times (t = sample_dt, 2 sample_dt, ...)
+  int samples() const;  // number of sample times (t = sample_dt, 2 sample_dt, ...)
   Pose GuideB(double t) const;
 };
 
@@ -67,17 +66,17 @@ HangingScene MakeHanging();
 struct Setting {
   double dt = 1e-3;
   int iterations = 1;
-  int variant = 0;          // engine-specific (MuJoCo: integrator)
+  int variant = 0;  // engine-specific (MuJoCo: integrator)
   std::string label;
 };
 
 // What a run of a scene returns.
 struct Outcome {
-  bool ok = false;              // finished without a non-finite or diverged state
+  bool ok = false;  // finished without a non-finite or diverged state
   std::string failure;
-  double wall_s = 0.0;          // wall time of the stepping loop only
-  double sim_s = 0.0;           // simulated time covered
-  Vec3 tip = Vec3::Zero();      // cantilever: tip position at the end
+  double wall_s = 0.0;                     // wall time of the stepping loop only
+  double sim_s = 0.0;                      // simulated time covered
+  Vec3 tip = Vec3::Zero();                 // cantilever: tip position at the end
   std::vector<std::vector<Vec3>> samples;  // hanging: sub-segment centres per sample time
 };
 

@@ -14,8 +14,7 @@ TEST(Torsion, EndMomentTwistMatchesClosedFormWithin1Percent) {
   const int n = 20;
   // N m about the cable axis, below the Greenhill buckling moment pi EI / L = 0.011 N m.
   const double moment = 0.004;
-  const Cable seg =
-      Cable::Cantilever(p, n, Vec3::Zero(), Vec3::Zero(), Vec3(moment, 0, 0));
+  const Cable seg = Cable::Cantilever(p, n, Vec3::Zero(), Vec3::Zero(), Vec3(moment, 0, 0));
   ChainState s = ChainState::AtRest(seg.StraightPoses(Pose{}));
   ChainWorkspace ws(seg.model());
   // A sub-segment's axial inertia m r^2 / 2 is tiny: a 1 ms step would let the applied moment spin
@@ -79,8 +78,7 @@ TEST(InitialGeometry, CurveHasTheCableLengthAndLeavesAlongGuideAxes) {
   // Centre spacing one pitch (half at the guides): chords of an arc-length parametrised curve,
   // within 5% where it bends most.
   EXPECT_NEAR((poses[1].p - A.p).norm(), 0.5 * p.pitch, 0.03 * p.pitch);
-  for (int k = 1; k < n; ++k)
-    EXPECT_NEAR((poses[k + 1].p - poses[k].p).norm(), p.pitch, 0.05 * p.pitch) << k;
+  for (int k = 1; k < n; ++k) EXPECT_NEAR((poses[k + 1].p - poses[k].p).norm(), p.pitch, 0.05 * p.pitch) << k;
   EXPECT_NEAR((B.p - poses[n].p).norm(), 0.5 * p.pitch, 0.03 * p.pitch);
   // Leaves A along x_A and arrives at B along x_B.
   EXPECT_GT((poses[1].q * Vec3::UnitX()).dot(A.q * Vec3::UnitX()), 0.99);

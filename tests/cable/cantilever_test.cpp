@@ -11,9 +11,9 @@
 namespace cablepath {
 namespace {
 
-constexpr double kL = 0.1;       // m
-constexpr double kMass = 0.08;   // kg/m
-constexpr double kG = 9.8;       // m/s^2
+constexpr double kL = 0.1;      // m
+constexpr double kMass = 0.08;  // kg/m
+constexpr double kG = 9.8;      // m/s^2
 
 // Properties whose joint bending stiffness gives EI for the pitch; rotational damping scaled with
 // the stiffness so that the creep time zeta/kappa stays 0.5 s (the equilibrium does not depend
@@ -29,7 +29,7 @@ CableProperties WithRigidity(double ei, double pitch = 0.005) {
 }
 
 CantileverResult RunCase(const CableProperties& p, double tip_load, double gravity,
-                     StepOptions step = StepOptions{2e-3, 1, 2}) {
+                         StepOptions step = StepOptions{2e-3, 1, 2}) {
   CantileverRun run;
   run.length = kL;
   run.tip_load = tip_load;

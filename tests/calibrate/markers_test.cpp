@@ -82,11 +82,14 @@ TEST(CompareMarkers, ErrorsComeOutAsConstructed) {
     for (const auto& [name, x] : base)
       sim += MarkerCsvRow(poses[k], 0.5 * k, {name, 0, 0.01}, "C3", x + Vec3(0.01 * k, 0, 0));
   // Measured: each offset by a vector of known length (mm): 5, 2, 3 / 13, 10, 7 / 9, 6, (missing).
-  const std::map<std::pair<std::string, std::string>, Vec3> offset_mm = {
-      {{"pick", "C3_mid"}, Vec3(3, 4, 0)},        {{"pick", "C4_mid"}, Vec3(0, 0, -2)},
-      {{"pick", "tip"}, Vec3(1, 2, 2)},           {{"pick..place", "C3_mid"}, Vec3(0, 5, 12)},
-      {{"pick..place", "C4_mid"}, Vec3(-6, 0, 8)}, {{"pick..place", "tip"}, Vec3(2, 3, 6)},
-      {{"place", "C3_mid"}, Vec3(1, 4, 8)},       {{"place", "C4_mid"}, Vec3(2, -4, 4)}};
+  const std::map<std::pair<std::string, std::string>, Vec3> offset_mm = {{{"pick", "C3_mid"}, Vec3(3, 4, 0)},
+                                                                         {{"pick", "C4_mid"}, Vec3(0, 0, -2)},
+                                                                         {{"pick", "tip"}, Vec3(1, 2, 2)},
+                                                                         {{"pick..place", "C3_mid"}, Vec3(0, 5, 12)},
+                                                                         {{"pick..place", "C4_mid"}, Vec3(-6, 0, 8)},
+                                                                         {{"pick..place", "tip"}, Vec3(2, 3, 6)},
+                                                                         {{"place", "C3_mid"}, Vec3(1, 4, 8)},
+                                                                         {{"place", "C4_mid"}, Vec3(2, -4, 4)}};
   std::string meas = "# measured by hand\nmarker,pose,x_mm,y_mm,z_mm\n";
   for (size_t k = 0; k < poses.size(); ++k)
     for (const auto& [name, x] : base) {

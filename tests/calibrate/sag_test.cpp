@@ -98,8 +98,8 @@ TEST_P(ExactTable, RecoversKappaWithinHalfPercent) {
   }
   EXPECT_NEAR(r.mean, c.kappa, 0.005 * c.kappa);
   EXPECT_NEAR(r.fit, c.kappa, 0.005 * c.kappa);
-  std::printf("kappa %.4g, mass %.3g: fit %.6g (%+.3f %%), mean %.6g (%+.3f %%), %d static solves\n", c.kappa,
-              c.mass, r.fit, 100 * (r.fit / c.kappa - 1), r.mean, 100 * (r.mean / c.kappa - 1), r.solves);
+  std::printf("kappa %.4g, mass %.3g: fit %.6g (%+.3f %%), mean %.6g (%+.3f %%), %d static solves\n", c.kappa, c.mass,
+              r.fit, 100 * (r.fit / c.kappa - 1), r.mean, 100 * (r.mean / c.kappa - 1), r.solves);
 }
 
 // The Appendix's kappa with 0.08 kg/m (large sag), and a stiffer, lighter cable (small sag).
@@ -121,7 +121,8 @@ TEST(NoisyTable, RecoversKappaWithinTheNoisesEffect) {
   double sjn = 0.0, sjj = 0.0, sabs = 0.0;
   for (double length : kLengths) {
     const double j = (ElasticaDrop(length, kappa * std::exp(du), mass) -
-                      ElasticaDrop(length, kappa * std::exp(-du), mass)) / (2 * du);
+                      ElasticaDrop(length, kappa * std::exp(-du), mass)) /
+                     (2 * du);
     jac.push_back(j);
   }
   double mean_pred = 0.0;
@@ -210,8 +211,7 @@ TEST(SagCsv, BadTablesNameFileLineColumnAndValue) {
   EXPECT_NE(SagError("length_mm,drop_mm\n100,20\n").find("1 rows, at least 2"), std::string::npos);
   EXPECT_NE(SagError("length_mm,sag_mm\n100,20\n120,30\n").find("no column 'drop_mm' (header: length_mm,sag_mm)"),
             std::string::npos);
-  EXPECT_NE(SagError("length_mm,drop_mm\n100,20\n120\n").find("line 3: 1 cells, the header has 2"),
-            std::string::npos);
+  EXPECT_NE(SagError("length_mm,drop_mm\n100,20\n120\n").find("line 3: 1 cells, the header has 2"), std::string::npos);
 }
 
 TEST(SagCsv, ReadsMillimetresAsMetresSkippingCommentsAndBlankLines) {

@@ -53,7 +53,8 @@ struct Draped {
         contacts(world, cable, ContactOptions{}) {}
   void Run(double seconds, const StepOptions& opt = StepOptions{}) {
     const int steps = static_cast<int>(std::lround(seconds / opt.dt));
-    for (int k = 0; k < steps; ++k) ASSERT_TRUE(Step(cable.model(), state, opt, ws, &contacts).ok()) << state.status.message;
+    for (int k = 0; k < steps; ++k)
+      ASSERT_TRUE(Step(cable.model(), state, opt, ws, &contacts).ok()) << state.status.message;
   }
 };
 
@@ -81,13 +82,13 @@ TEST(Contact, CableLaidOverBoxComesToRestOnIt) {
 
 TEST(Contact, CableRestsOnAMeshAsOnTheSameBox) {
   // The same cell with the box given as a 12-triangle mesh (FCL's BVH path): the cable rests on it.
-  const std::string path = (std::filesystem::temp_directory_path() /
-                            ("cablepath_cube_" + std::to_string(::getpid()) + ".obj")).string();
+  const std::string path =
+      (std::filesystem::temp_directory_path() / ("cablepath_cube_" + std::to_string(::getpid()) + ".obj")).string();
   {
     std::ofstream obj(path);
     for (int i = 0; i < 8; ++i)
-      obj << "v " << ((i & 1) ? 0.15 : -0.15) << " " << ((i & 2) ? 0.15 : -0.15) << " "
-          << ((i & 4) ? 0.05 : -0.05) << "\n";
+      obj << "v " << ((i & 1) ? 0.15 : -0.15) << " " << ((i & 2) ? 0.15 : -0.15) << " " << ((i & 4) ? 0.05 : -0.05)
+          << "\n";
     // Two triangles per face, outward winding (1-based indices).
     obj << "f 1 3 2\nf 2 3 4\nf 5 6 7\nf 6 8 7\nf 1 2 5\nf 2 6 5\n"
            "f 3 7 4\nf 4 7 8\nf 1 5 3\nf 3 5 7\nf 2 4 6\nf 4 8 6\n";
@@ -137,8 +138,7 @@ TEST(Contact, CableDraggedAcrossEdgeDoesNotTunnel) {
     ASSERT_TRUE(Step(d.cable.model(), d.state, opt, d.ws, &d.contacts).ok());
     for (int s = 0; s < d.cable.sub_segments(); ++s) {
       const Vec3& p = d.state.p[d.cable.BodyOf(s)];
-      if (std::abs(p.y()) < 0.1 - r && p.x() > -0.125 && p.x() < 0.275)
-        worst = std::max(worst, top - (p.z() - r));
+      if (std::abs(p.y()) < 0.1 - r && p.x() > -0.125 && p.x() < 0.275) worst = std::max(worst, top - (p.z() - r));
     }
   }
   EXPECT_LT(worst, 1e-3);

@@ -68,7 +68,7 @@ TEST(CollisionWorld, OneObstaclePerLinkGeometryThenPerFixture) {
   const CollisionWorld world(&robot, {table, part});
   ASSERT_EQ(world.num_obstacles(), 6);
   const auto& o = world.obstacles();
-  const std::vector<std::string> names{"link:base#0", "link:base#1", "link:hand#0",
+  const std::vector<std::string> names{"link:base#0", "link:base#1",   "link:hand#0",
                                        "link:hand#1", "fixture:table", "fixture:part"};
   const std::vector<std::string> owners{"base", "base", "hand", "hand", "table", "part"};
   const std::vector<int> links{0, 0, 2, 2, -1, -1};

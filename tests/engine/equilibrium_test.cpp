@@ -31,8 +31,7 @@ struct ElasticaBvp {
     const double ds = L / steps;
     auto f = [&](double s, const Point& p) {
       const double nx = u[0], ny = u[1] + w * s;
-      return Point{std::cos(p.th), std::sin(p.th), p.m / ei,
-                   -(std::cos(p.th) * ny - std::sin(p.th) * nx)};
+      return Point{std::cos(p.th), std::sin(p.th), p.m / ei, -(std::cos(p.th) * ny - std::sin(p.th) * nx)};
     };
     auto add = [](const Point& a, const Point& b, double k) {
       return Point{a.x + k * b.x, a.y + k * b.y, a.th + k * b.th, a.m + k * b.m};
@@ -122,8 +121,8 @@ double DeviationFromElastica(const Case& c, EquilibriumReport* report, ChainStat
   ChainState s = ChainState::AtRest(seg.InitialPoses(a, b));
   ChainWorkspace ws(seg.model());
   *report = Equilibrate(seg.model(), s, EquilibriumOptions{}, ws);
-  EXPECT_TRUE(report->converged) << report->iterations << " iterations, residual "
-                                 << report->residual_force << " N, move " << report->last_move;
+  EXPECT_TRUE(report->converged) << report->iterations << " iterations, residual " << report->residual_force
+                                 << " N, move " << report->last_move;
   if (out) *out = s;
   // The continuum: EI = kappa_theta l_ss, w = mass per length * g; 40 RK4 steps per pitch so
   // that every sub-segment centre s_k = (k + 1/2) l_ss is a grid point.
@@ -154,10 +153,11 @@ double DeviationFromElastica(const Case& c, EquilibriumReport* report, ChainStat
     worst = std::max(worst, std::hypot(x.x() - r.x, x.z() - r.y));
     EXPECT_NEAR(x.y(), 0.0, 1e-6) << "out of plane at sub-segment " << k;
   }
-  std::printf("  [%d sub-segments, chord %.0f mm] %d iterations (%d accepted), residual %.2e N, "
-              "last move %.2e m, deviation %.4f mm\n",
-              c.sub_segments, c.chord * 1e3, report->iterations, report->accepted,
-              report->residual_force, report->last_move, worst * 1e3);
+  std::printf(
+      "  [%d sub-segments, chord %.0f mm] %d iterations (%d accepted), residual %.2e N, "
+      "last move %.2e m, deviation %.4f mm\n",
+      c.sub_segments, c.chord * 1e3, report->iterations, report->accepted, report->residual_force, report->last_move,
+      worst * 1e3);
   return worst;
 }
 

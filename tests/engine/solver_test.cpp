@@ -217,7 +217,8 @@ Slide SlideOnIncline(double theta, double mu, double seconds, const StepOptions&
   // The incline rises along +x: normal (-sin, 0, cos), downhill tangent (-cos, 0, -sin).
   const Vec3 n(-std::sin(theta), 0, std::cos(theta));
   const Vec3 down(-std::cos(theta), 0, -std::sin(theta));
-  ChainState s = ChainState::AtRest({Pose{Vec3(0, -0.01, 0), Quat::Identity()}, Pose{Vec3(0, 0.01, 0), Quat::Identity()}});
+  ChainState s = ChainState::AtRest(
+      {Pose{Vec3(0, -0.01, 0), Quat::Identity()}, Pose{Vec3(0, 0.01, 0), Quat::Identity()}});
   ChainWorkspace ws(model);
   PlaneContacts plane(n, mu, 0.002);
   const int steps = static_cast<int>(std::lround(seconds / opt.dt));
@@ -415,8 +416,7 @@ Eigen::VectorXd DenseSolve(const DenseCase& c, bool damped, const std::vector<Ma
                                               : Eigen::VectorXd((1.0 + gamma.array()).inverse());
   Eigen::MatrixXd A = J * W * J.transpose();
   A.diagonal() += alpha_t.cwiseProduct(scale);
-  const Eigen::VectorXd rhs =
-      (-C - alpha_t.cwiseProduct(lambda) - gamma.cwiseProduct(J * dx)).cwiseProduct(scale);
+  const Eigen::VectorXd rhs = (-C - alpha_t.cwiseProduct(lambda) - gamma.cwiseProduct(J * dx)).cwiseProduct(scale);
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(A);
   EXPECT_EQ(ldlt.info(), Eigen::Success);
   return ldlt.solve(rhs);

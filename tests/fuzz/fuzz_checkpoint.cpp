@@ -22,8 +22,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         // Formatting what was read and reading it again gives the same record.
         int64_t again = -1;
         cablepath::RunRecord r2;
-        if (!cablepath::Checkpoint::ParseRecord(kFingerprint, cablepath::Checkpoint::FormatRecord(kFingerprint, index, r),
-                                                1000, &again, &r2, &why) ||
+        if (!cablepath::Checkpoint::ParseRecord(kFingerprint,
+                                                cablepath::Checkpoint::FormatRecord(kFingerprint, index, r), 1000,
+                                                &again, &r2, &why) ||
             again != index || r2.status != r.status || r2.message != r.message)
           std::abort();
       }

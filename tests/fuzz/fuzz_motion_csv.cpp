@@ -7,8 +7,8 @@
 #include "tests/fuzz/fuzz_util.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  static const cablepath::RobotModel robot =
-      cablepath::LoadUrdf(std::string(CABLEPATH_SOURCE_DIR) + "/data/robots/viper850/viper850.urdf");
+  static const cablepath::RobotModel robot = cablepath::LoadUrdf(std::string(CABLEPATH_SOURCE_DIR) +
+                                                                 "/data/robots/viper850/viper850.urdf");
   const std::string path = cablepath::fuzz::WriteInput(data, size, "m.csv");
   try {
     cablepath::LoadMotionCsv(path, robot, 0.01);

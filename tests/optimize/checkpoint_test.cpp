@@ -107,11 +107,11 @@ TEST(Checkpoint, ForeignAndOutOfRangeRecordsAreRejected) {
                                        &index, &r, &why));
   EXPECT_NE(why.find("checksum"), std::string::npos) << why;
   // A correctly sealed record whose index is outside the segment's PVs.
-  EXPECT_FALSE(Checkpoint::ParseRecord(kFingerprint, Checkpoint::FormatRecord(kFingerprint, 10, Sample(3)), 10,
-                                       &index, &r, &why));
+  EXPECT_FALSE(Checkpoint::ParseRecord(kFingerprint, Checkpoint::FormatRecord(kFingerprint, 10, Sample(3)), 10, &index,
+                                       &r, &why));
   EXPECT_NE(why.find("index"), std::string::npos) << why;
-  EXPECT_FALSE(Checkpoint::ParseRecord(kFingerprint, Checkpoint::FormatRecord(kFingerprint, -1, Sample(3)), 10,
-                                       &index, &r, &why));
+  EXPECT_FALSE(Checkpoint::ParseRecord(kFingerprint, Checkpoint::FormatRecord(kFingerprint, -1, Sample(3)), 10, &index,
+                                       &r, &why));
 }
 
 TEST(Checkpoint, DamagedLinesAreDroppedWithAWarningAndTheRestKept) {

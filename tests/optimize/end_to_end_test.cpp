@@ -159,7 +159,8 @@ TEST(EndToEnd, ResumingFromACheckpointSimulatesOnlyWhatIsMissing) {
     out << "{\"crc\":\"5c54241c\",\"failed_contact_queries\":0,\"index\":7,\"max_imp";  // half-written
   }
   const MotionResult resumed = OptimizeMotion(m.sc, m.motion, all);
-  const int kept_c3 = static_cast<int>(kept["nod.C3.ckpt"].size()), kept_c4 = static_cast<int>(kept["nod.C4.ckpt"].size());
+  const int kept_c3 = static_cast<int>(kept["nod.C3.ckpt"].size()),
+            kept_c4 = static_cast<int>(kept["nod.C4.ckpt"].size());
   ASSERT_EQ(kept_c3, 5);
   ASSERT_EQ(kept_c4, 2);
   EXPECT_EQ(resumed.segments[0].restored, kept_c3);
@@ -218,7 +219,8 @@ TEST(EndToEnd, SharedStartStatesChangeNoResult) {
   const Motion motion = sc.BuildMotion(sc.motions.front());
   // Every record, as pvs.csv writes it.
   auto records = [&](const MotionResult& r) {
-    const std::string path = (fs::temp_directory_path() / ("cablepath-shared-" + std::to_string(::getpid()) + ".csv")).string();
+    const std::string path =
+        (fs::temp_directory_path() / ("cablepath-shared-" + std::to_string(::getpid()) + ".csv")).string();
     WritePvsCsv(path, sc, {r});
     std::ifstream in(path);
     std::stringstream text;

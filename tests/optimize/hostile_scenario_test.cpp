@@ -31,8 +31,8 @@ std::string ErrorOfVariant(const std::string& from, const std::string& to, bool 
   const size_t at = text.find(from);
   EXPECT_NE(at, std::string::npos) << from;
   if (at != std::string::npos) text.replace(at, from.size(), to);
-  const std::string path =
-      std::string(CABLEPATH_SOURCE_DIR) + "/tests/data/hostile-" + std::to_string(::getpid()) + ".yaml";
+  const std::string path = std::string(CABLEPATH_SOURCE_DIR) + "/tests/data/hostile-" + std::to_string(::getpid()) +
+                           ".yaml";
   std::ofstream(path) << text;
   std::string e;
   try {
@@ -70,7 +70,8 @@ TEST(HostileScenario, UnknownNamesUnderSimulate) {
 }
 
 TEST(HostileScenario, FixtureMeshOutsideTheSearchRoots) {
-  const std::string e = ErrorOfVariant("box_mm: [300, 300, 120]", "mesh: /usr/share/doc/dart/data/urdf/KR5/meshes/bicep.STL");
+  const std::string e = ErrorOfVariant("box_mm: [300, 300, 120]",
+                                       "mesh: /usr/share/doc/dart/data/urdf/KR5/meshes/bicep.STL");
   EXPECT_HAS(e, "key 'fixtures[0].mesh'");
   EXPECT_HAS(e, "outside every search root");
 }
@@ -124,15 +125,15 @@ TEST(HostileScenario, CheckpointFingerprintCoversTheFilesTheScenarioNames) {
   fs::create_directories(dir);
   fs::copy_file(std::string(CABLEPATH_SOURCE_DIR) + "/data/robots/viper850/viper850.urdf", dir / "robot.urdf");
   const Scenario mini = LoadScenario(kMini);
-  {
-    std::ofstream(dir / "nod.csv") << MotionCsvText(*mini.robot, mini.BuildMotion(mini.motions.front()));
-  }
+  { std::ofstream(dir / "nod.csv") << MotionCsvText(*mini.robot, mini.BuildMotion(mini.motions.front())); }
   std::string text = ReadFile(kMini);
   text.replace(text.find("../../data/robots/viper850/viper850.urdf"), 40, "robot.urdf");
   const size_t poses = text.find("    poses:");
   text.replace(poses, text.find("guides:") - poses, "    csv: nod.csv\n");
   std::ofstream(dir / "s.yaml") << text;
-  auto fingerprint = [&] { return StudyCheckpoints(LoadScenario((dir / "s.yaml").string()), "nod", false)[0].fingerprint; };
+  auto fingerprint = [&] {
+    return StudyCheckpoints(LoadScenario((dir / "s.yaml").string()), "nod", false)[0].fingerprint;
+  };
   const uint64_t before = fingerprint();
   EXPECT_EQ(fingerprint(), before);
   // The study, checkpointed; then the CSV edited and the study run into the same folder.

@@ -150,9 +150,11 @@ TEST(Report, PvsCsvRowPerPvWithEveryColumn) {
             "stretch_joint,min_curvature_mm,curvature_time_s,curvature_joint,settle_iterations,settle_residual_n,"
             "in_D1,in_D2,message");
   // The message's comma, newline and quotes become spaces: one line, 26 cells.
-  EXPECT_EQ(lines[1], "m1,C1,0,10,50,GA,0,GB,0,too_short,too_short+stretch,1,0,-1,-1,125,0,-1,1e999,-1,-1,0,0,0,0,"
-                      "too short  really  yes ");
-  EXPECT_EQ(lines[2], "m1,C1,1,12,60,GA,0,GB,0,ok,none,0,2.5e-05,0.125,7,100.0123457,0.5,3,62.5,0.75,4,42,1.5e-09,1,1,");
+  EXPECT_EQ(lines[1],
+            "m1,C1,0,10,50,GA,0,GB,0,too_short,too_short+stretch,1,0,-1,-1,125,0,-1,1e999,-1,-1,0,0,0,0,"
+            "too short  really  yes ");
+  EXPECT_EQ(lines[2],
+            "m1,C1,1,12,60,GA,0,GB,0,ok,none,0,2.5e-05,0.125,7,100.0123457,0.5,3,62.5,0.75,4,42,1.5e-09,1,1,");
   for (const std::string& l : lines) EXPECT_EQ(std::count(l.begin(), l.end(), ','), 25) << l;
   // A PV that pruning decided without simulating: its status says so, its metrics are empty.
   MotionResult pruned = TinyResult(true);
@@ -193,14 +195,18 @@ TEST(Report, SummaryCountsReasonsAndDifficulty) {
   std::ostringstream out;
   PrintSummary(out, sc, {a, b});
   const std::string s = out.str();
-  EXPECT_NE(s.find("motion m1\n  C1: |D0| 2  |D1| 1  |D2| 1  (restored 1, simulated 1, not simulated 0)   not in D1: too_short+stretch 1\n"
-                   "  |D3| 1\n  d*: 12 sub-segments, 60 mm: C1=12 GA=(10,-20,125 mm; 0,90,-45 deg) "
-                   "GB=(0,0,0 mm; 0,0,0 deg)\n"),
-            std::string::npos)
+  EXPECT_NE(
+      s.find(
+          "motion m1\n  C1: |D0| 2  |D1| 1  |D2| 1  (restored 1, simulated 1, not simulated 0)   not in D1: too_short+stretch 1\n"
+          "  |D3| 1\n  d*: 12 sub-segments, 60 mm: C1=12 GA=(10,-20,125 mm; 0,90,-45 deg) "
+          "GB=(0,0,0 mm; 0,0,0 deg)\n"),
+      std::string::npos)
       << s;
-  EXPECT_NE(s.find("motion m2\n  C1: |D0| 2  |D1| 1  |D2| 1  (restored 1, simulated 1, not simulated 0)   not in D1: impulse 3, "
-                   "curvature 1\n  |D3| 0\n  d*: none (no applicable PV)\n"),
-            std::string::npos)
+  EXPECT_NE(
+      s.find(
+          "motion m2\n  C1: |D0| 2  |D1| 1  |D2| 1  (restored 1, simulated 1, not simulated 0)   not in D1: impulse 3, "
+          "curvature 1\n  |D3| 0\n  d*: none (no applicable PV)\n"),
+      std::string::npos)
       << s;
   EXPECT_NE(s.find("\ndifficulty (applicable PVs |D3| per motion, Fig. 6):\n  m1                    1\n"
                    "  m2                    0\n"),

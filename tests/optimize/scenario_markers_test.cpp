@@ -82,9 +82,10 @@ TEST(ScenarioMarkers, DefaultsAreTheSegmentMiddlesAtPickHalfwayAndPlace) {
 }
 
 TEST(ScenarioMarkers, ExplicitMarkersAndTimes) {
-  const std::string path = Variant(kTimes, kTimes + "\n  markers:\n    - {segment: C4, arc_mm: 100}\n"
-                                                    "    - {name: end, segment: C4, arc_mm: 320}\n"
-                                                    "  marker_times: [0.5, pick, place..start]\n");
+  const std::string path = Variant(kTimes, kTimes +
+                                               "\n  markers:\n    - {segment: C4, arc_mm: 100}\n"
+                                               "    - {name: end, segment: C4, arc_mm: 320}\n"
+                                               "  marker_times: [0.5, pick, place..start]\n");
   const Scenario sc = LoadScenario(path);
   std::filesystem::remove(path);
   const SimulateSpec& sim = sc.simulate;
@@ -118,16 +119,19 @@ TEST(ScenarioMarkers, BadKeysNamedWithTheirValues) {
             std::string::npos);
   EXPECT_NE(err("  markers: [{segment: C3, at_mm: 10}]").find("simulate.markers[0].at_mm': unknown key"),
             std::string::npos);
-  EXPECT_NE(err("  marker_times: [lift]")
-                .find("simulate.marker_times[0]': no transit pose 'lift' in motion 'yaw0' (poses: start, pick, place, start)"),
-            std::string::npos);
+  EXPECT_NE(
+      err("  marker_times: [lift]")
+          .find(
+              "simulate.marker_times[0]': no transit pose 'lift' in motion 'yaw0' (poses: start, pick, place, start)"),
+      std::string::npos);
   EXPECT_NE(err("  marker_times: [start]").find("passes pose 'start' more than once"), std::string::npos);
   EXPECT_NE(err("  marker_times: [pick..start]")
                 .find("simulate.marker_times[0]': motion 'yaw0' has no move from pose 'pick' to the next pose 'start'"),
             std::string::npos);
   EXPECT_NE(err("  marker_times: [-1]").find("simulate.marker_times[0]': must be >= 0, got -1"), std::string::npos);
   EXPECT_NE(err("  marker_times: [pick, pick]").find("'pick' given twice"), std::string::npos);
-  EXPECT_NE(err("  marker_times: [1000]").find("simulate.marker_times[0]': 1000s is at 1000 s, after the end of motion 'yaw0'"),
+  EXPECT_NE(err("  marker_times: [1000]")
+                .find("simulate.marker_times[0]': 1000s is at 1000 s, after the end of motion 'yaw0'"),
             std::string::npos);
 }
 

@@ -26,8 +26,8 @@ std::string ErrorOfVariant(const std::string& from, const std::string& to) {
   const size_t at = text.find(from);
   EXPECT_NE(at, std::string::npos) << from;
   text.replace(at, from.size(), to);
-  const std::string path = std::string(CABLEPATH_SOURCE_DIR) + "/tests/data/variant-" +
-                           std::to_string(::getpid()) + ".yaml";
+  const std::string path = std::string(CABLEPATH_SOURCE_DIR) + "/tests/data/variant-" + std::to_string(::getpid()) +
+                           ".yaml";
   std::ofstream(path) << text;
   std::string e;
   try {

@@ -50,7 +50,8 @@ TEST(HostileUrdf, AWellFormedRobotLoads) { EXPECT_EQ(UrdfError("<box size=\"1 1 
 
 TEST(HostileUrdf, CollisionShapesUrdfdomDropsAreErrors) {
   EXPECT_HAS(UrdfError("<box size=\"nan 1 1\"/>"), "link 'base' collision 0 (line 2): <box size=\"nan 1 1\">");
-  EXPECT_HAS(UrdfError("<cylinder radius=\"0.1\" length=\"1e400\"/>"), "<cylinder length=\"1e400\">: '1e400' is not a finite");
+  EXPECT_HAS(UrdfError("<cylinder radius=\"0.1\" length=\"1e400\"/>"),
+             "<cylinder length=\"1e400\">: '1e400' is not a finite");
   EXPECT_HAS(UrdfError("<mesh filename=\"x.stl\" scale=\"nan 1 1\"/>"), "<mesh scale=\"nan 1 1\">");
   EXPECT_HAS(UrdfError(""), "no shape inside <geometry>");
 }
@@ -89,7 +90,9 @@ TEST(HostileMesh, MalformedAsciiStlNamed) {
 
 class HostileCsv : public ::testing::Test {
  protected:
-  void SetUp() override { robot_ = LoadUrdf(std::string(CABLEPATH_SOURCE_DIR) + "/data/robots/viper850/viper850.urdf"); }
+  void SetUp() override {
+    robot_ = LoadUrdf(std::string(CABLEPATH_SOURCE_DIR) + "/data/robots/viper850/viper850.urdf");
+  }
   std::string Load(const std::string& text) {
     const std::string path = Temp("m.csv");
     std::ofstream(path) << text;
@@ -101,7 +104,8 @@ class HostileCsv : public ::testing::Test {
 };
 
 TEST_F(HostileCsv, TwoTimeColumnsRefused) {
-  const std::string e = Load("time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg,t_s\n0,0,-90,180,0,0,0,0\n1,0,-90,180,0,0,0,5\n");
+  const std::string e = Load(
+      "time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg,t_s\n0,0,-90,180,0,0,0,0\n1,0,-90,180,0,0,0,5\n");
   EXPECT_HAS(e, "column 't_s': a second time column (the first is 'time_s')");
 }
 
@@ -112,7 +116,8 @@ TEST_F(HostileCsv, ByteOrderMarkIgnored) {
 }
 
 TEST_F(HostileCsv, TooManySamplesRefusedBeforeAllocating) {
-  const std::string e = Load("time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n0,0,-90,180,0,0,0\n1e7,0,-90,180,0,0,0\n");
+  const std::string e = Load(
+      "time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n0,0,-90,180,0,0,0\n1e7,0,-90,180,0,0,0\n");
   EXPECT_HAS(e, "more than the limit 1000000");
 }
 

@@ -134,8 +134,8 @@ TEST(Motion, CsvResampledAtTheStepInRadiansOrDegrees) {
   const Motion m = LoadMotionCsv(path, r, 0.25);
   std::filesystem::remove(path);
   ASSERT_EQ(m.q.size(), 5u);
-  EXPECT_NEAR(m.q[2][0], 0.25, 1e-12);         // linear in time, radians
-  EXPECT_NEAR(m.q[2][5], 5 * kDeg, 1e-12);     // degrees converted
+  EXPECT_NEAR(m.q[2][0], 0.25, 1e-12);      // linear in time, radians
+  EXPECT_NEAR(m.q[2][5], 5 * kDeg, 1e-12);  // degrees converted
 }
 
 // The error LoadMotionCsv gives for a CSV with this text ("" if none).
@@ -154,15 +154,17 @@ std::string CsvError(const RobotModel& r, const std::string& text) {
 
 TEST(Motion, CsvErrorsNameLineColumnAndValue) {
   const RobotModel r = LoadUrdf(kViper);
-  std::string e = CsvError(r, "time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n"
-                              "0,0,-90,180,0,90,0\n"
-                              "0.1,0,-90,abc,0,90,0\n");
+  std::string e = CsvError(r,
+                           "time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n"
+                           "0,0,-90,180,0,90,0\n"
+                           "0.1,0,-90,abc,0,90,0\n");
   EXPECT_NE(e.find("line 3"), std::string::npos) << e;
   EXPECT_NE(e.find("'J3_deg'"), std::string::npos) << e;
   EXPECT_NE(e.find("'abc'"), std::string::npos) << e;
-  e = CsvError(r, "time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n"
-                  "0,0,-90,180,0,90,0\n"
-                  "0.1,0,60,180,0,90,0\n");
+  e = CsvError(r,
+               "time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n"
+               "0,0,-90,180,0,90,0\n"
+               "0.1,0,60,180,0,90,0\n");
   EXPECT_NE(e.find("joint 'J2' = 60 deg"), std::string::npos) << e;
   e = CsvError(r, "time_s,J1_deg,J9_deg\n0,0,0\n");
   EXPECT_NE(e.find("no joint 'J9'"), std::string::npos) << e;

@@ -31,8 +31,8 @@ Eigen::Matrix4d DhFlange(const Eigen::VectorXd& q) {
     const double th = q[i] + offset[i];
     Eigen::Matrix4d A;
     A << std::cos(th), -std::sin(th) * std::cos(alpha[i]), std::sin(th) * std::sin(alpha[i]), a[i] * std::cos(th),
-        std::sin(th), std::cos(th) * std::cos(alpha[i]), -std::cos(th) * std::sin(alpha[i]), a[i] * std::sin(th),
-        0, std::sin(alpha[i]), std::cos(alpha[i]), d[i], 0, 0, 0, 1;
+        std::sin(th), std::cos(th) * std::cos(alpha[i]), -std::cos(th) * std::sin(alpha[i]), a[i] * std::sin(th), 0,
+        std::sin(alpha[i]), std::cos(alpha[i]), d[i], 0, 0, 0, 1;
     t = t * A;
   }
   Eigen::Matrix4d flange = Eigen::Matrix4d::Identity();
@@ -45,7 +45,7 @@ TEST(ViperFk, CheckValuesAtZeroPose) {
   ASSERT_EQ(r.num_dofs(), 6);
   const auto X = r.ForwardKinematics(Eigen::VectorXd::Zero(6));
   EXPECT_LT((X[r.LinkIndex("link5")].p - Vec3(0.350, 0, 0.740)).norm(), 1e-12);  // wrist centre
-  EXPECT_NEAR(X[r.LinkIndex("link6")].p.z(), 0.820, 1e-12);                       // flange
+  EXPECT_NEAR(X[r.LinkIndex("link6")].p.z(), 0.820, 1e-12);                      // flange
   // The upper arm lies along +x and the forearm points up.
   EXPECT_GT(X[r.LinkIndex("link3")].p.x() - X[r.LinkIndex("link2")].p.x(), 0.36);
   EXPECT_NEAR(X[r.LinkIndex("link5")].p.z() - X[r.LinkIndex("link3")].p.z(), 0.405, 1e-12);

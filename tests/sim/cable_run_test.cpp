@@ -122,8 +122,9 @@ TEST(CableRun, SegmentShorterThanItsGuidesDistanceIsTooShortAndNotSimulated) {
   const Cell cell(true);
   const Motion motion = CellMotion(50, 0.0);
   int observed = 0;
-  const StepObserver count = [&](double, const Cable&, const ChainState&, const ChainWorkspace&,
-                                 const CableMetrics&) { ++observed; };
+  const StepObserver count = [&](double, const Cable&, const ChainState&, const ChainWorkspace&, const CableMetrics&) {
+    ++observed;
+  };
   // 29 sub-segments are 145 mm, the guides 150 mm apart at Theta(0).
   const RunRecord r = RunCable(*cell.robot, cell.world, CableProperties{}, Guides(), {29}, motion, Options(), count);
   EXPECT_EQ(r.status, RunStatus::kTooShort);
@@ -246,8 +247,11 @@ TEST(CableRun, StoppingAtTheFirstViolationGivesTheRunThroughExtremesAtThatStep) 
   const std::vector<int> subs{36};
   Running run;
   const StepObserver observe = [&](double t, const Cable&, const ChainState&, const ChainWorkspace&,
-                                   const CableMetrics& m) { run.samples.push_back({t, m}); };
-  const RunRecord through = RunCable(*cell.robot, cell.world, CableProperties{}, Guides(), subs, motion, Options(), observe);
+                                   const CableMetrics& m) {
+    run.samples.push_back({t, m});
+  };
+  const RunRecord through = RunCable(*cell.robot, cell.world, CableProperties{}, Guides(), subs, motion, Options(),
+                                     observe);
   ASSERT_EQ(through.status, RunStatus::kOk) << through.message;
   ASSERT_FALSE(through.stopped_early);
   ASSERT_EQ(run.samples.size(), motion.q.size());

@@ -13,9 +13,10 @@ TEST(CableRun, FailedContactQueriesFailTheRun) {
   const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
   // C4 (G4 to G6) over the arm, which its sub-segments query (against link p5 and the tool).
   const SegmentSpec& seg = sc.segments[1];
-  const std::vector<GuideFrame> guides{
-      {sc.guides[1].name, sc.guides[1].link_index, sc.guides[1].candidates[0].ToPose()},
-      {sc.guides[2].name, sc.guides[2].link_index, sc.guides[2].candidates[0].ToPose()}};
+  const std::vector<GuideFrame> guides{{sc.guides[1].name, sc.guides[1].link_index,
+                                        sc.guides[1].candidates[0].ToPose()},
+                                       {sc.guides[2].name, sc.guides[2].link_index,
+                                        sc.guides[2].candidates[0].ToPose()}};
   RunOptions opt = sc.run;
   const RunRecord clean = RunCable(*sc.robot, world, sc.cable, guides, {seg.sub_segments[1]}, motion, opt);
   EXPECT_EQ(clean.failed_contact_queries, 0);

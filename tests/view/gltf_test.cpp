@@ -38,8 +38,7 @@ const Recording& SharedRecording() {
 }
 
 const std::vector<unsigned char>& SharedGlb() {
-  static const std::vector<unsigned char> g =
-      BuildGlb(Shared().sc, Shared().spec, Shared().motion, SharedRecording());
+  static const std::vector<unsigned char> g = BuildGlb(Shared().sc, Shared().spec, Shared().motion, SharedRecording());
   return g;
 }
 
@@ -223,7 +222,8 @@ TEST(Gltf, PosesOfThePickAndPlace) {
 TEST(Choice, PvIndexAsInPvsCsv) {
   const Scenario sc = LoadScenario(kScenario);
   // C3: S over 11 values, G3 6 candidates, G4 72: index (i * 6 + j) * 72 + k.
-  const int na = static_cast<int>(sc.guides[0].candidates.size()), nb = static_cast<int>(sc.guides[1].candidates.size());
+  const int na = static_cast<int>(sc.guides[0].candidates.size()),
+            nb = static_cast<int>(sc.guides[1].candidates.size());
   const int index = (3 * na + 2) * nb + 5;
   const CableChoice c = PvChoice(sc, "C3:" + std::to_string(index));
   EXPECT_EQ(c.sub_segments, std::vector<int>{sc.segments[0].sub_segments[3]});
