@@ -50,7 +50,7 @@ target_link_libraries(sim_tests PRIVATE cablepath::sim cablepath::optimize)
 find_package(nlohmann_json 3 REQUIRED)
 cablepath_test(optimize_tests optimize/pipeline_test.cpp optimize/scenario_test.cpp
   optimize/end_to_end_test.cpp optimize/pruning_test.cpp optimize/report_test.cpp optimize/checkpoint_test.cpp
-  optimize/files_test.cpp optimize/hostile_scenario_test.cpp)
+  optimize/files_test.cpp optimize/hostile_scenario_test.cpp optimize/regression_test.cpp)
 target_link_libraries(optimize_tests PRIVATE cablepath::optimize nlohmann_json::nlohmann_json)
 cablepath_test(scenario_markers_tests optimize/scenario_markers_test.cpp)
 target_link_libraries(scenario_markers_tests PRIVATE cablepath::optimize)
