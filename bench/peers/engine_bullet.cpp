@@ -27,9 +27,6 @@
 namespace cablepath::peers {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
-
 btVector3 Bt(const Vec3& v) { return btVector3(v.x(), v.y(), v.z()); }
 Vec3 Ei(const btVector3& v) { return Vec3(v.x(), v.y(), v.z()); }
 btTransform Bt(const Pose& p) { return btTransform(btQuaternion(p.q.x(), p.q.y(), p.q.z(), p.q.w()), Bt(p.p)); }
@@ -142,7 +139,7 @@ Outcome RunCantilever(const CantileverScene& sc, const Setting& set, double cap)
   const std::vector<btRigidBody*> b = Build(w, sc.props, poses, false, set.dt);
   const long steps = std::lround(sc.duration / set.dt);
   Outcome out;
-  const auto t0 = Clock::now();
+  const LoopTimer timer;
   for (long i = 0; i < steps; ++i) {
     w.world.stepSimulation(set.dt, 0);
     if ((i & 255) == 255) {
@@ -150,13 +147,13 @@ Outcome RunCantilever(const CantileverScene& sc, const Setting& set, double cap)
         out.failure = "diverged";
         return out;
       }
-      if (Seconds(t0, Clock::now()) * steps / (i + 1) > cap) {
+      if (timer.TooSlow(i, steps, cap)) {
         out.failure = "too slow";
         return out;
       }
     }
   }
-  out.wall_s = Seconds(t0, Clock::now());
+  out.wall_s = timer.Elapsed();
   out.sim_s = steps * set.dt;
   if (!Finite(b[kSubSegments])) {
     out.failure = "diverged";
@@ -174,7 +171,7 @@ Outcome RunHanging(const HangingScene& sc, const Setting& set, double cap) {
   const long steps = std::lround(sc.duration() / set.dt);
   const long per_sample = std::lround(sc.sample_dt / set.dt);
   Outcome out;
-  const auto t0 = Clock::now();
+  const LoopTimer timer;
   for (long i = 0; i < steps; ++i) {
     // The kinematic guide's velocity is Bullet's (new - old pose) / dt (saveKinematicState).
     guide_b->setWorldTransform(Bt(sc.GuideB((i + 1) * set.dt)));
@@ -188,12 +185,12 @@ Outcome RunHanging(const HangingScene& sc, const Setting& set, double cap) {
       for (int k = 0; k < kSubSegments; ++k) c[k] = Ei(b[k + 1]->getCenterOfMassPosition());
       out.samples.push_back(std::move(c));
     }
-    if ((i & 255) == 255 && Seconds(t0, Clock::now()) * steps / (i + 1) > cap) {
+    if ((i & 255) == 255 && timer.TooSlow(i, steps, cap)) {
       out.failure = "too slow";
       return out;
     }
   }
-  out.wall_s = Seconds(t0, Clock::now());
+  out.wall_s = timer.Elapsed();
   out.sim_s = steps * set.dt;
   out.ok = true;
   return out;

@@ -8,9 +8,6 @@
 namespace cablepath::peers {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
-
 StepOptions Options(const Setting& s) {
   StepOptions o;
   o.dt = s.dt;
@@ -26,18 +23,18 @@ Outcome RunCantilever(const CantileverScene& sc, const Setting& set, double cap)
   const StepOptions opt = Options(set);
   const long steps = std::lround(sc.duration / set.dt);
   Outcome out;
-  const auto t0 = Clock::now();
+  const LoopTimer timer;
   for (long i = 0; i < steps; ++i) {
     if (!Step(cable.model(), state, opt, ws).ok()) {
       out.failure = state.status.message;
       return out;
     }
-    if ((i & 255) == 255 && Seconds(t0, Clock::now()) * steps / (i + 1) > cap) {
+    if ((i & 255) == 255 && timer.TooSlow(i, steps, cap)) {
       out.failure = "too slow";
       return out;
     }
   }
-  out.wall_s = Seconds(t0, Clock::now());
+  out.wall_s = timer.Elapsed();
   out.sim_s = steps * set.dt;
   const int last = cable.BodyOf(kSubSegments - 1);
   out.tip = state.p[last] + state.q[last] * Vec3(0.5 * sc.props.pitch, 0, 0);
@@ -54,7 +51,7 @@ Outcome RunHanging(const HangingScene& sc, const Setting& set, double cap) {
   const long steps = std::lround(sc.duration() / set.dt);
   const long per_sample = std::lround(sc.sample_dt / set.dt);
   Outcome out;
-  const auto t0 = Clock::now();
+  const LoopTimer timer;
   for (long i = 0; i < steps; ++i) {
     state.kinematic_target[guide_b] = sc.GuideB((i + 1) * set.dt);
     if (!Step(cable.model(), state, opt, ws).ok()) {
@@ -66,12 +63,12 @@ Outcome RunHanging(const HangingScene& sc, const Setting& set, double cap) {
       for (int k = 0; k < kSubSegments; ++k) c[k] = state.p[cable.BodyOf(k)];
       out.samples.push_back(std::move(c));
     }
-    if ((i & 255) == 255 && Seconds(t0, Clock::now()) * steps / (i + 1) > cap) {
+    if ((i & 255) == 255 && timer.TooSlow(i, steps, cap)) {
       out.failure = "too slow";
       return out;
     }
   }
-  out.wall_s = Seconds(t0, Clock::now());
+  out.wall_s = timer.Elapsed();
   out.sim_s = steps * set.dt;
   out.ok = true;
   return out;

@@ -26,9 +26,6 @@
 namespace cablepath::peers {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-double Seconds(Clock::time_point a, Clock::time_point b) { return std::chrono::duration<double>(b - a).count(); }
-
 std::string Vec(const Vec3& v) {
   std::ostringstream os;
   os.precision(17);
@@ -143,7 +140,7 @@ Outcome RunCantilever(const CantileverScene& sc, const Setting& set, double cap)
   mj_forward(md.m, md.d);
   const long steps = std::lround(sc.duration / set.dt);
   Outcome out;
-  const auto t0 = Clock::now();
+  const LoopTimer timer;
   for (long i = 0; i < steps; ++i) {
     mj_step(md.m, md.d);
     if ((i & 255) == 255) {
@@ -151,13 +148,13 @@ Outcome RunCantilever(const CantileverScene& sc, const Setting& set, double cap)
         out.failure = "diverged";
         return out;
       }
-      if (Seconds(t0, Clock::now()) * steps / (i + 1) > cap) {
+      if (timer.TooSlow(i, steps, cap)) {
         out.failure = "too slow";
         return out;
       }
     }
   }
-  out.wall_s = Seconds(t0, Clock::now());
+  out.wall_s = timer.Elapsed();
   out.sim_s = steps * set.dt;
   if (Diverged(md.m, md.d)) {
     out.failure = "diverged";
@@ -194,7 +191,7 @@ Outcome RunHanging(const HangingScene& sc, const Setting& set, double cap) {
   const long steps = std::lround(sc.duration() / set.dt);
   const long per_sample = std::lround(sc.sample_dt / set.dt);
   Outcome out;
-  const auto t0 = Clock::now();
+  const LoopTimer timer;
   for (long i = 0; i < steps; ++i) {
     const Pose g = sc.GuideB((i + 1) * set.dt);
     for (int a = 0; a < 3; ++a) d->mocap_pos[a] = g.p[a];
@@ -213,12 +210,12 @@ Outcome RunHanging(const HangingScene& sc, const Setting& set, double cap) {
       for (int k = 0; k < kSubSegments; ++k) c[k] = Pos(d, body[k]);
       out.samples.push_back(std::move(c));
     }
-    if ((i & 255) == 255 && Seconds(t0, Clock::now()) * steps / (i + 1) > cap) {
+    if ((i & 255) == 255 && timer.TooSlow(i, steps, cap)) {
       out.failure = "too slow";
       return out;
     }
   }
-  out.wall_s = Seconds(t0, Clock::now());
+  out.wall_s = timer.Elapsed();
   out.sim_s = steps * set.dt;
   out.ok = true;
   return out;

@@ -6,6 +6,7 @@
 // x twist (kappa_phi), y and z bending (kappa_theta = kappa_psi), in the frame of its first body.
 #pragma once
 
+#include <chrono>
 #include <functional>
 #include <string>
 #include <vector>
@@ -78,6 +79,19 @@ struct Outcome {
   double sim_s = 0.0;                      // simulated time covered
   Vec3 tip = Vec3::Zero();                 // cantilever: tip position at the end
   std::vector<std::vector<Vec3>> samples;  // hanging: sub-segment centres per sample time
+};
+
+// The wall clock of an engine's stepping loop, shared by the engines: elapsed seconds, and whether
+// a run of `steps` steps, at the pace of its first i + 1, would take longer than `cap_s` in all.
+class LoopTimer {
+ public:
+  double Elapsed() const { return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count(); }
+  bool TooSlow(long long i, long long steps, double cap_s) const {
+    return Elapsed() * static_cast<double>(steps) / static_cast<double>(i + 1) > cap_s;
+  }
+
+ private:
+  std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now();
 };
 
 // An engine: runs a scene for a setting. `wall_cap_s` bounds the wall time: a run that would
