@@ -1,7 +1,10 @@
-// `cablepath optimize SCENARIO.yaml [--motion NAME] [--threads N] [--whole-cable] --out DIR`.
-// Besides result.json and pvs.csv: DIR/view/<motion>.glb (the d*, or the closest candidate) and
+// `cablepath optimize SCENARIO.yaml [--motion NAME | --program NAME] [--threads N] [--whole-cable] --out DIR`.
+// Besides result.json, pvs.csv and programs.csv: DIR/view/<motion>.glb (the d*, or the closest
+// candidate), DIR/view/<program>@<motion>.glb (a program's d* over each of its motions) and
 // DIR/report.html (docs/VIEW.md).
+#include <algorithm>
 #include <filesystem>
+#include <map>
 #include <iostream>
 
 #include "cli/commands.h"
@@ -17,25 +20,30 @@
 namespace cablepath::cli {
 namespace {
 
-int Study(const Scenario& sc, const std::vector<const MotionSpec*>& motions, const std::string& scenario_path,
-          const std::string& out, bool whole_cable, bool no_view, OptimizeOptions opt);
+int Study(const Scenario& sc, const std::vector<const MotionSpec*>& motions,
+          const std::vector<const ProgramSpec*>& programs, const std::string& scenario_path, const std::string& out,
+          bool whole_cable, bool no_view, OptimizeOptions opt);
 
 }  // namespace
 
 int Optimize(const std::vector<std::string>& argv) {
   const std::string usage =
-      "usage: cablepath optimize SCENARIO.yaml [--motion NAME] [--threads N] [--whole-cable] [--exhaustive] --out DIR";
+      "usage: cablepath optimize SCENARIO.yaml [--motion NAME | --program NAME] [--threads N] [--whole-cable] "
+      "[--exhaustive] --out DIR";
   CLI::App app(
-      "The shortest robust cable path (D0 -> D1 -> D2 -> D3 -> d*) for each motion of a scenario. "
-      "Writes DIR/result.json, DIR/pvs.csv, DIR/view/<motion>.glb and DIR/report.html; resumes from "
-      "DIR/checkpoint/.\n" +
+      "The shortest robust cable path (D0 -> D1 -> D2 -> D3 -> d*) for each motion of a scenario, and for "
+      "each of its programs (one path for a set of motions). Writes DIR/result.json, DIR/pvs.csv, "
+      "DIR/programs.csv, DIR/view/*.glb and DIR/report.html; resumes from DIR/checkpoint/.\n" +
           usage,
       "cablepath optimize");
   std::vector<std::string> positional;
-  std::string motion_name, threads_text, out;
+  std::string motion_name, program_name, threads_text, out;
   bool whole_cable = false, quiet = false, no_view = false, no_supervisor = false, exhaustive = false;
   app.add_option("scenario", positional, "the scenario (YAML)");
-  app.add_option("--motion", motion_name, "only this motion (default: every motion)");
+  app.add_option("--motion", motion_name, "only this motion (default: every motion, then every program)");
+  app.add_option("--program", program_name,
+                 "only this program: one path for all its motions, a PV failing in one motion simulated in no "
+                 "other (the motions' own optima are not computed)");
   app.add_option("--threads", threads_text, "worker threads (default 0: OpenMP's default)");
   app.add_option("--out", out, "the output folder (required)");
   app.add_flag("--whole-cable", whole_cable, "simulate whole cables instead of segments (Sec. 5.2)");
@@ -50,24 +58,47 @@ int Optimize(const std::vector<std::string>& argv) {
   if (positional.size() != 1 || out.empty()) throw std::invalid_argument(usage);
   CheckValue("--out", out);
   CheckValue("--motion", motion_name);
+  CheckValue("--program", program_name);
+  if (!motion_name.empty() && !program_name.empty())
+    throw std::invalid_argument("options --motion and --program exclude each other (a program names its motions)");
+  if (whole_cable && !program_name.empty())
+    throw std::invalid_argument("option --program: programs are optimised by segments; --whole-cable is for motions");
   const Scenario sc = LoadScenario(positional[0]);
   OptimizeOptions opt;
   opt.threads = Threads(threads_text);
   opt.progress = !quiet;
   opt.exhaustive = exhaustive;
+  // What runs: one motion; one program; or every motion, then every program (from the motions'
+  // records, each program also checking the motions' own optima over its other motions).
   std::vector<const MotionSpec*> motions;
+  std::vector<const ProgramSpec*> programs;
   if (!motion_name.empty()) {
     motions.push_back(&sc.motions[sc.MotionIndex(motion_name)]);
+  } else if (!program_name.empty()) {
+    programs.push_back(&sc.programs[sc.ProgramIndex(program_name)]);
   } else {
     for (const MotionSpec& m : sc.motions) motions.push_back(&m);
+    if (!whole_cable)
+      for (const ProgramSpec& p : sc.programs) programs.push_back(&p);
+    else if (!sc.programs.empty())
+      std::cout << "programs are not optimised with --whole-cable (they are by segments)\n";
   }
+  // Every motion a checkpoint may be written for.
+  std::vector<const MotionSpec*> simulated = motions;
+  for (const ProgramSpec* p : programs)
+    for (int m : p->motions)
+      if (std::find(simulated.begin(), simulated.end(), &sc.motions[m]) == simulated.end())
+        simulated.push_back(&sc.motions[m]);
   // The outputs never overwrite an input; one run at a time per folder.
   std::vector<std::string> inputs = sc.input_files;
   inputs.insert(inputs.end(), sc.input_folders.begin(), sc.input_folders.end());
   CheckOutputPath("--out", out, inputs);
-  for (const char* f : {"result.json", "pvs.csv", "report.html", "checkpoint", "view"})
+  for (const char* f : {"result.json", "pvs.csv", "programs.csv", "report.html", "checkpoint", "view"})
     CheckOutputPath("--out", out + "/" + f, inputs);
   for (const MotionSpec* m : motions) CheckOutputPath("--out", out + "/view/" + m->name + ".glb", inputs);
+  for (const ProgramSpec* p : programs)
+    for (int m : p->motions)
+      CheckOutputPath("--out", out + "/view/" + p->name + "@" + sc.motions[m].name + ".glb", inputs);
   if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
     throw std::invalid_argument("option --out: '" + out + "' exists and is not a folder");
   std::filesystem::create_directories(out);
@@ -76,47 +107,81 @@ int Optimize(const std::vector<std::string>& argv) {
   auto study = [&](const std::set<PvKey>& isolate) {
     OptimizeOptions o = opt;
     o.isolate = isolate;
-    return Study(sc, motions, positional[0], out, whole_cable, no_view, o);
+    return Study(sc, motions, programs, positional[0], out, whole_cable, no_view, o);
   };
   if (no_supervisor) return study({});
   // The study in a worker process: a candidate that crashes it is recorded as crashed and the
   // study goes on (optimize/supervisor.h).
   SuperviseOptions so;
   so.checkpoint_dir = opt.checkpoint_dir;
-  for (const MotionSpec* m : motions)
+  for (const MotionSpec* m : simulated)
     for (const CheckpointId& id : StudyCheckpoints(sc, m->name, whole_cable)) so.checkpoints.push_back(id);
   return RunSupervised(study, so);
 }
 
 namespace {
 
-int Study(const Scenario& sc, const std::vector<const MotionSpec*>& motions, const std::string& scenario_path,
-          const std::string& out, bool whole_cable, bool no_view, OptimizeOptions opt) {
+int Study(const Scenario& sc, const std::vector<const MotionSpec*>& motions,
+          const std::vector<const ProgramSpec*>& programs, const std::string& scenario_path, const std::string& out,
+          bool whole_cable, bool no_view, OptimizeOptions opt) {
   // Every motion starts from its own Theta(0); where two share it, each PV settles once.
   StartStateCache start_cache;
   opt.start_cache = &start_cache;
+  // Each scenario motion built once, when a motion or a program needs it.
+  std::map<int, Motion> built;
+  auto motion = [&](const MotionSpec* spec) -> const Motion& {
+    const int m = static_cast<int>(spec - sc.motions.data());
+    auto it = built.find(m);
+    if (it == built.end()) it = built.emplace(m, sc.BuildMotion(*spec)).first;
+    return it->second;
+  };
   std::vector<MotionResult> results;
-  std::vector<Motion> built;
-  for (const MotionSpec* spec : motions) {
-    built.push_back(sc.BuildMotion(*spec));
-    results.push_back(whole_cable ? OptimizeWholeCable(sc, built.back(), opt) : OptimizeMotion(sc, built.back(), opt));
+  for (const MotionSpec* spec : motions)
+    results.push_back(whole_cable ? OptimizeWholeCable(sc, motion(spec), opt) : OptimizeMotion(sc, motion(spec), opt));
+  std::vector<ProgramResult> program_results;
+  for (const ProgramSpec* p : programs) {
+    std::vector<Motion> members;
+    std::vector<const MotionResult*> own;
+    for (int m : p->motions) {
+      members.push_back(motion(&sc.motions[m]));
+      const MotionResult* r = nullptr;
+      for (size_t k = 0; k < motions.size(); ++k)
+        if (motions[k] == &sc.motions[m]) r = &results[k];
+      own.push_back(r);
+    }
+    program_results.push_back(
+        OptimizeProgram(sc, *p, members, opt, motions.empty() ? std::vector<const MotionResult*>{} : own));
   }
-  WriteResults(out, sc, results);
-  PrintSummary(std::cout, sc, results);
-  std::cout << "wrote " << out << "/result.json and " << out << "/pvs.csv\n";
+  WriteResults(out, sc, results, program_results);
+  PrintSummary(std::cout, sc, results, program_results);
+  std::cout << "wrote " << out << "/result.json, " << out << "/pvs.csv and " << out << "/programs.csv\n";
   if (no_view) return 0;
 
-  // The view: per motion its d* (or the closest candidate) over the whole motion, then the report.
+  // The view: per motion its d* (or the closest candidate) over the whole motion; per program its
+  // d* (or closest candidate) over each of its motions; then the report.
   std::filesystem::create_directories(out + "/view");
   std::vector<PageMotion> pages;
-  for (size_t m = 0; m < motions.size(); ++m) {
-    const CableChoice choice = ChoiceFromMotionResult(sc, results[m], built[m].duration());
-    const Recording rec = RecordCable(sc, built[m], choice);
-    std::vector<unsigned char> glb = BuildGlb(sc, *motions[m], built[m], rec);
-    const std::string file = out + "/view/" + motions[m]->name + ".glb";
+  auto view = [&](const MotionResult& r, const MotionSpec& spec, const std::string& name, const CableChoice& choice) {
+    const Motion& m = motion(&spec);
+    const Recording rec = RecordCable(sc, m, choice);
+    std::vector<unsigned char> glb = BuildGlb(sc, spec, m, rec);
+    const std::string file = out + "/view/" + name + ".glb";
     WriteBinaryFile(file, glb);
     std::cout << "wrote " << file << " (" << choice.label << ", " << glb.size() / 1024 << " KiB)\n";
-    pages.push_back(StudyMotion(sc, results[m], built[m].duration(), choice.label, std::move(glb)));
+    PageMotion page = StudyMotion(sc, r, m.duration(), choice.label, std::move(glb));
+    page.name = name;
+    pages.push_back(std::move(page));
+  };
+  for (size_t k = 0; k < motions.size(); ++k)
+    view(results[k], *motions[k], motions[k]->name,
+         ChoiceFromMotionResult(sc, results[k], motion(motions[k]).duration()));
+  for (size_t k = 0; k < programs.size(); ++k) {
+    // One dress pack for the program: the same choice over each of its motions.
+    double duration = 0;
+    for (int m : programs[k]->motions) duration = std::max(duration, motion(&sc.motions[m]).duration());
+    const CableChoice choice = ChoiceFromMotionResult(sc, program_results[k].combined, duration);
+    for (int m : programs[k]->motions)
+      view(program_results[k].combined, sc.motions[m], programs[k]->name + "@" + sc.motions[m].name, choice);
   }
   if (!HaveViewer()) {
     std::cout << "report.html not written: " << NoViewerMessage() << "\n";
@@ -124,11 +189,12 @@ int Study(const Scenario& sc, const std::vector<const MotionSpec*>& motions, con
   }
   PageStudy study;
   study.scenario = scenario_path;
-  const std::string html = ViewerHtml("cablepath report: " + sc.file,
-                                      std::to_string(results.size()) +
-                                          " motion(s); the shown cable per motion is its "
-                                          "d*, or with none the closest candidate (docs/VIEW.md)",
-                                      pages, &study);
+  const std::string html =
+      ViewerHtml("cablepath report: " + sc.file,
+                 std::to_string(results.size()) + " motion(s), " + std::to_string(programs.size()) +
+                     " program(s); the shown cable per motion is its d*, or with none the closest candidate; per "
+                     "program its d* (or closest candidate) over each of its motions (docs/VIEW.md)",
+                 pages, &study);
   WriteFileAtomically(out + "/report.html", html);
   std::cout << "wrote " << out << "/report.html (" << html.size() / 1024 << " KiB)\n";
   return 0;

@@ -38,20 +38,46 @@ Margins MarginsOf(const RunRecord& r, const Thresholds& t) {
   return Margins{t.impulse - r.max_impulse.value, t.stretch - r.max_stretch.value, r.min_curvature.value - t.curvature};
 }
 
-std::vector<bool> RobustFilter(const std::vector<bool>& d1, int num_s, int num_a, int num_b, int r) {
+std::vector<bool> RobustFilterAlong(const std::vector<bool>& d1, const std::vector<int>& radix,
+                                    const std::vector<int>& axes, int r) {
+  std::vector<long long> stride(radix.size());
+  long long size = 1;
+  for (int d = static_cast<int>(radix.size()) - 1; d >= 0; --d) {
+    stride[d] = size;
+    size *= radix[d];
+  }
+  if (static_cast<long long>(d1.size()) != size)
+    throw std::invalid_argument("RobustFilterAlong: " + std::to_string(d1.size()) + " flags for an index of size " +
+                                std::to_string(size));
   std::vector<bool> d2(d1.size(), false);
-  for (int i = 0; i < num_s; ++i) {
-    // Eq. 5's border condition (1-based): 1 <= i - R and i + R <= I.
-    if (i - r < 0 || i + r > num_s - 1) continue;
-    for (int j = 0; j < num_a; ++j)
-      for (int k = 0; k < num_b; ++k) {
-        bool all = true;
-        // Eq. 4: every R-neighbour along S, same guide configurations, must be in D1.
-        for (int di = -r; di <= r && all; ++di) all = d1[((i + di) * num_a + j) * num_b + k];
-        d2[(i * num_a + j) * num_b + k] = all;
-      }
+  for (long long idx = 0; idx < size; ++idx) {
+    bool robust = d1[idx];
+    for (size_t a = 0; a < axes.size() && robust; ++a) {
+      const int axis = axes[a];
+      const int digit = static_cast<int>((idx / stride[axis]) % radix[axis]);
+      // Eq. 5's border condition (1-based): 1 <= i - R and i + R <= I.
+      if (digit - r < 0 || digit + r > radix[axis] - 1) robust = false;
+      // Eq. 4: every R-neighbour along the axis, the other digits the same, must be in D1.
+      for (int di = -r; di <= r && robust; ++di) robust = d1[idx + di * stride[axis]];
+    }
+    d2[idx] = robust;
   }
   return d2;
+}
+
+std::vector<bool> RobustFilter(const std::vector<bool>& d1, int num_s, int num_a, int num_b, int r) {
+  return RobustFilterAlong(d1, {num_s, num_a, num_b}, {0}, r);
+}
+
+double ViolationTime(const RunRecord& r, const std::string& violated) {
+  std::stringstream in(violated);
+  std::string what;
+  while (std::getline(in, what, '+')) {
+    if (what == "impulse") return r.max_impulse.time;
+    if (what == "stretch") return r.max_stretch.time;
+    if (what == "curvature") return r.min_curvature.time;
+  }
+  return -1.0;
 }
 
 namespace {
@@ -285,53 +311,51 @@ class Progress {
 // has no known failure. Every window holds exactly one length of each residue i mod (2R+1), so
 // round r simulates, for every (j, k), the lengths of the r-th residue (fewest first) that lie in
 // a still-open window. After 2R+1 rounds every open window is fully known: D2, D3 and d* equal the
-// exhaustive run's. Returns the PV indices of the round, in index order.
-std::vector<int> PrunedRound(const SegmentResult& seg, const Thresholds& th, int r, int round) {
-  const int w = 2 * r + 1, ns = seg.num_s;
-  std::vector<int> out;
-  if (ns < w) return out;  // no window fits: D2 is empty whatever is simulated
-  // Residues ordered by how many lengths they hold (fewest first), then by value.
+// exhaustive run's.
+
+// The residues i mod (2R+1) of a segment's lengths in round order: fewest lengths first, then by
+// value.
+std::vector<int> ResidueOrder(int num_s, int r) {
+  const int w = 2 * r + 1;
   std::vector<std::pair<int, int>> order;
-  for (int a = 0; a < w; ++a) order.emplace_back((ns - 1 - a) / w + 1, a);
+  for (int a = 0; a < w; ++a) order.emplace_back((num_s - 1 - a) / w + 1, a);
   std::sort(order.begin(), order.end());
-  const int residue = order[round].second;
-  std::vector<char> failed(ns);
+  std::vector<int> out;
+  for (const auto& o : order) out.push_back(o.second);
+  return out;
+}
+
+// The PV indices (in index order) of one segment to simulate in round `round`: those `wanted`
+// whose length has the round's residue and lies in a window (Eq. 5's border) without a `failed`
+// member. round -1: every wanted PV, unpruned (--exhaustive).
+std::vector<int> RoundCandidates(const SegmentResult& seg, const std::vector<char>& failed,
+                                 const std::vector<char>& wanted, int r, int round) {
+  std::vector<int> out;
+  if (round < 0) {
+    for (int idx = 0; idx < seg.d0; ++idx)
+      if (wanted[idx]) out.push_back(idx);
+    return out;
+  }
+  const int w = 2 * r + 1, ns = seg.num_s;
+  if (ns < w) return out;  // no window fits: D2 is empty whatever is simulated
+  const int residue = ResidueOrder(ns, r)[round];
   for (int j = 0; j < seg.num_a; ++j)
-    for (int k = 0; k < seg.num_b; ++k) {
-      for (int i = 0; i < ns; ++i) {
-        const PvRecord& pv = seg.pvs[seg.Index(i, j, k)];
-        failed[i] = pv.done && !MeetsConditions(pv.run, th, nullptr);
-      }
+    for (int k = 0; k < seg.num_b; ++k)
       for (int i = residue; i < ns; i += w) {
-        if (seg.pvs[seg.Index(i, j, k)].done) continue;
+        if (!wanted[seg.Index(i, j, k)]) continue;
         // Windows holding i: centres c with max(R, i-R) <= c <= min(ns-1-R, i+R) (Eq. 5's border).
         bool open = false;
         for (int c = std::max(r, i - r); c <= std::min(ns - 1 - r, i + r) && !open; ++c) {
           open = true;
-          for (int m = c - r; m <= c + r && open; ++m) open = !failed[m];
+          for (int m = c - r; m <= c + r && open; ++m) open = !failed[seg.Index(m, j, k)];
         }
         if (open) out.push_back(seg.Index(i, j, k));
       }
-    }
   std::sort(out.begin(), out.end());
   return out;
 }
 
 int Threads(const OptimizeOptions& opt) { return opt.threads > 0 ? opt.threads : omp_get_max_threads(); }
-
-// RunPv with the injected faults of docs/RELIABILITY.md: a crash (abort) inside the named PV, or
-// every contact query of the named PV failing.
-RunRecord RunPvWithFaults(const std::string& motion, const std::string& part, long long index, const Scenario& sc,
-                          const std::shared_ptr<const CollisionWorld>& world, const Motion& m,
-                          const std::vector<std::vector<Pose>>& link_poses, const std::vector<GuideFrame>& guides,
-                          const std::vector<int>& subs, RunOptions opt, StartState* start) {
-  if (InjectedFault("CABLEPATH_INJECT_CRASH", motion, part, index)) std::abort();
-  if (InjectedFault("CABLEPATH_INJECT_CONTACT_FAILURE", motion, part, index)) {
-    opt.contact.inject_query_failures = true;
-    start = nullptr;  // a shared start state would hide the failing queries of settling
-  }
-  return RunPv(sc, world, m, link_poses, guides, subs, opt, start);
-}
 
 // Splits `todo` into the PVs to simulate first, one at a time (`isolate`: suspects of a crashed
 // worker, by checkpoint name and index), and the rest, each in their original order.
@@ -342,6 +366,182 @@ void IsolateFirst(std::vector<Task>& todo, const OptimizeOptions& opt, Key key, 
   *num_isolated = first.size();
   first.insert(first.end(), rest.begin(), rest.end());
   todo = std::move(first);
+}
+
+// One candidate to simulate: its checkpoint part (a segment's index, or 0 for the whole cable)
+// and its PV index there.
+using Task = std::pair<int, int64_t>;
+
+// What every candidate over one motion shares (the collision world, the links' poses over the
+// motion, the run options, the checkpoint journal) and the loop that runs a batch of them in
+// parallel. Used by the segment, program and whole-cable pipelines alike.
+class CandidateRunner {
+ public:
+  CandidateRunner(const Scenario& sc, const Motion& motion, bool whole_cable, const OptimizeOptions& opt,
+                  std::shared_ptr<const CollisionWorld> world)
+      : sc_(sc),
+        motion_(motion),
+        opt_(opt),
+        world_(std::move(world)),
+        link_poses_(LinkPosesOverMotion(*sc.robot, motion)),
+        run_opt_(PvRunOptions(sc)),
+        journal_(sc, motion.name, whole_cable, opt.checkpoint_dir) {}
+
+  const PvJournal& journal() const { return journal_; }
+
+  // One cable through `guides` over the motion, with the injected faults of docs/RELIABILITY.md:
+  // a crash (abort) inside the named PV, or every contact query of the named PV failing. Never
+  // throws.
+  RunRecord Simulate(const std::string& part, int64_t index, const std::vector<GuideFrame>& guides,
+                     const std::vector<int>& subs, StartState* start) const {
+    RunOptions o = run_opt_;
+    if (InjectedFault("CABLEPATH_INJECT_CRASH", motion_.name, part, index)) std::abort();
+    if (InjectedFault("CABLEPATH_INJECT_CONTACT_FAILURE", motion_.name, part, index)) {
+      o.contact.inject_query_failures = true;
+      start = nullptr;  // a shared start state would hide the failing queries of settling
+    }
+    return RunPv(sc_, world_, motion_, link_poses_, guides, subs, o, start);
+  }
+
+  // Runs `todo` in parallel; run(task) simulates one, stores its record and returns it. Each task
+  // writes only its own slot. `begin` is journaled before a task and its record after it;
+  // journal appends and progress are serialised, and neither affects any result. The suspects of
+  // a crashed worker run first, alone. After the batch, throws the first failed checkpoint write
+  // (the tasks not started after it have no record).
+  template <typename Run>
+  void Batch(std::vector<Task> todo, Run&& run, Progress& progress, long long& finished) {
+    size_t isolated = 0;
+    if (journal_.on())
+      IsolateFirst(
+          todo, opt_, [&](const Task& t) { return std::make_pair(journal_.Name(t.first), t.second); }, &isolated);
+    auto one = [&](size_t t) {
+      const auto [part, index] = todo[t];
+      bool stopped = false;
+#pragma omp critical(cablepath_checkpoint)
+      {
+        journal_.Begin(part, index);
+        stopped = journal_.failed();
+      }
+      if (stopped) return;
+      const RunRecord& rec = run(todo[t]);
+#pragma omp critical(cablepath_checkpoint)
+      {
+        journal_.Finish(part, index, rec);
+        progress.Done(++finished);
+      }
+    };
+    const long long count = static_cast<long long>(todo.size());
+    for (long long t = 0; t < static_cast<long long>(isolated); ++t) one(t);
+#pragma omp parallel for schedule(dynamic, 1) num_threads(Threads(opt_))
+    for (long long t = static_cast<long long>(isolated); t < count; ++t) one(t);
+    journal_.Rethrow();
+  }
+
+ private:
+  const Scenario& sc_;
+  const Motion& motion_;
+  const OptimizeOptions& opt_;
+  std::shared_ptr<const CollisionWorld> world_;
+  std::vector<std::vector<Pose>> link_poses_;
+  RunOptions run_opt_;
+  PvJournal journal_;
+};
+
+// Every segment's D0 (Eq. 2), no PV simulated yet, then the records its checkpoint holds.
+std::vector<SegmentResult> NewSegments(const Scenario& sc, const PvJournal& journal) {
+  std::vector<SegmentResult> segs;
+  for (size_t n = 0; n < sc.segments.size(); ++n) {
+    const SegmentSpec& spec = sc.segments[n];
+    SegmentResult seg;
+    seg.name = spec.name;
+    seg.num_s = static_cast<int>(spec.sub_segments.size());
+    seg.num_a = static_cast<int>(sc.guides[spec.from].candidates.size());
+    seg.num_b = static_cast<int>(sc.guides[spec.to].candidates.size());
+    seg.pvs.resize(static_cast<size_t>(seg.num_s) * seg.num_a * seg.num_b);
+    for (int i = 0; i < seg.num_s; ++i)
+      for (int j = 0; j < seg.num_a; ++j)
+        for (int k = 0; k < seg.num_b; ++k) {
+          PvRecord& pv = seg.pvs[seg.Index(i, j, k)];
+          pv.s_index = i;
+          pv.config_a = j;
+          pv.config_b = k;
+        }
+    seg.d0 = static_cast<int>(seg.pvs.size());
+    if (journal.on())
+      for (const auto& [idx, rec] : journal.Finished(static_cast<int>(n))) {
+        seg.pvs[idx].run = rec;
+        seg.pvs[idx].done = true;
+        ++seg.restored;
+      }
+    segs.push_back(std::move(seg));
+  }
+  return segs;
+}
+
+void PrepareStartCache(const OptimizeOptions& opt, const std::vector<SegmentResult>& segs) {
+  if (opt.start_cache == nullptr || !opt.start_cache->segments.empty()) return;
+  opt.start_cache->segments.resize(segs.size());
+  for (size_t n = 0; n < segs.size(); ++n) opt.start_cache->segments[n].resize(segs[n].pvs.size());
+}
+
+// Simulates PV `idx` of segment `n` (that segment alone between its two guides) into `pv`.
+const RunRecord& RunSegmentPv(const Scenario& sc, const CandidateRunner& runner, const OptimizeOptions& opt, int n,
+                              int64_t idx, PvRecord& pv) {
+  const SegmentSpec& spec = sc.segments[n];
+  const GuideSpec& ga = sc.guides[spec.from];
+  const GuideSpec& gb = sc.guides[spec.to];
+  const std::vector<GuideFrame> guides{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
+                                       {gb.name, gb.link_index, gb.candidates[pv.config_b].ToPose()}};
+  StartState* start = opt.start_cache ? &opt.start_cache->segments[n][idx] : nullptr;
+  pv.run = runner.Simulate(spec.name, idx, guides, {spec.sub_segments[pv.s_index]}, start);
+  pv.done = true;
+  return pv.run;
+}
+
+// D1 (Eq. 3) and D2 (Eqs. 4-5) of every segment from its records (serial, in index order), then
+// D3 and d* (Eqs. 6-7). A PV without a record is `not_simulated`, in neither set.
+void Decide(const Scenario& sc, MotionResult& res) {
+  std::vector<int> subs_flat;
+  for (SegmentResult& seg : res.segments) {
+    std::vector<bool> d1(seg.pvs.size());
+    for (size_t i = 0; i < seg.pvs.size(); ++i) {
+      PvRecord& pv = seg.pvs[i];
+      if (!pv.done) {
+        pv.violated = "not_simulated";
+        continue;
+      }
+      pv.in_d1 = MeetsConditions(pv.run, sc.thresholds, &pv.violated);
+      d1[i] = pv.in_d1;
+    }
+    const std::vector<bool> d2 = RobustFilter(d1, seg.num_s, seg.num_a, seg.num_b, sc.robustness);
+    seg.d1 = seg.d2 = 0;
+    for (size_t i = 0; i < seg.pvs.size(); ++i) {
+      seg.pvs[i].in_d2 = d2[i];
+      seg.d1 += d1[i];
+      seg.d2 += d2[i];
+    }
+  }
+  for (const SegmentSpec& spec : sc.segments)
+    subs_flat.insert(subs_flat.end(), spec.sub_segments.begin(), spec.sub_segments.end());
+  JoinSegments(res.segments, subs_flat, sc, &res.d3, &res.best);
+}
+
+bool Fails(const PvRecord& pv, const Thresholds& th) { return pv.done && !MeetsConditions(pv.run, th, nullptr); }
+
+// The worst of two records of one PV that both meet the conditions, extreme by extreme; `which`
+// per extreme says which record gave it (0: a, 1: b).
+RunRecord WorstOf(const RunRecord& a, const RunRecord& b, int which[3]) {
+  RunRecord w = a;
+  which[0] = which[1] = which[2] = 0;
+  if (b.max_impulse.value > a.max_impulse.value) w.max_impulse = b.max_impulse, which[0] = 1;
+  if (b.max_stretch.value > a.max_stretch.value) w.max_stretch = b.max_stretch, which[1] = 1;
+  if (b.min_curvature.value < a.min_curvature.value) w.min_curvature = b.min_curvature, which[2] = 1;
+  w.steps += b.steps;
+  w.stopped_early = a.stopped_early || b.stopped_early;
+  w.settle_iterations = std::max(a.settle_iterations, b.settle_iterations);
+  w.settle_residual = std::max(a.settle_residual, b.settle_residual);
+  w.failed_contact_queries += b.failed_contact_queries;
+  return w;
 }
 
 }  // namespace
@@ -381,125 +581,231 @@ std::vector<CheckpointId> StudyCheckpoints(const Scenario& sc, const std::string
 MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt) {
   MotionResult res;
   res.name = motion.name;
-  const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
-  const auto link_poses = LinkPosesOverMotion(*sc.robot, motion);
-  const RunOptions run_opt = PvRunOptions(sc);
-  const int nseg = static_cast<int>(sc.segments.size());
-  PvJournal journal(sc, motion.name, false, opt.checkpoint_dir);
-  // Flat task list over all segments: (segment, PV index) of every PV not yet finished.
-  std::vector<std::pair<int, int>> todo;
-  std::vector<int> subs_flat;
-  for (int n = 0; n < nseg; ++n) {
-    const SegmentSpec& spec = sc.segments[n];
-    SegmentResult seg;
-    seg.name = spec.name;
-    seg.num_s = static_cast<int>(spec.sub_segments.size());
-    seg.num_a = static_cast<int>(sc.guides[spec.from].candidates.size());
-    seg.num_b = static_cast<int>(sc.guides[spec.to].candidates.size());
-    seg.pvs.resize(static_cast<size_t>(seg.num_s) * seg.num_a * seg.num_b);
-    for (int i = 0; i < seg.num_s; ++i)
-      for (int j = 0; j < seg.num_a; ++j)
-        for (int k = 0; k < seg.num_b; ++k) {
-          PvRecord& pv = seg.pvs[seg.Index(i, j, k)];
-          pv.s_index = i;
-          pv.config_a = j;
-          pv.config_b = k;
-        }
-    seg.d0 = static_cast<int>(seg.pvs.size());
-    subs_flat.insert(subs_flat.end(), spec.sub_segments.begin(), spec.sub_segments.end());
-    if (journal.on())
-      for (const auto& [idx, rec] : journal.Finished(n)) {
-        seg.pvs[idx].run = rec;
-        seg.pvs[idx].done = true;
-        ++seg.restored;
-      }
-    for (int idx = 0; idx < seg.d0; ++idx)
-      if (!seg.pvs[idx].done) todo.emplace_back(n, idx);
-    res.segments.push_back(std::move(seg));
-  }
-  long long total = 0;
-  for (const auto& s : res.segments) total += s.d0;
-  if (opt.start_cache != nullptr && opt.start_cache->segments.empty()) {
-    opt.start_cache->segments.resize(nseg);
-    for (int n = 0; n < nseg; ++n) opt.start_cache->segments[n].resize(res.segments[n].pvs.size());
+  CandidateRunner runner(sc, motion, false, opt, std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures));
+  res.segments = NewSegments(sc, runner.journal());
+  PrepareStartCache(opt, res.segments);
+  long long total = 0, finished = 0;
+  for (const SegmentResult& s : res.segments) {
+    total += s.d0;
+    finished += s.restored;
   }
   Progress progress(motion.name, total, opt.progress);
-  long long finished = total - static_cast<long long>(todo.size());
   progress.SetFirst(finished);
-  // Rounds of PVs, each run in parallel; each PV writes only its own slot. Checkpoint appends and
-  // progress are serialised; neither affects any result. Exhaustive: one round of every PV.
-  // Pruned: the rounds of PrunedRound, each chosen from the records of the rounds before it only,
-  // so that the set simulated does not depend on the thread count. Within a round the suspects of
-  // a crashed worker run first, alone.
-  auto run_one = [&](int t) {
-    const auto [n, idx] = todo[t];
-    const SegmentSpec& spec = sc.segments[n];
-    PvRecord& pv = res.segments[n].pvs[idx];
-    const GuideSpec& ga = sc.guides[spec.from];
-    const GuideSpec& gb = sc.guides[spec.to];
-    const std::vector<GuideFrame> guides{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
-                                         {gb.name, gb.link_index, gb.candidates[pv.config_b].ToPose()}};
-    StartState* start = opt.start_cache ? &opt.start_cache->segments[n][idx] : nullptr;
-    bool stopped = false;
-#pragma omp critical(cablepath_checkpoint)
-    {
-      journal.Begin(n, idx);
-      stopped = journal.failed();
-    }
-    if (stopped) return;
-    pv.run = RunPvWithFaults(motion.name, spec.name, idx, sc, world, motion, link_poses, guides,
-                             {spec.sub_segments[pv.s_index]}, run_opt, start);
-    pv.done = true;
-#pragma omp critical(cablepath_checkpoint)
-    {
-      journal.Finish(n, idx, pv.run);
-      progress.Done(++finished);
-    }
-  };
+  // Exhaustive: one round of every PV. Pruned: the 2R+1 rounds of RoundCandidates, each chosen
+  // from the records of the rounds before it only, so that the set simulated does not depend on
+  // the thread count (and a resumed run restores records into the same rounds).
   const int rounds = opt.exhaustive ? 1 : 2 * sc.robustness + 1;
   for (int round = 0; round < rounds; ++round) {
-    if (!opt.exhaustive) {
-      todo.clear();
-      for (int n = 0; n < nseg; ++n)
-        for (int idx : PrunedRound(res.segments[n], sc.thresholds, sc.robustness, round)) todo.emplace_back(n, idx);
+    std::vector<Task> todo;
+    for (size_t n = 0; n < res.segments.size(); ++n) {
+      const SegmentResult& seg = res.segments[n];
+      std::vector<char> failed(seg.pvs.size()), wanted(seg.pvs.size());
+      for (size_t i = 0; i < seg.pvs.size(); ++i) {
+        failed[i] = Fails(seg.pvs[i], sc.thresholds);
+        wanted[i] = !seg.pvs[i].done;
+      }
+      for (int idx : RoundCandidates(seg, failed, wanted, sc.robustness, opt.exhaustive ? -1 : round))
+        todo.emplace_back(static_cast<int>(n), idx);
     }
-    size_t isolated = 0;
-    if (journal.on())
-      IsolateFirst(
-          todo, opt,
-          [&](const std::pair<int, int>& t) { return std::make_pair(journal.Name(t.first), int64_t{t.second}); },
-          &isolated);
-    const int count = static_cast<int>(todo.size());
-    for (int t = 0; t < static_cast<int>(isolated); ++t) run_one(t);
-#pragma omp parallel for schedule(dynamic, 1) num_threads(Threads(opt))
-    for (int t = static_cast<int>(isolated); t < count; ++t) run_one(t);
-    journal.Rethrow();
+    runner.Batch(
+        todo,
+        [&](const Task& t) -> const RunRecord& {
+          return RunSegmentPv(sc, runner, opt, t.first, t.second, res.segments[t.first].pvs[t.second]);
+        },
+        progress, finished);
     for (const auto& [n, idx] : todo)
       if (res.segments[n].pvs[idx].done) ++res.segments[n].simulated;
   }
-  // What pruning left out is decided without it: count it as finished.
-  progress.Done(total);
-  // D1, D2 per segment (serial, in index order).
-  for (SegmentResult& seg : res.segments) {
-    std::vector<bool> d1(seg.pvs.size());
-    for (size_t i = 0; i < seg.pvs.size(); ++i) {
-      PvRecord& pv = seg.pvs[i];
-      if (!pv.done) {
-        pv.violated = "not_simulated";
-        continue;
-      }
-      pv.in_d1 = MeetsConditions(pv.run, sc.thresholds, &pv.violated);
-      d1[i] = pv.in_d1;
-    }
-    const std::vector<bool> d2 = RobustFilter(d1, seg.num_s, seg.num_a, seg.num_b, sc.robustness);
-    seg.d1 = seg.d2 = 0;
-    for (size_t i = 0; i < seg.pvs.size(); ++i) {
-      seg.pvs[i].in_d2 = d2[i];
-      seg.d1 += d1[i];
-      seg.d2 += d2[i];
+  progress.Done(total);  // what pruning left out is decided without it
+  Decide(sc, res);
+  return res;
+}
+
+ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, const std::vector<Motion>& motions,
+                              const OptimizeOptions& opt, const std::vector<const MotionResult*>& own) {
+  const int nm = static_cast<int>(program.motions.size());
+  const int nseg = static_cast<int>(sc.segments.size());
+  if (static_cast<int>(motions.size()) != nm || (!own.empty() && static_cast<int>(own.size()) != nm))
+    throw std::invalid_argument("OptimizeProgram: program '" + program.name + "' has " + std::to_string(nm) +
+                                " motions, given " + std::to_string(motions.size()) + " motions and " +
+                                std::to_string(own.size()) + " results");
+  ProgramResult res;
+  res.name = program.name;
+  for (int m : program.motions) res.motions.push_back(sc.motions[m].name);
+  const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
+  // Per motion: its runner (and checkpoints, the same files as OptimizeMotion's) and its records.
+  std::vector<std::unique_ptr<CandidateRunner>> runners;
+  std::vector<std::vector<SegmentResult>> segs;
+  long long total = 0, finished = 0;
+  for (int m = 0; m < nm; ++m) {
+    runners.push_back(std::make_unique<CandidateRunner>(sc, motions[m], false, opt, world));
+    segs.push_back(NewSegments(sc, runners[m]->journal()));
+    for (int n = 0; n < nseg; ++n) {
+      SegmentResult& s = segs[m][n];
+      if (!own.empty() && own[m] != nullptr)
+        for (int idx = 0; idx < s.d0; ++idx) {
+          const PvRecord& o = own[m]->segments[n].pvs[idx];
+          if (o.done && !s.pvs[idx].done) {
+            s.pvs[idx].run = o.run;
+            s.pvs[idx].done = true;
+          }
+        }
+      total += s.d0;
+      for (const PvRecord& pv : s.pvs) finished += pv.done;
     }
   }
-  JoinSegments(res.segments, subs_flat, sc, &res.d3, &res.best);
+  PrepareStartCache(opt, segs[0]);
+  Progress progress("program " + program.name, total, opt.progress);
+  progress.SetFirst(finished);
+  // failed[n][idx]: some motion's record fails the PV (it is then simulated in no other motion).
+  std::vector<std::vector<char>> failed(nseg);
+  auto update_failed = [&] {
+    for (int n = 0; n < nseg; ++n) {
+      failed[n].assign(segs[0][n].pvs.size(), 0);
+      for (int m = 0; m < nm; ++m)
+        for (size_t i = 0; i < failed[n].size(); ++i) failed[n][i] |= Fails(segs[m][n].pvs[i], sc.thresholds);
+    }
+  };
+  update_failed();
+  auto run_batch = [&](int m, const std::vector<Task>& todo) {
+    runners[m]->Batch(
+        todo,
+        [&](const Task& t) -> const RunRecord& {
+          return RunSegmentPv(sc, *runners[m], opt, t.first, t.second, segs[m][t.first].pvs[t.second]);
+        },
+        progress, finished);
+    for (const auto& [n, idx] : todo)
+      if (segs[m][n].pvs[idx].done) ++segs[m][n].simulated;
+    update_failed();
+  };
+  const int rounds = opt.exhaustive ? 1 : 2 * sc.robustness + 1;
+  for (int round = 0; round < rounds; ++round) {
+    // The motions that rejected the most PVs among the lengths of the earlier rounds go first
+    // (ties: as listed); only those rounds' records count, so that the order is the same at any
+    // thread count and after a resume.
+    std::vector<std::pair<long long, int>> order;
+    for (int m = 0; m < nm; ++m) {
+      long long rejected = 0;
+      for (int n = 0; n < nseg && round > 0; ++n) {
+        const SegmentResult& s = segs[m][n];
+        const std::vector<int> residues = ResidueOrder(s.num_s, sc.robustness);
+        std::vector<char> earlier(2 * sc.robustness + 1, 0);
+        for (int q = 0; q < round && q < static_cast<int>(residues.size()); ++q) earlier[residues[q]] = 1;
+        for (const PvRecord& pv : s.pvs)
+          rejected += earlier[pv.s_index % (2 * sc.robustness + 1)] && Fails(pv, sc.thresholds);
+      }
+      order.emplace_back(-rejected, m);
+    }
+    std::sort(order.begin(), order.end());
+    for (const auto& [neg_rejected, m] : order) {
+      std::vector<Task> todo;
+      for (int n = 0; n < nseg; ++n) {
+        const SegmentResult& s = segs[m][n];
+        std::vector<char> wanted(s.pvs.size());
+        for (size_t i = 0; i < s.pvs.size(); ++i) wanted[i] = !s.pvs[i].done && !failed[n][i];
+        for (int idx : RoundCandidates(s, failed[n], wanted, sc.robustness, opt.exhaustive ? -1 : round))
+          todo.emplace_back(n, idx);
+      }
+      run_batch(m, todo);
+    }
+  }
+  progress.Done(total);
+
+  // The program's records: the first (as listed) failing motion's, else the worst over all.
+  MotionResult& c = res.combined;
+  c.name = program.name;
+  c.segments = NewSegments(sc, PvJournal(sc, "", false, ""));
+  res.pvs.resize(nseg);
+  res.runs.assign(nm, 0);
+  res.rejected.assign(nm, 0);
+  for (int n = 0; n < nseg; ++n) {
+    SegmentResult& out = c.segments[n];
+    res.pvs[n].resize(out.pvs.size());
+    for (int m = 0; m < nm; ++m) {
+      out.simulated += segs[m][n].simulated;
+      out.restored += segs[m][n].restored;
+    }
+    for (size_t i = 0; i < out.pvs.size(); ++i) {
+      ProgramPv& pp = res.pvs[n][i];
+      PvRecord& pv = out.pvs[i];
+      bool all = true;
+      for (int m = 0; m < nm; ++m) {
+        const PvRecord& r = segs[m][n].pvs[i];
+        if (!r.done) {
+          all = false;
+          continue;
+        }
+        ++pp.runs;
+        ++res.runs[m];
+        if (pp.rejected_in < 0 && Fails(r, sc.thresholds)) pp.rejected_in = m;
+      }
+      if (pp.rejected_in >= 0) {
+        pv.run = segs[pp.rejected_in][n].pvs[i].run;
+        pv.done = true;
+        ++res.rejected[pp.rejected_in];
+      } else if (all) {
+        pv.run = segs[0][n].pvs[i].run;
+        pp.impulse_in = pp.stretch_in = pp.curvature_in = 0;
+        for (int m = 1; m < nm; ++m) {
+          int which[3];
+          pv.run = WorstOf(pv.run, segs[m][n].pvs[i].run, which);
+          if (which[0]) pp.impulse_in = m;
+          if (which[1]) pp.stretch_in = m;
+          if (which[2]) pp.curvature_in = m;
+        }
+        pv.done = true;
+      }  // else: decided without a record in every motion (not_simulated)
+    }
+  }
+  Decide(sc, c);
+
+  // Each motion's own d* over the other motions: its D2 windows (the planned lengths first),
+  // simulated where no record exists.
+  if (own.empty()) return res;
+  auto window = [&](int m, int n, std::vector<std::pair<int, int>>* out) {  // (PV index, S offset)
+    const Combination& b = *own[m]->best;
+    const SegmentResult& s = segs[0][n];
+    out->clear();
+    out->emplace_back(s.Index(b.s_index[n], b.config[n], b.config[n + 1]), 0);
+    for (int d = -sc.robustness; d <= sc.robustness; ++d)
+      if (d != 0) out->emplace_back(s.Index(b.s_index[n] + d, b.config[n], b.config[n + 1]), d);
+  };
+  std::vector<std::pair<int, int>> w;
+  for (int m2 = 0; m2 < nm; ++m2) {
+    std::set<Task> need;
+    for (int m = 0; m < nm; ++m) {
+      if (m == m2 || own[m] == nullptr || !own[m]->best) continue;
+      for (int n = 0; n < nseg; ++n) {
+        window(m, n, &w);
+        for (const auto& [idx, d] : w)
+          if (!segs[m2][n].pvs[idx].done) need.emplace(n, idx);
+      }
+    }
+    run_batch(m2, std::vector<Task>(need.begin(), need.end()));
+  }
+  for (int m = 0; m < nm; ++m) {
+    if (own[m] == nullptr || !own[m]->best) continue;
+    OptimumCheck check;
+    check.motion = m;
+    for (int m2 = 0; m2 < nm; ++m2) {
+      if (m2 == m) continue;
+      bool found = false;
+      for (int n = 0; n < nseg && !found; ++n) {
+        window(m, n, &w);
+        for (const auto& [idx, d] : w) {
+          const PvRecord& r = segs[m2][n].pvs[idx];
+          std::string violated;
+          if (r.done && MeetsConditions(r.run, sc.thresholds, &violated)) continue;
+          OptimumCheck::Failure f{m2, n, d, r.done ? violated : "not_simulated",
+                                  r.done ? ViolationTime(r.run, violated) : -1.0};
+          check.fails.push_back(f);
+          found = true;
+          break;
+        }
+      }
+    }
+    res.optima.push_back(check);
+  }
   return res;
 }
 
@@ -507,9 +813,6 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
   MotionResult res;
   res.name = motion.name;
   res.whole_cable = true;
-  const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
-  const auto link_poses = LinkPosesOverMotion(*sc.robot, motion);
-  const RunOptions run_opt = PvRunOptions(sc);
   const int nseg = static_cast<int>(sc.segments.size());
   const int ng = static_cast<int>(sc.guides.size());
   // Mixed radix: S index of every segment, then the configuration of every guide.
@@ -531,80 +834,50 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
     }
     return digits;
   };
-  auto encode = [&](const std::vector<int>& digits) {
-    long long idx = 0;
-    for (size_t d = 0; d < radix.size(); ++d) idx = idx * radix[d] + digits[d];
-    return idx;
-  };
+  CandidateRunner runner(sc, motion, true, opt, std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures));
   std::vector<RunRecord> records(static_cast<size_t>(total));
   std::vector<char> done(static_cast<size_t>(total), 0);
-  PvJournal journal(sc, motion.name, true, opt.checkpoint_dir);
-  if (journal.on())
-    for (const auto& [idx, rec] : journal.Finished(0)) {
+  if (runner.journal().on())
+    for (const auto& [idx, rec] : runner.journal().Finished(0)) {
       records[idx] = rec;
       done[idx] = 1;
     }
-  std::vector<long long> todo;
+  std::vector<Task> todo;
   for (long long i = 0; i < total; ++i)
-    if (!done[i]) todo.push_back(i);
-  size_t isolated = 0;
-  if (journal.on())
-    IsolateFirst(
-        todo, opt, [&](long long i) { return std::make_pair(journal.Name(0), int64_t{i}); }, &isolated);
+    if (!done[i]) todo.emplace_back(0, i);
   Progress progress(motion.name + " whole cable", total, opt.progress);
   long long finished = total - static_cast<long long>(todo.size());
   progress.SetFirst(finished);
-  const long long count = static_cast<long long>(todo.size());
-  auto run_one = [&](long long t) {
-    const long long idx = todo[t];
-    const std::vector<int> dg = decode(idx);
-    std::vector<GuideFrame> guides;
-    for (int g = 0; g < ng; ++g)
-      guides.push_back({sc.guides[g].name, sc.guides[g].link_index, sc.guides[g].candidates[dg[nseg + g]].ToPose()});
-    std::vector<int> subs;
-    for (int n = 0; n < nseg; ++n) subs.push_back(sc.segments[n].sub_segments[dg[n]]);
-    bool stopped = false;
-#pragma omp critical(cablepath_checkpoint)
-    {
-      journal.Begin(0, idx);
-      stopped = journal.failed();
-    }
-    if (stopped) return;
-    records[idx] = RunPvWithFaults(motion.name, "whole", idx, sc, world, motion, link_poses, guides, subs, run_opt,
-                                   nullptr);
-#pragma omp critical(cablepath_checkpoint)
-    {
-      journal.Finish(0, idx, records[idx]);
-      progress.Done(++finished);
-    }
-  };
-  for (long long t = 0; t < static_cast<long long>(isolated); ++t) run_one(t);
-#pragma omp parallel for schedule(dynamic, 1) num_threads(Threads(opt))
-  for (long long t = static_cast<long long>(isolated); t < count; ++t) run_one(t);
-  journal.Rethrow();
-  std::vector<char> d1(static_cast<size_t>(total));
+  runner.Batch(
+      todo,
+      [&](const Task& t) -> const RunRecord& {
+        const std::vector<int> dg = decode(t.second);
+        std::vector<GuideFrame> guides;
+        for (int g = 0; g < ng; ++g)
+          guides.push_back(
+              {sc.guides[g].name, sc.guides[g].link_index, sc.guides[g].candidates[dg[nseg + g]].ToPose()});
+        std::vector<int> subs;
+        for (int n = 0; n < nseg; ++n) subs.push_back(sc.segments[n].sub_segments[dg[n]]);
+        records[t.second] = runner.Simulate("whole", t.second, guides, subs, nullptr);
+        return records[t.second];
+      },
+      progress, finished);
+  // D1 (Eq. 3); D2 (Eqs. 4-5) with R-neighbours along every segment's S; d* among D2 (Eq. 7).
+  std::vector<bool> d1(static_cast<size_t>(total));
   res.whole_pvs.resize(static_cast<size_t>(total));
   for (long long i = 0; i < total; ++i) {
     MotionResult::WholePv& pv = res.whole_pvs[i];
     pv.digits = decode(i);
     pv.run = records[i];
     d1[i] = pv.in_d1 = MeetsConditions(records[i], sc.thresholds, &pv.violated);
-    res.whole_d1 += d1[i];
+    res.whole_d1 += pv.in_d1;
   }
+  std::vector<int> s_axes(nseg);
+  for (int n = 0; n < nseg; ++n) s_axes[n] = n;
+  const std::vector<bool> d2 = RobustFilterAlong(d1, radix, s_axes, sc.robustness);
   for (long long i = 0; i < total; ++i) {
-    if (!d1[i]) continue;
-    std::vector<int> dg = decode(i);
-    bool robust = true;
-    for (int n = 0; n < nseg && robust; ++n) {
-      const int r = sc.robustness, in = dg[n];
-      if (in - r < 0 || in + r > radix[n] - 1) robust = false;
-      for (int di = -r; di <= r && robust; ++di) {
-        std::vector<int> nb = dg;
-        nb[n] = in + di;
-        robust = d1[encode(nb)];
-      }
-    }
-    if (!robust) continue;
+    if (!d2[i]) continue;
+    const std::vector<int>& dg = res.whole_pvs[i].digits;
     res.whole_pvs[i].in_d2 = true;
     ++res.whole_d2;
     Combination c;

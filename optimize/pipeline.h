@@ -89,6 +89,43 @@ struct OptimizeOptions {
   std::set<std::pair<std::string, int64_t>> isolate;
 };
 
+// A program (ProgramSpec): its motions optimised as one. A PV is in the program's D1 of a segment
+// only if it meets Conditions 1-3 in every motion; D2 (Eqs. 4-5), D3 (Eq. 6) and d* (Eq. 7)
+// follow unchanged, with each PV's margins the worst over the motions.
+struct ProgramPv {
+  int rejected_in = -1;  // the first motion (index into ProgramResult::motions) whose record fails it; -1 none
+  int runs = 0;          // motions with a record of it (simulated or restored)
+  // In the program's D1: the motion that gave each worst extreme of the combined record.
+  int impulse_in = -1, stretch_in = -1, curvature_in = -1;
+};
+
+// A member motion's own d* (from its per-motion optimisation) over the program's other motions:
+// where one of its segments' D2 windows fails (the planned length checked first).
+struct OptimumCheck {
+  int motion = -1;  // whose d* (index into ProgramResult::motions)
+  struct Failure {
+    int motion = -1;       // where it fails (index into ProgramResult::motions)
+    int segment = -1;      // the first segment (in cable order) that fails there
+    int s_offset = 0;      // 0: the planned length; +-1..R: a length of its D2 window
+    std::string violated;  // the failed conditions
+    double time = -1.0;    // s: when the first of them reached its extreme (-1: not a condition)
+  };
+  std::vector<Failure> fails;  // one per other motion in which it fails, as listed; empty: it holds in all
+};
+
+struct ProgramResult {
+  std::string name;
+  std::vector<std::string> motions;  // as listed in the program
+  // The program's segments, D1, D2, D3 and d*: per PV the worst record over the motions where it
+  // meets the conditions in all of them, else the rejecting motion's record; `simulated` and
+  // `restored` count PV runs over all the motions.
+  MotionResult combined;
+  std::vector<std::vector<ProgramPv>> pvs;  // per segment, as SegmentResult::pvs
+  std::vector<long long> runs;              // per motion: PVs with a record in it
+  std::vector<long long> rejected;          // per motion: PVs it is the first (as listed) to reject
+  std::vector<OptimumCheck> optima;         // only where the per-motion results were given
+};
+
 // One checkpoint file of a study: its name in the checkpoint folder, its fingerprint (the build,
 // every input file's digest, the motion and the segment) and the number of PVs it covers.
 struct CheckpointId {
@@ -107,6 +144,16 @@ Margins MarginsOf(const RunRecord& r, const Thresholds& t);
 
 // Eqs. 4-5 over one segment's D1 flags (indexed as SegmentResult::Index).
 std::vector<bool> RobustFilter(const std::vector<bool>& d1, int num_s, int num_a, int num_b, int r);
+// Eqs. 4-5 over a mixed-radix index (the first digit varying slowest): a PV is robust if it is in
+// D1 with all its R-neighbours along every axis in `axes`, inside the border on each of them.
+// RobustFilter is the segment's case (radix I_n, J_n, J_{n+1}; axis 0); the whole cable's
+// (Sec. 5.2) has one S axis per segment.
+std::vector<bool> RobustFilterAlong(const std::vector<bool>& d1, const std::vector<int>& radix,
+                                    const std::vector<int>& axes, int r);
+
+// The failed conditions' first extreme: when the record reached the extreme of the first
+// condition named in `violated` (impulse, stretch or curvature); -1 if it names none of them.
+double ViolationTime(const RunRecord& r, const std::string& violated);
 
 // Eqs. 6-7: counts D3 and finds d* among the segments' D2 sets. `num_configs` per guide.
 void JoinSegments(const std::vector<SegmentResult>& segs, const std::vector<int>& sub_segments_of, const Scenario& sc,
@@ -117,6 +164,17 @@ void JoinSegments(const std::vector<SegmentResult>& segs, const std::vector<int>
 // 2R+1 rounds and a PV is skipped once every D2 window (Eq. 4) holding it has a failure. With a checkpoint folder, finished
 // PVs are appended there as they finish and read back on the next run with the same scenario.
 MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt);
+
+// Runs D0..d* for a program over its motions (`motions`: built from the program's motions, in its
+// order), sharing the per-motion checkpoints of OptimizeMotion. A PV that failed in one motion is
+// simulated in no other; unless opt.exhaustive, the PVs run in OptimizeMotion's 2R+1 rounds with
+// a PV skipped once every D2 window holding it has a failure in any motion, and in each round the
+// motions that rejected the most PVs in the earlier rounds go first. D1, D2, D3 and d* equal the
+// intersection of the per-motion D1 sets. `own`, if given (one per motion, or null), are the
+// motions' own results of this run: their records are reused, and each own d* is checked over the
+// program's other motions (simulating its PVs where no record exists).
+ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, const std::vector<Motion>& motions,
+                              const OptimizeOptions& opt, const std::vector<const MotionResult*>& own = {});
 
 // Sec. 5.2: every combination of all segments' S and all guides' configurations, the whole cable
 // simulated at once; D1/D2 as above with R-neighbours along each segment's S.

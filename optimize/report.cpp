@@ -41,9 +41,86 @@ std::string Vec(const Vec3& v, double scale) {
   return "[" + Num(v.x() * scale) + ", " + Num(v.y() * scale) + ", " + Num(v.z() * scale) + "]";
 }
 
+// d* as result.json gives it: lengths per segment, configurations per guide, margins.
+void WriteBest(std::ostream& o, const Scenario& sc, const Combination& c) {
+  o << "{\"total_sub_segments\": " << c.total_sub_segments
+    << ", \"total_length_mm\": " << Num(c.total_sub_segments * sc.cable.pitch * 1e3) << ", \"segments\": [";
+  for (size_t n = 0; n < sc.segments.size(); ++n) {
+    const int s = sc.segments[n].sub_segments[c.s_index[n]];
+    o << (n ? ", " : "") << "{\"name\": " << Quote(sc.segments[n].name) << ", \"sub_segments\": " << s
+      << ", \"length_mm\": " << Num(s * sc.cable.pitch * 1e3) << "}";
+  }
+  o << "], \"guides\": [";
+  for (size_t g = 0; g < sc.guides.size(); ++g) {
+    const GuideConfig& gc = sc.guides[g].candidates[c.config[g]];
+    o << (g ? ", " : "") << "{\"name\": " << Quote(sc.guides[g].name) << ", \"link\": " << Quote(sc.guides[g].link)
+      << ", \"candidate\": " << c.config[g] << ", \"xyz_mm\": " << Vec(gc.xyz, 1e3)
+      << ", \"rpy_deg\": " << Vec(gc.rpy, kRad) << "}";
+  }
+  o << "], \"margins\": {\"impulse_ns\": " << Num(c.margins.impulse)
+    << ", \"stretch_percent\": " << Num(c.margins.stretch * 100)
+    << ", \"curvature_mm\": " << Num(c.margins.curvature * 1e3) << "}}";
+}
+
+// Per motion of a program: the conditions of the PVs it was the first (as listed) to reject.
+std::vector<std::map<std::string, long long>> RejectionReasons(const ProgramResult& p) {
+  std::vector<std::map<std::string, long long>> why(p.motions.size());
+  for (size_t n = 0; n < p.pvs.size(); ++n)
+    for (size_t i = 0; i < p.pvs[n].size(); ++i)
+      if (p.pvs[n][i].rejected_in >= 0) ++why[p.pvs[n][i].rejected_in][p.combined.segments[n].pvs[i].violated];
+  return why;
+}
+
+void WriteProgram(std::ostream& o, const Scenario& sc, const ProgramResult& p) {
+  const MotionResult& c = p.combined;
+  const long long nm = static_cast<long long>(p.motions.size());
+  o << "\n  {\"name\": " << Quote(p.name) << ", \"motions\": [";
+  for (size_t m = 0; m < p.motions.size(); ++m) o << (m ? ", " : "") << Quote(p.motions[m]);
+  o << "], \"segments\": [";
+  for (size_t n = 0; n < c.segments.size(); ++n) {
+    const SegmentResult& s = c.segments[n];
+    long long runs = 0;
+    for (const ProgramPv& pp : p.pvs[n]) runs += pp.runs;
+    o << (n ? ", " : "") << "{\"name\": " << Quote(s.name) << ", \"D0\": " << s.d0 << ", \"D1\": " << s.d1
+      << ", \"D2\": " << s.d2 << ", \"runs\": " << runs << ", \"runs_not_needed\": " << s.d0 * nm - runs << "}";
+  }
+  o << "], \"D3\": " << c.d3 << ", \"best\": ";
+  if (c.best)
+    WriteBest(o, sc, *c.best);
+  else
+    o << "null";
+  const auto why = RejectionReasons(p);
+  o << ", \"per_motion\": [";
+  for (size_t m = 0; m < p.motions.size(); ++m) {
+    o << (m ? ", " : "") << "{\"name\": " << Quote(p.motions[m]) << ", \"runs\": " << p.runs[m]
+      << ", \"rejected\": " << p.rejected[m] << ", \"rejected_by\": {";
+    bool first = true;
+    for (const auto& [reason, count] : why[m]) {
+      o << (first ? "" : ", ") << Quote(reason) << ": " << count;
+      first = false;
+    }
+    o << "}}";
+  }
+  o << "], \"optima\": [";
+  for (size_t k = 0; k < p.optima.size(); ++k) {
+    const OptimumCheck& oc = p.optima[k];
+    o << (k ? ", " : "") << "{\"motion\": " << Quote(p.motions[oc.motion])
+      << ", \"holds\": " << (oc.fails.empty() ? "true" : "false") << ", \"fails\": [";
+    for (size_t f = 0; f < oc.fails.size(); ++f) {
+      const OptimumCheck::Failure& x = oc.fails[f];
+      o << (f ? ", " : "") << "{\"motion\": " << Quote(p.motions[x.motion])
+        << ", \"segment\": " << Quote(sc.segments[x.segment].name) << ", \"s_offset\": " << x.s_offset
+        << ", \"violated\": " << Quote(x.violated) << ", \"time_s\": " << Num(x.time) << "}";
+    }
+    o << "]}";
+  }
+  o << "]}";
+}
+
 }  // namespace
 
-std::string ResultJson(const Scenario& sc, const std::vector<MotionResult>& results) {
+std::string ResultJson(const Scenario& sc, const std::vector<MotionResult>& results,
+                       const std::vector<ProgramResult>& programs) {
   std::ostringstream o;
   o << "{\"scenario\": " << Quote(sc.file) << ", \"motions\": [";
   for (size_t m = 0; m < results.size(); ++m) {
@@ -66,26 +143,15 @@ std::string ResultJson(const Scenario& sc, const std::vector<MotionResult>& resu
       o << "null}";
       continue;
     }
-    const Combination& c = *r.best;
-    o << "{\"total_sub_segments\": " << c.total_sub_segments
-      << ", \"total_length_mm\": " << Num(c.total_sub_segments * sc.cable.pitch * 1e3) << ", \"segments\": [";
-    for (size_t n = 0; n < sc.segments.size(); ++n) {
-      const int s = sc.segments[n].sub_segments[c.s_index[n]];
-      o << (n ? ", " : "") << "{\"name\": " << Quote(sc.segments[n].name) << ", \"sub_segments\": " << s
-        << ", \"length_mm\": " << Num(s * sc.cable.pitch * 1e3) << "}";
-    }
-    o << "], \"guides\": [";
-    for (size_t g = 0; g < sc.guides.size(); ++g) {
-      const GuideConfig& gc = sc.guides[g].candidates[c.config[g]];
-      o << (g ? ", " : "") << "{\"name\": " << Quote(sc.guides[g].name) << ", \"link\": " << Quote(sc.guides[g].link)
-        << ", \"candidate\": " << c.config[g] << ", \"xyz_mm\": " << Vec(gc.xyz, 1e3)
-        << ", \"rpy_deg\": " << Vec(gc.rpy, kRad) << "}";
-    }
-    o << "], \"margins\": {\"impulse_ns\": " << Num(c.margins.impulse)
-      << ", \"stretch_percent\": " << Num(c.margins.stretch * 100)
-      << ", \"curvature_mm\": " << Num(c.margins.curvature * 1e3) << "}}}";
+    WriteBest(o, sc, *r.best);
+    o << "}";
   }
-  o << "\n]}\n";
+  o << "\n], \"programs\": [";
+  for (size_t p = 0; p < programs.size(); ++p) {
+    if (p) o << ",";
+    WriteProgram(o, sc, programs[p]);
+  }
+  o << (programs.empty() ? "" : "\n") << "]}\n";
   return o.str();
 }
 
@@ -97,8 +163,46 @@ void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<
   WriteFileAtomically(path, PvsCsv(sc, results));
 }
 
-void WriteResults(const std::string& dir, const Scenario& sc, const std::vector<MotionResult>& results) {
-  WriteFilesAtomically({{dir + "/pvs.csv", PvsCsv(sc, results)}, {dir + "/result.json", ResultJson(sc, results)}});
+void WriteResults(const std::string& dir, const Scenario& sc, const std::vector<MotionResult>& results,
+                  const std::vector<ProgramResult>& programs) {
+  WriteFilesAtomically({{dir + "/pvs.csv", PvsCsv(sc, results)},
+                        {dir + "/programs.csv", ProgramsCsv(sc, programs)},
+                        {dir + "/result.json", ResultJson(sc, results, programs)}});
+}
+
+std::string ProgramsCsv(const Scenario& sc, const std::vector<ProgramResult>& programs) {
+  std::ostringstream o;
+  o << "program,segment,index,sub_segments,length_mm,guide_a,config_a,guide_b,config_b,status,violated,rejected_in,"
+       "violation_time_s,runs,max_impulse_ns,impulse_motion,max_stretch_percent,stretch_motion,min_curvature_mm,"
+       "curvature_motion,in_D1,in_D2\n";
+  for (const ProgramResult& p : programs)
+    for (size_t n = 0; n < p.combined.segments.size(); ++n) {
+      const SegmentResult& s = p.combined.segments[n];
+      const SegmentSpec& spec = sc.segments[n];
+      for (size_t i = 0; i < s.pvs.size(); ++i) {
+        const PvRecord& pv = s.pvs[i];
+        const ProgramPv& pp = p.pvs[n][i];
+        const int sub = spec.sub_segments[pv.s_index];
+        o << p.name << "," << s.name << "," << i << "," << sub << "," << Num(sub * sc.cable.pitch * 1e3) << ","
+          << sc.guides[spec.from].name << "," << pv.config_a << "," << sc.guides[spec.to].name << "," << pv.config_b
+          << ",";
+        if (!pv.done) {  // decided without a record in every motion
+          o << "not_simulated,none,,," << pp.runs << ",,,,,,,0,0\n";
+          continue;
+        }
+        auto motion = [&](int m) { return m >= 0 ? p.motions[m] : std::string(); };
+        const bool rejected = pp.rejected_in >= 0;
+        const RunRecord& r = pv.run;
+        o << RunStatusName(r.status) << "," << (pv.violated.empty() ? "none" : pv.violated) << ","
+          << motion(pp.rejected_in) << "," << (rejected ? Num(ViolationTime(r, pv.violated)) : "") << "," << pp.runs
+          << "," << Num(r.max_impulse.value) << "," << (rejected ? motion(pp.rejected_in) : motion(pp.impulse_in))
+          << "," << Num(r.max_stretch.value * 100) << "," << (rejected ? motion(pp.rejected_in) : motion(pp.stretch_in))
+          << "," << Num(r.min_curvature.value * 1e3) << ","
+          << (rejected ? motion(pp.rejected_in) : motion(pp.curvature_in)) << "," << pv.in_d1 << "," << pv.in_d2
+          << "\n";
+      }
+    }
+  return o.str();
 }
 
 std::string PvsCsv(const Scenario& sc, const std::vector<MotionResult>& results) {
@@ -154,7 +258,85 @@ std::string PvsCsv(const Scenario& sc, const std::vector<MotionResult>& results)
   return o.str();
 }
 
-void PrintSummary(std::ostream& out, const Scenario& sc, const std::vector<MotionResult>& results) {
+namespace {
+
+void PrintBest(std::ostream& out, const Scenario& sc, const Combination& c) {
+  char line[256];
+  std::snprintf(line, sizeof line, "  d*: %d sub-segments, %.0f mm:", c.total_sub_segments,
+                c.total_sub_segments * sc.cable.pitch * 1e3);
+  out << line;
+  for (size_t n = 0; n < sc.segments.size(); ++n)
+    out << " " << sc.segments[n].name << "=" << sc.segments[n].sub_segments[c.s_index[n]];
+  for (size_t g = 0; g < sc.guides.size(); ++g) {
+    const GuideConfig& gc = sc.guides[g].candidates[c.config[g]];
+    std::snprintf(line, sizeof line, " %s=(%.0f,%.0f,%.0f mm; %.0f,%.0f,%.0f deg)", sc.guides[g].name.c_str(),
+                  gc.xyz.x() * 1e3, gc.xyz.y() * 1e3, gc.xyz.z() * 1e3, gc.rpy.x() * kRad, gc.rpy.y() * kRad,
+                  gc.rpy.z() * kRad);
+    out << line;
+  }
+  out << "\n";
+}
+
+void PrintProgram(std::ostream& out, const Scenario& sc, const ProgramResult& p) {
+  const MotionResult& c = p.combined;
+  out << "program " << p.name << " (" << p.motions.size() << " motions:";
+  for (const std::string& m : p.motions) out << " " << m;
+  out << ")\n";
+  for (size_t n = 0; n < c.segments.size(); ++n) {
+    const SegmentResult& s = c.segments[n];
+    long long runs = 0;
+    for (const ProgramPv& pp : p.pvs[n]) runs += pp.runs;
+    out << "  " << s.name << ": |D0| " << s.d0 << "  |D1| " << s.d1 << "  |D2| " << s.d2 << "  (PV runs " << runs
+        << " of " << static_cast<long long>(s.d0) * static_cast<long long>(p.motions.size()) << ": restored "
+        << s.restored << ", simulated " << s.simulated << ")\n";
+  }
+  out << "  |D3| " << c.d3 << "\n";
+  if (c.best)
+    PrintBest(out, sc, *c.best);
+  else
+    out << "  d*: none (no cable path meets the conditions, robustly, in every motion of the program)\n";
+  // Which motions ruled the PVs out: the first (as listed) whose record fails each.
+  const auto why = RejectionReasons(p);
+  std::vector<std::pair<long long, size_t>> ranked;
+  for (size_t m = 0; m < p.motions.size(); ++m) ranked.emplace_back(-p.rejected[m], m);
+  std::sort(ranked.begin(), ranked.end());
+  out << "  rejected first by:";
+  for (size_t k = 0; k < ranked.size(); ++k) {
+    const size_t m = ranked[k].second;
+    out << (k ? "," : "") << " " << p.motions[m] << " " << p.rejected[m];
+    std::vector<std::pair<long long, std::string>> reasons;
+    for (const auto& [reason, count] : why[m]) reasons.emplace_back(-count, reason);
+    std::sort(reasons.begin(), reasons.end());
+    for (size_t r = 0; r < reasons.size() && r < 2; ++r)
+      out << (r ? "; " : " (") << reasons[r].second << " " << -reasons[r].first;
+    if (!reasons.empty()) out << ")";
+  }
+  out << "\n";
+  // The motions that rule out the per-motion optima.
+  for (const OptimumCheck& oc : p.optima) {
+    out << "  " << p.motions[oc.motion] << "'s d* ";
+    if (oc.fails.empty()) {
+      out << "holds in every motion of the program\n";
+      continue;
+    }
+    out << "fails in";
+    for (size_t f = 0; f < oc.fails.size(); ++f) {
+      const OptimumCheck::Failure& x = oc.fails[f];
+      char t[64] = "";
+      if (x.time >= 0) std::snprintf(t, sizeof t, " at %.2f s", x.time);
+      char off[48] = "";
+      if (x.s_offset != 0) std::snprintf(off, sizeof off, ", its length %+d step(s)", x.s_offset);
+      out << (f ? "," : "") << " " << p.motions[x.motion] << " (" << sc.segments[x.segment].name << off << ": "
+          << x.violated << t << ")";
+    }
+    out << "\n";
+  }
+}
+
+}  // namespace
+
+void PrintSummary(std::ostream& out, const Scenario& sc, const std::vector<MotionResult>& results,
+                  const std::vector<ProgramResult>& programs) {
   for (const MotionResult& r : results) {
     out << "motion " << r.name << (r.whole_cable ? " (whole cable)" : "") << "\n";
     if (r.whole_cable) {
@@ -182,21 +364,7 @@ void PrintSummary(std::ostream& out, const Scenario& sc, const std::vector<Motio
       out << "  d*: none (no applicable PV)\n";
       continue;
     }
-    const Combination& c = *r.best;
-    char line[256];
-    std::snprintf(line, sizeof line, "  d*: %d sub-segments, %.0f mm:", c.total_sub_segments,
-                  c.total_sub_segments * sc.cable.pitch * 1e3);
-    out << line;
-    for (size_t n = 0; n < sc.segments.size(); ++n)
-      out << " " << sc.segments[n].name << "=" << sc.segments[n].sub_segments[c.s_index[n]];
-    for (size_t g = 0; g < sc.guides.size(); ++g) {
-      const GuideConfig& gc = sc.guides[g].candidates[c.config[g]];
-      std::snprintf(line, sizeof line, " %s=(%.0f,%.0f,%.0f mm; %.0f,%.0f,%.0f deg)", sc.guides[g].name.c_str(),
-                    gc.xyz.x() * 1e3, gc.xyz.y() * 1e3, gc.xyz.z() * 1e3, gc.rpy.x() * kRad, gc.rpy.y() * kRad,
-                    gc.rpy.z() * kRad);
-      out << line;
-    }
-    out << "\n";
+    PrintBest(out, sc, *r.best);
   }
   if (results.size() > 1) {
     out << "\ndifficulty (applicable PVs |D3| per motion, Fig. 6):\n";
@@ -205,6 +373,10 @@ void PrintSummary(std::ostream& out, const Scenario& sc, const std::vector<Motio
       std::snprintf(line, sizeof line, "  %-12s %10lld\n", r.name.c_str(), r.d3);
       out << line;
     }
+  }
+  for (const ProgramResult& p : programs) {
+    if (!results.empty()) out << "\n";
+    PrintProgram(out, sc, p);
   }
 }
 

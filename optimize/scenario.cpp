@@ -349,6 +349,492 @@ Motion Scenario::BuildMotion(const MotionSpec& spec) const {
   return PlanMotion(spec.name, *robot, tool, spec.poses, spec.seed_deg * kDeg, limits, run.step.dt);
 }
 
+namespace {
+
+// LoadScenario, one section of the file per method, in the order later sections need them (the
+// robot before motions and guides, the guides and R before segments, segments before programs
+// and `simulate`). Each throws std::runtime_error naming the file, the key path and the value.
+class ScenarioLoader {
+ public:
+  ScenarioLoader(Scenario& sc, const YAML::Node& root)
+      : sc_(sc), root_(root, "", &sc.file), base_dir_(fs::path(sc.file).parent_path().string()) {}
+
+  void Load() {
+    root_.Keys({"robot", "fixtures", "motions", "cable", "guides", "segments", "thresholds", "robustness_r",
+                "tie_break", "simulation", "simulate", "programs"});
+    Robot();
+    Fixtures();
+    Simulation();
+    Motions();
+    Cable();
+    Guides();
+    Thresholds();
+    Segments();
+    Programs();
+    Simulate();
+    Final();
+  }
+
+ private:
+  // The robot: URDF, meshes, tool link and the per-joint motion limits.
+  void Robot() {
+    Scenario& sc = sc_;
+    const Node& root = root_;
+    const std::string& base_dir = base_dir_;
+    const Node rn = root.Required("robot");
+    rn.Keys({"urdf", "search_roots", "tool_link", "max_velocity_deg_s", "max_acceleration_deg_s2", "accel_fraction"});
+    UrdfLoadOptions& uo = urdf_options_;
+    if (rn.Has("search_roots"))
+      for (const Node& r : rn.Child("search_roots").Items()) {
+        const fs::path p = fs::path(r.String()).is_absolute() ? fs::path(r.String()) : fs::path(base_dir) / r.String();
+        if (!fs::is_directory(p)) r.Fail("not a folder: '" + p.string() + "'");
+        uo.search_roots.push_back(p.string());
+        sc.input_folders.push_back(p.string());
+      }
+    try {
+      const std::string urdf = ResolveFile(rn.Required("urdf"), base_dir);
+      sc.input_files.push_back(urdf);
+      sc.robot = std::make_shared<const RobotModel>(LoadUrdf(urdf, uo));
+    } catch (const std::runtime_error& e) {
+      if (std::string(e.what()).rfind("scenario", 0) == 0) throw;
+      rn.Child("urdf").Fail(e.what());
+    }
+    {
+      std::set<std::string> meshes;
+      for (const RobotLink& l : sc.robot->links)
+        for (const CollisionGeometry& g : l.collisions)
+          if (g.mesh && meshes.insert(g.mesh->source).second) sc.input_files.push_back(g.mesh->source);
+    }
+    const RobotModel& robot = *sc.robot;
+    const int dofs = robot.num_dofs();
+    sc.tool_link = rn.String("tool_link", robot.links.back().name);
+    try {
+      robot.LinkIndex(sc.tool_link);
+    } catch (const std::exception& e) {
+      rn.Child("tool_link").Fail(e.what());
+    }
+    auto per_joint = [&](const std::string& key, double def_factor) {
+      Eigen::VectorXd v(dofs);
+      if (rn.Has(key)) {
+        v = JointVector(rn.Child(key), dofs) * kDeg;
+      } else {
+        for (int d = 0; d < dofs; ++d) {
+          const double urdf_v = robot.joints[robot.dof_joints[d]].max_velocity;
+          if (!(urdf_v > 0))
+            rn.Child(key).Fail("missing, and the URDF gives no velocity for joint '" +
+                               robot.joints[robot.dof_joints[d]].name + "'");
+          v[d] = urdf_v * def_factor;
+        }
+      }
+      for (int d = 0; d < dofs; ++d)
+        if (!(v[d] > 0)) rn.Child(key).Fail("must be > 0 for every joint, got " + Node::Str(v[d] / kDeg));
+      return v;
+    };
+    sc.limits.max_velocity = per_joint("max_velocity_deg_s", 1.0);
+    sc.limits.max_acceleration = per_joint("max_acceleration_deg_s2", 2.0);
+    sc.limits.accel_fraction = rn.Number("accel_fraction", 0.25);
+    if (!(sc.limits.accel_fraction > 0 && sc.limits.accel_fraction <= 0.5))
+      rn.Child("accel_fraction").Fail("must be in (0, 0.5], got " + Node::Str(sc.limits.accel_fraction));
+  }
+
+  // Fixtures: boxes and meshes in the world frame (meshes confined as the URDF's are).
+  void Fixtures() {
+    Scenario& sc = sc_;
+    const Node& root = root_;
+    const std::string& base_dir = base_dir_;
+    const UrdfLoadOptions& uo = urdf_options_;
+    if (root.Has("fixtures"))
+      for (const Node& f : root.Child("fixtures").Items()) {
+        f.Keys({"name", "box_mm", "mesh", "scale", "xyz_mm", "rpy_deg"});
+        Fixture fx;
+        fx.name = f.Required("name").String();
+        const Vec3 rpy = f.Vector3("rpy_deg", Vec3::Zero()) * kDeg;
+        fx.X_WF = Pose{f.Vector3("xyz_mm", Vec3::Zero()) * 1e-3, QuatFromRpy(rpy.x(), rpy.y(), rpy.z())};
+        if (f.Has("box_mm") == f.Has("mesh")) f.Fail("give exactly one of 'box_mm' and 'mesh'");
+        if (f.Has("box_mm")) {
+          fx.type = GeometryType::kBox;
+          fx.size = f.Child("box_mm").Vector3() * 1e-3;
+          if (!(fx.size.array() > 0).all()) f.Child("box_mm").Fail("every size must be > 0");
+        } else {
+          fx.type = GeometryType::kMesh;
+          try {
+            // Confined as the URDF's meshes are: inside a search root or the scenario's folder.
+            std::vector<std::string> roots = uo.search_roots;
+            roots.push_back(base_dir.empty() ? std::string(".") : base_dir);
+            const std::string file = ResolveMeshPath(f.Child("mesh").String(), base_dir, roots);
+            fx.mesh = std::make_shared<const TriangleMesh>(LoadMesh(file, f.Vector3("scale", Vec3::Ones())));
+            sc.input_files.push_back(file);
+          } catch (const std::runtime_error& e) {
+            if (std::string(e.what()).rfind("scenario", 0) == 0) throw;
+            f.Child("mesh").Fail(e.what());
+          }
+        }
+        sc.fixtures.push_back(fx);
+      }
+  }
+
+  // Simulation settings: the step, the equilibrium solve, contacts.
+  void Simulation() {
+    Scenario& sc = sc_;
+    const Node& root = root_;
+    if (root.Has("simulation")) {
+      const Node s = root.Child("simulation");
+      s.Keys({"dt_s", "substeps", "iterations", "settle_s", "settle_dt_s", "settle_max_iterations",
+              "settle_tolerance_n", "settle_move_tolerance_mm", "contact_margin_mm", "max_speed_m_s",
+              "stop_at_first_violation", "guide_exclusion", "ignore_contacts", "gravity_m_s2"});
+      sc.run.gravity = s.Vector3("gravity_m_s2", sc.run.gravity);
+      sc.run.step.dt = s.Positive("dt_s", sc.run.step.dt);
+      sc.run.step.substeps = s.Integer("substeps", sc.run.step.substeps);
+      if (sc.run.step.substeps < 1) s.Child("substeps").Fail("must be >= 1");
+      if (sc.run.step.substeps > ScenarioLimits::kMaxSubsteps)
+        s.Child("substeps")
+            .Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSubsteps) + ", got " +
+                  std::to_string(sc.run.step.substeps));
+      sc.run.step.iterations = s.Integer("iterations", sc.run.step.iterations);
+      if (sc.run.step.iterations < 1) s.Child("iterations").Fail("must be >= 1");
+      if (sc.run.step.iterations > ScenarioLimits::kMaxIterations)
+        s.Child("iterations")
+            .Fail("must be <= " + std::to_string(ScenarioLimits::kMaxIterations) + ", got " +
+                  std::to_string(sc.run.step.iterations));
+      sc.run.step.contact_iterations = std::max(sc.run.step.contact_iterations, sc.run.step.iterations);
+      EquilibriumOptions& eq = sc.run.equilibrium;
+      sc.run.settle_time = s.NonNegative("settle_s", sc.run.settle_time);
+      eq.first_step = s.Positive("settle_dt_s", eq.first_step);
+      if (eq.first_step > eq.max_step) s.Child("settle_dt_s").Fail("must be <= " + std::to_string(eq.max_step));
+      eq.max_iterations = s.Integer("settle_max_iterations", eq.max_iterations);
+      if (eq.max_iterations < 1) s.Child("settle_max_iterations").Fail("must be >= 1");
+      if (eq.max_iterations > ScenarioLimits::kMaxSettleIterations)
+        s.Child("settle_max_iterations")
+            .Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSettleIterations) + ", got " +
+                  std::to_string(eq.max_iterations));
+      if (sc.run.settle_time / eq.first_step > static_cast<double>(ScenarioLimits::kMaxSettleSteps))
+        s.Child("settle_s")
+            .Fail(Node::Str(sc.run.settle_time) + " s in steps of settle_dt_s = " + Node::Str(eq.first_step) +
+                  " s is more than the limit of " + std::to_string(ScenarioLimits::kMaxSettleSteps) +
+                  " settling steps");
+      eq.force_tolerance = s.Positive("settle_tolerance_n", eq.force_tolerance);
+      eq.move_tolerance = s.Positive("settle_move_tolerance_mm", eq.move_tolerance * 1e3) * 1e-3;
+      sc.run.contact.margin = s.NonNegative("contact_margin_mm", sc.run.contact.margin * 1e3) * 1e-3;
+      sc.run.step.max_speed = s.Positive("max_speed_m_s", sc.run.step.max_speed);
+      sc.stop_at_first_violation = s.Bool("stop_at_first_violation", sc.stop_at_first_violation);
+      sc.run.guide_exclusion = s.Integer("guide_exclusion", sc.run.guide_exclusion);
+      if (sc.run.guide_exclusion < 0) s.Child("guide_exclusion").Fail("must be >= 0");
+      if (s.Has("ignore_contacts"))
+        for (const Node& n : s.Child("ignore_contacts").Items()) sc.run.ignored_obstacles.push_back(n.String());
+    }
+  }
+
+  // Motions: CSV time series, transit poses or generated pick-and-place cycles.
+  void Motions() {
+    Scenario& sc = sc_;
+    const Node& root = root_;
+    const std::string& base_dir = base_dir_;
+    const int dofs = sc.robot->num_dofs();
+    for (const Node& m : root.Required("motions").Items()) {
+      m.Keys({"name", "csv", "poses", "seed_deg", "pick_and_place"});
+      MotionSpec ms;
+      ms.name = m.Required("name").String();
+      for (const MotionSpec& o : sc.motions)
+        if (o.name == ms.name) m.Child("name").Fail("duplicate motion name '" + ms.name + "'");
+      const int kinds = m.Has("csv") + m.Has("poses") + m.Has("pick_and_place");
+      if (kinds != 1) m.Fail("give exactly one of 'csv', 'poses' and 'pick_and_place'");
+      ms.seed_deg = m.Has("seed_deg") ? JointVector(m.Child("seed_deg"), dofs) : Eigen::VectorXd::Zero(dofs);
+      if (m.Has("csv")) {
+        ms.kind = MotionSpec::Kind::kCsv;
+        ms.csv = ResolveFile(m.Child("csv"), base_dir);
+        sc.input_files.push_back(ms.csv);
+      } else if (m.Has("poses")) {
+        ms.kind = MotionSpec::Kind::kTransit;
+        for (const Node& p : m.Child("poses").Items()) {
+          p.Keys({"name", "joints_deg", "xyz_mm", "rpy_deg", "dwell_s"});
+          TransitPose tp;
+          tp.name = p.String("name", "");
+          tp.dwell_s = p.NonNegative("dwell_s", 0.0);
+          if (p.Has("joints_deg") == p.Has("xyz_mm")) p.Fail("give exactly one of 'joints_deg' and 'xyz_mm'");
+          if (p.Has("joints_deg")) {
+            tp.joints_deg = JointVector(p.Child("joints_deg"), dofs);
+          } else {
+            tp.cartesian = true;
+            tp.xyz_mm = p.Child("xyz_mm").Vector3();
+            tp.rpy_deg = p.Vector3("rpy_deg", Vec3::Zero());
+          }
+          ms.poses.push_back(tp);
+        }
+        if (ms.poses.empty()) m.Child("poses").Fail("empty list");
+        if (!m.Has("seed_deg") && !ms.poses.front().cartesian) ms.seed_deg = ms.poses.front().joints_deg;
+      } else {
+        ms.kind = MotionSpec::Kind::kPickAndPlace;
+        const Node pp = m.Child("pick_and_place");
+        pp.Keys({"yaw_deg", "start_deg", "dwell_s"});
+        const Eigen::VectorXd start = JointVector(pp.Required("start_deg"), dofs);
+        ms.poses = PickAndPlacePoses(start, pp.Required("yaw_deg").Number(), pp.NonNegative("dwell_s", 0.2));
+        ms.seed_deg = start;
+      }
+      sc.motions.push_back(ms);
+    }
+    if (sc.motions.empty()) root.Child("motions").Fail("empty list");
+  }
+
+  // The cable's properties, and the stiffness-to-inertia limit of docs/RELIABILITY.md.
+  void Cable() {
+    Scenario& sc = sc_;
+    const Node& root = root_;
+    if (root.Has("cable")) {
+      const Node c = root.Child("cable");
+      c.Keys({"pitch_mm", "cylinder_length_mm", "diameter_mm", "mass_per_m_kg", "stiffness_xyz_n_per_m",
+              "stiffness_twist_nm_per_rad", "stiffness_bend_nm_per_rad", "damping_xyz_ns_per_m",
+              "damping_rot_nms_per_rad", "friction"});
+      CableProperties& p = sc.cable;
+      p.pitch = c.Positive("pitch_mm", p.pitch * 1e3) * 1e-3;
+      p.cylinder_length = c.Positive("cylinder_length_mm", p.cylinder_length * 1e3) * 1e-3;
+      p.diameter = c.Positive("diameter_mm", p.diameter * 1e3) * 1e-3;
+      p.mass_per_length = c.Positive("mass_per_m_kg", p.mass_per_length);
+      p.stiffness_xyz = c.Positive("stiffness_xyz_n_per_m", p.stiffness_xyz);
+      p.stiffness_twist = c.Positive("stiffness_twist_nm_per_rad", p.stiffness_twist);
+      p.stiffness_bend = c.Positive("stiffness_bend_nm_per_rad", p.stiffness_bend);
+      p.damping_xyz = c.NonNegative("damping_xyz_ns_per_m", p.damping_xyz);
+      p.damping_rot = c.NonNegative("damping_rot_nms_per_rad", p.damping_rot);
+      p.friction = c.NonNegative("friction", p.friction);
+      if (p.cylinder_length > p.pitch) c.Child("cylinder_length_mm").Fail("longer than pitch_mm");
+    }
+    sc.run.contact.friction = sc.cable.friction;
+    {
+      // The springs against the inertia they act on (a clamp-face joint lumps twice the spring,
+      // cable/cable.cpp) at the longest step the solvers take (docs/RELIABILITY.md, "Limits").
+      const CableProperties& p = sc.cable;
+      const double h = std::max(sc.run.equilibrium.max_step, sc.run.step.dt);
+      const double m = p.mass_per_length * p.pitch, r = 0.5 * p.diameter;
+      const double i_twist = 0.5 * m * r * r, i_bend = m * (3 * r * r + p.pitch * p.pitch) / 12.0;
+      const Node c = root.Child("cable");
+      auto check = [&](const char* key, double k, double inertia, double power) {
+        const double ratio = 2.0 * k * std::pow(h, power) / inertia;
+        if (!(std::isfinite(ratio) && ratio <= ScenarioLimits::kMaxStiffnessRatio))
+          c.Child(key).Fail(Node::Str(k) + " against the sub-segment's inertia " + Node::Str(inertia) +
+                            " (from mass_per_m_kg, pitch_mm, diameter_mm) gives a ratio " + Node::Str(ratio) +
+                            " at the solver's longest step " + Node::Str(h) + " s, more than the limit " +
+                            Node::Str(ScenarioLimits::kMaxStiffnessRatio) + ": the model would lose every digit");
+      };
+      check("stiffness_xyz_n_per_m", p.stiffness_xyz, m, 2);
+      check("stiffness_twist_nm_per_rad", p.stiffness_twist, i_twist, 2);
+      check("stiffness_bend_nm_per_rad", p.stiffness_bend, i_bend, 2);
+      check("damping_xyz_ns_per_m", p.damping_xyz, m, 1);
+      check("damping_rot_nms_per_rad", p.damping_rot, std::min(i_twist, i_bend), 1);
+    }
+  }
+
+  // Guides in cable order, each with its candidate configurations.
+  void Guides() {
+    Scenario& sc = sc_;
+    const Node& root = root_;
+    const RobotModel& robot = *sc.robot;
+    for (const Node& g : root.Required("guides").Items()) {
+      g.Keys({"name", "link", "candidates", "fixed"});
+      GuideSpec gs;
+      gs.name = g.Required("name").String();
+      for (const GuideSpec& o : sc.guides)
+        if (o.name == gs.name) g.Child("name").Fail("duplicate guide name '" + gs.name + "'");
+      gs.link = g.Required("link").String();
+      try {
+        gs.link_index = robot.LinkIndex(gs.link);
+      } catch (const std::exception& e) {
+        g.Child("link").Fail(e.what());
+      }
+      gs.candidates = GuideCandidates(g);
+      sc.guides.push_back(gs);
+    }
+    if (sc.guides.size() < 2) root.Child("guides").Fail("at least two guides are needed");
+  }
+
+  // R, the thresholds of Conditions 1-3 and the tie-break order of d*.
+  void Thresholds() {
+    Scenario& sc = sc_;
+    const Node& root = root_;
+    sc.robustness = root.Integer("robustness_r", sc.robustness);
+    if (sc.robustness < 0) root.Child("robustness_r").Fail("must be >= 0, got " + std::to_string(sc.robustness));
+    if (root.Has("thresholds")) {
+      const Node t = root.Child("thresholds");
+      t.Keys({"impulse_ns", "stretch_percent", "curvature_mm"});
+      sc.thresholds.impulse = t.NonNegative("impulse_ns", sc.thresholds.impulse);
+      sc.thresholds.stretch = t.Positive("stretch_percent", sc.thresholds.stretch * 100) / 100.0;
+      sc.thresholds.curvature = t.NonNegative("curvature_mm", sc.thresholds.curvature * 1e3) * 1e-3;
+    }
+    if (root.Has("tie_break")) {
+      sc.tie_break.clear();
+      for (const Node& t : root.Child("tie_break").Items()) {
+        const std::string s = t.String();
+        if (s == "impulse")
+          sc.tie_break.push_back(Margin::kImpulse);
+        else if (s == "stretch")
+          sc.tie_break.push_back(Margin::kStretch);
+        else if (s == "curvature")
+          sc.tie_break.push_back(Margin::kCurvature);
+        else
+          t.Fail("expected impulse, stretch or curvature, got '" + s + "'");
+      }
+    }
+  }
+
+  // Segments: C_n joins guides n and n+1 in the order the guides are listed.
+  void Segments() {
+    Scenario& sc = sc_;
+    const Node& root = root_;
+    const auto segs = root.Required("segments").Items();
+    if (segs.size() + 1 != sc.guides.size())
+      root.Child("segments")
+          .Fail(std::to_string(segs.size()) + " segments for " + std::to_string(sc.guides.size()) +
+                " guides (a cable through N guides has N - 1 segments)");
+    for (size_t i = 0; i < segs.size(); ++i) {
+      const Node& s = segs[i];
+      s.Keys({"name", "from", "to", "sub_segments"});
+      SegmentSpec ss;
+      ss.name = s.Required("name").String();
+      for (const SegmentSpec& o : sc.segments)
+        if (o.name == ss.name) s.Child("name").Fail("duplicate segment name '" + ss.name + "'");
+      ss.from = static_cast<int>(i);
+      ss.to = static_cast<int>(i) + 1;
+      if (s.Has("from") && s.Child("from").String() != sc.guides[i].name)
+        s.Child("from").Fail("segment " + std::to_string(i) + " must start at guide '" + sc.guides[i].name +
+                             "', got '" + s.Child("from").String() + "'");
+      if (s.Has("to") && s.Child("to").String() != sc.guides[i + 1].name)
+        s.Child("to").Fail("segment " + std::to_string(i) + " must end at guide '" + sc.guides[i + 1].name +
+                           "', got '" + s.Child("to").String() + "'");
+      const Node r = s.Required("sub_segments");
+      r.Keys({"min", "max", "step"});
+      const int lo = r.Required("min").Integer(), hi = r.Required("max").Integer(), step = r.Integer("step", 1);
+      if (lo < 2) r.Child("min").Fail("must be >= 2, got " + std::to_string(lo));
+      if (hi < lo) r.Child("max").Fail("must be >= min (" + std::to_string(lo) + "), got " + std::to_string(hi));
+      if (step < 1) r.Child("step").Fail("must be >= 1, got " + std::to_string(step));
+      if (hi > ScenarioLimits::kMaxSubSegments)
+        r.Child("max").Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSubSegments) + ", got " +
+                            std::to_string(hi));
+      if ((hi - lo) / step + 1 > ScenarioLimits::kMaxSubSegmentCandidates)
+        r.Fail(std::to_string((hi - lo) / step + 1) + " candidates, more than the limit " +
+               std::to_string(ScenarioLimits::kMaxSubSegmentCandidates));
+      if ((hi - lo) % step != 0)
+        r.Fail("max - min (" + std::to_string(hi - lo) + ") is not a multiple of step " + std::to_string(step));
+      for (int v = lo; v <= hi; v += step) ss.sub_segments.push_back(v);
+      if (static_cast<int>(ss.sub_segments.size()) < 2 * sc.robustness + 1)
+        r.Fail(std::to_string(ss.sub_segments.size()) +
+               " candidates leave no room for R = " + std::to_string(sc.robustness) + " on both sides (need at least " +
+               std::to_string(2 * sc.robustness + 1) + ")");
+      const long long pvs = static_cast<long long>(ss.sub_segments.size()) *
+                            static_cast<long long>(sc.guides[i].candidates.size()) *
+                            static_cast<long long>(sc.guides[i + 1].candidates.size());
+      if (pvs > ScenarioLimits::kMaxPvs)
+        s.Fail(std::to_string(pvs) + " PVs (S candidates x both guides' configurations), more than the limit " +
+               std::to_string(ScenarioLimits::kMaxPvs));
+      sc.segments.push_back(ss);
+    }
+  }
+
+  // Programs: named sets of the motions, each optimised as one (docs/SCENARIO.md, "programs").
+  void Programs() {
+    Scenario& sc = sc_;
+    const Node& root = root_;
+    if (!root.Has("programs")) return;
+    for (const Node& p : root.Child("programs").Items()) {
+      p.Keys({"name", "motions"});
+      ProgramSpec ps;
+      ps.name = p.Required("name").String();
+      if (ps.name.empty()) p.Child("name").Fail("empty name");
+      for (const ProgramSpec& o : sc.programs)
+        if (o.name == ps.name) p.Child("name").Fail("duplicate program name '" + ps.name + "'");
+      for (const Node& m : p.Required("motions").Items()) {
+        const std::string name = m.String();
+        int index = -1;
+        try {
+          index = sc.MotionIndex(name);
+        } catch (const std::exception& e) {
+          m.Fail(e.what());
+        }
+        if (std::find(ps.motions.begin(), ps.motions.end(), index) != ps.motions.end())
+          m.Fail("motion '" + name + "' listed twice");
+        ps.motions.push_back(index);
+      }
+      if (ps.motions.empty()) p.Child("motions").Fail("empty list");
+      sc.programs.push_back(ps);
+    }
+  }
+
+  // Optional fixed cable for `simulate`.
+  void Simulate() {
+    Scenario& sc = sc_;
+    const Node& root = root_;
+    if (root.Has("simulate")) {
+      const Node s = root.Child("simulate");
+      s.Keys({"motion", "sub_segments", "guides", "snapshot_times_s", "markers", "marker_times"});
+      SimulateSpec& sim = sc.simulate;
+      sim.present = true;
+      sim.motion = s.Required("motion").String();
+      try {
+        sc.MotionIndex(sim.motion);
+      } catch (const std::exception& e) {
+        s.Child("motion").Fail(e.what());
+      }
+      const Node subs = s.Required("sub_segments");
+      for (const SegmentSpec& seg : sc.segments) {
+        const int v = subs.Required(seg.name).Integer();
+        if (v < 2) subs.Child(seg.name).Fail("must be >= 2");
+        sim.sub_segments.push_back(v);
+      }
+      const Node gs = s.Child("guides");
+      {
+        std::set<std::string> names;
+        for (const GuideSpec& g : sc.guides) names.insert(g.name);
+        if (s.Has("guides")) gs.Keys(names);
+        std::set<std::string> seg_names;
+        for (const SegmentSpec& seg : sc.segments) seg_names.insert(seg.name);
+        subs.Keys(seg_names);
+      }
+      for (const GuideSpec& g : sc.guides) {
+        if (s.Has("guides") && gs.Has(g.name)) {
+          const Node c = gs.Child(g.name);
+          c.Keys({"xyz_mm", "rpy_deg"});
+          sim.guides.push_back({c.Vector3("xyz_mm", Vec3::Zero()) * 1e-3, c.Vector3("rpy_deg", Vec3::Zero()) * kDeg});
+        } else {
+          sim.guides.push_back(g.candidates.front());
+        }
+      }
+      if (s.Has("snapshot_times_s"))
+        for (const Node& t : s.Child("snapshot_times_s").Items()) {
+          const double v = t.Number();
+          if (v < 0) t.Fail("must be >= 0");
+          sim.snapshot_times.push_back(v);
+        }
+      ParseSimulateMarkers(s, sc);
+    }
+  }
+
+  // Checks across sections: ignored obstacles name a link or fixture; the run settings hold.
+  void Final() {
+    Scenario& sc = sc_;
+    const Node& root = root_;
+    const RobotModel& robot = *sc.robot;
+    for (size_t i = 0; i < sc.run.ignored_obstacles.size(); ++i) {
+      const std::string& name = sc.run.ignored_obstacles[i];
+      bool known = false;
+      for (const RobotLink& l : robot.links) known = known || l.name == name;
+      for (const Fixture& f : sc.fixtures) known = known || f.name == name;
+      if (!known)
+        root.Child("simulation")
+            .Child("ignore_contacts[" + std::to_string(i) + "]")
+            .Fail("no link or fixture named '" + name + "'");
+    }
+    try {
+      sc.run.Validate();
+    } catch (const std::exception& e) {
+      root.Child("simulation").Fail(e.what());
+    }
+  }
+
+  Scenario& sc_;
+  const Node root_;
+  const std::string base_dir_;
+  UrdfLoadOptions urdf_options_;  // the search roots, shared by the robot's and the fixtures' meshes
+};
+
+}  // namespace
+
 Scenario LoadScenario(const std::string& path) {
   if (!fs::is_regular_file(path)) throw std::runtime_error("scenario '" + path + "': file not found");
   YAML::Node root_yaml;
@@ -361,383 +847,17 @@ Scenario LoadScenario(const std::string& path) {
   sc.file = path;
   sc.input_files.push_back(path);
   CheckDuplicateKeys(root_yaml, "", path);
-  const std::string base_dir = fs::path(path).parent_path().string();
-  const Node root(root_yaml, "", &sc.file);
-  root.Keys({"robot", "fixtures", "motions", "cable", "guides", "segments", "thresholds", "robustness_r", "tie_break",
-             "simulation", "simulate"});
-
-  // Robot.
-  const Node rn = root.Required("robot");
-  rn.Keys({"urdf", "search_roots", "tool_link", "max_velocity_deg_s", "max_acceleration_deg_s2", "accel_fraction"});
-  UrdfLoadOptions uo;
-  if (rn.Has("search_roots"))
-    for (const Node& r : rn.Child("search_roots").Items()) {
-      const fs::path p = fs::path(r.String()).is_absolute() ? fs::path(r.String()) : fs::path(base_dir) / r.String();
-      if (!fs::is_directory(p)) r.Fail("not a folder: '" + p.string() + "'");
-      uo.search_roots.push_back(p.string());
-      sc.input_folders.push_back(p.string());
-    }
-  try {
-    const std::string urdf = ResolveFile(rn.Required("urdf"), base_dir);
-    sc.input_files.push_back(urdf);
-    sc.robot = std::make_shared<const RobotModel>(LoadUrdf(urdf, uo));
-  } catch (const std::runtime_error& e) {
-    if (std::string(e.what()).rfind("scenario", 0) == 0) throw;
-    rn.Child("urdf").Fail(e.what());
-  }
-  {
-    std::set<std::string> meshes;
-    for (const RobotLink& l : sc.robot->links)
-      for (const CollisionGeometry& g : l.collisions)
-        if (g.mesh && meshes.insert(g.mesh->source).second) sc.input_files.push_back(g.mesh->source);
-  }
-  const RobotModel& robot = *sc.robot;
-  const int dofs = robot.num_dofs();
-  sc.tool_link = rn.String("tool_link", robot.links.back().name);
-  try {
-    robot.LinkIndex(sc.tool_link);
-  } catch (const std::exception& e) {
-    rn.Child("tool_link").Fail(e.what());
-  }
-  auto per_joint = [&](const std::string& key, double def_factor) {
-    Eigen::VectorXd v(dofs);
-    if (rn.Has(key)) {
-      v = JointVector(rn.Child(key), dofs) * kDeg;
-    } else {
-      for (int d = 0; d < dofs; ++d) {
-        const double urdf_v = robot.joints[robot.dof_joints[d]].max_velocity;
-        if (!(urdf_v > 0))
-          rn.Child(key).Fail("missing, and the URDF gives no velocity for joint '" +
-                             robot.joints[robot.dof_joints[d]].name + "'");
-        v[d] = urdf_v * def_factor;
-      }
-    }
-    for (int d = 0; d < dofs; ++d)
-      if (!(v[d] > 0)) rn.Child(key).Fail("must be > 0 for every joint, got " + Node::Str(v[d] / kDeg));
-    return v;
-  };
-  sc.limits.max_velocity = per_joint("max_velocity_deg_s", 1.0);
-  sc.limits.max_acceleration = per_joint("max_acceleration_deg_s2", 2.0);
-  sc.limits.accel_fraction = rn.Number("accel_fraction", 0.25);
-  if (!(sc.limits.accel_fraction > 0 && sc.limits.accel_fraction <= 0.5))
-    rn.Child("accel_fraction").Fail("must be in (0, 0.5], got " + Node::Str(sc.limits.accel_fraction));
-
-  // Fixtures.
-  if (root.Has("fixtures"))
-    for (const Node& f : root.Child("fixtures").Items()) {
-      f.Keys({"name", "box_mm", "mesh", "scale", "xyz_mm", "rpy_deg"});
-      Fixture fx;
-      fx.name = f.Required("name").String();
-      const Vec3 rpy = f.Vector3("rpy_deg", Vec3::Zero()) * kDeg;
-      fx.X_WF = Pose{f.Vector3("xyz_mm", Vec3::Zero()) * 1e-3, QuatFromRpy(rpy.x(), rpy.y(), rpy.z())};
-      if (f.Has("box_mm") == f.Has("mesh")) f.Fail("give exactly one of 'box_mm' and 'mesh'");
-      if (f.Has("box_mm")) {
-        fx.type = GeometryType::kBox;
-        fx.size = f.Child("box_mm").Vector3() * 1e-3;
-        if (!(fx.size.array() > 0).all()) f.Child("box_mm").Fail("every size must be > 0");
-      } else {
-        fx.type = GeometryType::kMesh;
-        try {
-          // Confined as the URDF's meshes are: inside a search root or the scenario's folder.
-          std::vector<std::string> roots = uo.search_roots;
-          roots.push_back(base_dir.empty() ? std::string(".") : base_dir);
-          const std::string file = ResolveMeshPath(f.Child("mesh").String(), base_dir, roots);
-          fx.mesh = std::make_shared<const TriangleMesh>(LoadMesh(file, f.Vector3("scale", Vec3::Ones())));
-          sc.input_files.push_back(file);
-        } catch (const std::runtime_error& e) {
-          if (std::string(e.what()).rfind("scenario", 0) == 0) throw;
-          f.Child("mesh").Fail(e.what());
-        }
-      }
-      sc.fixtures.push_back(fx);
-    }
-
-  // Simulation settings.
-  if (root.Has("simulation")) {
-    const Node s = root.Child("simulation");
-    s.Keys({"dt_s", "substeps", "iterations", "settle_s", "settle_dt_s", "settle_max_iterations", "settle_tolerance_n",
-            "settle_move_tolerance_mm", "contact_margin_mm", "max_speed_m_s", "stop_at_first_violation",
-            "guide_exclusion", "ignore_contacts", "gravity_m_s2"});
-    sc.run.gravity = s.Vector3("gravity_m_s2", sc.run.gravity);
-    sc.run.step.dt = s.Positive("dt_s", sc.run.step.dt);
-    sc.run.step.substeps = s.Integer("substeps", sc.run.step.substeps);
-    if (sc.run.step.substeps < 1) s.Child("substeps").Fail("must be >= 1");
-    if (sc.run.step.substeps > ScenarioLimits::kMaxSubsteps)
-      s.Child("substeps")
-          .Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSubsteps) + ", got " +
-                std::to_string(sc.run.step.substeps));
-    sc.run.step.iterations = s.Integer("iterations", sc.run.step.iterations);
-    if (sc.run.step.iterations < 1) s.Child("iterations").Fail("must be >= 1");
-    if (sc.run.step.iterations > ScenarioLimits::kMaxIterations)
-      s.Child("iterations")
-          .Fail("must be <= " + std::to_string(ScenarioLimits::kMaxIterations) + ", got " +
-                std::to_string(sc.run.step.iterations));
-    sc.run.step.contact_iterations = std::max(sc.run.step.contact_iterations, sc.run.step.iterations);
-    EquilibriumOptions& eq = sc.run.equilibrium;
-    sc.run.settle_time = s.NonNegative("settle_s", sc.run.settle_time);
-    eq.first_step = s.Positive("settle_dt_s", eq.first_step);
-    if (eq.first_step > eq.max_step) s.Child("settle_dt_s").Fail("must be <= " + std::to_string(eq.max_step));
-    eq.max_iterations = s.Integer("settle_max_iterations", eq.max_iterations);
-    if (eq.max_iterations < 1) s.Child("settle_max_iterations").Fail("must be >= 1");
-    if (eq.max_iterations > ScenarioLimits::kMaxSettleIterations)
-      s.Child("settle_max_iterations")
-          .Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSettleIterations) + ", got " +
-                std::to_string(eq.max_iterations));
-    if (sc.run.settle_time / eq.first_step > static_cast<double>(ScenarioLimits::kMaxSettleSteps))
-      s.Child("settle_s")
-          .Fail(Node::Str(sc.run.settle_time) + " s in steps of settle_dt_s = " + Node::Str(eq.first_step) +
-                " s is more than the limit of " + std::to_string(ScenarioLimits::kMaxSettleSteps) + " settling steps");
-    eq.force_tolerance = s.Positive("settle_tolerance_n", eq.force_tolerance);
-    eq.move_tolerance = s.Positive("settle_move_tolerance_mm", eq.move_tolerance * 1e3) * 1e-3;
-    sc.run.contact.margin = s.NonNegative("contact_margin_mm", sc.run.contact.margin * 1e3) * 1e-3;
-    sc.run.step.max_speed = s.Positive("max_speed_m_s", sc.run.step.max_speed);
-    sc.stop_at_first_violation = s.Bool("stop_at_first_violation", sc.stop_at_first_violation);
-    sc.run.guide_exclusion = s.Integer("guide_exclusion", sc.run.guide_exclusion);
-    if (sc.run.guide_exclusion < 0) s.Child("guide_exclusion").Fail("must be >= 0");
-    if (s.Has("ignore_contacts"))
-      for (const Node& n : s.Child("ignore_contacts").Items()) sc.run.ignored_obstacles.push_back(n.String());
-  }
-
-  // Motions.
-  for (const Node& m : root.Required("motions").Items()) {
-    m.Keys({"name", "csv", "poses", "seed_deg", "pick_and_place"});
-    MotionSpec ms;
-    ms.name = m.Required("name").String();
-    for (const MotionSpec& o : sc.motions)
-      if (o.name == ms.name) m.Child("name").Fail("duplicate motion name '" + ms.name + "'");
-    const int kinds = m.Has("csv") + m.Has("poses") + m.Has("pick_and_place");
-    if (kinds != 1) m.Fail("give exactly one of 'csv', 'poses' and 'pick_and_place'");
-    ms.seed_deg = m.Has("seed_deg") ? JointVector(m.Child("seed_deg"), dofs) : Eigen::VectorXd::Zero(dofs);
-    if (m.Has("csv")) {
-      ms.kind = MotionSpec::Kind::kCsv;
-      ms.csv = ResolveFile(m.Child("csv"), base_dir);
-      sc.input_files.push_back(ms.csv);
-    } else if (m.Has("poses")) {
-      ms.kind = MotionSpec::Kind::kTransit;
-      for (const Node& p : m.Child("poses").Items()) {
-        p.Keys({"name", "joints_deg", "xyz_mm", "rpy_deg", "dwell_s"});
-        TransitPose tp;
-        tp.name = p.String("name", "");
-        tp.dwell_s = p.NonNegative("dwell_s", 0.0);
-        if (p.Has("joints_deg") == p.Has("xyz_mm")) p.Fail("give exactly one of 'joints_deg' and 'xyz_mm'");
-        if (p.Has("joints_deg")) {
-          tp.joints_deg = JointVector(p.Child("joints_deg"), dofs);
-        } else {
-          tp.cartesian = true;
-          tp.xyz_mm = p.Child("xyz_mm").Vector3();
-          tp.rpy_deg = p.Vector3("rpy_deg", Vec3::Zero());
-        }
-        ms.poses.push_back(tp);
-      }
-      if (ms.poses.empty()) m.Child("poses").Fail("empty list");
-      if (!m.Has("seed_deg") && !ms.poses.front().cartesian) ms.seed_deg = ms.poses.front().joints_deg;
-    } else {
-      ms.kind = MotionSpec::Kind::kPickAndPlace;
-      const Node pp = m.Child("pick_and_place");
-      pp.Keys({"yaw_deg", "start_deg", "dwell_s"});
-      const Eigen::VectorXd start = JointVector(pp.Required("start_deg"), dofs);
-      ms.poses = PickAndPlacePoses(start, pp.Required("yaw_deg").Number(), pp.NonNegative("dwell_s", 0.2));
-      ms.seed_deg = start;
-    }
-    sc.motions.push_back(ms);
-  }
-  if (sc.motions.empty()) root.Child("motions").Fail("empty list");
-
-  // Cable.
-  if (root.Has("cable")) {
-    const Node c = root.Child("cable");
-    c.Keys({"pitch_mm", "cylinder_length_mm", "diameter_mm", "mass_per_m_kg", "stiffness_xyz_n_per_m",
-            "stiffness_twist_nm_per_rad", "stiffness_bend_nm_per_rad", "damping_xyz_ns_per_m",
-            "damping_rot_nms_per_rad", "friction"});
-    CableProperties& p = sc.cable;
-    p.pitch = c.Positive("pitch_mm", p.pitch * 1e3) * 1e-3;
-    p.cylinder_length = c.Positive("cylinder_length_mm", p.cylinder_length * 1e3) * 1e-3;
-    p.diameter = c.Positive("diameter_mm", p.diameter * 1e3) * 1e-3;
-    p.mass_per_length = c.Positive("mass_per_m_kg", p.mass_per_length);
-    p.stiffness_xyz = c.Positive("stiffness_xyz_n_per_m", p.stiffness_xyz);
-    p.stiffness_twist = c.Positive("stiffness_twist_nm_per_rad", p.stiffness_twist);
-    p.stiffness_bend = c.Positive("stiffness_bend_nm_per_rad", p.stiffness_bend);
-    p.damping_xyz = c.NonNegative("damping_xyz_ns_per_m", p.damping_xyz);
-    p.damping_rot = c.NonNegative("damping_rot_nms_per_rad", p.damping_rot);
-    p.friction = c.NonNegative("friction", p.friction);
-    if (p.cylinder_length > p.pitch) c.Child("cylinder_length_mm").Fail("longer than pitch_mm");
-  }
-  sc.run.contact.friction = sc.cable.friction;
-  {
-    // The springs against the inertia they act on (a clamp-face joint lumps twice the spring,
-    // cable/cable.cpp) at the longest step the solvers take (docs/RELIABILITY.md, "Limits").
-    const CableProperties& p = sc.cable;
-    const double h = std::max(sc.run.equilibrium.max_step, sc.run.step.dt);
-    const double m = p.mass_per_length * p.pitch, r = 0.5 * p.diameter;
-    const double i_twist = 0.5 * m * r * r, i_bend = m * (3 * r * r + p.pitch * p.pitch) / 12.0;
-    const Node c = root.Child("cable");
-    auto check = [&](const char* key, double k, double inertia, double power) {
-      const double ratio = 2.0 * k * std::pow(h, power) / inertia;
-      if (!(std::isfinite(ratio) && ratio <= ScenarioLimits::kMaxStiffnessRatio))
-        c.Child(key).Fail(Node::Str(k) + " against the sub-segment's inertia " + Node::Str(inertia) +
-                          " (from mass_per_m_kg, pitch_mm, diameter_mm) gives a ratio " + Node::Str(ratio) +
-                          " at the solver's longest step " + Node::Str(h) + " s, more than the limit " +
-                          Node::Str(ScenarioLimits::kMaxStiffnessRatio) + ": the model would lose every digit");
-    };
-    check("stiffness_xyz_n_per_m", p.stiffness_xyz, m, 2);
-    check("stiffness_twist_nm_per_rad", p.stiffness_twist, i_twist, 2);
-    check("stiffness_bend_nm_per_rad", p.stiffness_bend, i_bend, 2);
-    check("damping_xyz_ns_per_m", p.damping_xyz, m, 1);
-    check("damping_rot_nms_per_rad", p.damping_rot, std::min(i_twist, i_bend), 1);
-  }
-
-  // Guides.
-  for (const Node& g : root.Required("guides").Items()) {
-    g.Keys({"name", "link", "candidates", "fixed"});
-    GuideSpec gs;
-    gs.name = g.Required("name").String();
-    for (const GuideSpec& o : sc.guides)
-      if (o.name == gs.name) g.Child("name").Fail("duplicate guide name '" + gs.name + "'");
-    gs.link = g.Required("link").String();
-    try {
-      gs.link_index = robot.LinkIndex(gs.link);
-    } catch (const std::exception& e) {
-      g.Child("link").Fail(e.what());
-    }
-    gs.candidates = GuideCandidates(g);
-    sc.guides.push_back(gs);
-  }
-  if (sc.guides.size() < 2) root.Child("guides").Fail("at least two guides are needed");
-
-  // Robustness and thresholds (needed by the segment checks below).
-  sc.robustness = root.Integer("robustness_r", sc.robustness);
-  if (sc.robustness < 0) root.Child("robustness_r").Fail("must be >= 0, got " + std::to_string(sc.robustness));
-  if (root.Has("thresholds")) {
-    const Node t = root.Child("thresholds");
-    t.Keys({"impulse_ns", "stretch_percent", "curvature_mm"});
-    sc.thresholds.impulse = t.NonNegative("impulse_ns", sc.thresholds.impulse);
-    sc.thresholds.stretch = t.Positive("stretch_percent", sc.thresholds.stretch * 100) / 100.0;
-    sc.thresholds.curvature = t.NonNegative("curvature_mm", sc.thresholds.curvature * 1e3) * 1e-3;
-  }
-  if (root.Has("tie_break")) {
-    sc.tie_break.clear();
-    for (const Node& t : root.Child("tie_break").Items()) {
-      const std::string s = t.String();
-      if (s == "impulse")
-        sc.tie_break.push_back(Margin::kImpulse);
-      else if (s == "stretch")
-        sc.tie_break.push_back(Margin::kStretch);
-      else if (s == "curvature")
-        sc.tie_break.push_back(Margin::kCurvature);
-      else
-        t.Fail("expected impulse, stretch or curvature, got '" + s + "'");
-    }
-  }
-
-  // Segments: C_n joins guides n and n+1 in the order the guides are listed.
-  const auto segs = root.Required("segments").Items();
-  if (segs.size() + 1 != sc.guides.size())
-    root.Child("segments")
-        .Fail(std::to_string(segs.size()) + " segments for " + std::to_string(sc.guides.size()) +
-              " guides (a cable through N guides has N - 1 segments)");
-  for (size_t i = 0; i < segs.size(); ++i) {
-    const Node& s = segs[i];
-    s.Keys({"name", "from", "to", "sub_segments"});
-    SegmentSpec ss;
-    ss.name = s.Required("name").String();
-    for (const SegmentSpec& o : sc.segments)
-      if (o.name == ss.name) s.Child("name").Fail("duplicate segment name '" + ss.name + "'");
-    ss.from = static_cast<int>(i);
-    ss.to = static_cast<int>(i) + 1;
-    if (s.Has("from") && s.Child("from").String() != sc.guides[i].name)
-      s.Child("from").Fail("segment " + std::to_string(i) + " must start at guide '" + sc.guides[i].name + "', got '" +
-                           s.Child("from").String() + "'");
-    if (s.Has("to") && s.Child("to").String() != sc.guides[i + 1].name)
-      s.Child("to").Fail("segment " + std::to_string(i) + " must end at guide '" + sc.guides[i + 1].name + "', got '" +
-                         s.Child("to").String() + "'");
-    const Node r = s.Required("sub_segments");
-    r.Keys({"min", "max", "step"});
-    const int lo = r.Required("min").Integer(), hi = r.Required("max").Integer(), step = r.Integer("step", 1);
-    if (lo < 2) r.Child("min").Fail("must be >= 2, got " + std::to_string(lo));
-    if (hi < lo) r.Child("max").Fail("must be >= min (" + std::to_string(lo) + "), got " + std::to_string(hi));
-    if (step < 1) r.Child("step").Fail("must be >= 1, got " + std::to_string(step));
-    if (hi > ScenarioLimits::kMaxSubSegments)
-      r.Child("max").Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSubSegments) + ", got " +
-                          std::to_string(hi));
-    if ((hi - lo) / step + 1 > ScenarioLimits::kMaxSubSegmentCandidates)
-      r.Fail(std::to_string((hi - lo) / step + 1) + " candidates, more than the limit " +
-             std::to_string(ScenarioLimits::kMaxSubSegmentCandidates));
-    if ((hi - lo) % step != 0)
-      r.Fail("max - min (" + std::to_string(hi - lo) + ") is not a multiple of step " + std::to_string(step));
-    for (int v = lo; v <= hi; v += step) ss.sub_segments.push_back(v);
-    if (static_cast<int>(ss.sub_segments.size()) < 2 * sc.robustness + 1)
-      r.Fail(std::to_string(ss.sub_segments.size()) +
-             " candidates leave no room for R = " + std::to_string(sc.robustness) + " on both sides (need at least " +
-             std::to_string(2 * sc.robustness + 1) + ")");
-    const long long pvs = static_cast<long long>(ss.sub_segments.size()) *
-                          static_cast<long long>(sc.guides[i].candidates.size()) *
-                          static_cast<long long>(sc.guides[i + 1].candidates.size());
-    if (pvs > ScenarioLimits::kMaxPvs)
-      s.Fail(std::to_string(pvs) + " PVs (S candidates x both guides' configurations), more than the limit " +
-             std::to_string(ScenarioLimits::kMaxPvs));
-    sc.segments.push_back(ss);
-  }
-
-  // Optional fixed cable for `simulate`.
-  if (root.Has("simulate")) {
-    const Node s = root.Child("simulate");
-    s.Keys({"motion", "sub_segments", "guides", "snapshot_times_s", "markers", "marker_times"});
-    SimulateSpec& sim = sc.simulate;
-    sim.present = true;
-    sim.motion = s.Required("motion").String();
-    try {
-      sc.MotionIndex(sim.motion);
-    } catch (const std::exception& e) {
-      s.Child("motion").Fail(e.what());
-    }
-    const Node subs = s.Required("sub_segments");
-    for (const SegmentSpec& seg : sc.segments) {
-      const int v = subs.Required(seg.name).Integer();
-      if (v < 2) subs.Child(seg.name).Fail("must be >= 2");
-      sim.sub_segments.push_back(v);
-    }
-    const Node gs = s.Child("guides");
-    {
-      std::set<std::string> names;
-      for (const GuideSpec& g : sc.guides) names.insert(g.name);
-      if (s.Has("guides")) gs.Keys(names);
-      std::set<std::string> seg_names;
-      for (const SegmentSpec& seg : sc.segments) seg_names.insert(seg.name);
-      subs.Keys(seg_names);
-    }
-    for (const GuideSpec& g : sc.guides) {
-      if (s.Has("guides") && gs.Has(g.name)) {
-        const Node c = gs.Child(g.name);
-        c.Keys({"xyz_mm", "rpy_deg"});
-        sim.guides.push_back({c.Vector3("xyz_mm", Vec3::Zero()) * 1e-3, c.Vector3("rpy_deg", Vec3::Zero()) * kDeg});
-      } else {
-        sim.guides.push_back(g.candidates.front());
-      }
-    }
-    if (s.Has("snapshot_times_s"))
-      for (const Node& t : s.Child("snapshot_times_s").Items()) {
-        const double v = t.Number();
-        if (v < 0) t.Fail("must be >= 0");
-        sim.snapshot_times.push_back(v);
-      }
-    ParseSimulateMarkers(s, sc);
-  }
-  for (size_t i = 0; i < sc.run.ignored_obstacles.size(); ++i) {
-    const std::string& name = sc.run.ignored_obstacles[i];
-    bool known = false;
-    for (const RobotLink& l : robot.links) known = known || l.name == name;
-    for (const Fixture& f : sc.fixtures) known = known || f.name == name;
-    if (!known)
-      root.Child("simulation")
-          .Child("ignore_contacts[" + std::to_string(i) + "]")
-          .Fail("no link or fixture named '" + name + "'");
-  }
-  try {
-    sc.run.Validate();
-  } catch (const std::exception& e) {
-    root.Child("simulation").Fail(e.what());
-  }
+  ScenarioLoader(sc, root_yaml).Load();
   return sc;
+}
+
+int Scenario::ProgramIndex(const std::string& name) const {
+  for (size_t i = 0; i < programs.size(); ++i)
+    if (programs[i].name == name) return static_cast<int>(i);
+  std::string list;
+  for (const ProgramSpec& p : programs) list += (list.empty() ? "" : ", ") + p.name;
+  throw std::runtime_error("scenario '" + file + "': no program '" + name +
+                           "' (programs: " + (list.empty() ? "none" : list) + ")");
 }
 
 }  // namespace cablepath

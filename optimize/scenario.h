@@ -45,6 +45,13 @@ struct MotionSpec {
   Eigen::VectorXd seed_deg;        // IK seed of the first Cartesian pose
 };
 
+// A robot program: motions the robot runs one after another with one dress pack, optimised as one
+// (a PV belongs to the program's D1 only if it meets Conditions 1-3 in each of them).
+struct ProgramSpec {
+  std::string name;
+  std::vector<int> motions;  // indices into Scenario::motions, as listed
+};
+
 enum class Margin { kImpulse, kStretch, kCurvature };
 
 struct Thresholds {
@@ -105,6 +112,7 @@ struct Scenario {
   MotionLimits limits;
   std::vector<Fixture> fixtures;
   std::vector<MotionSpec> motions;
+  std::vector<ProgramSpec> programs;
   CableProperties cable;
   std::vector<GuideSpec> guides;      // in cable order G_1 .. G_N
   std::vector<SegmentSpec> segments;  // C_n between guides n and n+1
@@ -119,6 +127,7 @@ struct Scenario {
   // the motion and what failed (unreachable pose, CSV error).
   Motion BuildMotion(const MotionSpec& spec) const;
   int MotionIndex(const std::string& name) const;
+  int ProgramIndex(const std::string& name) const;  // throws std::runtime_error naming the programs
   // The simulate section's marker times in seconds on `motion` (built from simulate.motion).
   // Throws std::runtime_error naming the file, the key and the value for a time after the end.
   std::vector<double> MarkerTimes(const Motion& motion) const;

@@ -50,7 +50,8 @@ target_link_libraries(sim_tests PRIVATE cablepath::sim cablepath::optimize)
 find_package(nlohmann_json 3 REQUIRED)
 cablepath_test(optimize_tests optimize/pipeline_test.cpp optimize/scenario_test.cpp
   optimize/end_to_end_test.cpp optimize/pruning_test.cpp optimize/report_test.cpp optimize/checkpoint_test.cpp
-  optimize/files_test.cpp optimize/hostile_scenario_test.cpp optimize/regression_test.cpp)
+  optimize/files_test.cpp optimize/hostile_scenario_test.cpp optimize/regression_test.cpp
+  optimize/program_test.cpp)
 target_link_libraries(optimize_tests PRIVATE cablepath::optimize nlohmann_json::nlohmann_json)
 cablepath_test(scenario_markers_tests optimize/scenario_markers_test.cpp)
 target_link_libraries(scenario_markers_tests PRIVATE cablepath::optimize)
@@ -64,7 +65,7 @@ set_tests_properties(cli.optimize_threads_identical PROPERTIES TIMEOUT 300)
 # checkpoint lacks, and writes what an uninterrupted run writes.
 add_test(NAME cli.optimize_killed_and_resumed
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/optimize_resume.sh $<TARGET_FILE:cablepath>
-          ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml nod)
 set_tests_properties(cli.optimize_killed_and_resumed PROPERTIES TIMEOUT 300)
 # Code style: every tracked C++ file as .clang-format formats it (scripts/format fixes it).
 find_program(CLANG_FORMAT_BIN NAMES clang-format clang-format-14)

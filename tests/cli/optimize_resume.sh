@@ -1,14 +1,15 @@
 #!/usr/bin/env bash
-# optimize_resume.sh CABLEPATH SCENARIO: an optimize run killed (SIGKILL) as soon as its checkpoint
+# optimize_resume.sh CABLEPATH SCENARIO MOTION: an optimize run of one motion killed (SIGKILL) as soon as its checkpoint
 # holds a finished PV, then run again into the same folder. The second run must restore exactly
 # the PVs the checkpoint held and simulate exactly the others (the summary's "restored" and
 # "simulated"), and write the pvs.csv and result.json of an uninterrupted run byte for byte.
 set -euo pipefail
 bin=$1
 scenario=$2
+motion=$3
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
-args=(optimize "$scenario" --threads 2 --quiet --no-view --out)
+args=(optimize "$scenario" --motion "$motion" --threads 2 --quiet --no-view --out)
 "$bin" "${args[@]}" "$tmp/full" >"$tmp/full-summary.txt"
 
 # Started directly (no subshell) and without the supervisor process, so that the kill reaches the

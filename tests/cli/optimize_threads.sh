@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# optimize_threads.sh CABLEPATH SCENARIO [EXPECTED]: result.json (and pvs.csv) are byte-identical
+# optimize_threads.sh CABLEPATH SCENARIO [EXPECTED]: result.json (and pvs.csv, programs.csv) are byte-identical
 # for --threads 1 and 2, and result.json contains EXPECTED (default: the D3 key).
 set -euo pipefail
 bin=$1
@@ -11,5 +11,6 @@ trap 'rm -rf "$tmp"' EXIT
 "$bin" optimize "$scenario" --threads 2 --quiet --out "$tmp/two" >/dev/null
 cmp "$tmp/one/result.json" "$tmp/two/result.json"
 cmp "$tmp/one/pvs.csv" "$tmp/two/pvs.csv"
+cmp "$tmp/one/programs.csv" "$tmp/two/programs.csv"
 grep -qF -- "$expected" "$tmp/one/result.json"
 echo "identical: $(wc -c < "$tmp/one/result.json") bytes"

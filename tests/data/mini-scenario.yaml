@@ -15,6 +15,15 @@ motions:
       - {joints_deg: [0, -90, 180, 0, 115, 180]}
       - {joints_deg: [10, -85, 175, 0, 115, 190]}
       - {joints_deg: [0, -90, 180, 0, 115, 180]}
+  - name: turn-j4
+    poses:
+      - {joints_deg: [0, -90, 180, 0, 115, 180]}
+      - {joints_deg: [0, -90, 180, 20, 115, 180]}
+      - {joints_deg: [0, -90, 180, 0, 115, 180]}
+# One dress pack for both motions (docs/SCENARIO.md, "programs"): turn-j4 rejects a C3 PV that
+# nod accepts.
+programs:
+  - {name: both, motions: [nod, turn-j4]}
 guides:
   - name: G3
     link: p3

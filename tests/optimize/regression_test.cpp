@@ -42,7 +42,9 @@ TEST(Regression, StudyPvsOnceDivergingStayBounded) {
     const std::string what = motion + " C4:" + std::to_string(index) + " (S4 = " + std::to_string(s) + ")";
     EXPECT_NE(r.status, RunStatus::kDiverged) << what << ": " << r.message;
     EXPECT_NE(r.status, RunStatus::kFailed) << what << ": " << r.message;
-    if (r.status == RunStatus::kOk) EXPECT_LT(r.max_stretch.value, 1.05) << what;
+    if (r.status == RunStatus::kOk) {
+      EXPECT_LT(r.max_stretch.value, 1.05) << what;
+    }
   }
 }
 

@@ -101,7 +101,7 @@ TEST(Report, ResultJsonText) {
       "\"curvature_mm\": 14.5}}}, \n"
       "  {\"name\": \"m1\", \"mode\": \"segments\", \"segments\": [{\"name\": \"C1\", \"D0\": 2, \"D1\": 1, "
       "\"D2\": 1, \"simulated\": 2, \"not_simulated\": 0}], \"D3\": 1, \"best\": null}\n"
-      "]}\n";
+      "], \"programs\": []}\n";
   EXPECT_EQ(json, expected);
   // Valid JSON, read back with the values the keys' units say.
   const nlohmann::json j = nlohmann::json::parse(json);

@@ -1,0 +1,292 @@
+// Programs (OptimizeProgram) against an independent reference: the intersection of the motions'
+// own exhaustive D1 sets, with D2, D3 and d* computed from it by the per-motion functions (Eqs.
+// 4-7) and the margins the worst over the motions, computed here. On the cut-down scenario (its
+// program `both`) and on the KR5 cell with a second motion added.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "optimize/pipeline.h"
+#include "optimize/report.h"
+
+namespace cablepath {
+namespace {
+
+namespace fs = std::filesystem;
+
+OptimizeOptions Options(bool exhaustive, int threads = 2, const std::string& checkpoint = "") {
+  OptimizeOptions opt;
+  opt.threads = threads;
+  opt.progress = false;
+  opt.exhaustive = exhaustive;
+  opt.checkpoint_dir = checkpoint;
+  return opt;
+}
+
+// The reference: per PV in D1 of every motion (exhaustive runs), its record the worst extreme of
+// each; D2 by RobustFilter, D3 and d* by JoinSegments.
+MotionResult Intersection(const Scenario& sc, const std::vector<MotionResult>& per_motion) {
+  MotionResult x;
+  x.segments = per_motion.front().segments;
+  for (size_t n = 0; n < x.segments.size(); ++n) {
+    SegmentResult& s = x.segments[n];
+    std::vector<bool> d1(s.pvs.size());
+    s.d1 = s.d2 = 0;
+    for (size_t i = 0; i < s.pvs.size(); ++i) {
+      PvRecord& pv = s.pvs[i];
+      bool all = true;
+      for (const MotionResult& r : per_motion) {
+        const PvRecord& o = r.segments[n].pvs[i];
+        EXPECT_TRUE(o.done);  // exhaustive
+        all = all && o.in_d1;
+        pv.run.max_impulse.value = std::max(pv.run.max_impulse.value, o.run.max_impulse.value);
+        pv.run.max_stretch.value = std::max(pv.run.max_stretch.value, o.run.max_stretch.value);
+        pv.run.min_curvature.value = std::min(pv.run.min_curvature.value, o.run.min_curvature.value);
+      }
+      pv.in_d1 = d1[i] = all;
+      s.d1 += all;
+    }
+    const std::vector<bool> d2 = RobustFilter(d1, s.num_s, s.num_a, s.num_b, sc.robustness);
+    for (size_t i = 0; i < s.pvs.size(); ++i) {
+      s.pvs[i].in_d2 = d2[i];
+      s.d2 += d2[i];
+    }
+  }
+  std::vector<int> subs;
+  for (const SegmentSpec& spec : sc.segments)
+    subs.insert(subs.end(), spec.sub_segments.begin(), spec.sub_segments.end());
+  JoinSegments(x.segments, subs, sc, &x.d3, &x.best);
+  return x;
+}
+
+void ExpectSameDecisions(const ProgramResult& p, const MotionResult& ref, const std::vector<MotionResult>& per_motion,
+                         const Thresholds& th, bool exact_d1) {
+  const MotionResult& c = p.combined;
+  ASSERT_EQ(c.segments.size(), ref.segments.size());
+  EXPECT_EQ(c.d3, ref.d3);
+  ASSERT_EQ(c.best.has_value(), ref.best.has_value());
+  if (ref.best) {
+    EXPECT_EQ(c.best->s_index, ref.best->s_index);
+    EXPECT_EQ(c.best->config, ref.best->config);
+    EXPECT_EQ(c.best->margins.impulse, ref.best->margins.impulse);
+    EXPECT_EQ(c.best->margins.stretch, ref.best->margins.stretch);
+    EXPECT_EQ(c.best->margins.curvature, ref.best->margins.curvature);
+  }
+  for (size_t n = 0; n < ref.segments.size(); ++n) {
+    const SegmentResult& a = c.segments[n];
+    const SegmentResult& b = ref.segments[n];
+    EXPECT_EQ(a.d0, b.d0);
+    EXPECT_EQ(a.d2, b.d2) << b.name;
+    if (exact_d1) {
+      EXPECT_EQ(a.d1, b.d1) << b.name;
+    }
+    for (size_t i = 0; i < b.pvs.size(); ++i) {
+      EXPECT_EQ(a.pvs[i].in_d2, b.pvs[i].in_d2) << b.name << " PV " << i;
+      if (exact_d1) {
+        EXPECT_EQ(a.pvs[i].in_d1, b.pvs[i].in_d1) << b.name << " PV " << i;
+      }
+      if (a.pvs[i].in_d1) {  // the worst over the motions
+        EXPECT_TRUE(b.pvs[i].in_d1);
+        EXPECT_EQ(a.pvs[i].run.max_impulse.value, b.pvs[i].run.max_impulse.value);
+        EXPECT_EQ(a.pvs[i].run.max_stretch.value, b.pvs[i].run.max_stretch.value);
+        EXPECT_EQ(a.pvs[i].run.min_curvature.value, b.pvs[i].run.min_curvature.value);
+      }
+      // The rejecting motion is named, and its own record rejects the PV; with every record known
+      // it is the first motion, as listed, that does.
+      const int rej = p.pvs[n][i].rejected_in;
+      if (rej >= 0) {
+        EXPECT_FALSE(MeetsConditions(per_motion[rej].segments[n].pvs[i].run, th, nullptr)) << b.name << " PV " << i;
+        for (int m = 0; m < rej && exact_d1; ++m) EXPECT_TRUE(per_motion[m].segments[n].pvs[i].in_d1);
+      } else if (exact_d1) {
+        EXPECT_TRUE(b.pvs[i].in_d1) << b.name << " PV " << i;
+      }
+    }
+  }
+}
+
+struct Case {
+  Scenario sc;
+  std::vector<Motion> motions;  // the program's, as listed
+  std::vector<MotionResult> per_motion;
+  MotionResult ref;
+};
+
+Case Make(Scenario sc, const std::string& checkpoint = "") {
+  Case k{std::move(sc), {}, {}, {}};
+  for (int m : k.sc.programs.front().motions) {
+    k.motions.push_back(k.sc.BuildMotion(k.sc.motions[m]));
+    k.per_motion.push_back(OptimizeMotion(k.sc, k.motions.back(), Options(true, 2, checkpoint)));
+  }
+  k.ref = Intersection(k.sc, k.per_motion);
+  return k;
+}
+
+Case& Mini() {
+  static Case k = Make(LoadScenario(std::string(CABLEPATH_SOURCE_DIR) + "/tests/data/mini-scenario.yaml"));
+  return k;
+}
+
+TEST(Program, CutDownScenarioIsTheIntersectionOfItsMotions) {
+  Case& k = Mini();
+  ASSERT_EQ(k.sc.programs.size(), 1u);
+  // The reference is not trivial: one motion rejects what the other accepts, and a d* exists.
+  ASSERT_TRUE(k.ref.best.has_value());
+  ASSERT_LT(k.ref.d3, k.per_motion[0].d3);
+  const ProgramSpec& prog = k.sc.programs.front();
+  const ProgramResult full = OptimizeProgram(k.sc, prog, k.motions, Options(true));
+  ExpectSameDecisions(full, k.ref, k.per_motion, k.sc.thresholds, true);
+  const ProgramResult pruned = OptimizeProgram(k.sc, prog, k.motions, Options(false));
+  ExpectSameDecisions(pruned, k.ref, k.per_motion, k.sc.thresholds, false);
+  // A PV that failed in one motion is simulated in no other, so fewer runs than D0 x motions.
+  long long runs = 0, all = 0;
+  for (size_t n = 0; n < full.pvs.size(); ++n) {
+    for (const ProgramPv& pp : full.pvs[n]) {
+      runs += pp.runs;
+      if (pp.rejected_in >= 0) {
+        EXPECT_EQ(pp.runs, pp.rejected_in + 1);
+      }
+    }
+    all += static_cast<long long>(full.pvs[n].size()) * 2;
+  }
+  EXPECT_LT(runs, all);
+  long long pruned_runs = 0;
+  for (long long r : pruned.runs) pruned_runs += r;
+  EXPECT_LE(pruned_runs, runs);
+}
+
+TEST(Program, OwnOptimaAreCheckedOverTheOtherMotions) {
+  Case& k = Mini();
+  std::vector<const MotionResult*> own;
+  for (const MotionResult& r : k.per_motion) own.push_back(&r);
+  const ProgramResult p = OptimizeProgram(k.sc, k.sc.programs.front(), k.motions, Options(false), own);
+  ExpectSameDecisions(p, k.ref, k.per_motion, k.sc.thresholds, false);
+  ASSERT_EQ(p.optima.size(), 2u);  // both motions have a d*
+  for (const OptimumCheck& oc : p.optima) {
+    const Combination& b = *k.per_motion[oc.motion].best;
+    // Reference: the d*'s D2 windows in the other motion, from its exhaustive records.
+    const int other = 1 - oc.motion;
+    bool holds = true;
+    for (size_t n = 0; n < k.sc.segments.size(); ++n) {
+      const SegmentResult& s = k.per_motion[other].segments[n];
+      for (int d = -k.sc.robustness; d <= k.sc.robustness; ++d)
+        holds = holds && s.pvs[s.Index(b.s_index[n] + d, b.config[n], b.config[n + 1])].in_d1;
+    }
+    EXPECT_EQ(oc.fails.empty(), holds) << k.sc.motions[k.sc.programs.front().motions[oc.motion]].name;
+  }
+}
+
+TEST(Program, ReportedInResultJsonProgramsCsvAndTheSummary) {
+  Case& k = Mini();
+  std::vector<const MotionResult*> own;
+  for (const MotionResult& r : k.per_motion) own.push_back(&r);
+  const ProgramResult p = OptimizeProgram(k.sc, k.sc.programs.front(), k.motions, Options(false), own);
+  const nlohmann::json j = nlohmann::json::parse(ResultJson(k.sc, k.per_motion, {p}));
+  const nlohmann::json& jp = j["programs"][0];
+  EXPECT_EQ(jp["name"], "both");
+  EXPECT_EQ(jp["motions"][1], "turn-j4");
+  EXPECT_EQ(jp["D3"], k.ref.d3);
+  EXPECT_EQ(jp["segments"][0]["D2"], k.ref.segments[0].d2);
+  EXPECT_EQ(jp["best"]["total_sub_segments"], k.ref.best->total_sub_segments);
+  long long rejected = 0, rows_rejected = 0;
+  for (const auto& m : jp["per_motion"]) rejected += m["rejected"].get<long long>();
+  // programs.csv: one row per PV of every segment; a rejecting motion on each rejected row.
+  std::stringstream csv(ProgramsCsv(k.sc, {p}));
+  std::string line;
+  int rows = -1;
+  while (std::getline(csv, line)) {
+    if (++rows == 0) {
+      EXPECT_EQ(line.rfind("program,segment,index,", 0), 0u);
+      continue;
+    }
+    std::vector<std::string> cols;
+    std::stringstream row(line);
+    for (std::string c; std::getline(row, c, ',');) cols.push_back(c);
+    ASSERT_GT(cols.size(), 11u) << line;
+    EXPECT_EQ(cols[0], "both");
+    if (!cols[11].empty()) {  // rejected_in
+      ++rows_rejected;
+      EXPECT_NE(cols[10], "none") << line;
+    }
+  }
+  EXPECT_EQ(rows, k.ref.segments[0].d0 + k.ref.segments[1].d0);
+  EXPECT_EQ(rows_rejected, rejected);
+  EXPECT_GT(rejected, 0);
+  // The summary names, per own d*, where it fails or that it holds.
+  std::ostringstream summary;
+  PrintSummary(summary, k.sc, {}, {p});
+  for (const OptimumCheck& oc : p.optima) {
+    const std::string name = p.motions[oc.motion];
+    EXPECT_NE(summary.str().find(name + "'s d* " + (oc.fails.empty() ? "holds" : "fails in")), std::string::npos)
+        << summary.str();
+  }
+  EXPECT_NE(summary.str().find("rejected first by:"), std::string::npos);
+}
+
+TEST(Program, OneMotionProgramIsThatMotion) {
+  Case& k = Mini();
+  ProgramSpec one{"nod-only", {k.sc.programs.front().motions.front()}};
+  const ProgramResult p = OptimizeProgram(k.sc, one, {k.motions.front()}, Options(false));
+  const MotionResult own = OptimizeMotion(k.sc, k.motions.front(), Options(false));
+  EXPECT_EQ(p.combined.d3, own.d3);
+  ASSERT_TRUE(own.best.has_value());
+  ASSERT_TRUE(p.combined.best.has_value());
+  EXPECT_EQ(p.combined.best->s_index, own.best->s_index);
+  EXPECT_EQ(p.combined.best->config, own.best->config);
+  for (size_t n = 0; n < own.segments.size(); ++n) {
+    EXPECT_EQ(p.combined.segments[n].d1, own.segments[n].d1);
+    EXPECT_EQ(p.combined.segments[n].d2, own.segments[n].d2);
+    EXPECT_EQ(p.combined.segments[n].simulated, own.segments[n].simulated);
+  }
+}
+
+TEST(Program, BitIdenticalAcrossThreadsAndResumes) {
+  Case& k = Mini();
+  const ProgramSpec& prog = k.sc.programs.front();
+  const std::string one = ProgramsCsv(k.sc, {OptimizeProgram(k.sc, prog, k.motions, Options(false, 1))});
+  EXPECT_EQ(ProgramsCsv(k.sc, {OptimizeProgram(k.sc, prog, k.motions, Options(false, 2))}), one);
+  // Resumed from a checkpoint holding part of the run: the first motion's records only.
+  const fs::path dir = fs::temp_directory_path() / ("cablepath_program_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  OptimizeMotion(k.sc, k.motions.front(), Options(false, 2, dir.string()));
+  const ProgramResult resumed = OptimizeProgram(k.sc, prog, k.motions, Options(false, 2, dir.string()));
+  ExpectSameDecisions(resumed, k.ref, k.per_motion, k.sc.thresholds, false);
+  long long restored = 0;
+  for (const SegmentResult& s : resumed.combined.segments) restored += s.restored;
+  EXPECT_GT(restored, 0);
+  // And once more from the complete checkpoint: nothing simulated, the same file.
+  const ProgramResult again = OptimizeProgram(k.sc, prog, k.motions, Options(false, 2, dir.string()));
+  for (const SegmentResult& s : again.combined.segments) EXPECT_EQ(s.simulated, 0);
+  EXPECT_EQ(ProgramsCsv(k.sc, {again}), ProgramsCsv(k.sc, {resumed}));
+  fs::remove_all(dir);
+}
+
+TEST(Program, Kr5CellIsTheIntersectionOfItsMotions) {
+  // The KR5 cell with a second motion, the mirror of its transit (axis 1 the other way, the
+  // reach deeper), and a program of both.
+  Scenario sc = LoadScenario(std::string(CABLEPATH_SOURCE_DIR) + "/data/scenarios/kr5-transit.yaml");
+  MotionSpec mirror = sc.motions.front();
+  mirror.name = "wave-back";
+  mirror.poses[1].joints_deg << -30, -30, 45, 0, -15, 0;
+  sc.motions.push_back(mirror);
+  sc.programs.push_back({"both", {0, 1}});
+  sc.segments[0].sub_segments.resize(5);  // 62..66 sub-segments, to keep the test short
+  const fs::path dir = fs::temp_directory_path() / ("cablepath_program_kr5_" + std::to_string(::getpid()));
+  fs::remove_all(dir);
+  fs::create_directories(dir);
+  Case k = Make(std::move(sc), dir.string());
+  const ProgramResult pruned = OptimizeProgram(k.sc, k.sc.programs.front(), k.motions, Options(false));
+  ExpectSameDecisions(pruned, k.ref, k.per_motion, k.sc.thresholds, false);
+  // Exhaustive, on the records of the motions' own runs (restored from their checkpoints).
+  const ProgramResult full = OptimizeProgram(k.sc, k.sc.programs.front(), k.motions, Options(true, 2, dir.string()));
+  ExpectSameDecisions(full, k.ref, k.per_motion, k.sc.thresholds, true);
+  fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace cablepath
