@@ -71,6 +71,8 @@ endif()
 if(CABLEPATH_FUZZ)
   add_subdirectory(tests/fuzz)
 endif()
+# The Python package (pybind11), when its packages are found: python/CMakeLists.txt, docs/PYTHON.md.
+add_subdirectory(python)
 
 # Installable, exported package: find_package(cablepath) gives cablepath::engine, cablepath::cable, ...
 include(CMakePackageConfigHelpers)
