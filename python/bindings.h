@@ -54,8 +54,8 @@ inline std::vector<Pose> PosesFromArray(const DoubleArray& a, const std::string&
     if (std::abs(X.q.norm() - 1.0) > kUnitQuaternionTolerance) {
       std::ostringstream os;
       os.precision(17);
-      os << what << " row " << i << ": quaternion (" << v(i, 3) << ", " << v(i, 4) << ", " << v(i, 5) << ", "
-         << v(i, 6) << ") has norm " << X.q.norm() << ", expected 1";
+      os << what << " row " << i << ": quaternion (" << v(i, 3) << ", " << v(i, 4) << ", " << v(i, 5) << ", " << v(i, 6)
+         << ") has norm " << X.q.norm() << ", expected 1";
       throw std::invalid_argument(os.str());
     }
   }

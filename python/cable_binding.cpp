@@ -135,10 +135,10 @@ void BindCable(py::module_& m) {
   py::class_<EquilibriumOptions>(m, "EquilibriumOptions",
                                  "Options of the static solve (engine/equilibrium.h). Keyword arguments set fields.")
       .def(py::init([](const py::kwargs& kwargs) {
-             auto o = std::make_unique<EquilibriumOptions>();
-             SetFields(py::cast(o.get(), py::return_value_policy::reference), kwargs, "EquilibriumOptions");
-             return o;
-           }))
+        auto o = std::make_unique<EquilibriumOptions>();
+        SetFields(py::cast(o.get(), py::return_value_policy::reference), kwargs, "EquilibriumOptions");
+        return o;
+      }))
       .def_readwrite("first_step", &EquilibriumOptions::first_step, "s")
       .def_readwrite("max_step", &EquilibriumOptions::max_step, "s")
       .def_readwrite("max_time", &EquilibriumOptions::max_time, "s")
@@ -191,7 +191,8 @@ void BindCable(py::module_& m) {
       .def_property_readonly("cable", &CableSimulation::cable)
       .def_property_readonly(
           "options", [](const CableSimulation& s) { return s.options(); }, "a copy of the step options")
-      .def_property_readonly("time", [](const CableSimulation& s) { return s.state().time; }, "s")
+      .def_property_readonly(
+          "time", [](const CableSimulation& s) { return s.state().time; }, "s")
       .def_property_readonly("steps", [](const CableSimulation& s) { return s.state().step; })
       .def_property_readonly("status", [](const CableSimulation& s) { return s.state().status; });
 }

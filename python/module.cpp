@@ -17,10 +17,10 @@ void BindProperties(py::module_& m) {
                               "Physical properties of a cable and its discretisation (SI units; defaults: the paper's "
                               "AWG28x5P cable, docs/MODEL.md). Keyword arguments set fields.")
       .def(py::init([](const py::kwargs& kwargs) {
-             auto p = std::make_unique<CableProperties>();
-             SetFields(py::cast(p.get(), py::return_value_policy::reference), kwargs, "CableProperties");
-             return p;
-           }))
+        auto p = std::make_unique<CableProperties>();
+        SetFields(py::cast(p.get(), py::return_value_policy::reference), kwargs, "CableProperties");
+        return p;
+      }))
       .def_readwrite("pitch", &CableProperties::pitch, "m, sub-segment pitch l_ss")
       .def_readwrite("cylinder_length", &CableProperties::cylinder_length,
                      "m, rigid cylinder of a sub-segment (collision geometry)")
@@ -39,10 +39,10 @@ void BindProperties(py::module_& m) {
 
   py::class_<StepOptions>(m, "StepOptions", "Options of a solver step (engine/solver.h). Keyword arguments set fields.")
       .def(py::init([](const py::kwargs& kwargs) {
-             auto o = std::make_unique<StepOptions>();
-             SetFields(py::cast(o.get(), py::return_value_policy::reference), kwargs, "StepOptions");
-             return o;
-           }))
+        auto o = std::make_unique<StepOptions>();
+        SetFields(py::cast(o.get(), py::return_value_policy::reference), kwargs, "StepOptions");
+        return o;
+      }))
       .def_readwrite("dt", &StepOptions::dt, "s, one step")
       .def_readwrite("substeps", &StepOptions::substeps)
       .def_readwrite("iterations", &StepOptions::iterations, "joint+contact iterations per substep")
@@ -63,19 +63,18 @@ void BindProperties(py::module_& m) {
       .def_readonly("body", &SimStatus::body)
       .def_readonly("message", &SimStatus::message)
       .def_property_readonly("ok", &SimStatus::ok)
-      .def("__repr__", [](const SimStatus& s) {
-        return s.ok() ? std::string("SimStatus(ok)") : "SimStatus(" + s.message + ")";
-      });
+      .def("__repr__",
+           [](const SimStatus& s) { return s.ok() ? std::string("SimStatus(ok)") : "SimStatus(" + s.message + ")"; });
 }
 
 void BindCantilever(py::module_& m) {
   py::class_<CantileverRun>(m, "CantileverRun",
                             "The Appendix experiment's settings (cable/cantilever.h). Keyword arguments set fields.")
       .def(py::init([](const py::kwargs& kwargs) {
-             auto r = std::make_unique<CantileverRun>();
-             SetFields(py::cast(r.get(), py::return_value_policy::reference), kwargs, "CantileverRun");
-             return r;
-           }))
+        auto r = std::make_unique<CantileverRun>();
+        SetFields(py::cast(r.get(), py::return_value_policy::reference), kwargs, "CantileverRun");
+        return r;
+      }))
       .def_readwrite("length", &CantileverRun::length, "m, free length (a multiple of the pitch)")
       .def_readwrite("tip_load", &CantileverRun::tip_load, "N, downwards, at the free end")
       .def_readwrite("gravity", &CantileverRun::gravity, "m/s^2")

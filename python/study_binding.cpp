@@ -99,10 +99,12 @@ struct OptimizeOutput {
 
 // `cablepath optimize --no-view --no-supervisor` (cli/cmd_optimize.cpp): every motion, or the one
 // named; with `out`, result.json, pvs.csv and the checkpoint in that folder, as the command writes.
-OptimizeOutput Optimize(const Scenario& sc, const std::optional<std::string>& out, const std::optional<std::string>& motion,
-                        int threads, bool exhaustive, bool whole_cable, bool progress) {
+OptimizeOutput Optimize(const Scenario& sc, const std::optional<std::string>& out,
+                        const std::optional<std::string>& motion, int threads, bool exhaustive, bool whole_cable,
+                        bool progress) {
   OptimizeOptions opt;
-  if (threads < 0) throw std::invalid_argument("threads: expected a whole number >= 0, got " + std::to_string(threads));
+  if (threads < 0)
+    throw std::invalid_argument("option threads: expected a whole number >= 0, got " + std::to_string(threads));
   opt.threads = threads;
   opt.progress = progress;
   opt.exhaustive = exhaustive;
@@ -115,12 +117,12 @@ OptimizeOutput Optimize(const Scenario& sc, const std::optional<std::string>& ou
   std::optional<DirectoryLock> lock;
   if (out) {
     const std::string& dir = *out;
-    if (dir.empty()) throw std::invalid_argument("out: an empty folder name");
+    if (dir.empty()) throw std::invalid_argument("option out: an empty folder name");
     const std::vector<std::string> inputs = Inputs(sc);
     CheckOutputPath("out", dir, inputs);
     for (const char* f : {"result.json", "pvs.csv", "checkpoint"}) CheckOutputPath("out", dir + "/" + f, inputs);
     if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
-      throw std::invalid_argument("out: '" + dir + "' exists and is not a folder");
+      throw std::invalid_argument("option out: '" + dir + "' exists and is not a folder");
     std::filesystem::create_directories(dir);
     lock.emplace(dir);
     opt.checkpoint_dir = dir + "/checkpoint";

@@ -38,7 +38,8 @@ int Cantilever() {
 // (the quaternion's digits as written in the Python test).
 cablepath::Pose GuideB(int k) {
   const double f = k / 500.0;
-  return cablepath::Pose{Vec3(0.08 + 0.01 * f, 0.0, 0.02 * f), cablepath::Quat(0.96592582628906831, 0.0, 0.25881904510252074, 0.0)};
+  return cablepath::Pose{Vec3(0.08 + 0.01 * f, 0.0, 0.02 * f),
+                         cablepath::Quat(0.96592582628906831, 0.0, 0.25881904510252074, 0.0)};
 }
 
 int CableBetweenGuides() {
@@ -54,8 +55,8 @@ int CableBetweenGuides() {
   }
   for (int s = 0; s < cable.sub_segments(); ++s) {
     const int b = cable.BodyOf(s);
-    std::printf("pose %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", s, state.p[b].x(), state.p[b].y(), state.p[b].z(),
-                state.q[b].w(), state.q[b].x(), state.q[b].y(), state.q[b].z());
+    std::printf("pose %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", s, state.p[b].x(), state.p[b].y(),
+                state.p[b].z(), state.q[b].w(), state.q[b].x(), state.q[b].y(), state.q[b].z());
   }
   const cablepath::CableMetrics m = cablepath::MeasureCable(cable, state, ws);
   std::printf("max_stretch %.17g %d\n", m.max_stretch, m.max_stretch_joint);
