@@ -58,7 +58,7 @@ set(cablepath_python_env
   CABLEPATH_CLI=$<TARGET_FILE:cablepath>
   CABLEPATH_REFERENCE=$<TARGET_FILE:python_reference>
   CABLEPATH_SOURCE_DIR=${PROJECT_SOURCE_DIR})
-foreach(name cantilever cable scenario simulate optimize)
+foreach(name cantilever cable scenario simulate optimize docs)
   add_test(NAME python.${name} COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_${name}.py)
   set_tests_properties(python.${name} PROPERTIES ENVIRONMENT "${cablepath_python_env}" TIMEOUT 300)
 endforeach()
