@@ -232,7 +232,8 @@ void BindStudy(py::module_& m) {
                                }
                                return segs;
                              })
-      .def_readonly("cable", &Scenario::cable, "CableProperties")
+      .def_property_readonly(
+          "cable", [](const Scenario& sc) { return sc.cable; }, "a copy of its CableProperties")
       .def_readonly("robustness", &Scenario::robustness, "R")
       .def_property_readonly("has_simulate", [](const Scenario& sc) { return sc.simulate.present; });
 

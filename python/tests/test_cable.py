@@ -77,6 +77,24 @@ class CableBetweenGuides(unittest.TestCase):
         with self.assertRaisesRegex(ValueError, r"shape \(n, 7\)"):
             cablepath.CableSimulation(cable, np.zeros((2, 6)))
 
+    def test_a_diverging_run_is_a_status_not_an_exception(self):
+        cable = cablepath.Cable.between_guides(cablepath.CableProperties(), 20)
+        sim = cablepath.CableSimulation(cable, guides(0), cablepath.StepOptions(max_speed=1e-6))
+        before = sim.poses
+        for _ in range(3):
+            sim.step()
+        self.assertFalse(sim.status.ok)
+        self.assertEqual(sim.status.code, cablepath.SimCode.DIVERGED)
+        self.assertEqual(sim.status.step, 0)
+        self.assertIn("diverged at step 0, body 1: speed", sim.status.message)
+        self.assertEqual(sim.steps, 1)  # the steps after the failing one did nothing
+        self.assertEqual(sim.poses.shape, before.shape)
+
+    def test_bad_options_are_named(self):
+        cable = cablepath.Cable.between_guides(cablepath.CableProperties(), 20)
+        with self.assertRaisesRegex(ValueError, r"^invalid step option dt \[s\] = -1$"):
+            cablepath.CableSimulation(cable, guides(0), cablepath.StepOptions(dt=-1.0))
+
     def test_too_few_sub_segments_raises_the_librarys_message(self):
         with self.assertRaises(ValueError) as e:
             cablepath.Cable.between_guides(cablepath.CableProperties(), 1)

@@ -45,6 +45,9 @@ class LoadScenario(unittest.TestCase):
         self.assertEqual(sc.segments[1], {"name": "C4", "from": "G4", "to": "G6", "sub_segments": [60, 64, 68]})
         self.assertEqual(sc.robustness, 1)
         self.assertEqual(sc.cable.pitch, 0.005)
+        cable = sc.cable
+        cable.pitch = 1.0  # a copy: the loaded, validated scenario stays as it was
+        self.assertEqual(sc.cable.pitch, 0.005)
         self.assertFalse(sc.has_simulate)
 
     def test_bad_value_names_the_key(self):
