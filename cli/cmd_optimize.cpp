@@ -12,6 +12,7 @@
 #include "optimize/pipeline.h"
 #include "optimize/report.h"
 #include "optimize/scenario.h"
+#include "optimize/study.h"
 #include "optimize/supervisor.h"
 #include "view/choice.h"
 #include "view/gltf.h"
@@ -20,9 +21,8 @@
 namespace cablepath::cli {
 namespace {
 
-int Study(const Scenario& sc, const std::vector<const MotionSpec*>& motions,
-          const std::vector<const ProgramSpec*>& programs, const std::string& scenario_path, const std::string& out,
-          bool whole_cable, bool no_view, OptimizeOptions opt);
+int Study(const Scenario& sc, const StudyPlan& plan, const std::string& scenario_path, const std::string& out,
+          bool no_view, const OptimizeOptions& opt);
 
 }  // namespace
 
@@ -59,10 +59,6 @@ int Optimize(const std::vector<std::string>& argv) {
   CheckValue("--out", out);
   CheckValue("--motion", motion_name);
   CheckValue("--program", program_name);
-  if (!motion_name.empty() && !program_name.empty())
-    throw std::invalid_argument("options --motion and --program exclude each other (a program names its motions)");
-  if (whole_cable && !program_name.empty())
-    throw std::invalid_argument("option --program: programs are optimised by segments; --whole-cable is for motions");
   const Scenario sc = LoadScenario(positional[0]);
   OptimizeOptions opt;
   opt.threads = Threads(threads_text);
@@ -70,88 +66,40 @@ int Optimize(const std::vector<std::string>& argv) {
   opt.exhaustive = exhaustive;
   // What runs: one motion; one program; or every motion, then every program (from the motions'
   // records, each program also checking the motions' own optima over its other motions).
-  std::vector<const MotionSpec*> motions;
-  std::vector<const ProgramSpec*> programs;
-  if (!motion_name.empty()) {
-    motions.push_back(&sc.motions[sc.MotionIndex(motion_name)]);
-  } else if (!program_name.empty()) {
-    programs.push_back(&sc.programs[sc.ProgramIndex(program_name)]);
-  } else {
-    for (const MotionSpec& m : sc.motions) motions.push_back(&m);
-    if (!whole_cable)
-      for (const ProgramSpec& p : sc.programs) programs.push_back(&p);
-    else if (!sc.programs.empty())
-      std::cout << "programs are not optimised with --whole-cable (they are by segments)\n";
-  }
-  // Every motion a checkpoint may be written for.
-  std::vector<const MotionSpec*> simulated = motions;
-  for (const ProgramSpec* p : programs)
-    for (int m : p->motions)
-      if (std::find(simulated.begin(), simulated.end(), &sc.motions[m]) == simulated.end())
-        simulated.push_back(&sc.motions[m]);
+  const StudyPlan plan = PlanStudy(sc, motion_name, program_name, whole_cable);
+  if (whole_cable && motion_name.empty() && !sc.programs.empty())
+    std::cout << "programs are not optimised with --whole-cable (they are by segments)\n";
   // The outputs never overwrite an input; one run at a time per folder.
-  std::vector<std::string> inputs = sc.input_files;
-  inputs.insert(inputs.end(), sc.input_folders.begin(), sc.input_folders.end());
-  CheckOutputPath("--out", out, inputs);
-  for (const char* f : {"result.json", "pvs.csv", "programs.csv", "report.html", "checkpoint", "view"})
-    CheckOutputPath("--out", out + "/" + f, inputs);
-  for (const MotionSpec* m : motions) CheckOutputPath("--out", out + "/view/" + m->name + ".glb", inputs);
-  for (const ProgramSpec* p : programs)
-    for (int m : p->motions)
-      CheckOutputPath("--out", out + "/view/" + p->name + "@" + sc.motions[m].name + ".glb", inputs);
-  if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
-    throw std::invalid_argument("option --out: '" + out + "' exists and is not a folder");
-  std::filesystem::create_directories(out);
+  PrepareStudyFolder(sc, plan, out, "--out");
   const DirectoryLock lock(out);
   opt.checkpoint_dir = out + "/checkpoint";
   auto study = [&](const std::set<PvKey>& isolate) {
     OptimizeOptions o = opt;
     o.isolate = isolate;
-    return Study(sc, motions, programs, positional[0], out, whole_cable, no_view, o);
+    return Study(sc, plan, positional[0], out, no_view, o);
   };
   if (no_supervisor) return study({});
   // The study in a worker process: a candidate that crashes it is recorded as crashed and the
   // study goes on (optimize/supervisor.h).
   SuperviseOptions so;
   so.checkpoint_dir = opt.checkpoint_dir;
-  for (const MotionSpec* m : simulated)
+  for (const MotionSpec* m : plan.Simulated(sc))
     for (const CheckpointId& id : StudyCheckpoints(sc, m->name, whole_cable)) so.checkpoints.push_back(id);
   return RunSupervised(study, so);
 }
 
 namespace {
 
-int Study(const Scenario& sc, const std::vector<const MotionSpec*>& motions,
-          const std::vector<const ProgramSpec*>& programs, const std::string& scenario_path, const std::string& out,
-          bool whole_cable, bool no_view, OptimizeOptions opt) {
-  // Every motion starts from its own Theta(0); where two share it, each PV settles once.
-  StartStateCache start_cache;
-  opt.start_cache = &start_cache;
-  // Each scenario motion built once, when a motion or a program needs it.
-  std::map<int, Motion> built;
+int Study(const Scenario& sc, const StudyPlan& plan, const std::string& scenario_path, const std::string& out,
+          bool no_view, const OptimizeOptions& opt) {
+  StudyResult study_result = RunStudy(sc, plan, opt);
+  const std::vector<MotionSpec const*>& motions = plan.motions;
+  const std::vector<ProgramSpec const*>& programs = plan.programs;
+  const std::vector<MotionResult>& results = study_result.motions;
+  const std::vector<ProgramResult>& program_results = study_result.programs;
   auto motion = [&](const MotionSpec* spec) -> const Motion& {
-    const int m = static_cast<int>(spec - sc.motions.data());
-    auto it = built.find(m);
-    if (it == built.end()) it = built.emplace(m, sc.BuildMotion(*spec)).first;
-    return it->second;
+    return study_result.built.at(static_cast<int>(spec - sc.motions.data()));
   };
-  std::vector<MotionResult> results;
-  for (const MotionSpec* spec : motions)
-    results.push_back(whole_cable ? OptimizeWholeCable(sc, motion(spec), opt) : OptimizeMotion(sc, motion(spec), opt));
-  std::vector<ProgramResult> program_results;
-  for (const ProgramSpec* p : programs) {
-    std::vector<Motion> members;
-    std::vector<const MotionResult*> own;
-    for (int m : p->motions) {
-      members.push_back(motion(&sc.motions[m]));
-      const MotionResult* r = nullptr;
-      for (size_t k = 0; k < motions.size(); ++k)
-        if (motions[k] == &sc.motions[m]) r = &results[k];
-      own.push_back(r);
-    }
-    program_results.push_back(
-        OptimizeProgram(sc, *p, members, opt, motions.empty() ? std::vector<const MotionResult*>{} : own));
-  }
   WriteResults(out, sc, results, program_results);
   PrintSummary(std::cout, sc, results, program_results);
   std::cout << "wrote " << out << "/result.json, " << out << "/pvs.csv and " << out << "/programs.csv\n";

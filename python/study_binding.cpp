@@ -13,6 +13,7 @@
 #include "optimize/files.h"
 #include "optimize/pipeline.h"
 #include "optimize/report.h"
+#include "optimize/study.h"
 #include "optimize/scenario.h"
 #include "python/bindings.h"
 
@@ -20,11 +21,6 @@ namespace cablepath::python {
 namespace {
 
 // The inputs an output may never overwrite (the files and folders the scenario reads).
-std::vector<std::string> Inputs(const Scenario& sc) {
-  std::vector<std::string> inputs = sc.input_files;
-  inputs.insert(inputs.end(), sc.input_folders.begin(), sc.input_folders.end());
-  return inputs;
-}
 
 // What the simulate command writes, as arrays (SI units) instead of CSV files.
 struct SimulateResult {
@@ -94,49 +90,31 @@ SimulateResult Simulate(const Scenario& sc) {
 }
 
 struct OptimizeOutput {
-  std::string result_json, pvs_csv;
+  std::string result_json, pvs_csv, programs_csv;
 };
 
-// `cablepath optimize --no-view --no-supervisor` (cli/cmd_optimize.cpp): every motion, or the one
-// named; with `out`, result.json, pvs.csv and the checkpoint in that folder, as the command writes.
+// `cablepath optimize --no-view --no-supervisor` (cli/cmd_optimize.cpp): every motion and then
+// every program, or the motion or program named; with `out`, result.json, pvs.csv, programs.csv
+// and the checkpoint in that folder, as the command writes them (optimize/study.h).
 OptimizeOutput Optimize(const Scenario& sc, const std::optional<std::string>& out,
-                        const std::optional<std::string>& motion, int threads, bool exhaustive, bool whole_cable,
-                        bool progress) {
+                        const std::optional<std::string>& motion, const std::optional<std::string>& program,
+                        int threads, bool exhaustive, bool whole_cable, bool progress) {
   OptimizeOptions opt;
   if (threads < 0)
     throw std::invalid_argument("option threads: expected a whole number >= 0, got " + std::to_string(threads));
   opt.threads = threads;
   opt.progress = progress;
   opt.exhaustive = exhaustive;
-  std::vector<const MotionSpec*> motions;
-  if (motion) {
-    motions.push_back(&sc.motions[sc.MotionIndex(*motion)]);
-  } else {
-    for (const MotionSpec& m : sc.motions) motions.push_back(&m);
-  }
+  const StudyPlan plan = PlanStudy(sc, motion.value_or(""), program.value_or(""), whole_cable, "");
   std::optional<DirectoryLock> lock;
   if (out) {
-    const std::string& dir = *out;
-    if (dir.empty()) throw std::invalid_argument("option out: an empty folder name");
-    const std::vector<std::string> inputs = Inputs(sc);
-    CheckOutputPath("out", dir, inputs);
-    for (const char* f : {"result.json", "pvs.csv", "checkpoint"}) CheckOutputPath("out", dir + "/" + f, inputs);
-    if (std::filesystem::exists(dir) && !std::filesystem::is_directory(dir))
-      throw std::invalid_argument("option out: '" + dir + "' exists and is not a folder");
-    std::filesystem::create_directories(dir);
-    lock.emplace(dir);
-    opt.checkpoint_dir = dir + "/checkpoint";
+    PrepareStudyFolder(sc, plan, *out, "out");
+    lock.emplace(*out);
+    opt.checkpoint_dir = *out + "/checkpoint";
   }
-  // Every motion starts from its own Theta(0); where two share it, each PV settles once.
-  StartStateCache start_cache;
-  opt.start_cache = &start_cache;
-  std::vector<MotionResult> results;
-  for (const MotionSpec* spec : motions) {
-    const Motion built = sc.BuildMotion(*spec);
-    results.push_back(whole_cable ? OptimizeWholeCable(sc, built, opt) : OptimizeMotion(sc, built, opt));
-  }
-  if (out) WriteResults(*out, sc, results);
-  return {ResultJson(sc, results), PvsCsv(sc, results)};
+  const StudyResult r = RunStudy(sc, plan, opt);
+  if (out) WriteResults(*out, sc, r.motions, r.programs);
+  return {ResultJson(sc, r.motions, r.programs), PvsCsv(sc, r.motions), ProgramsCsv(sc, r.programs)};
 }
 
 template <class T>
@@ -256,18 +234,18 @@ void BindStudy(py::module_& m) {
   m.def(
       "_optimize",
       [](const Scenario& sc, const std::optional<std::string>& out, const std::optional<std::string>& motion,
-         int threads, bool exhaustive, bool whole_cable, bool progress) {
+         const std::optional<std::string>& program, int threads, bool exhaustive, bool whole_cable, bool progress) {
         OptimizeOutput o;
         {
           py::gil_scoped_release release;
-          o = Optimize(sc, out, motion, threads, exhaustive, whole_cable, progress);
+          o = Optimize(sc, out, motion, program, threads, exhaustive, whole_cable, progress);
         }
-        return py::make_tuple(o.result_json, o.pvs_csv);
+        return py::make_tuple(o.result_json, o.pvs_csv, o.programs_csv);
       },
-      py::arg("scenario"), py::arg("out"), py::arg("motion"), py::arg("threads"), py::arg("exhaustive"),
-      py::arg("whole_cable"), py::arg("progress"),
-      "D0 -> D1 -> D2 -> D3 -> d* as `cablepath optimize --no-view`: returns (result.json, pvs.csv) as text, and "
-      "with `out` writes them (and the checkpoint) there.");
+      py::arg("scenario"), py::arg("out"), py::arg("motion"), py::arg("program"), py::arg("threads"),
+      py::arg("exhaustive"), py::arg("whole_cable"), py::arg("progress"),
+      "D0 -> D1 -> D2 -> D3 -> d* as `cablepath optimize --no-view`: returns (result.json, pvs.csv, programs.csv) "
+      "as text, and with `out` writes them (and the checkpoint) there.");
 }
 
 }  // namespace cablepath::python

@@ -102,9 +102,12 @@ class Study:
     result_json: str = field(repr=False)
     pvs_csv: str = field(repr=False)
     out: str = None
+    programs: list = field(default_factory=list)  # programs.csv as a list of dicts
+    programs_csv: str = field(default="", repr=False)
 
 
-def optimize(scenario, out=None, motion=None, threads=0, exhaustive=False, whole_cable=False, progress=False):
+def optimize(scenario, out=None, motion=None, threads=0, exhaustive=False, whole_cable=False, progress=False,
+             program=None):
     """D0 -> D1 -> D2 -> D3 -> d* on a scenario (a path or a Scenario), as
     ``cablepath optimize SCENARIO --out OUT --no-view --no-supervisor`` runs it: every motion or
     the one named, on `threads` threads (0: OpenMP's default), exhaustive or pruned, per segment
@@ -115,6 +118,7 @@ def optimize(scenario, out=None, motion=None, threads=0, exhaustive=False, whole
         scenario = load_scenario(os.fspath(scenario))
     if out is not None:
         out = os.fspath(out)
-    result_json, pvs_csv = _cablepath._optimize(scenario, out, motion, threads, exhaustive, whole_cable, progress)
+    result_json, pvs_csv, programs_csv = _cablepath._optimize(scenario, out, motion, program, threads, exhaustive,
+                                                              whole_cable, progress)
     return Study(result=json.loads(result_json), pvs=parse_pvs_csv(pvs_csv), result_json=result_json,
-                 pvs_csv=pvs_csv, out=out)
+                 pvs_csv=pvs_csv, out=out, programs=parse_pvs_csv(programs_csv), programs_csv=programs_csv)

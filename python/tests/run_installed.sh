@@ -22,6 +22,6 @@ assert os.path.dirname(cablepath._cablepath.__file__) == os.path.join(site, "cab
 r = cablepath.cantilever(length_mm=100, mass_per_m=0.08, bend_stiffness=0.071)
 assert r.settled and r.status.ok, r.status
 assert abs(r.tip_drop - r.reference_drop) < 0.005 * 0.1, (r.tip_drop, r.reference_drop)  # 0.5% of L
-assert cablepath.load_scenario(scenario).motions == ["nod"]
+assert cablepath.load_scenario(scenario).motions == ["nod", "turn-j4"]
 print("cablepath %s from %s: tip drop %.3f mm" % (cablepath.__version__, site, r.tip_drop * 1e3))
 PY

@@ -39,7 +39,7 @@ class LoadScenario(unittest.TestCase):
     def test_loads(self):
         sc = cablepath.load_scenario(MINI_SCENARIO)
         self.assertEqual(sc.file, MINI_SCENARIO)
-        self.assertEqual(sc.motions, ["nod"])
+        self.assertEqual(sc.motions, ["nod", "turn-j4"])
         self.assertEqual(sc.guides, ["G3", "G4", "G6"])
         self.assertEqual([s["name"] for s in sc.segments], ["C3", "C4"])
         self.assertEqual(sc.segments[1], {"name": "C4", "from": "G4", "to": "G6", "sub_segments": [60, 64, 68]})
@@ -63,7 +63,7 @@ class LoadScenario(unittest.TestCase):
         self.assert_same_error(os.path.join(self.tmp, "nothere.yaml"), "nothere.yaml': file not found")
 
     def test_unknown_motion_is_named(self):
-        with self.assertRaisesRegex(RuntimeError, r"no motion 'wave' \(motions: nod\)"):
+        with self.assertRaisesRegex(RuntimeError, r"no motion 'wave' \(motions: nod, turn-j4\)"):
             cablepath.optimize(MINI_SCENARIO, motion="wave")
 
 

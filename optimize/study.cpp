@@ -1,0 +1,86 @@
+#include "optimize/study.h"
+
+#include <algorithm>
+#include <filesystem>
+#include <stdexcept>
+
+#include "optimize/files.h"
+
+namespace cablepath {
+
+std::vector<const MotionSpec*> StudyPlan::Simulated(const Scenario& sc) const {
+  std::vector<const MotionSpec*> out = motions;
+  for (const ProgramSpec* p : programs)
+    for (int m : p->motions)
+      if (std::find(out.begin(), out.end(), &sc.motions[m]) == out.end()) out.push_back(&sc.motions[m]);
+  return out;
+}
+
+StudyPlan PlanStudy(const Scenario& sc, const std::string& motion, const std::string& program, bool whole_cable,
+                    const std::string& option_prefix) {
+  if (!motion.empty() && !program.empty())
+    throw std::invalid_argument("options " + option_prefix + "motion and " + option_prefix +
+                                "program exclude each other (a program names its motions)");
+  if (whole_cable && !program.empty())
+    throw std::invalid_argument("option " + option_prefix + "program: programs are optimised by segments; " +
+                                option_prefix + "whole-cable is for motions");
+  StudyPlan plan;
+  plan.whole_cable = whole_cable;
+  if (!motion.empty()) {
+    plan.motions.push_back(&sc.motions[sc.MotionIndex(motion)]);
+  } else if (!program.empty()) {
+    plan.programs.push_back(&sc.programs[sc.ProgramIndex(program)]);
+  } else {
+    for (const MotionSpec& m : sc.motions) plan.motions.push_back(&m);
+    if (!whole_cable)
+      for (const ProgramSpec& p : sc.programs) plan.programs.push_back(&p);
+  }
+  return plan;
+}
+
+void PrepareStudyFolder(const Scenario& sc, const StudyPlan& plan, const std::string& out, const std::string& option) {
+  if (out.empty()) throw std::invalid_argument("option " + option + ": an empty folder name");
+  std::vector<std::string> inputs = sc.input_files;
+  inputs.insert(inputs.end(), sc.input_folders.begin(), sc.input_folders.end());
+  CheckOutputPath(option, out, inputs);
+  for (const char* f : {"result.json", "pvs.csv", "programs.csv", "report.html", "checkpoint", "view"})
+    CheckOutputPath(option, out + "/" + f, inputs);
+  for (const MotionSpec* m : plan.motions) CheckOutputPath(option, out + "/view/" + m->name + ".glb", inputs);
+  for (const ProgramSpec* p : plan.programs)
+    for (int m : p->motions)
+      CheckOutputPath(option, out + "/view/" + p->name + "@" + sc.motions[m].name + ".glb", inputs);
+  if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
+    throw std::invalid_argument("option " + option + ": '" + out + "' exists and is not a folder");
+  std::filesystem::create_directories(out);
+}
+
+StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions opt) {
+  StartStateCache start_cache;
+  opt.start_cache = &start_cache;
+  StudyResult res;
+  auto motion = [&](const MotionSpec* spec) -> const Motion& {
+    const int m = static_cast<int>(spec - sc.motions.data());
+    auto it = res.built.find(m);
+    if (it == res.built.end()) it = res.built.emplace(m, sc.BuildMotion(*spec)).first;
+    return it->second;
+  };
+  for (const MotionSpec* spec : plan.motions)
+    res.motions.push_back(plan.whole_cable ? OptimizeWholeCable(sc, motion(spec), opt)
+                                           : OptimizeMotion(sc, motion(spec), opt));
+  for (const ProgramSpec* p : plan.programs) {
+    std::vector<Motion> members;
+    std::vector<const MotionResult*> own;
+    for (int m : p->motions) {
+      members.push_back(motion(&sc.motions[m]));
+      const MotionResult* r = nullptr;
+      for (size_t k = 0; k < plan.motions.size(); ++k)
+        if (plan.motions[k] == &sc.motions[m]) r = &res.motions[k];
+      own.push_back(r);
+    }
+    if (plan.motions.empty()) own.clear();
+    res.programs.push_back(OptimizeProgram(sc, *p, members, opt, own));
+  }
+  return res;
+}
+
+}  // namespace cablepath

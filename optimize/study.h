@@ -1,0 +1,45 @@
+// cablepath optimize as a library call: what a study runs (one motion, one program, or every
+// motion then every program), its output folder prepared and checked, and the run itself. The
+// command line (cli/cmd_optimize.cpp) and the Python module (python/) both call these, so that
+// they write the same files byte for byte.
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "optimize/pipeline.h"
+
+namespace cablepath {
+
+struct StudyPlan {
+  std::vector<const MotionSpec*> motions;    // optimised each on its own
+  std::vector<const ProgramSpec*> programs;  // then these, from the motions' records where they ran
+  bool whole_cable = false;                  // motions by whole cables (Sec. 5.2); no programs then
+  // Every motion a checkpoint may be written for (the motions and the programs' motions).
+  std::vector<const MotionSpec*> Simulated(const Scenario& sc) const;
+};
+
+// `motion` and `program` ("" for none, at most one given): that motion; that program alone; or
+// every motion, then every program (none with whole_cable). Throws std::invalid_argument naming
+// the option (`option_prefix` + "motion", ...) for a bad combination, std::runtime_error for an
+// unknown name.
+StudyPlan PlanStudy(const Scenario& sc, const std::string& motion, const std::string& program, bool whole_cable,
+                    const std::string& option_prefix = "--");
+
+// Checks that no output of the plan in folder `out` is, or lies inside, an input of the scenario,
+// and that `out` is a folder or does not exist, then creates it. `option` names the option in
+// errors (std::invalid_argument).
+void PrepareStudyFolder(const Scenario& sc, const StudyPlan& plan, const std::string& out, const std::string& option);
+
+struct StudyResult {
+  std::vector<MotionResult> motions;    // as plan.motions
+  std::vector<ProgramResult> programs;  // as plan.programs
+  std::map<int, Motion> built;          // every motion the study built, by index into Scenario::motions
+};
+
+// Runs the plan (opt.start_cache is set here: motions that start at the same Theta(0) settle each
+// PV once).
+StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions opt);
+
+}  // namespace cablepath
