@@ -4,6 +4,7 @@
 
 #include "cable/cable.h"
 #include "engine/equilibrium.h"
+#include "engine/settle.h"
 
 namespace cablepath {
 namespace {

@@ -273,7 +273,7 @@ double JointCurvatureRadius(const Cable& seg, const ChainState& s, int j) {
   return seg.joint_lumped_length(j) / angle;
 }
 
-CableMetrics MeasureCable(const Cable& seg, const ChainState& s, const ChainWorkspace& ws) {
+CableMetrics MeasureCable(const Cable& seg, const ChainState& s, const StepResult& last_step) {
   CableMetrics m;
   m.min_curvature_radius = std::numeric_limits<double>::infinity();
   const int nj = seg.model().num_joints();
@@ -289,32 +289,19 @@ CableMetrics MeasureCable(const Cable& seg, const ChainState& s, const ChainWork
       m.min_curvature_joint = j;
     }
   }
+  const int nb = seg.model().num_bodies();
+  const int given = static_cast<int>(last_step.impulse.size());
+  if (given != 0 && given != nb)
+    throw std::invalid_argument("MeasureCable: step result of " + std::to_string(given) + " bodies for a cable of " +
+                                std::to_string(nb));
   for (int k = 0; k < seg.sub_segments(); ++k) {
-    const double imp = ws.impulse[seg.BodyOf(k)];
+    const double imp = given == 0 ? 0.0 : last_step.impulse[seg.BodyOf(k)];
     if (imp > m.max_impulse || m.max_impulse_sub_segment < 0) {
       m.max_impulse = imp;
       m.max_impulse_sub_segment = k;
     }
   }
   return m;
-}
-
-bool Settle(const ChainModel& model, ChainState& state, const StepOptions& options, ChainWorkspace& ws, double max_time,
-            double speed_tol, int calm_steps, ContactSource* contacts, double spin_radius) {
-  int calm = 0;
-  const double t_end = state.time + max_time;
-  while (state.time < t_end) {
-    for (int i = 0; i < model.num_bodies(); ++i)
-      if (model.kinematic(i)) state.kinematic_target[i] = Pose{state.p[i], state.q[i]};
-    if (!Step(model, state, options, ws, contacts).ok()) return false;
-    // Speed of a body: its centre's, or a point one body radius off its axis spinning, if larger.
-    double vmax = 0.0;
-    for (int i = 0; i < model.num_bodies(); ++i)
-      vmax = std::max({vmax, state.v[i].norm(), state.w[i].norm() * spin_radius});
-    calm = vmax < speed_tol ? calm + 1 : 0;
-    if (calm >= calm_steps) return true;
-  }
-  return false;
 }
 
 }  // namespace cablepath

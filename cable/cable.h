@@ -88,15 +88,8 @@ double JointStretch(const Cable& seg, const ChainState& s, int j);
 // Curvature radius at joint j: lumped length / turning angle between the x-axes of its two bodies
 // (Condition 3); +infinity for a straight joint.
 double JointCurvatureRadius(const Cable& seg, const ChainState& s, int j);
-// All three conditions' quantities for the current state; impulses from the last step's workspace.
-CableMetrics MeasureCable(const Cable& seg, const ChainState& s, const ChainWorkspace& ws);
-
-// Runs steps with every kinematic body held at its target until the fastest body is slower than
-// `speed_tol` (m/s) for `calm_steps` steps in a row, or `max_time` (s) has passed. A body's speed
-// is the larger of its centre's and |omega| * spin_radius (m). Returns whether it settled; the
-// state's status tells a divergence.
-bool Settle(const ChainModel& model, ChainState& state, const StepOptions& options, ChainWorkspace& ws, double max_time,
-            double speed_tol = 1e-5, int calm_steps = 20, ContactSource* contacts = nullptr,
-            double spin_radius = 0.005);
+// All three conditions' quantities for the current state; impulses from the last step's result
+// (none, i.e. zero, when `last_step` holds no impulses yet).
+CableMetrics MeasureCable(const Cable& seg, const ChainState& s, const StepResult& last_step);
 
 }  // namespace cablepath

@@ -6,6 +6,7 @@
 
 #include "cable/elastica.h"
 #include "cable/cable.h"
+#include "engine/settle.h"
 
 namespace cablepath {
 

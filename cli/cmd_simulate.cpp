@@ -53,7 +53,7 @@ int Simulate(const std::vector<std::string>& argv) {
   std::vector<bool> marker_written(marker_times.size(), false);
   std::ostringstream markers;
   markers << MarkerCsvHeader();
-  auto observer = [&](double t, const Cable& cable, const ChainState& s, const ChainWorkspace&, const CableMetrics& m) {
+  auto observer = [&](double t, const Cable& cable, const ChainState& s, const StepResult&, const CableMetrics& m) {
     char line[256];
     std::snprintf(line, sizeof line, "%.6f,%.9g,%d,%.9g,%d,%.9g,%d\n", t, m.max_impulse, m.max_impulse_sub_segment,
                   m.max_stretch * 100, m.max_stretch_joint, m.min_curvature_radius * 1e3, m.min_curvature_joint);

@@ -1,5 +1,7 @@
 # engine: the rigid-body chain and its XPBD solver. Links Eigen only.
-cablepath_module(engine chain.cpp solver.cpp equilibrium.cpp)
+cablepath_module(engine chain.cpp solver.cpp equilibrium.cpp settle.cpp)
 target_link_libraries(cablepath_engine PUBLIC Eigen3::Eigen)
 install(TARGETS cablepath_engine EXPORT cablepathTargets)
-install(FILES math.h chain.h solver.h equilibrium.h cholesky6.h DESTINATION ${CABLEPATH_INSTALL_INCLUDE}/engine)
+# The API only: scratch.h, stages.h and cholesky6.h are the solver's inside and stay out.
+install(FILES math.h chain.h contact.h solver.h equilibrium.h settle.h
+  DESTINATION ${CABLEPATH_INSTALL_INCLUDE}/engine)

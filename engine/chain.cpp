@@ -1,5 +1,6 @@
 #include "engine/chain.h"
 
+#include <atomic>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -16,10 +17,13 @@ void Require(bool ok, const std::string& what, double value) {
 
 bool FiniteVec(const Eigen::Ref<const Eigen::VectorXd>& v) { return v.allFinite(); }
 
+// Model ids: 0 is no model (a default-constructed workspace).
+std::atomic<uint64_t> next_model_id{1};
+
 }  // namespace
 
 ChainModel::ChainModel(const std::vector<BodySpec>& bodies, const std::vector<JointSpec>& joints, const Vec3& gravity)
-    : gravity_(gravity) {
+    : gravity_(gravity), id_(next_model_id.fetch_add(1, std::memory_order_relaxed)) {
   Require(bodies.size() >= 2, "number of bodies", static_cast<double>(bodies.size()));
   Require(joints.size() + 1 == bodies.size(), "number of joints (must be bodies - 1)",
           static_cast<double>(joints.size()));

@@ -34,7 +34,11 @@ struct JointSpec {
   Vec6 damping = Vec6::Zero();            // N s/m and N m s/rad; >= 0
 };
 
-// Immutable chain model: flat arrays, one entry per body / joint.
+// Immutable chain model: flat arrays, one entry per body / joint, read through accessors. Built
+// once and validated; a model has no setters, so the fields derived at construction (the inverse
+// masses, the compliances, the isotropy and rest-identity flags the solver's fast paths use) can
+// never disagree with the springs they come from. Shareable, read-only, by any number of
+// simulations and threads. A copy is the same model (same id()).
 class ChainModel {
  public:
   // Builds and validates. Throws std::invalid_argument naming the body/joint and value.
@@ -42,27 +46,48 @@ class ChainModel {
 
   int num_bodies() const { return static_cast<int>(inv_mass_.size()); }
   int num_joints() const { return static_cast<int>(anchor_a_.size()); }
-  bool kinematic(int i) const { return inv_mass_[i] == 0.0; }
+  // Identifies the model a ChainWorkspace was built for (distinct for every model constructed in
+  // this process; copies share it).
+  uint64_t id() const { return id_; }
+  const Vec3& gravity() const { return gravity_; }  // m/s^2
 
-  // Per body [num_bodies].
-  std::vector<double> inv_mass_;   // 1/kg, 0 for kinematic
-  std::vector<Vec3> inv_inertia_;  // 1/(kg m^2), body frame, 0 for kinematic
-  std::vector<Vec3> force_;        // N, world
-  std::vector<Vec3> force_point_;  // m, body frame
-  std::vector<Vec3> torque_;       // N m, world
-  // Per joint [num_joints].
+  // Per body i in [0, num_bodies).
+  bool kinematic(int i) const { return inv_mass_[i] == 0.0; }
+  double inv_mass(int i) const { return inv_mass_[i]; }             // 1/kg, 0 for kinematic
+  const Vec3& inv_inertia(int i) const { return inv_inertia_[i]; }  // 1/(kg m^2), body frame
+  const Vec3& force(int i) const { return force_[i]; }              // N, world
+  const Vec3& force_point(int i) const { return force_point_[i]; }  // m, body frame
+  const Vec3& torque(int i) const { return torque_[i]; }            // N m, world
+
+  // Per joint j in [0, num_joints).
+  const Vec3& anchor_a(int j) const { return anchor_a_[j]; }                      // m, body a's frame
+  const Vec3& anchor_b(int j) const { return anchor_b_[j]; }                      // m, body b's frame
+  const Quat& rest_rotation_conj(int j) const { return rest_rotation_conj_[j]; }  // (q_rest)^*
+  const Vec6& compliance(int j) const { return compliance_[j]; }                  // 1/stiffness
+  const Vec6& damping(int j) const { return damping_[j]; }
+  // The x, y, z springs and dampers are equal (the translation rows may be taken in the world frame).
+  bool isotropic_translation(int j) const { return isotropic_translation_[j] != 0; }
+  bool rest_identity(int j) const { return rest_identity_[j] != 0; }  // rest rotation is the identity
+
+ private:
+  std::vector<double> inv_mass_;
+  std::vector<Vec3> inv_inertia_;
+  std::vector<Vec3> force_;
+  std::vector<Vec3> force_point_;
+  std::vector<Vec3> torque_;
   std::vector<Vec3> anchor_a_, anchor_b_;
-  std::vector<Quat> rest_rotation_conj_;  // (q_rest)^*
-  std::vector<Vec6> compliance_;          // 1/stiffness
+  std::vector<Quat> rest_rotation_conj_;
+  std::vector<Vec6> compliance_;
   std::vector<Vec6> damping_;
-  std::vector<char> isotropic_translation_;  // x, y, z springs and dampers equal
-  std::vector<char> rest_identity_;          // rest rotation is the identity
-  Vec3 gravity_;                             // m/s^2
+  std::vector<char> isotropic_translation_;
+  std::vector<char> rest_identity_;
+  Vec3 gravity_;
+  uint64_t id_ = 0;
 };
 
 // Why a simulation stopped.
 // kSingular: a joint system S_j had a non-positive pivot (a degenerate state); `body` then names
-// the joint.
+// the joint, and `step` the step (or, in Equilibrate, the implicit step).
 enum class SimCode { kOk = 0, kNonFinite, kDiverged, kSingular };
 
 struct SimStatus {

@@ -45,20 +45,22 @@ double PotentialEnergy(const ChainModel& m, const ChainState& s) {
   // Eq. 1's springs: 1/2 C^T K C with K = diag(1 / compliance).
   for (int j = 0; j < m.num_joints(); ++j) {
     EvaluateJoint(m, s, j, c);
-    u += 0.5 * c.cwiseProduct(c).cwiseQuotient(m.compliance_[j]).sum();
+    u += 0.5 * c.cwiseProduct(c).cwiseQuotient(m.compliance(j)).sum();
   }
   // Gravity and constant forces (their points follow the bodies).
   for (int i = 0; i < m.num_bodies(); ++i) {
     if (m.kinematic(i)) continue;
-    u -= m.gravity_.dot(s.p[i]) / m.inv_mass_[i];
-    u -= m.force_[i].dot(s.p[i] + s.q[i] * m.force_point_[i]);
+    u -= m.gravity().dot(s.p[i]) / m.inv_mass(i);
+    u -= m.force(i).dot(s.p[i] + s.q[i] * m.force_point(i));
   }
   return u;
 }
 
-EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const EquilibriumOptions& o, ChainWorkspace& ws,
+EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const EquilibriumOptions& o, ChainWorkspace& work,
                               ContactSource* source) {
   o.Validate();
+  work.CheckMatch(m, s);
+  internal::Scratch& ws = internal::ScratchOf(work);
   const int nb = m.num_bodies();
   EquilibriumReport rep;
   for (int i = 0; i < nb; ++i) {
@@ -69,7 +71,7 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
   // Constant world torques do no work along a path-independent potential: with them the energy
   // test is skipped and the trust radius alone guards the step.
   bool has_torque = false;
-  for (int i = 0; i < nb; ++i) has_torque = has_torque || m.torque_[i].squaredNorm() > 0.0;
+  for (int i = 0; i < nb; ++i) has_torque = has_torque || m.torque(i).squaredNorm() > 0.0;
   std::vector<Vec6> external(nb, Vec6::Zero());
   std::vector<Mat3> inv_mass(nb, Mat3::Zero());
   std::vector<Mat3> contact_stiffness(nb, Mat3::Zero());
@@ -94,6 +96,9 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
   };
   double h = o.first_step;
   double last_accepted_move = INFINITY;
+  // A step whose joint system failed to factor (a non-positive pivot) is rejected like a
+  // non-finite one; if the line search ends on such a step, the status names it.
+  int singular_joint = -1, singular_iteration = -1;
   while (rep.iterations < o.max_iterations && rep.time < o.max_time) {
     ++rep.iterations;
     p_keep = s.p;
@@ -108,6 +113,7 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
     // The springs acting in this step: the contacts penetrated now, and those the step would
     // carry through their planes (found by solving, then solved again with them: an active set,
     // so that a body landing on a surface stops on it instead of passing through).
+    int singular = -1;
     active.assign(ws.contacts.size(), 0);
     for (size_t c = 0; c < ws.contacts.size(); ++c) active[c] = depth_of(ws.contacts[c]) < 0.0;
     for (int pass = 0; pass < 3; ++pass) {
@@ -138,23 +144,27 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
           external[i].setZero();
           continue;
         }
-        const double mass = 1.0 / m.inv_mass_[i];
+        const double mass = 1.0 / m.inv_mass(i);
         inv_mass[i] = (mass * Mat3::Identity() + h * h * contact_stiffness[i]).inverse();
-        const Vec3 f = mass * m.gravity_ + m.force_[i] + contact_force[i];
+        const Vec3 f = mass * m.gravity() + m.force(i) + contact_force[i];
         external[i].head<3>() = h * h * (inv_mass[i] * f);
         // dtheta = h^2 I^-1 (tau + r_F x F), world frame.
-        const Vec3 torque = m.torque_[i] + (s.q[i] * m.force_point_[i]).cross(m.force_[i]);
+        const Vec3 torque = m.torque(i) + (s.q[i] * m.force_point(i)).cross(m.force(i));
         const Mat3 r = s.q[i].toRotationMatrix();
-        external[i].tail<3>() = h * h * (r * m.inv_inertia_[i].asDiagonal() * r.transpose() * torque);
+        external[i].tail<3>() = h * h * (r * m.inv_inertia(i).asDiagonal() * r.transpose() * torque);
       }
       for (int j = 0; j < m.num_joints(); ++j) ws.lambda[j].setZero();
       const stages::StaticTerms statics{&external, &inv_mass};
       stages::SolveJoints(m, s, ws, h, false, &statics);
+      if (singular < 0) singular = ws.factor_failed;
       // Further solves of the same step, linearised again where the first one left the bodies:
       // a step that turns the sub-segments leaves the stiff joints apart by a |theta|^2 / 2
       // (about 0.1 mm at 0.3 rad), which alone would raise U by tenths of a joule.
       const stages::StaticTerms again{nullptr, &inv_mass};
-      for (int it = 1; it < o.inner_iterations; ++it) stages::SolveJoints(m, s, ws, h, false, &again);
+      for (int it = 1; it < o.inner_iterations; ++it) {
+        stages::SolveJoints(m, s, ws, h, false, &again);
+        if (singular < 0) singular = ws.factor_failed;
+      }
       bool grew = false;
       for (size_t c = 0; c < ws.contacts.size(); ++c)
         if (!active[c] && depth_of(ws.contacts[c]) < -kLandTolerance) active[c] = grew = true;
@@ -163,7 +173,7 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
     // What the step did. The residual force at the new state is (M/h^2) dx: the step balances
     // it against every other force, linearised.
     double move = 0.0, force = 0.0, torque = 0.0;
-    bool finite = true;
+    bool finite = singular < 0;
     const double inv_h2 = 1.0 / (h * h);
     for (int i = 0; i < nb; ++i) {
       if (m.kinematic(i)) continue;
@@ -171,9 +181,9 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
       const Vec3 dth = RotationDelta(s.q[i], ws.q_prev[i]);
       finite = finite && dp.allFinite() && dth.allFinite();
       move = std::max({move, dp.norm(), dth.norm() * o.spin_radius});
-      force = std::max(force, dp.norm() * inv_h2 / m.inv_mass_[i]);
+      force = std::max(force, dp.norm() * inv_h2 / m.inv_mass(i));
       const Mat3 r = s.q[i].toRotationMatrix();
-      const Vec3 inertia = m.inv_inertia_[i].cwiseInverse();
+      const Vec3 inertia = m.inv_inertia(i).cwiseInverse();
       torque = std::max(torque, (r * inertia.asDiagonal() * r.transpose() * dth).norm() * inv_h2);
     }
     const double u_new = finite ? energy() : INFINITY;
@@ -183,6 +193,8 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
     const double trust = ws.contacts.empty() ? o.free_trust_radius : o.trust_radius;
     const bool too_far = !finite || move > trust;
     const bool uphill = !has_torque && u_new > u_old + 1e-12 * std::max(1.0, std::abs(u_old));
+    singular_joint = singular;
+    singular_iteration = rep.iterations;
     if (too_far || uphill) {
       s.p = p_keep;
       s.q = q_keep;
@@ -219,6 +231,11 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
   }
   StepOptions check;
   stages::CheckState(m, s, check);
+  if (s.status.ok() && !rep.converged && singular_joint >= 0) {
+    s.status = {SimCode::kSingular, singular_iteration, singular_joint,
+                "singular joint system in the static solve at implicit step " + std::to_string(singular_iteration) +
+                    ", joint " + std::to_string(singular_joint)};
+  }
   return rep;
 }
 

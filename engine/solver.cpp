@@ -8,6 +8,10 @@
 
 namespace cablepath {
 
+using internal::ContactLambda;
+using internal::JointRows;
+using internal::Scratch;
+
 void StepOptions::Validate() const {
   auto fail = [](const char* name, double v) {
     std::ostringstream os;
@@ -24,37 +28,70 @@ void StepOptions::Validate() const {
     fail("max_depenetration_speed [m/s]", max_depenetration_speed);
 }
 
-ChainWorkspace::ChainWorkspace(const ChainModel& model) {
+namespace internal {
+
+Scratch::Scratch(const ChainModel& model) {
   const int nb = model.num_bodies();
   const int nj = model.num_joints();
   p_prev.resize(nb);
   q_prev.resize(nb);
   kin_start.resize(nb);
   inv_inertia_world.resize(nb);
-  impulse.assign(nb, 0.0);
   lambda.resize(nj);
   constraint.resize(nj);
   body_delta.resize(nb);
   rows.resize(nj);
   schur_solve.resize(nj);
   factor.resize(nj);
-  rhs.resize(nj);
   y.resize(nj);
   dlambda.resize(nj);
-  force.assign(nj, Vec6::Zero());
   contacts.reserve(4 * static_cast<size_t>(nb));
+  contact_lambda.reserve(4 * static_cast<size_t>(nb));
 }
+
+Scratch& ScratchOf(ChainWorkspace& ws) { return *ws.scratch_; }
+
+}  // namespace internal
+
+ChainWorkspace::ChainWorkspace() = default;
+ChainWorkspace::ChainWorkspace(const ChainModel& model)
+    : scratch_(std::make_unique<internal::Scratch>(model)), model_id_(model.id()) {}
+ChainWorkspace::~ChainWorkspace() = default;
+ChainWorkspace::ChainWorkspace(ChainWorkspace&&) noexcept = default;
+ChainWorkspace& ChainWorkspace::operator=(ChainWorkspace&&) noexcept = default;
+
+void ChainWorkspace::CheckMatch(const ChainModel& model, const ChainState& state) const {
+  if (model_id_ != model.id()) {
+    std::ostringstream os;
+    os << "chain workspace: built for "
+       << (model_id_ == 0 ? std::string("no model") : "model #" + std::to_string(model_id_)) << ", used with model #"
+       << model.id() << " (" << model.num_bodies() << " bodies)";
+    throw std::invalid_argument(os.str());
+  }
+  const size_t nb = static_cast<size_t>(model.num_bodies());
+  if (state.p.size() != nb || state.q.size() != nb || state.v.size() != nb || state.w.size() != nb ||
+      state.kinematic_target.size() != nb) {
+    std::ostringstream os;
+    os << "chain state: " << state.p.size() << " positions, " << state.q.size() << " orientations, " << state.v.size()
+       << " velocities, " << state.w.size() << " angular velocities, " << state.kinematic_target.size()
+       << " kinematic targets for a model of " << nb << " bodies";
+    throw std::invalid_argument(os.str());
+  }
+}
+
+StepResult::StepResult(const ChainModel& model)
+    : joint_force(model.num_joints(), Vec6::Zero()), impulse(model.num_bodies(), 0.0) {}
 
 namespace stages {
 
 // World-frame inverse inertia R diag(I^-1) R^T.
 inline Mat3 InvInertiaWorld(const ChainModel& m, const ChainState& s, int i) {
   const Mat3 r = s.q[i].toRotationMatrix();
-  return r * m.inv_inertia_[i].asDiagonal() * r.transpose();
+  return r * m.inv_inertia(i).asDiagonal() * r.transpose();
 }
 
 // --- Stage 1: predict ---------------------------------------------------------------------
-void Predict(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, double frac) {
+void Predict(const ChainModel& m, ChainState& s, Scratch& ws, double h, double frac) {
   const int nb = m.num_bodies();
   for (int i = 0; i < nb; ++i) {
     ws.p_prev[i] = s.p[i];
@@ -68,9 +105,9 @@ void Predict(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, d
       continue;
     }
     // Symplectic Euler prediction (XPBD, Macklin et al. 2016, Alg. 1 line 3).
-    s.v[i] += h * (m.gravity_ + m.inv_mass_[i] * m.force_[i]);
+    s.v[i] += h * (m.gravity() + m.inv_mass(i) * m.force(i));
     // Torque of the constant loads about the centre of mass, the force's lever arm following the body.
-    const Vec3 torque = m.torque_[i] + (s.q[i] * m.force_point_[i]).cross(m.force_[i]);
+    const Vec3 torque = m.torque(i) + (s.q[i] * m.force_point(i)).cross(m.force(i));
     if (torque.squaredNorm() > 0.0) s.w[i] += h * (InvInertiaWorld(m, s, i) * torque);
     s.p[i] += h * s.v[i];
     ApplyRotation(s.q[i], h * s.w[i]);
@@ -86,17 +123,17 @@ static void EvaluateJointRows(const ChainModel& m, const ChainState& s, int j, V
   const int a = j, b = j + 1;
   const Mat3 ra = s.q[a].toRotationMatrix();
   const Mat3 rat = ra.transpose();
-  const Vec3 arm_a = ra * m.anchor_a_[j];
-  const Vec3 arm_b = s.q[b] * m.anchor_b_[j];
+  const Vec3 arm_a = ra * m.anchor_a(j);
+  const Vec3 arm_b = s.q[b] * m.anchor_b(j);
   const Vec3 xb = s.p[b] + arm_b;
   const Vec3 d = xb - (s.p[a] + arm_a);
-  Quat qrel = m.rest_rotation_conj_[j] * s.q[a].conjugate() * s.q[b];
+  Quat qrel = m.rest_rotation_conj(j) * s.q[a].conjugate() * s.q[b];
   if (qrel.w() < 0.0) qrel.coeffs() = -qrel.coeffs();
   c.tail<3>() = 2.0 * qrel.vec();
   // With equal translational springs the translation rows may be taken in the world frame
   // instead of frame a (an orthogonal change of rows leaves alpha I, and so the solution, as it
   // is): then R_a^T drops out of the translation blocks.
-  const bool world_rows = m.isotropic_translation_[j] != 0;
+  const bool world_rows = m.isotropic_translation(j);
   c.head<3>() = world_rows ? d : Vec3(rat * d);
   if (rows == nullptr) return;
   // d(2 vec(q))/d(left perturbation in the rest frame) = w I - [v]x (exact for this measure).
@@ -110,10 +147,10 @@ static void EvaluateJointRows(const ChainModel& m, const ChainState& s, int j, V
     rows->ba.noalias() = rat * Skew(xb - s.p[a]);
     rows->bb.noalias() = -rat * Skew(arm_b);
   }
-  if (m.rest_identity_[j]) {
+  if (m.rest_identity(j)) {
     rows->g.noalias() = g * rat;
   } else {
-    rows->g.noalias() = g * (m.rest_rotation_conj_[j].toRotationMatrix() * rat);
+    rows->g.noalias() = g * (m.rest_rotation_conj(j).toRotationMatrix() * rat);
   }
 }
 
@@ -123,7 +160,7 @@ void EvaluateJoint(const ChainModel& model, const ChainState& state, int j, Vec6
 
 namespace stages {
 
-inline Vec6 BodyDelta(const ChainState& s, const ChainWorkspace& ws, int i) {
+inline Vec6 BodyDelta(const ChainState& s, const Scratch& ws, int i) {
   Vec6 d;
   d.head<3>() = s.p[i] - ws.p_prev[i];
   d.tail<3>() = RotationDelta(s.q[i], ws.q_prev[i]);
@@ -134,136 +171,154 @@ inline Vec6 BodyDelta(const ChainState& s, const ChainWorkspace& ws, int i) {
 // XPBD (Macklin et al. 2016) with all six rows of every joint solved together, as in the direct
 // solver for stiff rods of Deul et al. 2018: (J W J^T + alpha~') dlambda = rhs is block
 // tridiagonal along the chain (6x6 blocks), factorised by block Cholesky in linear time.
-// Flattened: the many small fixed-size Eigen products inline into one loop body.
-template <bool kStatic>
-#if defined(__GNUC__)
-__attribute__((flatten))
-#endif
-void SolveJointsImpl(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, bool damped,
-                     const StaticTerms* statics) {
-  const std::vector<Vec6>* external_move = kStatic ? statics->external_move : nullptr;
-  const std::vector<Mat3>* inv_mass = kStatic ? statics->inv_mass : nullptr;
-  const int nj = m.num_joints();
-  const int nb = m.num_bodies();
-  const double inv_h2 = 1.0 / (h * h);
-  for (int i = 0; i < nb; ++i) ws.inv_inertia_world[i] = InvInertiaWorld(m, s, i);
-  for (int i = 0; i < nb; ++i) ws.body_delta[i] = BodyDelta(s, ws, i);
-  for (int j = 0; j < nj; ++j) EvaluateJointRows(m, s, j, ws.constraint[j], &ws.rows[j]);
+// Parts, each a function (inlined: the many small fixed-size Eigen products fold into one loop
+// body, flattened):
+//   AssembleJoint     D_j, r_j and the coupling E_j of joint j (from its Jacobian blocks);
+//   FactorJoint       L_j L_j^T = D_j - Y_{j-1}^T Y_{j-1}, z_j = L_j^{-1} (r_j - Y_{j-1}^T z_{j-1}),
+//                     Y_j = L_j^{-1} E_j;
+//   BackSubstitute    x_j = L_j^{-T} (z_j - Y_j x_{j+1}), from the last joint back;
+//   ApplyCorrections  dx_i = W_i (J_{i-1,b}^T dl_{i-1} + J_{i,a}^T dl_i) on every free body.
+// Assembly and factorisation alternate joint by joint in one forward sweep: a joint's Schur
+// complement needs the previous joint's factor, and its blocks are used once, at once (none of
+// the 6x6 diagonal blocks is stored).
 
-  // One forward sweep along the chain: assemble D_j and r_j, take the Schur complement of the
-  // joints before (block Cholesky of the block-tridiagonal matrix: L_j L_j^T = D_j - Y_{j-1}^T
-  // Y_{j-1}, z_j = L_j^{-1} (r_j - Y_{j-1}^T z_{j-1})), factor, then form E_j and Y_j = L_j^{-1}
-  // E_j for the next joint. The back sweep below gives x_j = L_j^{-T} (z_j - Y_j x_{j+1}).
-  // Only the lower triangle of the symmetric S_j is formed: the factorisation reads no more.
-  // Blocks of J W J^T (J_a = [[-rt, ba], [0, -g]], J_b = [[rt, bb], [0, g]], W = diag(w I, I^-1)):
-  //   TL = ba Ia ba^T + bb Ib bb^T + rt (wa + wb) rt^T     (rt = I for world rows)
-  //   BL = g (Ib bb^T - Ia ba^T)                          (= TR^T)
-  //   BR = g (Ia + Ib) g^T
-  ws.factor_failed = -1;
-  for (int j = 0; j < nj; ++j) {
-    const int a = j, b = j + 1;
-    const JointRows& r = ws.rows[j];
-    const bool world_rows = m.isotropic_translation_[j] != 0;
-    const bool dyn_a = !m.kinematic(a), dyn_b = !m.kinematic(b);
-    Mat6 sj;
-    Mat3 tl = Mat3::Zero(), bl = Mat3::Zero(), inv_i = Mat3::Zero();
-    Mat3 xa = Mat3::Zero(), xb = Mat3::Zero();  // ba Ia, bb Ib
-    if (dyn_a) {
-      const Mat3& ia = ws.inv_inertia_world[a];
-      xa.noalias() = r.ba * ia;
-      inv_i += ia;
-      if (kStatic && inv_mass) {
-        tl.noalias() += r.rt * (*inv_mass)[a] * r.rt.transpose();
-      } else {
-        tl.diagonal().array() += m.inv_mass_[a];  // w A A^T = w I (A orthogonal)
-      }
-    }
-    if (dyn_b) {
-      const Mat3& ib = ws.inv_inertia_world[b];
-      xb.noalias() = r.bb * ib;
-      inv_i += ib;
-      if (kStatic && inv_mass) {
-        tl.noalias() += r.rt * (*inv_mass)[b] * r.rt.transpose();
-      } else {
-        tl.diagonal().array() += m.inv_mass_[b];
-      }
-    }
-    for (int c = 0; c < 3; ++c)
-      for (int rr = c; rr < 3; ++rr) tl(rr, c) += xa.row(rr).dot(r.ba.row(c)) + xb.row(rr).dot(r.bb.row(c));
-    bl.noalias() = r.g * (xb - xa).transpose();
-    const Mat3 gi = r.g * inv_i;
-    // Compliance and damping rows (Macklin et al. 2016, Eqs. 18 and 26), scaled by (1 + gamma)^-1
-    // to keep the matrix symmetric: alpha~ = alpha / h^2, gamma = alpha~ zeta h = alpha zeta / h.
-    const Vec6& alpha = m.compliance_[j];
-    const Vec6 alpha_t = alpha * inv_h2;
-    // An external move (the static solve's h^2 W F_ext, see engine/equilibrium.cpp) enters the
-    // right-hand side as the linearised C(x + dx_ext) = C + J dx_ext, with weight one.
-    const Vec6 gamma = external_move ? Vec6::Ones()
-                       : damped      ? Vec6(alpha.cwiseProduct(m.damping_[j]) / h)
-                                     : Vec6::Zero();
-    const Vec6 scale = external_move ? Vec6::Ones() : Vec6((Vec6::Ones() + gamma).cwiseInverse());
-    for (int c = 0; c < 3; ++c)
-      for (int rr = c; rr < 3; ++rr) {
-        sj(rr, c) = tl(rr, c);
-        sj(rr + 3, c + 3) = gi.row(rr).dot(r.g.row(c));
-      }
-    sj.bottomLeftCorner<3, 3>() = bl;
-    sj.diagonal() += alpha_t.cwiseProduct(scale);
-    // Relative motion this substep (kinematic bodies included) for Eq. 1's damping term.
-    const Vec6& da = external_move ? (*external_move)[a] : ws.body_delta[a];
-    const Vec6& db = external_move ? (*external_move)[b] : ws.body_delta[b];
-    Vec6 jdx;
-    if (world_rows) {
-      jdx.head<3>() = db.head<3>() - da.head<3>();
-    } else {
-      jdx.head<3>().noalias() = r.rt * (db.head<3>() - da.head<3>());
-    }
-    jdx.head<3>().noalias() += r.ba * da.tail<3>();
-    jdx.head<3>().noalias() += r.bb * db.tail<3>();
-    jdx.tail<3>().noalias() = r.g * (db.tail<3>() - da.tail<3>());
-    Vec6 zj = (-ws.constraint[j] - alpha_t.cwiseProduct(ws.lambda[j]) - gamma.cwiseProduct(jdx)).cwiseProduct(scale);
-    if (j > 0) {
-      const Mat6& y = ws.schur_solve[j - 1];
-      for (int c = 0; c < 6; ++c)
-        for (int rr = c; rr < 6; ++rr) sj(rr, c) -= y.col(rr).dot(y.col(c));
-      zj.noalias() -= y.transpose() * ws.y[j - 1];
-    }
-    // S_j is SPD (mass-weighted Gram matrix plus positive compliance); a failed pivot can only
-    // come from a non-finite or degenerate state: recorded, and CheckState reports it.
-    if (!ws.factor[j].Factor(sj) && ws.factor_failed < 0) ws.factor_failed = j;
-    ws.factor[j].ForwardSolve(zj.data());
-    ws.y[j] = zj;
-    if (j + 1 == nj) break;
-    // E_j = J_{j,b} W_{j+1} J_{j+1,a}^T (shared body j + 1), then Y_j = L_j^{-1} E_j.
-    Mat6& e = ws.schur_solve[j];
-    if (!dyn_b) {
-      e.setZero();
-      continue;
-    }
-    const JointRows& r1 = ws.rows[j + 1];
-    const Mat3 gw = r.g * ws.inv_inertia_world[b];
-    Mat3 etl;
+// The static solve's terms as the parts use them (null in the dynamic step).
+struct StaticInputs {
+  const std::vector<Vec6>* external_move = nullptr;
+  const std::vector<Mat3>* inv_mass = nullptr;
+};
+
+// The lower triangle of D_j = (J W J^T)_jj + alpha~' and r_j; E_j into ws.schur_solve[j] (when
+// joint j + 1 exists and shares a free body with it).
+// Only the lower triangle of the symmetric S_j is formed: the factorisation reads no more.
+// Blocks of J W J^T (J_a = [[-rt, ba], [0, -g]], J_b = [[rt, bb], [0, g]], W = diag(w I, I^-1)):
+//   TL = ba Ia ba^T + bb Ib bb^T + rt (wa + wb) rt^T     (rt = I for world rows)
+//   BL = g (Ib bb^T - Ia ba^T)                          (= TR^T)
+//   BR = g (Ia + Ib) g^T
+template <bool kStatic>
+inline void AssembleJoint(const ChainModel& m, Scratch& ws, int j, double h, bool damped, const StaticInputs& st,
+                          Mat6& sj, Vec6& zj) {
+  const std::vector<Vec6>* external_move = st.external_move;
+  const std::vector<Mat3>* inv_mass = st.inv_mass;
+  const int nj = m.num_joints();
+  const double inv_h2 = 1.0 / (h * h);
+  const int a = j, b = j + 1;
+  const JointRows& r = ws.rows[j];
+  const bool world_rows = m.isotropic_translation(j);
+  const bool dyn_a = !m.kinematic(a), dyn_b = !m.kinematic(b);
+  Mat3 tl = Mat3::Zero(), bl = Mat3::Zero(), inv_i = Mat3::Zero();
+  Mat3 xa = Mat3::Zero(), xb = Mat3::Zero();  // ba Ia, bb Ib
+  if (dyn_a) {
+    const Mat3& ia = ws.inv_inertia_world[a];
+    xa.noalias() = r.ba * ia;
+    inv_i += ia;
     if (kStatic && inv_mass) {
-      etl.noalias() = -(r.rt * (*inv_mass)[b] * r1.rt.transpose());
-    } else if (world_rows && m.isotropic_translation_[j + 1]) {
-      etl = Mat3::Identity() * -m.inv_mass_[b];
+      tl.noalias() += r.rt * (*inv_mass)[a] * r.rt.transpose();
     } else {
-      etl.noalias() = -m.inv_mass_[b] * (r.rt * r1.rt.transpose());
+      tl.diagonal().array() += m.inv_mass(a);  // w A A^T = w I (A orthogonal)
     }
-    etl.noalias() += xb * r1.ba.transpose();
-    e.topLeftCorner<3, 3>() = etl;
-    e.topRightCorner<3, 3>().noalias() = -xb * r1.g.transpose();
-    e.bottomLeftCorner<3, 3>().noalias() = gw * r1.ba.transpose();
-    e.bottomRightCorner<3, 3>().noalias() = -gw * r1.g.transpose();
-    ws.factor[j].ForwardSolve(e);
   }
+  if (dyn_b) {
+    const Mat3& ib = ws.inv_inertia_world[b];
+    xb.noalias() = r.bb * ib;
+    inv_i += ib;
+    if (kStatic && inv_mass) {
+      tl.noalias() += r.rt * (*inv_mass)[b] * r.rt.transpose();
+    } else {
+      tl.diagonal().array() += m.inv_mass(b);
+    }
+  }
+  for (int c = 0; c < 3; ++c)
+    for (int rr = c; rr < 3; ++rr) tl(rr, c) += xa.row(rr).dot(r.ba.row(c)) + xb.row(rr).dot(r.bb.row(c));
+  bl.noalias() = r.g * (xb - xa).transpose();
+  const Mat3 gi = r.g * inv_i;
+  // Compliance and damping rows (Macklin et al. 2016, Eqs. 18 and 26), scaled by (1 + gamma)^-1
+  // to keep the matrix symmetric: alpha~ = alpha / h^2, gamma = alpha~ zeta h = alpha zeta / h.
+  const Vec6& alpha = m.compliance(j);
+  const Vec6 alpha_t = alpha * inv_h2;
+  // An external move (the static solve's h^2 W F_ext, see engine/equilibrium.cpp) enters the
+  // right-hand side as the linearised C(x + dx_ext) = C + J dx_ext, with weight one.
+  const Vec6 gamma = external_move ? Vec6::Ones() : damped ? Vec6(alpha.cwiseProduct(m.damping(j)) / h) : Vec6::Zero();
+  const Vec6 scale = external_move ? Vec6::Ones() : Vec6((Vec6::Ones() + gamma).cwiseInverse());
+  for (int c = 0; c < 3; ++c)
+    for (int rr = c; rr < 3; ++rr) {
+      sj(rr, c) = tl(rr, c);
+      sj(rr + 3, c + 3) = gi.row(rr).dot(r.g.row(c));
+    }
+  sj.bottomLeftCorner<3, 3>() = bl;
+  sj.diagonal() += alpha_t.cwiseProduct(scale);
+  // Relative motion this substep (kinematic bodies included) for Eq. 1's damping term.
+  const Vec6& da = external_move ? (*external_move)[a] : ws.body_delta[a];
+  const Vec6& db = external_move ? (*external_move)[b] : ws.body_delta[b];
+  Vec6 jdx;
+  if (world_rows) {
+    jdx.head<3>() = db.head<3>() - da.head<3>();
+  } else {
+    jdx.head<3>().noalias() = r.rt * (db.head<3>() - da.head<3>());
+  }
+  jdx.head<3>().noalias() += r.ba * da.tail<3>();
+  jdx.head<3>().noalias() += r.bb * db.tail<3>();
+  jdx.tail<3>().noalias() = r.g * (db.tail<3>() - da.tail<3>());
+  zj = (-ws.constraint[j] - alpha_t.cwiseProduct(ws.lambda[j]) - gamma.cwiseProduct(jdx)).cwiseProduct(scale);
+  if (j + 1 == nj || !dyn_b) return;
+  // E_j = J_{j,b} W_{j+1} J_{j+1,a}^T (shared body j + 1).
+  Mat6& e = ws.schur_solve[j];
+  const JointRows& r1 = ws.rows[j + 1];
+  const Mat3 gw = r.g * ws.inv_inertia_world[b];
+  Mat3 etl;
+  if (kStatic && inv_mass) {
+    etl.noalias() = -(r.rt * (*inv_mass)[b] * r1.rt.transpose());
+  } else if (world_rows && m.isotropic_translation(j + 1)) {
+    etl = Mat3::Identity() * -m.inv_mass(b);
+  } else {
+    etl.noalias() = -m.inv_mass(b) * (r.rt * r1.rt.transpose());
+  }
+  etl.noalias() += xb * r1.ba.transpose();
+  e.topLeftCorner<3, 3>() = etl;
+  e.topRightCorner<3, 3>().noalias() = -xb * r1.g.transpose();
+  e.bottomLeftCorner<3, 3>().noalias() = gw * r1.ba.transpose();
+  e.bottomRightCorner<3, 3>().noalias() = -gw * r1.g.transpose();
+}
+
+// The block Cholesky step of joint j: Schur complement of the joints before, factor, forward
+// solve of z_j and of Y_j = L_j^{-1} E_j. S_j is SPD (mass-weighted Gram matrix plus positive
+// compliance); a failed pivot can only come from a non-finite or degenerate state: recorded in
+// ws.factor_failed (the first such joint), and the step reports it.
+inline void FactorJoint(const ChainModel& m, Scratch& ws, int j, Mat6& sj, Vec6& zj) {
+  const int nj = m.num_joints();
+  if (j > 0) {
+    const Mat6& y = ws.schur_solve[j - 1];
+    for (int c = 0; c < 6; ++c)
+      for (int rr = c; rr < 6; ++rr) sj(rr, c) -= y.col(rr).dot(y.col(c));
+    zj.noalias() -= y.transpose() * ws.y[j - 1];
+  }
+  if (!ws.factor[j].Factor(sj) && ws.factor_failed < 0) ws.factor_failed = j;
+  ws.factor[j].ForwardSolve(zj.data());
+  ws.y[j] = zj;
+  if (j + 1 == nj) return;
+  if (m.kinematic(j + 1)) {
+    ws.schur_solve[j].setZero();  // no shared free body: joints j and j + 1 are uncoupled
+    return;
+  }
+  ws.factor[j].ForwardSolve(ws.schur_solve[j]);
+}
+
+inline void BackSubstitute(const ChainModel& m, Scratch& ws) {
+  const int nj = m.num_joints();
   for (int j = nj - 1; j >= 0; --j) {
     Vec6 x = ws.y[j];
     if (j + 1 < nj) x.noalias() -= ws.schur_solve[j] * ws.dlambda[j + 1];
     ws.factor[j].BackSolve(x.data());
     ws.dlambda[j] = x;
   }
-  // Apply dx_i = W_i (J_{i-1,b}^T dl_{i-1} + J_{i,a}^T dl_i).
+}
+
+template <bool kStatic>
+inline void ApplyCorrections(const ChainModel& m, ChainState& s, const Scratch& ws, const StaticInputs& st) {
+  const std::vector<Vec6>* external_move = st.external_move;
+  const std::vector<Mat3>* inv_mass = st.inv_mass;
+  const int nj = m.num_joints();
+  const int nb = m.num_bodies();
   for (int i = 0; i < nb; ++i) {
     if (m.kinematic(i)) continue;
     Vec3 gp = Vec3::Zero(), gr = Vec3::Zero();
@@ -284,7 +339,7 @@ void SolveJointsImpl(const ChainModel& m, ChainState& s, ChainWorkspace& ws, dou
     if (kStatic && inv_mass) {
       s.p[i] += (*inv_mass)[i] * gp;
     } else {
-      s.p[i] += m.inv_mass_[i] * gp;
+      s.p[i] += m.inv_mass(i) * gp;
     }
     Vec3 rot = ws.inv_inertia_world[i] * gr;
     if (external_move) {
@@ -299,41 +354,63 @@ void SolveJointsImpl(const ChainModel& m, ChainState& s, ChainWorkspace& ws, dou
       ApplyRotation(s.q[i], rot);
     }
   }
+}
+
+template <bool kStatic>
+#if defined(__GNUC__)
+__attribute__((flatten))
+#endif
+void SolveJointsImpl(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool damped, const StaticInputs& st) {
+  const int nj = m.num_joints();
+  const int nb = m.num_bodies();
+  for (int i = 0; i < nb; ++i) ws.inv_inertia_world[i] = InvInertiaWorld(m, s, i);
+  for (int i = 0; i < nb; ++i) ws.body_delta[i] = BodyDelta(s, ws, i);
+  for (int j = 0; j < nj; ++j) EvaluateJointRows(m, s, j, ws.constraint[j], &ws.rows[j]);
+  ws.factor_failed = -1;
+  for (int j = 0; j < nj; ++j) {
+    Mat6 sj;
+    Vec6 zj;
+    AssembleJoint<kStatic>(m, ws, j, h, damped, st, sj, zj);
+    FactorJoint(m, ws, j, sj, zj);
+  }
+  BackSubstitute(m, ws);
+  ApplyCorrections<kStatic>(m, s, ws, st);
   for (int j = 0; j < nj; ++j) ws.lambda[j] += ws.dlambda[j];
 }
 
-void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, bool damped,
-                 const StaticTerms* statics) {
+void SolveJoints(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool damped, const StaticTerms* statics) {
   if (statics != nullptr) {
-    SolveJointsImpl<true>(m, s, ws, h, false, statics);
+    SolveJointsImpl<true>(m, s, ws, h, false, StaticInputs{statics->external_move, statics->inv_mass});
   } else {
-    SolveJointsImpl<false>(m, s, ws, h, damped, nullptr);
+    SolveJointsImpl<false>(m, s, ws, h, damped, StaticInputs{});
   }
 }
 
 // --- Stage 4: contacts, position-level non-penetration and Coulomb friction -----------------
 // (Mueller et al. 2020, "Detailed rigid body simulation with extended position based dynamics",
 // Sec. 3.5: normal correction with zero compliance, static friction clamped by mu lambda_n.)
-void SolveContacts(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, double max_push) {
-  for (ContactPlane& c : ws.contacts) {
+void SolveContacts(const ChainModel& m, ChainState& s, Scratch& ws, double h, double max_push) {
+  for (size_t k = 0; k < ws.contacts.size(); ++k) {
+    const ContactPlane& c = ws.contacts[k];
+    ContactLambda& lam = ws.contact_lambda[k];
     const int i = c.body;
     const Mat3 iinv = InvInertiaWorld(m, s, i);
     const Vec3 r = s.q[i] * c.r_local;
     const Vec3 x = s.p[i] + r;
     const double depth = (x - c.point).dot(c.normal);
-    if (depth >= 0.0 && c.lambda_n == 0.0) continue;
+    if (depth >= 0.0 && lam.n == 0.0) continue;
     // Normal: push out to the plane; accumulated multiplier stays >= 0 (no adhesion).
     const Vec3 rn = r.cross(c.normal);
-    const double w_n = m.inv_mass_[i] + rn.dot(iinv * rn);
+    const double w_n = m.inv_mass(i) + rn.dot(iinv * rn);
     // Push out by at most max_push per substep beyond what the obstacle's own approach needs
     // (a depenetration speed limit for initial overlaps; a moving link still pushes fully).
     const double push_limit = max_push + std::max(0.0, c.obstacle_velocity.dot(c.normal)) * h;
     double dl = -std::max(depth, -push_limit) / w_n;
-    if (c.lambda_n + dl < 0.0) dl = -c.lambda_n;
-    c.lambda_n += dl;
-    s.p[i] += m.inv_mass_[i] * dl * c.normal;
+    if (lam.n + dl < 0.0) dl = -lam.n;
+    lam.n += dl;
+    s.p[i] += m.inv_mass(i) * dl * c.normal;
     ApplyRotation(s.q[i], iinv * (rn * dl));
-    if (c.friction <= 0.0 || c.lambda_n <= 0.0) continue;
+    if (c.friction <= 0.0 || lam.n <= 0.0) continue;
     // Friction: tangential slip of the contact point relative to the obstacle this substep.
     const Vec3 r2 = s.q[i] * c.r_local;
     const Vec3 x_prev = ws.p_prev[i] + ws.q_prev[i] * c.r_local;
@@ -343,21 +420,21 @@ void SolveContacts(const ChainModel& m, ChainState& s, ChainWorkspace& ws, doubl
     if (slip_len < 1e-15) continue;
     const Vec3 t = slip / slip_len;
     const Vec3 rt = r2.cross(t);
-    const double w_t = m.inv_mass_[i] + rt.dot(iinv * rt);
+    const double w_t = m.inv_mass(i) + rt.dot(iinv * rt);
     double dlt = slip_len / w_t;
     // Kinetic: slide, the friction of the whole substep bounded by mu * normal. The iterations
     // share that bound (each alone allowed mu lambda_n again: `contact_iterations` passes braked a
     // sliding body that many times harder; Friction.InclineSticksBelowTanTheta...).
-    const double limit = std::max(0.0, c.friction * c.lambda_n - c.lambda_t);
+    const double limit = std::max(0.0, c.friction * lam.n - lam.t);
     if (dlt > limit) dlt = limit;
-    c.lambda_t += dlt;
-    s.p[i] -= m.inv_mass_[i] * dlt * t;
+    lam.t += dlt;
+    s.p[i] -= m.inv_mass(i) * dlt * t;
     ApplyRotation(s.q[i], -(iinv * (rt * dlt)));
   }
 }
 
 // --- Stage 5: velocities from positions ----------------------------------------------------
-void UpdateVelocities(const ChainModel& m, ChainState& s, const ChainWorkspace& ws, double h) {
+void UpdateVelocities(const ChainModel& m, ChainState& s, const Scratch& ws, double h) {
   const double inv_h = 1.0 / h;
   for (int i = 0; i < m.num_bodies(); ++i) {
     s.v[i] = (s.p[i] - ws.p_prev[i]) * inv_h;
@@ -388,20 +465,50 @@ void CheckState(const ChainModel& m, ChainState& s, const StepOptions& o) {
 
 using namespace stages;
 
-const SimStatus& Step(const ChainModel& m, ChainState& s, const StepOptions& o, ChainWorkspace& ws,
-                      ContactSource* source) {
-  if (!s.status.ok()) return s.status;
-  const int nb = m.num_bodies();
-  const double h = o.dt / o.substeps;
-  for (int i = 0; i < nb; ++i) {
-    ws.kin_start[i] = Pose{s.p[i], s.q[i]};
-    ws.impulse[i] = 0.0;
+namespace {
+
+// Planes on bodies the step cannot move are a source's error: named, not run.
+void CheckContacts(const ChainModel& m, const std::vector<ContactPlane>& contacts) {
+  for (size_t k = 0; k < contacts.size(); ++k) {
+    const int b = contacts[k].body;
+    if (b < 0 || b >= m.num_bodies() || m.kinematic(b)) {
+      std::ostringstream os;
+      os << "contact source: contact " << k << " is on body " << b << ", not a dynamic body of the model ("
+         << m.num_bodies() << " bodies)";
+      throw std::invalid_argument(os.str());
+    }
   }
+}
+
+// The step, with its outputs written to `out` when given.
+const SimStatus& StepImpl(const ChainModel& m, ChainState& s, const StepOptions& o, ChainWorkspace& work,
+                          ContactSource* source, StepResult* out) {
+  work.CheckMatch(m, s);
+  Scratch& ws = internal::ScratchOf(work);
+  const int nb = m.num_bodies();
+  const int nj = m.num_joints();
+  if (out != nullptr) {
+    out->joint_force.resize(nj, Vec6::Zero());
+    out->impulse.assign(nb, 0.0);
+    out->contacts.clear();
+    out->contact_impulse.clear();
+  }
+  auto finish = [&]() -> const SimStatus& {
+    if (out != nullptr) out->status = s.status;
+    return s.status;
+  };
+  if (!s.status.ok()) return finish();
+  const double h = o.dt / o.substeps;
+  for (int i = 0; i < nb; ++i) ws.kin_start[i] = Pose{s.p[i], s.q[i]};
   for (int sub = 0; sub < o.substeps; ++sub) {
     Predict(m, s, ws, h, static_cast<double>(sub + 1) / o.substeps);
     ws.contacts.clear();
-    if (source != nullptr) source->Detect(m, s, ws.contacts);
-    for (int j = 0; j < m.num_joints(); ++j) ws.lambda[j].setZero();
+    if (source != nullptr) {
+      source->Detect(m, s, ws.contacts);
+      CheckContacts(m, ws.contacts);
+    }
+    ws.contact_lambda.assign(ws.contacts.size(), ContactLambda{});
+    for (int j = 0; j < nj; ++j) ws.lambda[j].setZero();
     const bool touching = !ws.contacts.empty();
     const int iterations = touching ? o.contact_iterations : o.iterations;
     int singular = -1;
@@ -416,21 +523,41 @@ const SimStatus& Step(const ChainModel& m, ChainState& s, const StepOptions& o, 
     }
     if (singular >= 0) {
       CheckState(m, s, o);  // a non-finite state (the usual cause) is reported as such
-      if (!s.status.ok()) return s.status;
+      if (!s.status.ok()) return finish();
       s.status = {SimCode::kSingular, s.step, singular,
                   "singular joint system at step " + std::to_string(s.step) + ", joint " + std::to_string(singular)};
-      return s.status;
+      return finish();
     }
     UpdateVelocities(m, s, ws, h);
-    // Joint reactions (Eq. 1's force and torque) from the multipliers: f = lambda / h^2.
-    const double inv_h2 = 1.0 / (h * h);
-    for (int j = 0; j < m.num_joints(); ++j) ws.force[j] = ws.lambda[j] * inv_h2;
-    for (const ContactPlane& c : ws.contacts) ws.impulse[c.body] += c.lambda_n / h;
+    if (out != nullptr) {
+      // Joint reactions (Eq. 1's force and torque) from the multipliers: f = lambda / h^2.
+      const double inv_h2 = 1.0 / (h * h);
+      for (int j = 0; j < nj; ++j) out->joint_force[j] = ws.lambda[j] * inv_h2;
+      for (size_t k = 0; k < ws.contacts.size(); ++k) out->impulse[ws.contacts[k].body] += ws.contact_lambda[k].n / h;
+      if (sub + 1 == o.substeps) {
+        out->contacts.assign(ws.contacts.begin(), ws.contacts.end());
+        out->contact_impulse.resize(ws.contacts.size());
+        for (size_t k = 0; k < ws.contacts.size(); ++k)
+          out->contact_impulse[k] = ContactImpulse{ws.contact_lambda[k].n / h, ws.contact_lambda[k].t / h};
+      }
+    }
   }
   s.time += o.dt;
   CheckState(m, s, o);
   ++s.step;
-  return s.status;
+  return finish();
+}
+
+}  // namespace
+
+const SimStatus& Step(const ChainModel& m, ChainState& s, const StepOptions& o, ChainWorkspace& ws,
+                      ContactSource* source) {
+  return StepImpl(m, s, o, ws, source, nullptr);
+}
+
+const SimStatus& Step(const ChainModel& m, ChainState& s, const StepOptions& o, ChainWorkspace& ws, StepResult& result,
+                      ContactSource* source) {
+  return StepImpl(m, s, o, ws, source, &result);
 }
 
 }  // namespace cablepath

@@ -4,7 +4,7 @@
 // a fixed sequence of named stages (docs/MODEL.md, "The step"):
 //   1. Predict          explicit velocity/position update under gravity and constant loads;
 //                       kinematic bodies move toward their targets.
-//   2. DetectContacts   the optional ContactSource fills contact planes (collision module).
+//   2. DetectContacts   the optional ContactSource fills contact planes (engine/contact.h).
 //   3. SolveJoints      all joint rows at once: the block-tridiagonal system of XPBD
 //                       (J W J^T + alpha~) dlambda = rhs solved directly (Deul et al. 2018),
 //   4. SolveContacts    non-penetration and Coulomb friction, projected per contact;
@@ -14,10 +14,12 @@
 //   6. CheckState       finite and bounded, else a status naming step and body.
 #pragma once
 
+#include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "engine/chain.h"
-#include "engine/cholesky6.h"
+#include "engine/contact.h"
 
 namespace cablepath {
 
@@ -38,69 +40,71 @@ struct StepOptions {
   void Validate() const;
 };
 
-// One contact against a static or moving obstacle, linearised as a plane for one substep.
-struct ContactPlane {
-  int body = -1;                          // dynamic body index
-  Vec3 r_local = Vec3::Zero();            // m, contact point on the body, body frame
-  Vec3 point = Vec3::Zero();              // m, closest point on the obstacle surface, world
-  Vec3 normal = Vec3::UnitZ();            // unit, world, pointing from the obstacle to the body
-  Vec3 obstacle_velocity = Vec3::Zero();  // m/s, world, of the obstacle surface point
-  double friction = 0.0;                  // Coulomb coefficient mu
-  // Filled by the solver:
-  double lambda_n = 0.0;  // kg m, accumulated normal multiplier this substep
-  double lambda_t = 0.0;  // kg m, accumulated friction multiplier this substep (<= mu lambda_n)
+// Per contact of the last substep: what the solver applied (N s): the normal impulse lambda_n / h
+// and the friction impulse lambda_t / h (<= mu times the normal one), h the substep.
+struct ContactImpulse {
+  double normal = 0.0;
+  double friction = 0.0;
 };
 
-// Signed distance (m) of the contact point of `c` on its body from the contact plane: < 0 inside.
-inline double ContactDepth(const ChainState& s, const ContactPlane& c) {
-  return (s.p[c.body] + s.q[c.body] * c.r_local - c.point).dot(c.normal);
-}
+// The outputs of a step, owned by the caller; Step sizes it for the model on first use and after
+// that writes it in place (no allocation while the contact count stays within what it has seen).
+struct StepResult {
+  StepResult() = default;
+  explicit StepResult(const ChainModel& model);  // sized for `model`, all zero
 
-// Supplies contacts for the predicted state of a substep (implemented by collision/).
-class ContactSource {
- public:
-  virtual ~ContactSource() = default;
-  // Appends the contacts of `state` to `out` (which the caller has cleared). Must not allocate
-  // once warmed up if the step is to stay allocation-free.
-  virtual void Detect(const ChainModel& model, const ChainState& state, std::vector<ContactPlane>& out) = 0;
-};
-
-// Jacobian blocks of one joint: J_a = [[-rt, ba], [0, -g]], J_b = [[rt, bb], [0, g]] (rows: the
-// constraint's translation then rotation; columns: dp then dtheta, world frame).
-struct JointRows {
-  Mat3 rt, ba, bb, g;
-};
-
-// Scratch memory of one simulation, sized once for a model; no allocation inside Step.
-struct ChainWorkspace {
-  explicit ChainWorkspace(const ChainModel& model);
-
-  // Per body.
-  std::vector<Vec3> p_prev;
-  std::vector<Quat> q_prev;
-  std::vector<Pose> kin_start;          // kinematic body pose at the start of the step
-  std::vector<Mat3> inv_inertia_world;  // 1/(kg m^2), refreshed each joint solve
-  std::vector<double> impulse;          // N s, normal contact impulse received in the last step
-  // Per joint.
-  std::vector<Vec6> lambda;       // accumulated multipliers this substep
-  std::vector<Vec6> constraint;   // C(x)
-  std::vector<Vec6> body_delta;   // (p - p_prev, rotation since substep start) per body
-  std::vector<JointRows> rows;    // Jacobian blocks
-  std::vector<Mat6> schur_solve;  // Y_j = L_j^{-1} E_j (E_j: off-diagonal block)
-  std::vector<Cholesky6> factor;
-  std::vector<Vec6> rhs, y, dlambda;  // y: forward-solved right-hand side z_j
-  int factor_failed = -1;             // first joint whose S_j had a non-positive pivot, or -1
-  // N and N m: joint reaction of the last substep; rotation part in frame a, translation part in
-  // frame a, or in the world frame for joints with equal x, y, z springs (see EvaluateJoint).
-  std::vector<Vec6> force;
-  // Contacts.
+  SimStatus status;  // as returned by Step (and kept in the state)
+  // [num_joints] N and N m: joint reaction (Eq. 1's force and torque) of the last substep,
+  // f = lambda / h^2. Rotation part in body a's frame; translation part in body a's frame, or in
+  // the world frame for joints with equal x, y, z springs (ChainModel::isotropic_translation).
+  std::vector<Vec6> joint_force;
+  // [num_bodies] N s: normal contact impulse each body received over the step (all substeps).
+  std::vector<double> impulse;
+  // The contact planes of the last substep, and what the solver applied to each.
   std::vector<ContactPlane> contacts;
+  std::vector<ContactImpulse> contact_impulse;
+};
+
+class ChainWorkspace;
+namespace internal {
+struct Scratch;
+Scratch& ScratchOf(ChainWorkspace& ws);  // engine/scratch.h (not installed)
+}  // namespace internal
+
+// The solver's scratch memory for one simulation, sized once for one model: no allocation inside
+// Step. Opaque: its contents are the solver's business. One per simulation (per thread); a
+// workspace is refused (std::invalid_argument) with a model other than the one it was built for.
+class ChainWorkspace {
+ public:
+  ChainWorkspace();  // for no model: to be assigned one built for a model before use
+  explicit ChainWorkspace(const ChainModel& model);
+  ~ChainWorkspace();
+  ChainWorkspace(ChainWorkspace&&) noexcept;
+  ChainWorkspace& operator=(ChainWorkspace&&) noexcept;
+  ChainWorkspace(const ChainWorkspace&) = delete;
+  ChainWorkspace& operator=(const ChainWorkspace&) = delete;
+
+  uint64_t model_id() const { return model_id_; }  // ChainModel::id() it was built for; 0 none
+  // Throws std::invalid_argument unless this workspace was built for `model` and `state` has one
+  // entry per body of it (naming the ids or the sizes).
+  void CheckMatch(const ChainModel& model, const ChainState& state) const;
+
+ private:
+  friend internal::Scratch& internal::ScratchOf(ChainWorkspace& ws);
+  std::unique_ptr<internal::Scratch> scratch_;
+  uint64_t model_id_ = 0;
 };
 
 // Advances `state` by options.dt. Returns state.status (also stored in the state). Once the status
-// is not ok, further calls do nothing.
+// is not ok, further calls do nothing. `contacts` may be null (no obstacles). Throws
+// std::invalid_argument for a workspace built for another model, a state of another size, or a
+// contact plane on a body that is not a dynamic body of the model.
 const SimStatus& Step(const ChainModel& model, ChainState& state, const StepOptions& options, ChainWorkspace& work,
                       ContactSource* contacts = nullptr);
+// The same step, also filling `result` (joint forces, contact impulses, status). The state it
+// leaves is bit for bit the one of the call above.
+const SimStatus& Step(const ChainModel& model, ChainState& state, const StepOptions& options, ChainWorkspace& work,
+                      StepResult& result, ContactSource* contacts = nullptr);
 
 // Joint constraint C_j (6) for the current poses: relative position (m; in body a's frame, or in the
 // world frame when the joint's x, y, z springs are equal) and 2 vec(q_rest^* q_a^* q_b) (about

@@ -2,14 +2,20 @@
 // by the static equilibrium solve (engine/equilibrium.h). Not installed: not part of the API.
 #pragma once
 
-#include "engine/solver.h"
+#include "engine/scratch.h"
 
 namespace cablepath::stages {
 
+using internal::Scratch;
+
 // Stage 1. Saves the poses as the substep's start; free bodies take an explicit step under
 // gravity and constant loads, kinematic bodies move a fraction `frac` of the way to their target.
-void Predict(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, double frac);
-// Stage 3. One linearised solve of every joint row at once (block-tridiagonal, direct).
+void Predict(const ChainModel& m, ChainState& s, Scratch& ws, double h, double frac);
+// Stage 3. One linearised solve of every joint row at once (block-tridiagonal, direct), in three
+// parts (engine/solver.cpp): per joint along the chain, AssembleJoint (S_j's blocks, the
+// right-hand side, the coupling E_j to the next joint) then FactorJoint (Schur complement of the
+// joints before, Cholesky, forward solve); BackSubstitute (dlambda, back along the chain);
+// ApplyCorrections (dx = W J^T dlambda on every free body).
 // `damped` = false drops Eq. 1's damping term (the static solve: equilibrium has no velocity).
 // The static solve's terms (engine/equilibrium.cpp). Per body: `external_move`, a move the solve
 // adds and linearises about instead of predicting it (dp, then a world rotation vector; zero for
@@ -20,13 +26,13 @@ struct StaticTerms {
   const std::vector<Mat3>* inv_mass = nullptr;
 };
 // `statics` given: the static solve's step (damping off).
-void SolveJoints(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, bool damped,
+void SolveJoints(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool damped,
                  const StaticTerms* statics = nullptr);
-// Stage 4. Non-penetration and Coulomb friction for ws.contacts, at most `max_push` (m) of
+// Stage 4. Non-penetration and Coulomb friction for ws.contacts (multipliers in ws.contact_lambda), at most `max_push` (m) of
 // depenetration per substep beyond the obstacle's own approach.
-void SolveContacts(const ChainModel& m, ChainState& s, ChainWorkspace& ws, double h, double max_push);
+void SolveContacts(const ChainModel& m, ChainState& s, Scratch& ws, double h, double max_push);
 // Stage 5. v = (x - x_prev) / h.
-void UpdateVelocities(const ChainModel& m, ChainState& s, const ChainWorkspace& ws, double h);
+void UpdateVelocities(const ChainModel& m, ChainState& s, const Scratch& ws, double h);
 // Stage 6. Finite and bounded, else s.status names the step and body.
 void CheckState(const ChainModel& m, ChainState& s, const StepOptions& o);
 

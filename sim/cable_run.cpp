@@ -1,4 +1,5 @@
 #include "sim/cable_run.h"
+#include "engine/settle.h"
 
 #include <algorithm>
 #include <cmath>
@@ -99,25 +100,26 @@ struct SettleResult {
 // that does not converge, the damped dynamics for a tenth of settle_s and the static solve again;
 // where that still does not converge, the damped dynamics for at most settle_s, until no point
 // moves more than the move tolerance in a step. Leaves the state at rest with time and step 0.
+// `last_step` (may be null) receives the outputs of the dynamics' last step.
 SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB, ChainState& state, ChainWorkspace& ws,
-                         CableContacts& contacts, const RunOptions& options) {
+                         CableContacts& contacts, const RunOptions& options, StepResult* last_step) {
   SettleResult r;
+  std::vector<ContactPlane> planes;
   // The initial curve: of the bulge turned about the chord in steps of 45 deg, the first that
   // penetrates the obstacles least (summed depth), so that the cable is laid around the arm
   // rather than through it, where the equilibrium solve could not free it.
   double best_depth = INFINITY;
   for (int k = 0; k < 8 && best_depth > 0.0; ++k) {
     ChainState trial = ChainState::AtRest(cable.InitialPoses({X_WA, X_WB}, {k * M_PI / 4}));
-    ws.contacts.clear();
-    contacts.Detect(cable.model(), trial, ws.contacts);
+    planes.clear();
+    contacts.Detect(cable.model(), trial, planes);
     double depth = 0.0;
-    for (const ContactPlane& c : ws.contacts) depth += std::max(0.0, -ContactDepth(trial, c));
+    for (const ContactPlane& c : planes) depth += std::max(0.0, -ContactDepth(trial, c));
     if (depth < best_depth) {
       best_depth = depth;
       state = std::move(trial);
     }
   }
-  ws.contacts.clear();
   // 1. The static solve from the initial curve.
   EquilibriumReport eq = Equilibrate(cable.model(), state, options.equilibrium, ws, &contacts);
   r.iterations = eq.iterations;
@@ -129,7 +131,7 @@ SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB,
   // solve then finishes from there.
   if (!eq.converged && state.status.ok()) {
     Settle(cable.model(), state, settle_step, ws, 0.1 * options.settle_time, 0.0, 1, &contacts,
-           options.equilibrium.spin_radius);
+           options.equilibrium.spin_radius, last_step);
     r.iterations += static_cast<int>(state.step);
     state.step = 0;
     if (state.status.ok()) {
@@ -145,17 +147,16 @@ SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB,
   if (!r.settled && state.status.ok()) {
     r.settled = Settle(cable.model(), state, settle_step, ws, options.settle_time,
                        options.equilibrium.move_tolerance / settle_step.dt, 20, &contacts,
-                       options.equilibrium.spin_radius);
+                       options.equilibrium.spin_radius, last_step);
     r.iterations += static_cast<int>(state.step);
   }
   if (!r.settled) {
-    ws.contacts.clear();
-    contacts.Detect(cable.model(), state, ws.contacts);
+    planes.clear();
+    contacts.Detect(cable.model(), state, planes);
     std::vector<char> touches(cable.model().num_bodies(), 0);
-    for (const ContactPlane& c : ws.contacts)
+    for (const ContactPlane& c : planes)
       if (ContactDepth(state, c) <= 0.0) touches[c.body] = 1;
     for (char t : touches) r.touching += t;
-    ws.contacts.clear();
   }
   for (int i = 0; i < cable.model().num_bodies(); ++i) {
     state.v[i].setZero();
@@ -236,6 +237,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   const std::vector<Pose> X_WG0 = GuidePoses(X_WL, guides);
   ChainState state = ChainState::AtRest(cable.InitialPoses(X_WG0));
   ChainWorkspace ws(cable.model());
+  StepResult step(cable.model());  // the outputs of the last step
   contacts.SetLinkPoses(X_WL, dt);
   contacts.SetLinkPoses(X_WL, dt);  // twice: no obstacle velocity at rest
   auto fail = [&](const SimStatus& st, const char* phase) {
@@ -268,7 +270,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     }
   } else {
     if (cable.num_segments() == 1) {
-      settle = SettleStart(cable, X_WG0[0], X_WG0[1], state, ws, contacts, options);
+      settle = SettleStart(cable, X_WG0[0], X_WG0[1], state, ws, contacts, options, &step);
     } else {
       settle.settled = true;
       int first = 0;
@@ -280,7 +282,8 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
         one_contacts.SetLinkPoses(X_WL, dt);
         ChainState one_state;
         ChainWorkspace one_ws(one.model());
-        const SettleResult r = SettleStart(one, X_WG0[m], X_WG0[m + 1], one_state, one_ws, one_contacts, options);
+        const SettleResult r = SettleStart(one, X_WG0[m], X_WG0[m + 1], one_state, one_ws, one_contacts, options,
+                                           nullptr);
         settle_failed_queries += one_contacts.failed_queries();
         if (!one_state.status.ok()) state.status = one_state.status;
         settle.settled = r.settled && one_state.status.ok();
@@ -321,28 +324,28 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     rec.message = reuse ? start->message : os.str();
     if (start != nullptr && !reuse) start->message = rec.message;
     // The observer sees where settling stopped (a cable laid through the arm shows as such).
-    if (observer) observer(0.0, cable, state, ws, MeasureCable(cable, state, ws));
+    if (observer) observer(0.0, cable, state, step, MeasureCable(cable, state, step));
     return finish(rec);
   }
   // Conditions at t = 0 (Theta(0)), then over the motion.
   auto measure = [&](double t) {
-    const CableMetrics m = MeasureCable(cable, state, ws);
+    const CableMetrics m = MeasureCable(cable, state, step);
     if (m.max_impulse > rec.max_impulse.value || rec.max_impulse.time < 0)
       rec.max_impulse = {m.max_impulse, t, m.max_impulse_sub_segment};
     if (m.max_stretch > rec.max_stretch.value || rec.max_stretch.time < 0)
       rec.max_stretch = {m.max_stretch, t, m.max_stretch_joint};
     if (m.min_curvature_radius < rec.min_curvature.value || rec.min_curvature.time < 0)
       rec.min_curvature = {m.min_curvature_radius, t, m.min_curvature_joint};
-    if (observer) observer(t, cable, state, ws, m);
+    if (observer) observer(t, cable, state, step, m);
     const bool stop = m.max_impulse > options.stop_impulse || m.max_stretch >= options.stop_stretch ||
                       m.min_curvature_radius < options.stop_curvature;
     if (stop) rec.stopped_early = true;
     return stop;
   };
   // Impulses are per step: a contact of the start state shows at the first step of the motion.
-  // (Zeroed here: settling by the dynamics leaves its last step's impulses in the workspace, and
-  // a start state reused from another motion has none.)
-  std::fill(ws.impulse.begin(), ws.impulse.end(), 0.0);
+  // (Cleared here: settling by the dynamics leaves its last step's outputs, and a start state
+  // reused from another motion has none.)
+  step = StepResult(cable.model());
   if (measure(0.0)) {
     rec.steps = state.step;
     return finish(rec);
@@ -354,7 +357,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     for (int g = 0; g < cable.num_guides(); ++g)
       state.kinematic_target[cable.GuideBody(g)] = X[guides[g].link] * guides[g].X_LG;
     contacts.SetLinkPoses(X, dt);
-    if (!Step(cable.model(), state, options.step, ws, &contacts).ok()) return fail(state.status, "motion");
+    if (!Step(cable.model(), state, options.step, ws, step, &contacts).ok()) return fail(state.status, "motion");
     if (measure(k * dt)) break;
   }
   rec.steps = state.step;

@@ -102,9 +102,10 @@ struct StartState {
   std::vector<Pose> poses;       // every body of the cable, where settling ended
 };
 
-// Called after every motion step (for the simulate command's CSV and snapshots).
+// Called after every motion step (for the simulate command's CSV and snapshots), with that step's
+// outputs (joint forces, contact planes and impulses; at t = 0, none), sized for the cable.
 using StepObserver = std::function<void(double time, const Cable& cable, const ChainState& state,
-                                        const ChainWorkspace& ws, const CableMetrics& metrics)>;
+                                        const StepResult& step, const CableMetrics& metrics)>;
 
 // World poses of every link at every sample of a motion (ForwardKinematics), computed once per
 // motion and shared read-only by all the candidates run over it.

@@ -120,7 +120,7 @@ Recording RecordCable(const Scenario& sc, const Motion& motion, const CableChoic
   rec.trace.window = per_window * motion.dt;
   long long in_window = 0;
 
-  auto capture = [&](double t, long long k, const Cable& cable, const ChainState& s, const ChainWorkspace& ws) {
+  auto capture = [&](double t, long long k, const Cable& cable, const ChainState& s, const StepResult& step) {
     CableSample c;
     c.time = t;
     c.step = k;
@@ -135,22 +135,22 @@ Recording RecordCable(const Scenario& sc, const Motion& motion, const CableChoic
       // Joint j joins bodies j and j + 1; a sub-segment's neighbours are guides or sub-segments.
       c.curvature[i] = std::min(JointCurvatureRadius(cable, s, b - 1), JointCurvatureRadius(cable, s, b));
       c.stretch[i] = std::max(JointStretch(cable, s, b - 1), JointStretch(cable, s, b));
-      c.impulse[i] = ws.impulse[b];
+      c.impulse[i] = step.impulse[b];
     }
     return c;
   };
 
-  auto observer = [&](double t, const Cable& cable, const ChainState& s, const ChainWorkspace& ws,
+  auto observer = [&](double t, const Cable& cable, const ChainState& s, const StepResult& step,
                       const CableMetrics& m) {
     const long long k = std::llround(t / motion.dt);
-    if (first || m.max_impulse > best_impulse) at_impulse = capture(t, k, cable, s, ws);
-    if (first || m.max_stretch > best_stretch) at_stretch = capture(t, k, cable, s, ws);
-    if (first || m.min_curvature_radius < best_curvature) at_curvature = capture(t, k, cable, s, ws);
+    if (first || m.max_impulse > best_impulse) at_impulse = capture(t, k, cable, s, step);
+    if (first || m.max_stretch > best_stretch) at_stretch = capture(t, k, cable, s, step);
+    if (first || m.min_curvature_radius < best_curvature) at_curvature = capture(t, k, cable, s, step);
     if (first || m.max_impulse > best_impulse) best_impulse = m.max_impulse;
     if (first || m.max_stretch > best_stretch) best_stretch = m.max_stretch;
     if (first || m.min_curvature_radius < best_curvature) best_curvature = m.min_curvature_radius;
     first = false;
-    if (grid.count(k)) samples.push_back(capture(t, k, cable, s, ws));
+    if (grid.count(k)) samples.push_back(capture(t, k, cable, s, step));
     // The chart: extremes per window of `per_window` steps.
     ConditionTrace& tr = rec.trace;
     if (in_window == 0) {

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "cable/cable.h"
+#include "engine/settle.h"
 
 namespace cablepath {
 namespace {
@@ -44,9 +45,10 @@ TEST(Torsion, TwoGuideTwistGivesWholeCableStiffnessKappaPhiOverN) {
     s.kinematic_target.back() = Pose{B.p, Quat(Eigen::AngleAxisd(phi * k / 500.0, Vec3::UnitX()))};
     ASSERT_TRUE(Step(seg.model(), s, opt, ws).ok());
   }
-  ASSERT_TRUE(Settle(seg.model(), s, opt, ws, 20.0, 1e-7));
+  StepResult last;
+  ASSERT_TRUE(Settle(seg.model(), s, opt, ws, 20.0, 1e-7, 20, nullptr, 0.005, &last));
   const double expected = p.stiffness_twist / n * phi;
-  for (int j : {1, 30, 59}) EXPECT_NEAR(std::abs(ws.force[j][3]), expected, 0.01 * expected) << j;
+  for (int j : {1, 30, 59}) EXPECT_NEAR(std::abs(last.joint_force[j][3]), expected, 0.01 * expected) << j;
 }
 
 TEST(Stretch, HangingCableStretchesLessThanTenthPercent) {
@@ -61,7 +63,7 @@ TEST(Stretch, HangingCableStretchesLessThanTenthPercent) {
   ChainWorkspace ws(seg.model());
   // Gravity-stiffened modes creep slowly under the paper's joint damping: 1e-4 m/s is settled here.
   ASSERT_TRUE(Settle(seg.model(), s, StepOptions{}, ws, 30.0, 1e-4));
-  const CableMetrics m = MeasureCable(seg, s, ws);
+  const CableMetrics m = MeasureCable(seg, s, StepResult{});
   EXPECT_LT(m.max_stretch - 1.0, 1e-3);
   EXPECT_GT(m.max_stretch, 1.0 - 1e-3);
   // It sags: the middle hangs below the guides.

@@ -7,6 +7,7 @@
 #include "cable/cantilever.h"
 #include "cable/cable.h"
 #include "tests/cable/elastica_reference.h"
+#include "engine/settle.h"
 
 namespace cablepath {
 namespace {

@@ -45,6 +45,7 @@ struct Draped {
   Cable cable;
   ChainState state;
   ChainWorkspace ws;
+  StepResult last;  // the outputs of the last step
   CableContacts contacts;
   Draped(std::shared_ptr<const CollisionWorld> world, int n, const Pose& a, const Pose& b)
       : cable(Cable::BetweenGuides(CableProperties{}, n, Vec3(0, 0, -kG))),
@@ -54,7 +55,7 @@ struct Draped {
   void Run(double seconds, const StepOptions& opt = StepOptions{}) {
     const int steps = static_cast<int>(std::lround(seconds / opt.dt));
     for (int k = 0; k < steps; ++k)
-      ASSERT_TRUE(Step(cable.model(), state, opt, ws, &contacts).ok()) << state.status.message;
+      ASSERT_TRUE(Step(cable.model(), state, opt, ws, last, &contacts).ok()) << state.status.message;
   }
 };
 
@@ -67,14 +68,14 @@ TEST(Contact, CableLaidOverBoxComesToRestOnIt) {
   const Pose b = SideGuide(Vec3(0.15, 0, 0.01));
   Draped d(world, 60, a, b);
   d.Run(4.0);
-  const CableMetrics m = MeasureCable(d.cable, d.state, d.ws);
+  const CableMetrics m = MeasureCable(d.cable, d.state, d.last);
   EXPECT_GT(m.max_impulse, 0.0);
   const double r = 0.5 * d.cable.properties().diameter;
   EXPECT_LT(Penetration(d.cable, d.state, top, r), 0.5e-3);
   // At rest the box carries part of the weight, never more than all of it (the guides carry the
   // rest through tension and bending).
   double total = 0.0;
-  for (double imp : d.ws.impulse) total += imp;
+  for (double imp : d.last.impulse) total += imp;
   const double weight_step = 0.08 * 0.3 * kG * 1e-3;  // N s per 1 ms step, whole cable
   EXPECT_GT(total, 0.05 * weight_step);
   EXPECT_LT(total, 1.0 * weight_step);
@@ -102,7 +103,7 @@ TEST(Contact, CableRestsOnAMeshAsOnTheSameBox) {
   auto world = std::make_shared<const CollisionWorld>(nullptr, std::vector<Fixture>{mesh});
   Draped d(world, 60, SideGuide(Vec3(0, 0, 0.01)), SideGuide(Vec3(0.15, 0, 0.01)));
   d.Run(4.0);
-  EXPECT_GT(MeasureCable(d.cable, d.state, d.ws).max_impulse, 0.0);
+  EXPECT_GT(MeasureCable(d.cable, d.state, d.last).max_impulse, 0.0);
   EXPECT_LT(Penetration(d.cable, d.state, 0.0, 0.5 * d.cable.properties().diameter), 0.5e-3);
   EXPECT_EQ(d.contacts.failed_queries(), 0);
 }
@@ -112,8 +113,8 @@ TEST(Contact, CableClearingEverythingHasZeroImpulse) {
   Draped d(world, 40, Guide(Vec3(0, 0, 0.02)), Guide(Vec3(0.15, 0, 0.02)));
   double max_impulse = 0.0;
   for (int k = 0; k < 2000; ++k) {
-    ASSERT_TRUE(Step(d.cable.model(), d.state, StepOptions{}, d.ws, &d.contacts).ok());
-    max_impulse = std::max(max_impulse, MeasureCable(d.cable, d.state, d.ws).max_impulse);
+    ASSERT_TRUE(Step(d.cable.model(), d.state, StepOptions{}, d.ws, d.last, &d.contacts).ok());
+    max_impulse = std::max(max_impulse, MeasureCable(d.cable, d.state, d.last).max_impulse);
   }
   EXPECT_EQ(max_impulse, 0.0);
   EXPECT_EQ(d.contacts.last_narrow_queries(), 0);  // the broad phase leaves the far box out
@@ -187,16 +188,16 @@ DrapedRun RunDraped(std::shared_ptr<const CollisionWorld> world) {
   Draped d(world, 30, Guide(Vec3(0, 0, 0.04)), Guide(Vec3(0.12, 0, 0.04)));
   DrapedRun out;
   for (int k = 0; k < 500; ++k) {
-    Step(d.cable.model(), d.state, StepOptions{}, d.ws, &d.contacts);
+    Step(d.cable.model(), d.state, StepOptions{}, d.ws, d.last, &d.contacts);
     out.narrow_queries += d.contacts.last_narrow_queries();
-    for (double i : d.ws.impulse) out.impulse += i;
+    for (double i : d.last.impulse) out.impulse += i;
   }
   EXPECT_TRUE(d.state.status.ok()) << d.state.status.message;
   for (int i = 0; i < d.cable.model().num_bodies(); ++i) {
     out.values.insert(out.values.end(), d.state.p[i].data(), d.state.p[i].data() + 3);
     out.values.insert(out.values.end(), d.state.q[i].coeffs().data(), d.state.q[i].coeffs().data() + 4);
   }
-  out.values.insert(out.values.end(), d.ws.impulse.begin(), d.ws.impulse.end());
+  out.values.insert(out.values.end(), d.last.impulse.begin(), d.last.impulse.end());
   out.failed_queries = d.contacts.failed_queries();
   return out;
 }

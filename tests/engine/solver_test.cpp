@@ -5,6 +5,8 @@
 
 #include <cmath>
 #include <cstring>
+#include <stdexcept>
+#include <string>
 #include <vector>
 
 #include <Eigen/Dense>
@@ -169,15 +171,18 @@ TEST(Determinism, SameRunWithContactsAndFrictionTwiceIsBitIdentical) {
   ChainState a = Straight(30), b = Straight(30);
   ChainWorkspace wa(model), wb(model);
   const Vec3 n = Vec3(0.2, 0, 1).normalized();
+  std::vector<std::vector<double>> last;  // the last step's impulses of each run
   auto run = [&](ChainState& s, ChainWorkspace& ws) {
     PlaneContacts plane(n, 0.3, 0.002);
     for (auto& p : s.p) p -= 0.02 * n;  // the plane through the origin, the rope 20 mm above it
     for (auto& t : s.kinematic_target) t.p -= 0.02 * n;
     double impulse = 0;
+    StepResult out;
     for (int k = 0; k < 500; ++k) {
-      Step(model, s, opt, ws, &plane);
-      for (double i : ws.impulse) impulse += i;
+      Step(model, s, opt, ws, out, &plane);
+      for (double i : out.impulse) impulse += i;
     }
+    last.push_back(out.impulse);
     return impulse;
   };
   const double ia = run(a, wa), ib = run(b, wb);
@@ -188,7 +193,7 @@ TEST(Determinism, SameRunWithContactsAndFrictionTwiceIsBitIdentical) {
     EXPECT_EQ(0, std::memcmp(a.p[i].data(), b.p[i].data(), sizeof(double) * 3)) << i;
     EXPECT_EQ(0, std::memcmp(a.q[i].coeffs().data(), b.q[i].coeffs().data(), sizeof(double) * 4));
     EXPECT_EQ(0, std::memcmp(a.v[i].data(), b.v[i].data(), sizeof(double) * 3));
-    EXPECT_EQ(0, std::memcmp(&wa.impulse[i], &wb.impulse[i], sizeof(double)));
+    EXPECT_EQ(0, std::memcmp(&last[0][i], &last[1][i], sizeof(double)));
   }
 }
 
@@ -275,8 +280,8 @@ struct DenseChain {
 // Eq. 1's C of joint j in body a's frame (translation) and the rest frame (rotation).
 Vec6 RelativeConfiguration(const ChainModel& m, const std::vector<Vec3>& p, const std::vector<Quat>& q, int j) {
   const int a = j, b = j + 1;
-  const Vec3 d = (p[b] + q[b] * m.anchor_b_[j]) - (p[a] + q[a] * m.anchor_a_[j]);
-  Quat rel = m.rest_rotation_conj_[j] * q[a].conjugate() * q[b];
+  const Vec3 d = (p[b] + q[b] * m.anchor_b(j)) - (p[a] + q[a] * m.anchor_a(j));
+  Quat rel = m.rest_rotation_conj(j) * q[a].conjugate() * q[b];
   if (rel.w() < 0) rel.coeffs() = -rel.coeffs();
   Vec6 c;
   c.head<3>() = q[a].conjugate() * d;
@@ -291,11 +296,11 @@ Vec6 RelativeConfiguration(const ChainModel& m, const std::vector<Vec3>& p, cons
 Eigen::Matrix<double, 6, 12> RelativeJacobian(const ChainModel& m, const ChainState& s, int j) {
   const int a = j, b = j + 1;
   const Mat3 rat = s.q[a].toRotationMatrix().transpose();
-  const Vec3 arm_b = s.q[b] * m.anchor_b_[j];
+  const Vec3 arm_b = s.q[b] * m.anchor_b(j);
   const Vec3 xb = s.p[b] + arm_b;
-  Quat rel = m.rest_rotation_conj_[j] * s.q[a].conjugate() * s.q[b];
+  Quat rel = m.rest_rotation_conj(j) * s.q[a].conjugate() * s.q[b];
   if (rel.w() < 0) rel.coeffs() = -rel.coeffs();
-  const Mat3 g = (rel.w() * Mat3::Identity() - Skew(rel.vec())) * m.rest_rotation_conj_[j].toRotationMatrix() * rat;
+  const Mat3 g = (rel.w() * Mat3::Identity() - Skew(rel.vec())) * m.rest_rotation_conj(j).toRotationMatrix() * rat;
   Eigen::Matrix<double, 6, 12> jac = Eigen::Matrix<double, 6, 12>::Zero();
   jac.block<3, 3>(0, 0) = -rat;
   jac.block<3, 3>(0, 3) = rat * Skew(xb - s.p[a]);
@@ -386,8 +391,8 @@ Eigen::VectorXd DenseSolve(const DenseCase& c, bool damped, const std::vector<Ma
   for (int i = 0; i < nb; ++i) {
     if (!m.kinematic(i)) {
       const Mat3 r = s.q[i].toRotationMatrix();
-      W.block<3, 3>(6 * i, 6 * i) = inv_mass ? (*inv_mass)[i] : Mat3(Mat3::Identity() * m.inv_mass_[i]);
-      W.block<3, 3>(6 * i + 3, 6 * i + 3) = r * m.inv_inertia_[i].asDiagonal() * r.transpose();
+      W.block<3, 3>(6 * i, 6 * i) = inv_mass ? (*inv_mass)[i] : Mat3(Mat3::Identity() * m.inv_mass(i));
+      W.block<3, 3>(6 * i + 3, 6 * i + 3) = r * m.inv_inertia(i).asDiagonal() * r.transpose();
     }
     if (external_move) {
       dx.segment<6>(6 * i) = (*external_move)[i];
@@ -400,14 +405,14 @@ Eigen::VectorXd DenseSolve(const DenseCase& c, bool damped, const std::vector<Ma
   }
   for (int j = 0; j < nj; ++j) {
     Mat6 rows = Mat6::Identity();  // the solver's rows: world-frame translation where isotropic
-    if (m.isotropic_translation_[j]) rows.topLeftCorner<3, 3>() = s.q[j].toRotationMatrix();
+    if (m.isotropic_translation(j)) rows.topLeftCorner<3, 3>() = s.q[j].toRotationMatrix();
     const Eigen::Matrix<double, 6, 12> jac = rows * RelativeJacobian(m, s, j);
     J.block<6, 12>(6 * j, 6 * j) = jac;
     C.segment<6>(6 * j) = rows * RelativeConfiguration(m, s.p, s.q, j);
-    const Vec6 alpha = m.compliance_[j];
+    const Vec6 alpha = m.compliance(j);
     alpha_t.segment<6>(6 * j) = alpha / (c.h * c.h);
     gamma.segment<6>(6 * j) = external_move ? Vec6::Ones()
-                              : damped      ? Vec6(alpha.cwiseProduct(m.damping_[j]) / c.h)
+                              : damped      ? Vec6(alpha.cwiseProduct(m.damping(j)) / c.h)
                                             : Vec6::Zero();
     lambda.segment<6>(6 * j) = c.lambda[j];
   }
@@ -424,7 +429,8 @@ Eigen::VectorXd DenseSolve(const DenseCase& c, bool damped, const std::vector<Ma
 
 Eigen::VectorXd SolverDlambda(const DenseCase& c, bool damped, const stages::StaticTerms* statics) {
   ChainState s = c.state;
-  ChainWorkspace ws(c.model);
+  ChainWorkspace work(c.model);
+  internal::Scratch& ws = internal::ScratchOf(work);
   ws.p_prev = c.p_prev;
   ws.q_prev = c.q_prev;
   ws.lambda = c.lambda;
@@ -444,7 +450,7 @@ TEST(DirectSolve, TestJacobianIsTheDerivativeOfTheJointConfiguration) {
       Vec6 solver_c;
       EvaluateJoint(m, c.state, j, solver_c);
       Vec6 ref = RelativeConfiguration(m, c.state.p, c.state.q, j);
-      if (m.isotropic_translation_[j]) ref.head<3>() = c.state.q[j] * Vec3(ref.head<3>());
+      if (m.isotropic_translation(j)) ref.head<3>() = c.state.q[j] * Vec3(ref.head<3>());
       EXPECT_LT((solver_c - ref).norm(), 1e-15) << "seed " << seed << " joint " << j;
       const Eigen::Matrix<double, 6, 12> jac = RelativeJacobian(m, c.state, j);
       for (int col = 0; col < 12; ++col) {
@@ -498,7 +504,7 @@ TEST(DirectSolve, BlockTridiagonalSolveEqualsDenseLdltWithin1e9) {
       if (c.model.kinematic(i)) continue;
       Mat3 a;
       for (int k = 0; k < 9; ++k) a(k / 3, k % 3) = u();
-      inv_mass[i] = c.model.inv_mass_[i] * (Mat3::Identity() + 0.5 * a * a.transpose());
+      inv_mass[i] = c.model.inv_mass(i) * (Mat3::Identity() + 0.5 * a * a.transpose());
       for (int k = 0; k < 6; ++k) move[i][k] = 1e-4 * u();
     }
     stages::StaticTerms statics{&move, &inv_mass};
@@ -535,6 +541,119 @@ TEST(Divergence, NonFiniteStateReported) {
   Step(model, s, StepOptions{}, ws);
   EXPECT_EQ(s.status.code, SimCode::kNonFinite);
   EXPECT_GE(s.status.body, 1);
+}
+
+// --- The API's guards and outputs -------------------------------------------------------------
+// The message of the std::invalid_argument `f` throws ("" if it throws none).
+template <typename F>
+std::string InvalidArgument(F f) {
+  try {
+    f();
+  } catch (const std::invalid_argument& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Api, WorkspaceOfAnotherModelIsRefusedNamingBoth) {
+  const ChainModel a = Rope(10, Vec3::Zero());
+  const ChainModel b = Rope(10, Vec3::Zero());  // the same springs, another model
+  const ChainModel a_copy = a;                  // a copy is the same model
+  ASSERT_NE(a.id(), b.id());
+  EXPECT_EQ(a.id(), a_copy.id());
+  ChainWorkspace ws(a);
+  ChainState s = Straight(10);
+  const StepOptions opt;
+  EXPECT_TRUE(Step(a_copy, s, opt, ws).ok());
+  const std::string msg = InvalidArgument([&] { Step(b, s, opt, ws); });
+  EXPECT_NE(msg.find("built for model #" + std::to_string(a.id())), std::string::npos) << msg;
+  EXPECT_NE(msg.find("used with model #" + std::to_string(b.id())), std::string::npos) << msg;
+  EXPECT_EQ(s.step, 1);  // refused before it moved anything
+  ChainWorkspace none;
+  EXPECT_NE(InvalidArgument([&] { Step(a, s, opt, none); }).find("built for no model"), std::string::npos);
+}
+
+TEST(Api, StateOfAnotherSizeIsRefusedNamingTheSizes) {
+  const ChainModel model = Rope(10, Vec3::Zero());
+  ChainWorkspace ws(model);
+  ChainState s = Straight(9);
+  const std::string msg = InvalidArgument([&] { Step(model, s, StepOptions{}, ws); });
+  EXPECT_NE(msg.find("10 positions"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("model of 11 bodies"), std::string::npos) << msg;
+}
+
+// A contact source that puts a plane on a body of its choice.
+class OneContact final : public ContactSource {
+ public:
+  explicit OneContact(int body) : body_(body) {}
+  void Detect(const ChainModel&, const ChainState& state, std::vector<ContactPlane>& out) override {
+    ContactPlane c;
+    c.body = body_;
+    c.point = body_ >= 0 && body_ < static_cast<int>(state.p.size()) ? state.p[body_] : Vec3::Zero();
+    out.push_back(c);
+  }
+
+ private:
+  int body_;
+};
+
+TEST(Api, ContactOnABodyTheStepCannotMoveIsRefusedNamingIt) {
+  const ChainModel model = Rope(10, Vec3::Zero());
+  ChainWorkspace ws(model);
+  ChainState s = Straight(10);
+  for (int body : {0, 11, -1}) {  // the kinematic clamp, past the end, none
+    OneContact source(body);
+    const std::string msg = InvalidArgument([&] { Step(model, s, StepOptions{}, ws, &source); });
+    EXPECT_NE(msg.find("contact 0 is on body " + std::to_string(body) + ", not a dynamic body"), std::string::npos)
+        << msg;
+  }
+  OneContact fine(5);
+  EXPECT_TRUE(Step(model, s, StepOptions{}, ws, &fine).ok());
+}
+
+TEST(Api, StepResultLeavesTheStepBitIdenticalAndItsImpulsesAddUp) {
+  // The rope falling onto an inclined plane with friction (as in Determinism above), stepped with
+  // and without a StepResult: the same states bit for bit. With one substep and one plane per
+  // body, a body's impulse is its plane's normal impulse exactly. (Friction is bounded by mu times
+  // the largest normal multiplier of the iterations, not the last: only its sign is checked.)
+  const ChainModel model = Rope(30, Vec3::Zero());
+  const Vec3 n = Vec3(0.2, 0, 1).normalized();
+  const double mu = 0.3;
+  StepOptions opt;
+  ChainState a = Straight(30), b = Straight(30);
+  for (ChainState* s : {&a, &b}) {
+    for (auto& p : s->p) p -= 0.02 * n;
+    for (auto& t : s->kinematic_target) t.p -= 0.02 * n;
+  }
+  ChainWorkspace wa(model), wb(model);
+  PlaneContacts pa(n, mu, 0.002), pb(n, mu, 0.002);
+  StepResult out;
+  int touching_steps = 0;
+  double friction = 0.0;
+  for (int k = 0; k < 500; ++k) {
+    Step(model, a, opt, wa, &pa);
+    Step(model, b, opt, wb, out, &pb);
+    ASSERT_TRUE(out.status.ok()) << out.status.message;
+    ASSERT_EQ(out.impulse.size(), 31u);
+    ASSERT_EQ(out.joint_force.size(), 30u);
+    ASSERT_EQ(out.contact_impulse.size(), out.contacts.size());
+    std::vector<double> from_contacts(31, 0.0);
+    for (size_t c = 0; c < out.contacts.size(); ++c) {
+      from_contacts[out.contacts[c].body] += out.contact_impulse[c].normal;
+      EXPECT_GE(out.contact_impulse[c].normal, 0.0);
+      EXPECT_GE(out.contact_impulse[c].friction, 0.0);
+      friction += out.contact_impulse[c].friction;
+    }
+    for (int i = 0; i <= 30; ++i) EXPECT_EQ(out.impulse[i], from_contacts[i]) << "step " << k << ", body " << i;
+    touching_steps += !out.contacts.empty();
+  }
+  EXPECT_GT(touching_steps, 100);
+  EXPECT_GT(friction, 0.0);  // it slid on the incline
+  for (int i = 0; i <= 30; ++i) {
+    EXPECT_EQ(0, std::memcmp(a.p[i].data(), b.p[i].data(), sizeof(double) * 3)) << i;
+    EXPECT_EQ(0, std::memcmp(a.q[i].coeffs().data(), b.q[i].coeffs().data(), sizeof(double) * 4)) << i;
+    EXPECT_EQ(0, std::memcmp(a.v[i].data(), b.v[i].data(), sizeof(double) * 3)) << i;
+  }
 }
 
 }  // namespace

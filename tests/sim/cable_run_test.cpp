@@ -108,10 +108,10 @@ struct Touched {
 
 RunRecord RunObserved(const Cell& cell, const std::vector<int>& subs, const Motion& motion, const RunOptions& opt,
                       Touched* touched) {
-  const StepObserver observer = [&](double, const Cable& cable, const ChainState&, const ChainWorkspace& ws,
+  const StepObserver observer = [&](double, const Cable& cable, const ChainState&, const StepResult& step,
                                     const CableMetrics&) {
     ++touched->observed;
-    for (const ContactPlane& c : ws.contacts)
+    for (const ContactPlane& c : step.contacts)
       for (int k = 0; k < cable.sub_segments(); ++k)
         if (cable.BodyOf(k) == c.body) touched->sub_segments.insert(k);
   };
@@ -122,7 +122,7 @@ TEST(CableRun, SegmentShorterThanItsGuidesDistanceIsTooShortAndNotSimulated) {
   const Cell cell(true);
   const Motion motion = CellMotion(50, 0.0);
   int observed = 0;
-  const StepObserver count = [&](double, const Cable&, const ChainState&, const ChainWorkspace&, const CableMetrics&) {
+  const StepObserver count = [&](double, const Cable&, const ChainState&, const StepResult&, const CableMetrics&) {
     ++observed;
   };
   // 29 sub-segments are 145 mm, the guides 150 mm apart at Theta(0).
@@ -246,7 +246,7 @@ TEST(CableRun, StoppingAtTheFirstViolationGivesTheRunThroughExtremesAtThatStep) 
   const Motion motion = CellMotion(301, 0.0, 0.06);
   const std::vector<int> subs{36};
   Running run;
-  const StepObserver observe = [&](double t, const Cable&, const ChainState&, const ChainWorkspace&,
+  const StepObserver observe = [&](double t, const Cable&, const ChainState&, const StepResult&,
                                    const CableMetrics& m) {
     run.samples.push_back({t, m});
   };
@@ -318,9 +318,9 @@ TEST(CableRun, SharedLinkPosesGiveTheRecordOfPerStepKinematics) {
   EXPECT_DOUBLE_EQ(poses.back()[1].p.x(), -0.03);
   std::vector<double> shared_p, own_p;
   auto keep = [](std::vector<double>* out) {
-    return [out](double, const Cable&, const ChainState& s, const ChainWorkspace& ws, const CableMetrics&) {
+    return [out](double, const Cable&, const ChainState& s, const StepResult& step, const CableMetrics&) {
       for (const Vec3& p : s.p) out->insert(out->end(), p.data(), p.data() + 3);
-      out->insert(out->end(), ws.impulse.begin(), ws.impulse.end());
+      out->insert(out->end(), step.impulse.begin(), step.impulse.end());
     };
   };
   const RunRecord own = RunCable(*cell.robot, cell.world, CableProperties{}, Guides(), {36}, motion, Options(),

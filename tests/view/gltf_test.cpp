@@ -137,7 +137,7 @@ TEST(Gltf, CablePositionsEqualAnIndependentRun) {
   Vec3 p_run = Vec3::Constant(NAN);
   const int k = 17;  // of the segment C4 alone
   RunCable(*f.sc.robot, world, f.sc.cable, guides, f.choice.sub_segments, f.motion, run,
-           [&](double t, const Cable& cable, const ChainState& s, const ChainWorkspace&, const CableMetrics&) {
+           [&](double t, const Cable& cable, const ChainState& s, const StepResult&, const CableMetrics&) {
              if (std::abs(t - t_probe) < 0.5 * f.motion.dt) p_run = s.p[cable.BodyOf(k)];
            });
   ASSERT_TRUE(p_run.allFinite());

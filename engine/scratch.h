@@ -1,0 +1,47 @@
+// cablepath engine (internal): the contents of a ChainWorkspace, the scratch memory the step's
+// stages (engine/stages.h) work in. Not installed: not part of the API.
+#pragma once
+
+#include <vector>
+
+#include "engine/cholesky6.h"
+#include "engine/solver.h"
+
+namespace cablepath::internal {
+
+// Jacobian blocks of one joint: J_a = [[-rt, ba], [0, -g]], J_b = [[rt, bb], [0, g]] (rows: the
+// constraint's translation then rotation; columns: dp then dtheta, world frame).
+struct JointRows {
+  Mat3 rt, ba, bb, g;
+};
+
+// Accumulated multipliers of one contact this substep (kg m): normal, and friction
+// (<= mu lambda_n).
+struct ContactLambda {
+  double n = 0.0;
+  double t = 0.0;
+};
+
+struct Scratch {
+  explicit Scratch(const ChainModel& model);
+
+  // Per body.
+  std::vector<Vec3> p_prev;
+  std::vector<Quat> q_prev;
+  std::vector<Pose> kin_start;          // kinematic body pose at the start of the step
+  std::vector<Mat3> inv_inertia_world;  // 1/(kg m^2), refreshed each joint solve
+  std::vector<Vec6> body_delta;         // (p - p_prev, rotation since substep start) per body
+  // Per joint.
+  std::vector<Vec6> lambda;       // accumulated multipliers this substep
+  std::vector<Vec6> constraint;   // C(x)
+  std::vector<JointRows> rows;    // Jacobian blocks
+  std::vector<Mat6> schur_solve;  // Y_j = L_j^{-1} E_j (E_j: off-diagonal block)
+  std::vector<Cholesky6> factor;
+  std::vector<Vec6> y, dlambda;  // y: forward-solved right-hand side z_j
+  int factor_failed = -1;        // first joint whose S_j had a non-positive pivot, or -1
+  // Contacts of this substep (from the ContactSource) and their multipliers.
+  std::vector<ContactPlane> contacts;
+  std::vector<ContactLambda> contact_lambda;
+};
+
+}  // namespace cablepath::internal
