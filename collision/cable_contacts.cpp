@@ -46,6 +46,18 @@ struct Box3 {
   }
 };
 
+// The whole cable's box, grown by `reach`.
+Box3 CableBox(const std::vector<int>& sub_body, const ChainState& s, double reach) {
+  Box3 cable{s.p[sub_body[0]], s.p[sub_body[0]]};
+  for (size_t k = 1; k < sub_body.size(); ++k) {
+    cable.lo = cable.lo.cwiseMin(s.p[sub_body[k]]);
+    cable.hi = cable.hi.cwiseMax(s.p[sub_body[k]]);
+  }
+  cable.lo.array() -= reach;
+  cable.hi.array() += reach;
+  return cable;
+}
+
 }  // namespace
 
 // The axis segment is a capsule this thin (m): GJK stays well conditioned, and the error it adds
@@ -81,6 +93,20 @@ struct CableContacts::Impl {
     const fcl::AABBd& a = obstacle_objects[o]->getAABB();
     aabb[o] = Box3{a.min_, a.max_};
   }
+
+  // Distance (m) of a sub-segment's axis segment from an obstacle and the nearest points (world);
+  // ok = false when the query failed (an exception or a non-finite result).
+  struct AxisDistance {
+    bool ok = false;
+    double distance = 0.0;
+    Vec3 on_axis = Vec3::Zero(), on_obstacle = Vec3::Zero();
+  };
+  // Detect's stages (below).
+  bool NearObstacle(const ChainState& s, int b, int o, double reach) const;
+  AxisDistance PrimitiveDistance(const ChainState& s, int b, int o) const;
+  AxisDistance FclDistance(const ChainState& s, int b, int o, const fcl::Transform3d& X);
+  // Appends the planes of body b inside obstacle o; returns the number of failed queries.
+  int Penetration(const ChainState& s, int b, int o, const fcl::Transform3d& X, std::vector<ContactPlane>& out);
 
   Vec3 ObstacleVelocity(int o, const Vec3& p_W) const {
     const Vec3 p_G = X_WG[o].Inverse() * p_W;
@@ -171,114 +197,125 @@ void CableContacts::SetLinkPoses(const std::vector<Pose>& X_WL, double dt) {
   }
 }
 
+// --- Detect's stages ------------------------------------------------------------------------
+// 1. Broad phase: the cable's box against an obstacle's world AABB, then one sub-segment's
+//    bounding sphere against it and against the obstacle's box in its own frame.
+// 2. Primitive shapes: boxes (closed form) and cylinders (convex line search), the distance of
+//    the sub-segment's axis segment in the shape's frame.
+// 3. FCL: any other shape (meshes), FCL's GJK distance of the axis segment.
+// 4. Penetration: where the axis is inside the obstacle, FCL's contacts of the whole capsule.
+// A contact within the margin of stages 2-3 is one plane; stage 4 gives one per FCL contact.
+
+bool CableContacts::Impl::NearObstacle(const ChainState& s, int b, int o, double reach) const {
+  const Box3 sphere{s.p[b].array() - reach, s.p[b].array() + reach};
+  if (!sphere.Overlaps(aabb[o])) return false;
+  const Vec3 p_G = X_WG[o].q.conjugate() * (s.p[b] - X_WG[o].p) - local_centre[o];
+  return !(p_G.cwiseAbs().array() > local_half[o].array() + reach).any();
+}
+
+CableContacts::Impl::AxisDistance CableContacts::Impl::PrimitiveDistance(const ChainState& s, int b, int o) const {
+  const Quat q_GW = X_WG[o].q.conjugate();
+  const Vec3 half_axis = s.q[b] * Vec3(half_length, 0, 0);
+  const Vec3 a_G = q_GW * (s.p[b] - half_axis - X_WG[o].p);
+  const Vec3 b_G = q_GW * (s.p[b] + half_axis - X_WG[o].p);
+  const SegmentBoxResult sb = is_box[o] ? SegmentBoxDistance(a_G, b_G, local_half[o])
+                                        : SegmentCylinderDistance(a_G, b_G, cylinder[o].x(), cylinder[o].y());
+  return AxisDistance{true, sb.distance, X_WG[o] * sb.on_segment, X_WG[o] * sb.on_box};
+}
+
+CableContacts::Impl::AxisDistance CableContacts::Impl::FclDistance(const ChainState& s, int b, int o,
+                                                                   const fcl::Transform3d& X) {
+  // FCL's GJK distance (libccd), no EPA (Debian's build of its EPA asserts on some degenerate
+  // penetrations). A query that throws or gives non-finite output yields no contact this
+  // substep rather than failing the run.
+  AxisDistance r;
+  axis_object->setTransform(X);
+  axis_object->computeAABB();
+  distance_result.clear();
+  try {
+    fcl::distance(axis_object.get(), obstacle_objects[o].get(), distance_request, distance_result);
+  } catch (const std::exception&) {
+    return r;
+  }
+  r.distance = distance_result.min_distance - kAxisRadius;
+  r.on_axis = distance_result.nearest_points[0];
+  r.on_obstacle = distance_result.nearest_points[1];
+  if (!(std::isfinite(r.distance) && r.on_axis.allFinite() && r.on_obstacle.allFinite())) return r;
+  // FCL returns the pair in the order it computed it: for a shape against a mesh (BVH), the
+  // mesh's point comes first. The axis point is the one on the axis segment.
+  const Vec3 half_axis = s.q[b] * Vec3(half_length, 0, 0);
+  if (DistanceToSegment(r.on_obstacle, s.p[b] - half_axis, s.p[b] + half_axis) <
+      DistanceToSegment(r.on_axis, s.p[b] - half_axis, s.p[b] + half_axis))
+    std::swap(r.on_axis, r.on_obstacle);
+  r.ok = true;
+  return r;
+}
+
+int CableContacts::Impl::Penetration(const ChainState& s, int b, int o, const fcl::Transform3d& X,
+                                     std::vector<ContactPlane>& out) {
+  // Axis inside the obstacle (penetration beyond one radius): FCL's contacts (MPR for
+  // primitives, per triangle for meshes). Their normal convention differs between shape pairs,
+  // so the normal is oriented to point from the contact toward the capsule's centre.
+  int failed = 0;
+  capsule_object->setTransform(X);
+  capsule_object->computeAABB();
+  collision_result.clear();
+  try {
+    fcl::collide(capsule_object.get(), obstacle_objects[o].get(), collision_request, collision_result);
+  } catch (const std::exception&) {
+    return 1;
+  }
+  for (size_t i = 0; i < collision_result.numContacts(); ++i) {
+    const fcl::Contactd& fc = collision_result.getContact(i);
+    Vec3 nrm = fc.normal;
+    if (!(nrm.allFinite() && nrm.norm() > 0.5 && fc.pos.allFinite() && std::isfinite(fc.penetration_depth))) {
+      ++failed;
+      continue;
+    }
+    nrm.normalize();
+    if (nrm.dot(s.p[b] - fc.pos) < 0.0) nrm = -nrm;
+    const double depth = std::max(0.0, fc.penetration_depth);
+    // Position taken as the midpoint of the penetration segment.
+    out.push_back(Plane(s, b, o, fc.pos + 0.5 * depth * nrm, nrm, fc.pos - 0.5 * depth * nrm));
+  }
+  return failed;
+}
+
 void CableContacts::Detect(const ChainModel& model, const ChainState& s, std::vector<ContactPlane>& out) {
   (void)model;
   Impl& m = *impl_;
   narrow_queries_ = 0;
   const int n = static_cast<int>(m.sub_body.size());
   if (n == 0 || m.num_obstacles == 0) return;
-  // Broad phase 1: the whole cable's box.
   const double reach = m.half_length + m.radius + m.options.margin;
-  Box3 cable{s.p[m.sub_body[0]], s.p[m.sub_body[0]]};
-  for (int k = 1; k < n; ++k) {
-    cable.lo = cable.lo.cwiseMin(s.p[m.sub_body[k]]);
-    cable.hi = cable.hi.cwiseMax(s.p[m.sub_body[k]]);
-  }
-  cable.lo.array() -= reach;
-  cable.hi.array() += reach;
+  const Box3 cable = CableBox(m.sub_body, s, reach);
   for (int o = 0; o < m.num_obstacles; ++o) {
-    if (!cable.Overlaps(m.aabb[o])) continue;
-    const fcl::CollisionObjectd& obstacle = *m.obstacle_objects[o];
+    if (!cable.Overlaps(m.aabb[o])) continue;  // 1. broad phase, the cable
     for (int k = 0; k < n; ++k) {
       if (m.excluded[static_cast<size_t>(k) * m.num_obstacles + o]) continue;
       const int b = m.sub_body[k];
-      // Broad phase 2: this sub-segment's bounding sphere against the obstacle's world AABB,
-      // then against its box in its own frame (tighter for rotated links).
-      const Box3 sphere{s.p[b].array() - reach, s.p[b].array() + reach};
-      if (!sphere.Overlaps(m.aabb[o])) continue;
-      const Vec3 p_G = m.X_WG[o].q.conjugate() * (s.p[b] - m.X_WG[o].p) - m.local_centre[o];
-      if ((p_G.cwiseAbs().array() > m.local_half[o].array() + reach).any()) continue;
+      if (!m.NearObstacle(s, b, o, reach)) continue;  // 1. broad phase, the sub-segment
       ++narrow_queries_;
       if (m.options.inject_query_failures) {  // fault injection (docs/RELIABILITY.md)
         ++failed_queries_;
         continue;
       }
-      const Pose X_WC{s.p[b], (s.q[b] * m.q_BG).normalized()};
-      const fcl::Transform3d X = ToFcl(X_WC);
-      // Distance d_axis of the capsule's axis segment: the capsule's signed distance is that minus
-      // the radius, exact while the axis stays outside the obstacle (penetration up to one radius).
-      Vec3 p_axis, p_obst;
-      double d_axis = 0.0;
-      if (m.is_box[o] || m.is_cylinder[o]) {
-        // Boxes (closed form) and cylinders (convex line search), in the shape's own frame.
-        const Quat q_GW = m.X_WG[o].q.conjugate();
-        const Vec3 half_axis = s.q[b] * Vec3(m.half_length, 0, 0);
-        const Vec3 a_G = q_GW * (s.p[b] - half_axis - m.X_WG[o].p);
-        const Vec3 b_G = q_GW * (s.p[b] + half_axis - m.X_WG[o].p);
-        const SegmentBoxResult sb = m.is_box[o]
-                                        ? SegmentBoxDistance(a_G, b_G, m.local_half[o])
-                                        : SegmentCylinderDistance(a_G, b_G, m.cylinder[o].x(), m.cylinder[o].y());
-        d_axis = sb.distance;
-        p_axis = m.X_WG[o] * sb.on_segment;
-        p_obst = m.X_WG[o] * sb.on_box;
-      } else {
-        // Other shapes: FCL's GJK distance (libccd), no EPA (Debian's build of its EPA asserts
-        // on some degenerate penetrations). A query that throws or gives non-finite output
-        // yields no contact this substep rather than failing the run.
-        m.axis_object->setTransform(X);
-        m.axis_object->computeAABB();
-        m.distance_result.clear();
-        try {
-          fcl::distance(m.axis_object.get(), &obstacle, m.distance_request, m.distance_result);
-        } catch (const std::exception&) {
-          ++failed_queries_;
-          continue;
-        }
-        d_axis = m.distance_result.min_distance - kAxisRadius;
-        p_axis = m.distance_result.nearest_points[0];
-        p_obst = m.distance_result.nearest_points[1];
-        if (!(std::isfinite(d_axis) && p_axis.allFinite() && p_obst.allFinite())) {
-          ++failed_queries_;
-          continue;
-        }
-        // FCL returns the pair in the order it computed it: for a shape against a mesh (BVH),
-        // the mesh's point comes first. The axis point is the one on the axis segment.
-        const Vec3 half_axis = s.q[b] * Vec3(m.half_length, 0, 0);
-        if (DistanceToSegment(p_obst, s.p[b] - half_axis, s.p[b] + half_axis) <
-            DistanceToSegment(p_axis, s.p[b] - half_axis, s.p[b] + half_axis))
-          std::swap(p_axis, p_obst);
-      }
-      if (d_axis - m.radius > m.options.margin) continue;
-      if (d_axis > 1e-9) {
-        const Vec3 normal = (p_axis - p_obst) / (p_axis - p_obst).norm();
-        out.push_back(m.Plane(s, b, o, p_obst, normal, p_axis - m.radius * normal));
-        continue;
-      }
-      // Axis inside the obstacle (penetration beyond one radius): FCL's contacts (MPR for
-      // primitives, per triangle for meshes). Their normal convention differs between shape
-      // pairs, so the normal is oriented to point from the contact toward the capsule's centre.
-      m.capsule_object->setTransform(X);
-      m.capsule_object->computeAABB();
-      m.collision_result.clear();
-      try {
-        fcl::collide(m.capsule_object.get(), &obstacle, m.collision_request, m.collision_result);
-      } catch (const std::exception&) {
+      const fcl::Transform3d X = ToFcl(Pose{s.p[b], (s.q[b] * m.q_BG).normalized()});
+      // Distance of the capsule's axis segment: the capsule's signed distance is that minus the
+      // radius, exact while the axis stays outside the obstacle (penetration up to one radius).
+      const Impl::AxisDistance d = (m.is_box[o] || m.is_cylinder[o]) ? m.PrimitiveDistance(s, b, o)  // 2.
+                                                                     : m.FclDistance(s, b, o, X);    // 3.
+      if (!d.ok) {
         ++failed_queries_;
         continue;
       }
-      for (size_t i = 0; i < m.collision_result.numContacts(); ++i) {
-        const fcl::Contactd& fc = m.collision_result.getContact(i);
-        Vec3 nrm = fc.normal;
-        if (!(nrm.allFinite() && nrm.norm() > 0.5 && fc.pos.allFinite() && std::isfinite(fc.penetration_depth))) {
-          ++failed_queries_;
-          continue;
-        }
-        nrm.normalize();
-        if (nrm.dot(s.p[b] - fc.pos) < 0.0) nrm = -nrm;
-        const double depth = std::max(0.0, fc.penetration_depth);
-        // Position taken as the midpoint of the penetration segment.
-        out.push_back(m.Plane(s, b, o, fc.pos + 0.5 * depth * nrm, nrm, fc.pos - 0.5 * depth * nrm));
+      if (d.distance - m.radius > m.options.margin) continue;
+      if (d.distance > 1e-9) {
+        const Vec3 normal = (d.on_axis - d.on_obstacle) / (d.on_axis - d.on_obstacle).norm();
+        out.push_back(m.Plane(s, b, o, d.on_obstacle, normal, d.on_axis - m.radius * normal));
+        continue;
       }
+      failed_queries_ += m.Penetration(s, b, o, X, out);  // 4.
     }
   }
 }

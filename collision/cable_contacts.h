@@ -1,12 +1,14 @@
 // cablepath collision: contacts between a cable's sub-segments and the obstacles of a
-// CollisionWorld, detected with FCL; the engine's ContactSource for one simulation.
+// CollisionWorld, detected with FCL; the engine's ContactSource (engine/contact.h) for one
+// simulation, and an example of that extension point.
 //
 // Each sub-segment is a capsule of the cable's radius around the segment between its two joint
 // points (one pitch long), so neighbouring capsules form a continuous tube. A broad phase (the
 // cable's bounding box, then each sub-segment's bounding sphere, against every obstacle's world
-// AABB) leaves far obstacles at no cost; the narrow phase is an FCL distance query, with contacts
-// created up to `margin` before touching (speculative, so that a moving cable cannot tunnel) and
-// an FCL collision query when already penetrating.
+// AABB) leaves far obstacles at no cost; the narrow phase is a closed-form distance for boxes and
+// cylinders, an FCL distance query for other shapes, with contacts created up to `margin` before
+// touching (speculative, so that a moving cable cannot tunnel), and an FCL collision query when
+// already penetrating (Detect's stages: broad phase, primitive shapes, FCL, penetration).
 #pragma once
 
 #include <memory>
