@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.22)
-project(cablepath VERSION 0.1.0 LANGUAGES CXX)
+project(cablepath VERSION 0.2.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -40,12 +40,16 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 
 include(GNUInstallDirs)
 set(CABLEPATH_INSTALL_INCLUDE ${CMAKE_INSTALL_INCLUDEDIR}/cablepath)
+# BUILD_SHARED_LIBS=ON builds every module as a shared library: installed, the libraries find each
+# other and the command line finds them, wherever the prefix is moved.
+set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 # cablepath_module(NAME SOURCES... ) declares cablepath_NAME with alias cablepath::NAME.
 function(cablepath_module name)
   add_library(cablepath_${name} ${ARGN})
   add_library(cablepath::${name} ALIAS cablepath_${name})
-  set_target_properties(cablepath_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON)
+  set_target_properties(cablepath_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON
+    VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
   target_include_directories(cablepath_${name} PUBLIC
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
     $<INSTALL_INTERFACE:${CABLEPATH_INSTALL_INCLUDE}>)
@@ -60,6 +64,12 @@ add_subdirectory(sim)
 add_subdirectory(optimize)
 add_subdirectory(view)
 add_subdirectory(cli)
+if(BUILD_SHARED_LIBS)
+  # The command line's own modules, installed for it (not part of the exported package, which is
+  # the solver: cablepath::engine and cablepath::cable).
+  install(TARGETS cablepath_calibrate cablepath_robot cablepath_collision cablepath_sim cablepath_optimize
+    cablepath_view)
+endif()
 
 if(CABLEPATH_BUILD_BENCH)
   add_subdirectory(bench)
@@ -78,8 +88,9 @@ install(EXPORT cablepathTargets NAMESPACE cablepath:: DESTINATION ${CMAKE_INSTAL
 configure_package_config_file(cmake/cablepathConfig.cmake.in
   ${CMAKE_CURRENT_BINARY_DIR}/cablepathConfig.cmake
   INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cablepath)
+# 0.x: a minor version may change the API, so find_package(cablepath 0.2) accepts 0.2.* only.
 write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/cablepathConfigVersion.cmake
-  COMPATIBILITY SameMajorVersion)
+  COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/cablepathConfig.cmake
   ${CMAKE_CURRENT_BINARY_DIR}/cablepathConfigVersion.cmake
   DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/cablepath)

@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.22)
 project(cablepath_consumer CXX)
 set(CMAKE_CXX_STANDARD 20)
-find_package(cablepath REQUIRED)
+find_package(cablepath 0.2 REQUIRED)
 add_executable(consumer main.cpp)
-target_link_libraries(consumer PRIVATE cablepath::cable)
+target_link_libraries(consumer PRIVATE cablepath::engine cablepath::cable)
