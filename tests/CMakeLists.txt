@@ -24,6 +24,12 @@ add_test(NAME install.consumer
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run_consumer.sh ${PROJECT_BINARY_DIR}
           ${CMAKE_CURRENT_SOURCE_DIR}/install/consumer "$<$<BOOL:${CABLEPATH_SANITIZE}>:-fsanitize=address,undefined>")
 set_tests_properties(install.consumer PROPERTIES TIMEOUT 300)
+# docs/EMBEDDING.md's first example, extracted from the document, built against the installed
+# package and run (it exits 0 only if the cable stepped and its metrics are finite).
+add_test(NAME install.embedding_doc_example
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/install/run_doc_example.sh ${PROJECT_BINARY_DIR}
+          ${PROJECT_SOURCE_DIR}/docs/EMBEDDING.md "$<$<BOOL:${CABLEPATH_SANITIZE}>:-fsanitize=address,undefined>")
+set_tests_properties(install.embedding_doc_example PROPERTIES TIMEOUT 300)
 
 # The command line, end to end.
 add_test(NAME cli.cantilever_json
