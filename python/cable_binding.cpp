@@ -1,7 +1,7 @@
 // cablepath python: a cable between guides, stepped from Python with NumPy arrays of poses.
 //
 // This is the only file of the module that holds the engine's state and workspace (through the
-// C++ API of engine/ and cable/: Cable, ChainState, ChainWorkspace, Step, MeasureCable, Settle,
+// C++ API of engine/ and cable/: Cable, ChainState, ChainWorkspace, StepResult, Step, MeasureCable, Settle,
 // Equilibrate); when that API changes, this file is the one to adapt.
 #include <pybind11/stl.h>
 
@@ -9,6 +9,7 @@
 
 #include "cable/cable.h"
 #include "engine/equilibrium.h"
+#include "engine/settle.h"
 #include "python/bindings.h"
 
 namespace cablepath::python {
@@ -20,7 +21,7 @@ class CableSimulation {
   // The cable laid between `X_WG` (one pose per guide, Cable::InitialPoses) at rest.
   CableSimulation(std::shared_ptr<const Cable> cable, const DoubleArray& X_WG, const StepOptions& options,
                   const std::vector<double>& bulge_roll)
-      : cable_(std::move(cable)), options_(options), ws_(cable_->model()) {
+      : cable_(std::move(cable)), options_(options), ws_(cable_->model()), result_(cable_->model()) {
     options_.Validate();
     if (!bulge_roll.empty() && static_cast<int>(bulge_roll.size()) != cable_->num_segments())
       throw std::invalid_argument("bulge_roll: expected " + std::to_string(cable_->num_segments()) +
@@ -39,7 +40,7 @@ class CableSimulation {
     }
     {
       py::gil_scoped_release release;
-      cablepath::Step(cable_->model(), state_, options_, ws_);
+      cablepath::Step(cable_->model(), state_, options_, ws_, result_);
     }
     return SubSegmentPoses();
   }
@@ -57,7 +58,7 @@ class CableSimulation {
   DoubleArray SubSegmentPoses() const { return ArrayFromPoses(Poses(), sub_body_); }
   DoubleArray GuidePoses() const { return ArrayFromPoses(Poses(), guide_body_); }
   DoubleArray BodyPoses() const { return ArrayFromPoses(Poses()); }
-  CableMetrics Metrics() const { return MeasureCable(*cable_, state_, ws_); }
+  CableMetrics Metrics() const { return MeasureCable(*cable_, state_, result_); }
 
   // Per joint: stretch rate (Condition 2) and curvature radius (m, Condition 3).
   DoubleArray PerJoint(double (*f)(const Cable&, const ChainState&, int)) const {
@@ -82,6 +83,7 @@ class CableSimulation {
   StepOptions options_;
   ChainState state_;
   ChainWorkspace ws_;
+  StepResult result_;  // the last step's outputs (joint forces, contact impulses)
   std::vector<int> sub_body_, guide_body_;
 };
 

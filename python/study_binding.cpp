@@ -58,7 +58,7 @@ SimulateResult Simulate(const Scenario& sc) {
   const double dt = sc.run.step.dt;
   const std::vector<double> marker_times = sc.MarkerTimes(motion);
   std::vector<bool> marker_written(marker_times.size(), false);
-  auto observer = [&](double t, const Cable& cable, const ChainState& s, const ChainWorkspace&, const CableMetrics& m) {
+  auto observer = [&](double t, const Cable& cable, const ChainState& s, const StepResult&, const CableMetrics& m) {
     out.time.push_back(t);
     out.max_impulse.push_back(m.max_impulse);
     out.impulse_sub_segment.push_back(m.max_impulse_sub_segment);

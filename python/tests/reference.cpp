@@ -48,17 +48,18 @@ int CableBetweenGuides() {
   const std::vector<cablepath::Pose> guides = {cablepath::Pose{}, GuideB(0)};
   cablepath::ChainState state = cablepath::ChainState::AtRest(cable.InitialPoses(guides));
   cablepath::ChainWorkspace ws(cable.model());
+  cablepath::StepResult result(cable.model());
   const cablepath::StepOptions options;
   for (int k = 1; k <= 500; ++k) {
     state.kinematic_target[cable.GuideBody(1)] = GuideB(k);
-    cablepath::Step(cable.model(), state, options, ws);
+    cablepath::Step(cable.model(), state, options, ws, result);
   }
   for (int s = 0; s < cable.sub_segments(); ++s) {
     const int b = cable.BodyOf(s);
     std::printf("pose %d %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n", s, state.p[b].x(), state.p[b].y(),
                 state.p[b].z(), state.q[b].w(), state.q[b].x(), state.q[b].y(), state.q[b].z());
   }
-  const cablepath::CableMetrics m = cablepath::MeasureCable(cable, state, ws);
+  const cablepath::CableMetrics m = cablepath::MeasureCable(cable, state, result);
   std::printf("max_stretch %.17g %d\n", m.max_stretch, m.max_stretch_joint);
   std::printf("min_curvature_radius %.17g %d\n", m.min_curvature_radius, m.min_curvature_joint);
   for (int j = 0; j < cable.model().num_joints(); ++j)
