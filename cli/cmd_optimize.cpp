@@ -127,7 +127,8 @@ int Study(const Scenario& sc, const StudyPlan& plan, const std::string& scenario
     // One dress pack for the program: the same choice over each of its motions.
     double duration = 0;
     for (int m : programs[k]->motions) duration = std::max(duration, motion(&sc.motions[m]).duration());
-    const CableChoice choice = ChoiceFromMotionResult(sc, program_results[k].combined, duration);
+    CableChoice choice = ChoiceFromMotionResult(sc, program_results[k].combined, duration);
+    choice.label = "program " + programs[k]->name + ": " + choice.label;
     for (int m : programs[k]->motions)
       view(program_results[k].combined, sc.motions[m], programs[k]->name + "@" + sc.motions[m].name, choice);
   }

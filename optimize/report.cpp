@@ -301,8 +301,13 @@ void PrintProgram(std::ostream& out, const Scenario& sc, const ProgramResult& p)
   for (size_t m = 0; m < p.motions.size(); ++m) ranked.emplace_back(-p.rejected[m], m);
   std::sort(ranked.begin(), ranked.end());
   out << "  rejected first by:";
+  size_t none = 0;
   for (size_t k = 0; k < ranked.size(); ++k) {
     const size_t m = ranked[k].second;
+    if (p.rejected[m] == 0) {
+      ++none;
+      continue;
+    }
     out << (k ? "," : "") << " " << p.motions[m] << " " << p.rejected[m];
     std::vector<std::pair<long long, std::string>> reasons;
     for (const auto& [reason, count] : why[m]) reasons.emplace_back(-count, reason);
@@ -311,6 +316,8 @@ void PrintProgram(std::ostream& out, const Scenario& sc, const ProgramResult& p)
       out << (r ? "; " : " (") << reasons[r].second << " " << -reasons[r].first;
     if (!reasons.empty()) out << ")";
   }
+  if (none == ranked.size()) out << " none";
+  if (none > 0 && none < ranked.size()) out << "; no other motion rejected a PV first (" << none << ")";
   out << "\n";
   // The motions that rule out the per-motion optima.
   for (const OptimumCheck& oc : p.optima) {

@@ -41,6 +41,12 @@ motions:
   - name: yaw45
     pick_and_place: {yaw_deg: 45, start_deg: [0, -90, 180, 0, 115, 180], dwell_s: 0.2}
 
+# One dress pack for the whole cell: every yaw the line runs (docs/SCENARIO.md, "programs").
+# Not in the paper, which optimises each motion on its own.
+programs:
+  - name: all-yaws
+    motions: [yaw-90, yaw-75, yaw-60, yaw-45, yaw-30, yaw-15, yaw0, yaw15, yaw30, yaw45]
+
 cable:                      # the Appendix's values (mass per metre: an assumption)
   pitch_mm: 5
   cylinder_length_mm: 3.5
