@@ -5,6 +5,9 @@
 
 #include <algorithm>
 #include <chrono>
+#include <condition_variable>
+#include <deque>
+#include <mutex>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -437,6 +440,69 @@ class CandidateRunner {
     journal_.Rethrow();
   }
 
+  // Runs `initial` and whatever `next` adds, in parallel, without barriers: after each task,
+  // next(task) (called serialised, so it may read every finished record) returns the tasks that
+  // its completion makes ready. Each task writes only its own slot; which tasks run depends only
+  // on the records `next` reads, never on the order they finish in. Journal, progress and
+  // crash suspects as in Batch: a suspect runs alone (after the running tasks end, before any
+  // other starts), ahead of the queue.
+  template <typename Run, typename Next>
+  void Pool(const std::vector<Task>& initial, Run&& run, Next&& next, Progress& progress, long long& finished) {
+    std::mutex mu;
+    std::condition_variable cv;
+    std::deque<Task> queue;
+    int active = 0;
+    bool exclusive = false;
+    auto suspect = [&](const Task& t) {
+      return journal_.on() && opt_.isolate.count(std::make_pair(journal_.Name(t.first), t.second)) > 0;
+    };
+    auto push = [&](const std::vector<Task>& tasks) {
+      for (const Task& t : tasks) suspect(t) ? queue.push_front(t) : queue.push_back(t);
+    };
+    push(initial);
+#pragma omp parallel num_threads(Threads(opt_))
+    {
+      for (;;) {
+        Task t;
+        bool alone = false;
+        {
+          std::unique_lock<std::mutex> lock(mu);
+          cv.wait(lock, [&] {
+            if (queue.empty()) return active == 0;
+            return !exclusive && (!suspect(queue.front()) || active == 0);
+          });
+          if (queue.empty()) break;
+          t = queue.front();
+          queue.pop_front();
+          alone = exclusive = suspect(t);
+          ++active;
+        }
+        bool stopped = false;
+#pragma omp critical(cablepath_checkpoint)
+        {
+          journal_.Begin(t.first, t.second);
+          stopped = journal_.failed();
+        }
+        if (!stopped) {
+          const RunRecord& rec = run(t);
+#pragma omp critical(cablepath_checkpoint)
+          {
+            journal_.Finish(t.first, t.second, rec);
+            progress.Done(++finished);
+          }
+        }
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          if (!stopped && !journal_.failed()) push(next(t));
+          if (alone) exclusive = false;
+          --active;
+        }
+        cv.notify_all();
+      }
+    }
+    journal_.Rethrow();
+  }
+
  private:
   const Scenario& sc_;
   const Motion& motion_;
@@ -591,30 +657,66 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
   }
   Progress progress(motion.name, total, opt.progress);
   progress.SetFirst(finished);
-  // Exhaustive: one round of every PV. Pruned: the 2R+1 rounds of RoundCandidates, each chosen
-  // from the records of the rounds before it only, so that the set simulated does not depend on
-  // the thread count (and a resumed run restores records into the same rounds).
+  // Exhaustive: every PV at once. Pruned: the 2R+1 rounds of RoundCandidates, run by column
+  // (segment, j, k) without barriers: a column's windows hold only its own lengths, so its next
+  // round is chosen from its own earlier rounds' records once they are all in. The set simulated
+  // is that of round-by-round pruning, at any thread count (and a resumed run restores records
+  // into the same rounds).
   const int rounds = opt.exhaustive ? 1 : 2 * sc.robustness + 1;
-  for (int round = 0; round < rounds; ++round) {
-    std::vector<Task> todo;
-    for (size_t n = 0; n < res.segments.size(); ++n) {
-      const SegmentResult& seg = res.segments[n];
-      std::vector<char> failed(seg.pvs.size()), wanted(seg.pvs.size());
-      for (size_t i = 0; i < seg.pvs.size(); ++i) {
-        failed[i] = Fails(seg.pvs[i], sc.thresholds);
-        wanted[i] = !seg.pvs[i].done;
+  struct Column {
+    int n = 0, j = 0, k = 0;
+    int round = -1;   // the round being run
+    int pending = 0;  // its tasks not finished yet
+  };
+  std::vector<Column> columns;
+  std::vector<int> first_column(res.segments.size() + 1, 0);
+  for (size_t n = 0; n < res.segments.size(); ++n) {
+    first_column[n] = static_cast<int>(columns.size());
+    for (int j = 0; j < res.segments[n].num_a; ++j)
+      for (int k = 0; k < res.segments[n].num_b; ++k) columns.push_back({static_cast<int>(n), j, k});
+  }
+  first_column.back() = static_cast<int>(columns.size());
+  auto column_of = [&](const Task& t) -> Column& {
+    const SegmentResult& seg = res.segments[t.first];
+    const int jk = static_cast<int>(t.second % (seg.num_a * seg.num_b));
+    return columns[first_column[t.first] + jk];
+  };
+  // The column's next round with candidates (none: the column is decided).
+  auto advance = [&](Column& c) {
+    std::vector<Task> tasks;
+    const SegmentResult& seg = res.segments[c.n];
+    while (tasks.empty() && ++c.round < rounds) {
+      std::vector<char> failed(seg.pvs.size(), 0), wanted(seg.pvs.size(), 0);
+      for (int i = 0; i < seg.num_s; ++i) {
+        const int idx = seg.Index(i, c.j, c.k);
+        failed[idx] = Fails(seg.pvs[idx], sc.thresholds);
+        wanted[idx] = !seg.pvs[idx].done;
       }
-      for (int idx : RoundCandidates(seg, failed, wanted, sc.robustness, opt.exhaustive ? -1 : round))
-        todo.emplace_back(static_cast<int>(n), idx);
+      for (int idx : RoundCandidates(seg, failed, wanted, sc.robustness, opt.exhaustive ? -1 : c.round))
+        tasks.emplace_back(c.n, idx);
     }
-    runner.Batch(
-        todo,
-        [&](const Task& t) -> const RunRecord& {
-          return RunSegmentPv(sc, runner, opt, t.first, t.second, res.segments[t.first].pvs[t.second]);
-        },
-        progress, finished);
-    for (const auto& [n, idx] : todo)
-      if (res.segments[n].pvs[idx].done) ++res.segments[n].simulated;
+    c.pending = static_cast<int>(tasks.size());
+    return tasks;
+  };
+  std::vector<Task> initial;
+  for (Column& c : columns) {
+    const std::vector<Task> t = advance(c);
+    initial.insert(initial.end(), t.begin(), t.end());
+  }
+  runner.Pool(
+      initial,
+      [&](const Task& t) -> const RunRecord& {
+        return RunSegmentPv(sc, runner, opt, t.first, t.second, res.segments[t.first].pvs[t.second]);
+      },
+      [&](const Task& t) {
+        Column& c = column_of(t);
+        return --c.pending == 0 ? advance(c) : std::vector<Task>{};
+      },
+      progress, finished);
+  for (SegmentResult& seg : res.segments) {
+    int done = 0;
+    for (const PvRecord& pv : seg.pvs) done += pv.done;
+    seg.simulated = done - seg.restored;
   }
   progress.Done(total);  // what pruning left out is decided without it
   Decide(sc, res);
