@@ -13,6 +13,7 @@
 #include "optimize/pipeline.h"
 #include "optimize/report.h"
 #include "optimize/scenario.h"
+#include "optimize/study.h"
 
 namespace cablepath::cli {
 
@@ -36,13 +37,10 @@ int Simulate(const std::vector<std::string>& argv) {
   for (const char* f : {"", "/metrics.csv", "/snapshots.csv"}) CheckOutputPath("--out", out + f, inputs);
   if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
     throw std::invalid_argument("option --out: '" + out + "' exists and is not a folder");
-  if (!sc.simulate.present)
-    throw std::invalid_argument("scenario '" + sc.file + "': key 'simulate': missing (the fixed cable to simulate)");
-  const Motion motion = sc.BuildMotion(sc.motions[sc.MotionIndex(sc.simulate.motion)]);
-  const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
-  std::vector<GuideFrame> guides;
-  for (size_t g = 0; g < sc.guides.size(); ++g)
-    guides.push_back({sc.guides[g].name, sc.guides[g].link_index, sc.simulate.guides[g].ToPose()});
+  const FixedCable fixed = SimulateSetup(sc);
+  const Motion& motion = fixed.motion;
+  const auto& world = fixed.world;
+  const std::vector<GuideFrame>& guides = fixed.guides;
   std::ostringstream metrics, snaps;
   metrics << "time_s,max_impulse_ns,impulse_sub_segment,max_stretch_percent,stretch_joint,min_curvature_mm,"
              "curvature_joint\n";

@@ -83,4 +83,15 @@ StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions 
   return res;
 }
 
+FixedCable SimulateSetup(const Scenario& sc) {
+  if (!sc.simulate.present)
+    throw std::invalid_argument("scenario '" + sc.file + "': key 'simulate': missing (the fixed cable to simulate)");
+  FixedCable f{sc.BuildMotion(sc.motions[sc.MotionIndex(sc.simulate.motion)]),
+               std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures),
+               {}};
+  for (size_t g = 0; g < sc.guides.size(); ++g)
+    f.guides.push_back({sc.guides[g].name, sc.guides[g].link_index, sc.simulate.guides[g].ToPose()});
+  return f;
+}
+
 }  // namespace cablepath

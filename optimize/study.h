@@ -5,6 +5,7 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -41,5 +42,15 @@ struct StudyResult {
 // Runs the plan (opt.start_cache is set here: motions that start at the same Theta(0) settle each
 // PV once).
 StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions opt);
+
+// `cablepath simulate`'s set-up: the scenario's fixed cable (its `simulate` section) with its
+// motion, the collision world and the guides' frames at their configurations. Throws
+// std::invalid_argument if the scenario has no `simulate` section.
+struct FixedCable {
+  Motion motion;
+  std::shared_ptr<const CollisionWorld> world;
+  std::vector<GuideFrame> guides;
+};
+FixedCable SimulateSetup(const Scenario& sc);
 
 }  // namespace cablepath

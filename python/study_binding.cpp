@@ -45,13 +45,10 @@ struct SimulateResult {
 
 // `cablepath simulate`'s run (cli/cmd_simulate.cpp): the scenario's fixed cable over its motion.
 SimulateResult Simulate(const Scenario& sc) {
-  if (!sc.simulate.present)
-    throw std::invalid_argument("scenario '" + sc.file + "': key 'simulate': missing (the fixed cable to simulate)");
-  const Motion motion = sc.BuildMotion(sc.motions[sc.MotionIndex(sc.simulate.motion)]);
-  const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
-  std::vector<GuideFrame> guides;
-  for (size_t g = 0; g < sc.guides.size(); ++g)
-    guides.push_back({sc.guides[g].name, sc.guides[g].link_index, sc.simulate.guides[g].ToPose()});
+  const FixedCable fixed = SimulateSetup(sc);
+  const Motion& motion = fixed.motion;
+  const auto& world = fixed.world;
+  const std::vector<GuideFrame>& guides = fixed.guides;
   SimulateResult out;
   out.motion = motion.name;
   out.duration = motion.duration();
