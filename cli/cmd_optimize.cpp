@@ -118,6 +118,7 @@ int Study(const Scenario& sc, const StudyPlan& plan, const std::string& scenario
     std::cout << "wrote " << file << " (" << choice.label << ", " << glb.size() / 1024 << " KiB)\n";
     PageMotion page = StudyMotion(sc, r, m.duration(), choice.label, std::move(glb));
     page.name = name;
+    page.motion = spec.name;
     pages.push_back(std::move(page));
   };
   for (size_t k = 0; k < motions.size(); ++k)

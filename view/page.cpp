@@ -67,6 +67,7 @@ std::string ViewerHtml(const std::string& title, const std::string& subtitle, co
     const PageMotion& m = motions[i];
     nlohmann::json jm;
     jm["name"] = m.name;
+    jm["motion"] = m.motion.empty() ? m.name : m.motion;
     jm["cable"] = m.cable;
     jm["glb"] = "cablepath-glb-" + std::to_string(i);
     jm["d3"] = m.d3;

@@ -29,6 +29,7 @@ struct PageSegment {
 
 struct PageMotion {
   std::string name;
+  std::string motion;              // the scenario motion it runs, for commands ("": name)
   std::string cable;               // the shown cable's label ("d*", "closest candidate", ...)
   std::vector<unsigned char> glb;  // from BuildGlb
   long long d3 = 0;

@@ -423,7 +423,7 @@ if (data.study) {
     const update = () => {
       const seg = m.segments[+segSel.value];
       const file = `${m.name}-${seg.name}-${idx.value}`;
-      cmd.textContent = `${st.binary} view ${st.scenario} --motion ${m.name} --pv ${seg.name}:${idx.value} `
+      cmd.textContent = `${st.binary} view ${st.scenario} --motion ${m.motion} --pv ${seg.name}:${idx.value} `
         + `--out ${file}.glb --html ${file}.html`;
     };
     m.segments.forEach((s, k) => segSel.append(el('option', { value: k }, s.name)));
