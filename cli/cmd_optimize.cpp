@@ -109,11 +109,13 @@ int Study(const Scenario& sc, const StudyPlan& plan, const std::string& scenario
   // d* (or closest candidate) over each of its motions; then the report.
   std::filesystem::create_directories(out + "/view");
   std::vector<PageMotion> pages;
-  auto view = [&](const MotionResult& r, const MotionSpec& spec, const std::string& name, const CableChoice& choice) {
+  auto view = [&](const MotionResult& r, const MotionSpec& spec, const std::string& program,
+                  const CableChoice& choice) {
     const Motion& m = motion(&spec);
     const Recording rec = RecordCable(sc, m, choice);
     std::vector<unsigned char> glb = BuildGlb(sc, spec, m, rec);
-    const std::string file = out + "/view/" + name + ".glb";
+    const std::string name = program.empty() ? spec.name : program + "@" + spec.name;
+    const std::string file = StudyViewFile(out, spec.name, program);
     WriteBinaryFile(file, glb);
     std::cout << "wrote " << file << " (" << choice.label << ", " << glb.size() / 1024 << " KiB)\n";
     PageMotion page = StudyMotion(sc, r, m.duration(), choice.label, std::move(glb));
@@ -122,16 +124,14 @@ int Study(const Scenario& sc, const StudyPlan& plan, const std::string& scenario
     pages.push_back(std::move(page));
   };
   for (size_t k = 0; k < motions.size(); ++k)
-    view(results[k], *motions[k], motions[k]->name,
-         ChoiceFromMotionResult(sc, results[k], motion(motions[k]).duration()));
+    view(results[k], *motions[k], "", ChoiceFromMotionResult(sc, results[k], motion(motions[k]).duration()));
   for (size_t k = 0; k < programs.size(); ++k) {
     // One dress pack for the program: the same choice over each of its motions.
     double duration = 0;
     for (int m : programs[k]->motions) duration = std::max(duration, motion(&sc.motions[m]).duration());
     CableChoice choice = ChoiceFromMotionResult(sc, program_results[k].combined, duration);
     choice.label = "program " + programs[k]->name + ": " + choice.label;
-    for (int m : programs[k]->motions)
-      view(program_results[k].combined, sc.motions[m], programs[k]->name + "@" + sc.motions[m].name, choice);
+    for (int m : programs[k]->motions) view(program_results[k].combined, sc.motions[m], programs[k]->name, choice);
   }
   if (!HaveViewer()) {
     std::cout << "report.html not written: " << NoViewerMessage() << "\n";

@@ -1,5 +1,7 @@
 #include "optimize/files.h"
 
+#include <cctype>
+
 #include <fcntl.h>
 #include <sys/file.h>
 #include <sys/stat.h>
@@ -120,6 +122,12 @@ uint64_t TextDigest(const std::string& text, uint64_t h) {
     h *= 1099511628211ull;
   }
   return h;
+}
+
+std::string FileSafe(const std::string& name) {
+  std::string out;
+  for (char c : name) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') ? c : '_';
+  return out;
 }
 
 uint64_t FileDigest(const std::string& path) {

@@ -29,6 +29,9 @@ void SyncDirectory(const std::string& dir);
 // FNV-1a 64 of a file's bytes. Throws std::runtime_error if it cannot be read.
 uint64_t FileDigest(const std::string& path);
 uint64_t TextDigest(const std::string& text, uint64_t seed = 1469598103934665603ull);
+// `name` with every character but letters, digits, '-' and '_' replaced by '_', so that a name
+// from a scenario never leaves the folder it is written to.
+std::string FileSafe(const std::string& name);
 
 // The build's identity: the project version and the source's `git describe` at configure time
 // (docs/RELIABILITY.md). Checkpoints from another build are not reused.

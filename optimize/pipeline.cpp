@@ -188,12 +188,6 @@ void JoinSegments(const std::vector<SegmentResult>& segs, const std::vector<int>
 
 namespace {
 
-std::string FileSafe(const std::string& s) {
-  std::string out;
-  for (char c : s) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') ? c : '_';
-  return out;
-}
-
 // A checkpoint's file name: the names made safe for a file name, with a digest of the raw names
 // where that changed them, so that two names never share one file.
 std::string CheckpointName(const std::string& motion, const std::string& part) {

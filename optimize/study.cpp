@@ -1,6 +1,7 @@
 #include "optimize/study.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 
@@ -45,13 +46,23 @@ void PrepareStudyFolder(const Scenario& sc, const StudyPlan& plan, const std::st
   CheckOutputPath(option, out, inputs);
   for (const char* f : {"result.json", "pvs.csv", "programs.csv", "report.html", "checkpoint", "view"})
     CheckOutputPath(option, out + "/" + f, inputs);
-  for (const MotionSpec* m : plan.motions) CheckOutputPath(option, out + "/view/" + m->name + ".glb", inputs);
+  for (const MotionSpec* m : plan.motions) CheckOutputPath(option, StudyViewFile(out, m->name), inputs);
   for (const ProgramSpec* p : plan.programs)
-    for (int m : p->motions)
-      CheckOutputPath(option, out + "/view/" + p->name + "@" + sc.motions[m].name + ".glb", inputs);
+    for (int m : p->motions) CheckOutputPath(option, StudyViewFile(out, sc.motions[m].name, p->name), inputs);
   if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
     throw std::invalid_argument("option " + option + ": '" + out + "' exists and is not a folder");
   std::filesystem::create_directories(out);
+}
+
+std::string StudyViewFile(const std::string& out, const std::string& motion, const std::string& program) {
+  std::string name = (program.empty() ? "" : FileSafe(program) + "@") + FileSafe(motion);
+  if (FileSafe(motion) != motion || FileSafe(program) != program) {
+    char b[20];
+    std::snprintf(b, sizeof b, "~%08llx",
+                  static_cast<unsigned long long>(TextDigest(program + '\n' + motion) & 0xffffffffull));
+    name += b;
+  }
+  return out + "/view/" + name + ".glb";
 }
 
 StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions opt) {

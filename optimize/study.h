@@ -33,6 +33,11 @@ StudyPlan PlanStudy(const Scenario& sc, const std::string& motion, const std::st
 // errors (std::invalid_argument).
 void PrepareStudyFolder(const Scenario& sc, const StudyPlan& plan, const std::string& out, const std::string& option);
 
+// The view file of a motion (DIR/view/<motion>.glb), or of a program over one of its motions
+// (DIR/view/<program>@<motion>.glb); the names made FileSafe, with a digest where that changed
+// them, so that two names never share a file.
+std::string StudyViewFile(const std::string& out, const std::string& motion, const std::string& program = "");
+
 struct StudyResult {
   std::vector<MotionResult> motions;    // as plan.motions
   std::vector<ProgramResult> programs;  // as plan.programs

@@ -13,6 +13,7 @@
 
 #include "optimize/pipeline.h"
 #include "optimize/report.h"
+#include "optimize/study.h"
 
 namespace cablepath {
 namespace {
@@ -286,6 +287,23 @@ TEST(Program, Kr5CellIsTheIntersectionOfItsMotions) {
   const ProgramResult full = OptimizeProgram(k.sc, k.sc.programs.front(), k.motions, Options(true, 2, dir.string()));
   ExpectSameDecisions(full, k.ref, k.per_motion, k.sc.thresholds, true);
   fs::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace cablepath
+
+namespace cablepath {
+namespace {
+
+TEST(StudyViewFile, NamesNeverLeaveTheViewFolder) {
+  EXPECT_EQ(StudyViewFile("out", "yaw-90"), "out/view/yaw-90.glb");
+  EXPECT_EQ(StudyViewFile("out", "yaw0", "all-yaws"), "out/view/all-yaws@yaw0.glb");
+  const std::string escaped = StudyViewFile("out", "../../etc/x");
+  EXPECT_EQ(escaped.rfind("out/view/______etc_x~", 0), 0u) << escaped;
+  EXPECT_EQ(escaped.find('/', 9), std::string::npos) << escaped;
+  // Two names that map to the same safe name get different files.
+  EXPECT_NE(StudyViewFile("out", "a/b"), StudyViewFile("out", "a.b"));
+  EXPECT_NE(StudyViewFile("out", "m", "p/q"), StudyViewFile("out", "m", "p_q"));
 }
 
 }  // namespace
