@@ -41,15 +41,33 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 include(GNUInstallDirs)
 set(CABLEPATH_INSTALL_INCLUDE ${CMAKE_INSTALL_INCLUDEDIR}/cablepath)
 # BUILD_SHARED_LIBS=ON builds every module as a shared library: installed, the libraries find each
-# other and the command line finds them, wherever the prefix is moved.
-set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+# other and the command line and the Python module find them, wherever the prefix is moved. Each
+# installed binary's RUNPATH is $ORIGIN and the path from its folder to the libraries' folder
+# (cablepath_install_rpath); RUNPATH is not inherited, so every library carries its own ($ORIGIN).
+# A folder given as an absolute path ties the install to that place: the RUNPATH is then absolute.
+function(cablepath_install_rpath out dir)
+  if(IS_ABSOLUTE "${dir}" OR IS_ABSOLUTE "${CMAKE_INSTALL_LIBDIR}")
+    set(${out} "${CMAKE_INSTALL_FULL_LIBDIR}" PARENT_SCOPE)
+    return()
+  endif()
+  file(RELATIVE_PATH rel "/prefix/${dir}" "/prefix/${CMAKE_INSTALL_LIBDIR}")
+  string(REGEX REPLACE "/$" "" rel "${rel}")
+  if(rel STREQUAL "")
+    set(${out} "$ORIGIN" PARENT_SCOPE)
+  else()
+    set(${out} "$ORIGIN/${rel}" PARENT_SCOPE)
+  endif()
+endfunction()
+cablepath_install_rpath(CMAKE_INSTALL_RPATH "${CMAKE_INSTALL_BINDIR}")
+cablepath_install_rpath(cablepath_library_rpath "${CMAKE_INSTALL_LIBDIR}")
 
 # cablepath_module(NAME SOURCES... ) declares cablepath_NAME with alias cablepath::NAME.
 function(cablepath_module name)
   add_library(cablepath_${name} ${ARGN})
   add_library(cablepath::${name} ALIAS cablepath_${name})
   set_target_properties(cablepath_${name} PROPERTIES EXPORT_NAME ${name} POSITION_INDEPENDENT_CODE ON
-    VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR})
+    VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR}.${PROJECT_VERSION_MINOR}
+    INSTALL_RPATH "${cablepath_library_rpath}")
   target_include_directories(cablepath_${name} PUBLIC
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}>
     $<INSTALL_INTERFACE:${CABLEPATH_INSTALL_INCLUDE}>)

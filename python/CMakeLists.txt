@@ -36,8 +36,12 @@ set(cablepath_python_package ${CMAKE_CURRENT_BINARY_DIR}/cablepath)
 pybind11_add_module(cablepath_python NO_EXTRAS module.cpp cable_binding.cpp study_binding.cpp)
 target_link_libraries(cablepath_python PRIVATE cablepath::optimize)
 target_compile_definitions(cablepath_python PRIVATE CABLEPATH_VERSION="${PROJECT_VERSION}")
+# Installed beside __init__.py, the compiled part of a BUILD_SHARED_LIBS=ON build finds the libraries
+# it needs (libcablepath_optimize.so and those it links) through its RUNPATH, from the package
+# folder to the libraries' folder ($ORIGIN/../../.. for lib/python3.X/dist-packages/cablepath).
+cablepath_install_rpath(cablepath_python_rpath "${CABLEPATH_PYTHON_INSTALL_DIR}/cablepath")
 set_target_properties(cablepath_python PROPERTIES OUTPUT_NAME _cablepath
-  LIBRARY_OUTPUT_DIRECTORY ${cablepath_python_package})
+  LIBRARY_OUTPUT_DIRECTORY ${cablepath_python_package} INSTALL_RPATH "${cablepath_python_rpath}")
 # The pure-Python part beside it, copied at configure time (a change re-runs the configuration).
 configure_file(cablepath/__init__.py ${cablepath_python_package}/__init__.py COPYONLY)
 

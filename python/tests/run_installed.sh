@@ -9,6 +9,8 @@ tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 cmake --install "$build_dir" --prefix "$tmp/prefix" >/dev/null
 test -f "$tmp/prefix/$site/cablepath/__init__.py"
+# The compiled part finds the libraries it needs (a BUILD_SHARED_LIBS=ON build's) in the prefix.
+bash "$(dirname "$0")/../../tests/install/check_runpath.sh" "$tmp/prefix" "$tmp/prefix/$site"/cablepath/_cablepath*.so
 cd "$tmp"
 PYTHONPATH="$tmp/prefix/$site" "$python" - "$tmp/prefix/$site" "$(dirname "$0")/../../tests/data/mini-scenario.yaml" <<'PY'
 import os

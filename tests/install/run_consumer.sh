@@ -17,6 +17,9 @@ for internal in engine/scratch.h engine/stages.h engine/cholesky6.h; do
     exit 1
   fi
 done
+# The command line and the libraries (a BUILD_SHARED_LIBS=ON build's) find the installed libraries.
+bash "$(dirname "$0")/check_runpath.sh" "$tmp/prefix" "$tmp/prefix/bin/cablepath" \
+  $(find "$tmp/prefix" -name 'libcablepath_*.so*' -type f)
 cmake -S "$consumer_src" -B "$tmp/build" -DCMAKE_PREFIX_PATH="$tmp/prefix" -DCMAKE_BUILD_TYPE=Release \
   -DCMAKE_CXX_FLAGS="$flags" -DCMAKE_EXE_LINKER_FLAGS="$flags" >/dev/null
 cmake --build "$tmp/build" >/dev/null
