@@ -160,25 +160,74 @@ TEST(Program, CutDownScenarioIsTheIntersectionOfItsMotions) {
   EXPECT_LE(pruned_runs, runs);
 }
 
+// Each own d* against the reference: it holds in another motion iff its D2 windows are in that
+// motion's exhaustive D1; and the first failing segment and length are the ones named.
+void ExpectOptimaChecked(const Case& k, const ProgramResult& p, int* failures) {
+  int expected = 0;
+  for (size_t m = 0; m < k.per_motion.size(); ++m) expected += k.per_motion[m].best.has_value();
+  ASSERT_EQ(static_cast<int>(p.optima.size()), expected);
+  for (const OptimumCheck& oc : p.optima) {
+    const Combination& b = *k.per_motion[oc.motion].best;
+    size_t f = 0;
+    for (int other = 0; other < static_cast<int>(k.per_motion.size()); ++other) {
+      if (other == oc.motion) continue;
+      bool holds = true;
+      int seg = -1, offset = 0;
+      for (size_t n = 0; n < k.sc.segments.size() && holds; ++n) {
+        const SegmentResult& s = k.per_motion[other].segments[n];
+        std::vector<int> order{0};
+        for (int d = -k.sc.robustness; d <= k.sc.robustness; ++d)
+          if (d != 0) order.push_back(d);
+        for (int d : order)
+          if (!s.pvs[s.Index(b.s_index[n] + d, b.config[n], b.config[n + 1])].in_d1) {
+            holds = false;
+            seg = static_cast<int>(n);
+            offset = d;
+            break;
+          }
+      }
+      if (holds) continue;
+      ASSERT_LT(f, oc.fails.size());
+      EXPECT_EQ(oc.fails[f].motion, other);
+      EXPECT_EQ(oc.fails[f].segment, seg);
+      EXPECT_EQ(oc.fails[f].s_offset, offset);
+      ++f;
+      ++*failures;
+    }
+    EXPECT_EQ(f, oc.fails.size());
+  }
+}
+
 TEST(Program, OwnOptimaAreCheckedOverTheOtherMotions) {
   Case& k = Mini();
   std::vector<const MotionResult*> own;
   for (const MotionResult& r : k.per_motion) own.push_back(&r);
   const ProgramResult p = OptimizeProgram(k.sc, k.sc.programs.front(), k.motions, Options(false), own);
   ExpectSameDecisions(p, k.ref, k.per_motion, k.sc.thresholds, false);
-  ASSERT_EQ(p.optima.size(), 2u);  // both motions have a d*
-  for (const OptimumCheck& oc : p.optima) {
-    const Combination& b = *k.per_motion[oc.motion].best;
-    // Reference: the d*'s D2 windows in the other motion, from its exhaustive records.
-    const int other = 1 - oc.motion;
-    bool holds = true;
-    for (size_t n = 0; n < k.sc.segments.size(); ++n) {
-      const SegmentResult& s = k.per_motion[other].segments[n];
-      for (int d = -k.sc.robustness; d <= k.sc.robustness; ++d)
-        holds = holds && s.pvs[s.Index(b.s_index[n] + d, b.config[n], b.config[n + 1])].in_d1;
-    }
-    EXPECT_EQ(oc.fails.empty(), holds) << k.sc.motions[k.sc.programs.front().motions[oc.motion]].name;
-  }
+  int failures = 0;
+  ExpectOptimaChecked(k, p, &failures);
+  // Both motions' d* hold in the other here; so that a failing one is checked too, nod's d* is
+  // moved onto the C3 window of the PV that turn-j4 rejects (any combination will do: the check
+  // reads the combination and the records only).
+  int rejected = -1;
+  const SegmentResult& c3 = k.per_motion[1].segments[0];
+  for (int idx = 0; idx < c3.d0 && rejected < 0; ++idx)
+    if (!c3.pvs[idx].in_d1) rejected = idx;
+  ASSERT_GE(rejected, 0);
+  MotionResult moved = k.per_motion[0];
+  const PvRecord& r = c3.pvs[rejected];
+  moved.best->s_index[0] = std::min(std::max(r.s_index, k.sc.robustness), c3.num_s - 1 - k.sc.robustness);
+  moved.best->config[0] = r.config_a;
+  moved.best->config[1] = r.config_b;
+  Case with_moved = k;
+  with_moved.per_motion[0] = moved;
+  const ProgramResult p2 = OptimizeProgram(k.sc, k.sc.programs.front(), k.motions, Options(false),
+                                           {&with_moved.per_motion[0], &with_moved.per_motion[1]});
+  failures = 0;
+  ExpectOptimaChecked(with_moved, p2, &failures);
+  EXPECT_EQ(failures, 1);
+  ASSERT_EQ(p2.optima.front().fails.size(), 1u);
+  EXPECT_EQ(p2.optima.front().fails.front().violated, c3.pvs[rejected].violated);
 }
 
 TEST(Program, ReportedInResultJsonProgramsCsvAndTheSummary) {
@@ -287,6 +336,12 @@ TEST(Program, Kr5CellIsTheIntersectionOfItsMotions) {
   const ProgramResult full = OptimizeProgram(k.sc, k.sc.programs.front(), k.motions, Options(true, 2, dir.string()));
   ExpectSameDecisions(full, k.ref, k.per_motion, k.sc.thresholds, true);
   fs::remove_all(dir);
+  // The motions' own optima over each other: here wave's d* fails in wave-back.
+  std::vector<const MotionResult*> own;
+  for (const MotionResult& r : k.per_motion) own.push_back(&r);
+  const ProgramResult checked = OptimizeProgram(k.sc, k.sc.programs.front(), k.motions, Options(false), own);
+  int failures = 0;
+  ExpectOptimaChecked(k, checked, &failures);
 }
 
 }  // namespace
