@@ -31,6 +31,12 @@ struct Scratch {
   std::vector<Pose> kin_start;          // kinematic body pose at the start of the step
   std::vector<Mat3> inv_inertia_world;  // 1/(kg m^2), refreshed each joint solve
   std::vector<Vec6> body_delta;         // (p - p_prev, rotation since substep start) per body
+  // The joints' tension about each body's centre (N m/rad, world; engine/stages.h), set at every
+  // substep's start by the dynamic step; `tensioned` where it is not zero. The static solve
+  // ignores both.
+  std::vector<Mat3> tension_stiffness;
+  std::vector<char> tensioned;
+  double substep_h = 0.0;  // s, the dynamic step's substep
   // Per joint.
   std::vector<Vec6> lambda;       // accumulated multipliers this substep
   std::vector<Vec6> constraint;   // C(x)

@@ -40,6 +40,8 @@ Scratch::Scratch(const ChainModel& model) {
   lambda.resize(nj);
   constraint.resize(nj);
   body_delta.resize(nb);
+  tension_stiffness.assign(nb, Mat3::Zero());
+  tensioned.assign(nb, 0);
   rows.resize(nj);
   schur_solve.resize(nj);
   factor.resize(nj);
@@ -90,6 +92,53 @@ inline Mat3 InvInertiaWorld(const ChainModel& m, const ChainState& s, int i) {
   return r * m.inv_inertia(i).asDiagonal() * r.transpose();
 }
 
+// --- Stage 0: the joints' tension in the rotational inertia ---------------------------------
+// XPBD's linearised solve keeps C's first derivatives and drops its second: for the translation
+// rows, how the torque of a joint's force changes as its body turns (the geometric stiffness).
+// A force F at the arm a (world, from the body's centre to its joint point) has the torque a x F;
+// the body turned by dtheta, it changes by -K dtheta with K = (F . a) I - a F^T. Under tension
+// (F . a > 0: the joint pulls its point away from the centre), F's part along the arm gives
+// K = (F . a) (I - a a^T / |a|^2), positive semi-definite; compression and F's part across the
+// arm are left out (they only soften: there Gauss-Newton's step is the safe one). The step then
+// uses (I_world + h^2 sum K)^-1 as each body's rotational inverse mass, in the prediction and in
+// every solve: the linearised implicit step becomes Newton's instead of Gauss-Newton's (Andrews,
+// Teichmann, Kry 2017, "Geometric stiffness for real-time constrained multibody dynamics";
+// Tournier et al. 2015, "Stable constrained dynamics"). F is the springs' force -kappa C of the
+// state at the substep's start, so the step stays a function of the state. Without it, a cable
+// pulled taut between its guides (T l h^2 / I ~ 2e3 per kN) overshoots and diverges. Only joints
+// with equal x, y, z springs (world rows, whose C = x_b - x_a has exactly this Hessian); the
+// step's fixed point (a static equilibrium, the implicit solution) is unchanged.
+void TensionStiffness(const ChainModel& m, const ChainState& s, Scratch& ws) {
+  const int nb = m.num_bodies();
+  for (int i = 0; i < nb; ++i) {
+    ws.tension_stiffness[i].setZero();
+    ws.tensioned[i] = 0;
+  }
+  auto add = [&](int i, const Vec3& arm, const Vec3& f) {
+    const double t = f.dot(arm);
+    if (m.kinematic(i) || !(t > 0.0)) return;
+    Mat3& k = ws.tension_stiffness[i];
+    k.diagonal().array() += t;
+    k.noalias() -= (t / arm.squaredNorm()) * (arm * arm.transpose());
+    ws.tensioned[i] = 1;
+  };
+  for (int j = 0; j < m.num_joints(); ++j) {
+    if (!m.isotropic_translation(j)) continue;
+    const int a = j, b = j + 1;
+    const Vec3 arm_a = s.q[a] * m.anchor_a(j), arm_b = s.q[b] * m.anchor_b(j);
+    const Vec3 f_b = -((s.p[b] + arm_b) - (s.p[a] + arm_a)) / m.compliance(j)[0];  // on b; -f_b on a
+    add(b, arm_b, f_b);
+    add(a, arm_a, -f_b);
+  }
+}
+
+// (I_world + h^2 K)^-1 of a body under tension (ws.substep_h: the substep).
+inline Mat3 TensionedInvInertia(const ChainModel& m, const ChainState& s, const Scratch& ws, int i) {
+  const Mat3 r = s.q[i].toRotationMatrix();
+  const Mat3 inertia = r * m.inv_inertia(i).cwiseInverse().asDiagonal() * r.transpose();
+  return (inertia + (ws.substep_h * ws.substep_h) * ws.tension_stiffness[i]).inverse();
+}
+
 // --- Stage 1: predict ---------------------------------------------------------------------
 void Predict(const ChainModel& m, ChainState& s, Scratch& ws, double h, double frac) {
   const int nb = m.num_bodies();
@@ -108,7 +157,10 @@ void Predict(const ChainModel& m, ChainState& s, Scratch& ws, double h, double f
     s.v[i] += h * (m.gravity() + m.inv_mass(i) * m.force(i));
     // Torque of the constant loads about the centre of mass, the force's lever arm following the body.
     const Vec3 torque = m.torque(i) + (s.q[i] * m.force_point(i)).cross(m.force(i));
-    if (torque.squaredNorm() > 0.0) s.w[i] += h * (InvInertiaWorld(m, s, i) * torque);
+    if (torque.squaredNorm() > 0.0) {
+      const Mat3 iinv = ws.tensioned[i] ? TensionedInvInertia(m, s, ws, i) : InvInertiaWorld(m, s, i);
+      s.w[i] += h * (iinv * torque);
+    }
     s.p[i] += h * s.v[i];
     ApplyRotation(s.q[i], h * s.w[i]);
   }
@@ -140,7 +192,7 @@ static void EvaluateJointRows(const ChainModel& m, const ChainState& s, int j, V
   const Mat3 g = qrel.w() * Mat3::Identity() - Skew(qrel.vec());
   if (world_rows) {
     rows->rt.setIdentity();
-    rows->ba = Skew(xb - s.p[a]);
+    rows->ba = Skew(arm_a);
     rows->bb = -Skew(arm_b);
   } else {
     rows->rt = rat;
@@ -363,7 +415,9 @@ __attribute__((flatten))
 void SolveJointsImpl(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool damped, const StaticInputs& st) {
   const int nj = m.num_joints();
   const int nb = m.num_bodies();
-  for (int i = 0; i < nb; ++i) ws.inv_inertia_world[i] = InvInertiaWorld(m, s, i);
+  for (int i = 0; i < nb; ++i) {
+    ws.inv_inertia_world[i] = kStatic || !ws.tensioned[i] ? InvInertiaWorld(m, s, i) : TensionedInvInertia(m, s, ws, i);
+  }
   for (int i = 0; i < nb; ++i) ws.body_delta[i] = BodyDelta(s, ws, i);
   for (int j = 0; j < nj; ++j) EvaluateJointRows(m, s, j, ws.constraint[j], &ws.rows[j]);
   ws.factor_failed = -1;
@@ -394,7 +448,9 @@ void SolveContacts(const ChainModel& m, ChainState& s, Scratch& ws, double h, do
     const ContactPlane& c = ws.contacts[k];
     ContactLambda& lam = ws.contact_lambda[k];
     const int i = c.body;
-    const Mat3 iinv = InvInertiaWorld(m, s, i);
+    // The joint solve's rotational inverse inertia (with the joints' tension): a body held taut
+    // by its joints is pushed out rather than spun by a contact off its axis.
+    const Mat3& iinv = ws.inv_inertia_world[i];
     const Vec3 r = s.q[i] * c.r_local;
     const Vec3 x = s.p[i] + r;
     const double depth = (x - c.point).dot(c.normal);
@@ -500,7 +556,9 @@ const SimStatus& StepImpl(const ChainModel& m, ChainState& s, const StepOptions&
   if (!s.status.ok()) return finish();
   const double h = o.dt / o.substeps;
   for (int i = 0; i < nb; ++i) ws.kin_start[i] = Pose{s.p[i], s.q[i]};
+  ws.substep_h = h;
   for (int sub = 0; sub < o.substeps; ++sub) {
+    TensionStiffness(m, s, ws);
     Predict(m, s, ws, h, static_cast<double>(sub + 1) / o.substeps);
     ws.contacts.clear();
     if (source != nullptr) {

@@ -1,7 +1,8 @@
 // cablepath engine: the XPBD step of a chain with a direct (linear-time) joint solve.
 //
 // Step(model, state, options, workspace) advances one time step dt as `substeps` substeps, each
-// a fixed sequence of named stages (docs/MODEL.md, "The step"):
+// a fixed sequence of named stages (docs/MODEL.md, "The step"; each body's rotational inertia
+// includes its joints' tension, docs/MODEL.md, "The joints' tension in the rotational inertia"):
 //   1. Predict          explicit velocity/position update under gravity and constant loads;
 //                       kinematic bodies move toward their targets.
 //   2. DetectContacts   the optional ContactSource fills contact planes (engine/contact.h).

@@ -8,6 +8,11 @@ namespace cablepath::stages {
 
 using internal::Scratch;
 
+// Stage 0 (dynamic step). The joints' tension as a rotational stiffness per body (their
+// geometric stiffness, engine/solver.cpp), from the state at the substep's start: Predict and
+// SolveJoints (not the static solve) then use (I_world + h^2 K)^-1 as the rotational inverse
+// mass, SolveContacts the joint solve's. Needs ws.substep_h set.
+void TensionStiffness(const ChainModel& m, const ChainState& s, Scratch& ws);
 // Stage 1. Saves the poses as the substep's start; free bodies take an explicit step under
 // gravity and constant loads, kinematic bodies move a fraction `frac` of the way to their target.
 void Predict(const ChainModel& m, ChainState& s, Scratch& ws, double h, double frac);

@@ -56,7 +56,7 @@ class LoadScenario(unittest.TestCase):
         self.assertIn("bad.yaml", message)
 
     def test_not_a_number_names_the_key(self):
-        self.assert_same_error(self.mini_with("stretch_percent: 110", "stretch_percent: lots"),
+        self.assert_same_error(self.mini_with("stretch_percent: 103", "stretch_percent: lots"),
                                "key 'thresholds.stretch_percent': expected a number, got 'lots'")
 
     def test_missing_file(self):

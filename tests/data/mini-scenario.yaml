@@ -21,7 +21,8 @@ motions:
       - {joints_deg: [0, -90, 180, 20, 115, 180]}
       - {joints_deg: [0, -90, 180, 0, 115, 180]}
 # One dress pack for both motions (docs/SCENARIO.md, "programs"): turn-j4 rejects a C3 PV that
-# nod accepts.
+# nod accepts (C3:3, S3 = 32: turning J4 by 20 deg pulls its guides 165 mm apart, 3.4 % beyond
+# its length, past the 103 % stretch threshold).
 programs:
   - {name: both, motions: [nod, turn-j4]}
 guides:
@@ -37,7 +38,7 @@ guides:
 segments:
   - {name: C3, from: G3, to: G4, sub_segments: {min: 32, max: 40, step: 4}}
   - {name: C4, from: G4, to: G6, sub_segments: {min: 60, max: 68, step: 4}}
-thresholds: {impulse_ns: 1.0, stretch_percent: 110, curvature_mm: 5}
+thresholds: {impulse_ns: 1.0, stretch_percent: 103, curvature_mm: 5}
 robustness_r: 1
 simulation:
   dt_s: 0.002

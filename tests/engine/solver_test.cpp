@@ -311,6 +311,19 @@ Eigen::Matrix<double, 6, 12> RelativeJacobian(const ChainModel& m, const ChainSt
   return jac;
 }
 
+// The solver's rows of joint j: for equal x, y, z springs the translation rows are taken in the
+// world frame, C_w = R_a C_pos = x_b - x_a, whose Jacobian is R_a times the one above plus the
+// turn of frame a itself, d(R_a) C_pos = dtheta_a x C_w: the theta_a columns become [R_a anchor_a]x.
+Eigen::Matrix<double, 6, 12> SolverJacobian(const ChainModel& m, const ChainState& s, int j) {
+  Eigen::Matrix<double, 6, 12> jac = RelativeJacobian(m, s, j);
+  if (!m.isotropic_translation(j)) return jac;
+  const Mat3 ra = s.q[j].toRotationMatrix();
+  const Vec3 c_w = ra * Vec3(RelativeConfiguration(m, s.p, s.q, j).head<3>());
+  for (int col = 0; col < 12; col += 3) jac.block<3, 3>(0, col) = ra * jac.block<3, 3>(0, col);
+  jac.block<3, 3>(0, 3) -= Skew(c_w);
+  return jac;
+}
+
 // q <- exp(theta) q (exact), the perturbation the Jacobian's columns stand for.
 Quat Rotated(const Quat& q, const Vec3& theta) {
   const double angle = theta.norm();
@@ -393,6 +406,23 @@ Eigen::VectorXd DenseSolve(const DenseCase& c, bool damped, const std::vector<Ma
       const Mat3 r = s.q[i].toRotationMatrix();
       W.block<3, 3>(6 * i, 6 * i) = inv_mass ? (*inv_mass)[i] : Mat3(Mat3::Identity() * m.inv_mass(i));
       W.block<3, 3>(6 * i + 3, 6 * i + 3) = r * m.inv_inertia(i).asDiagonal() * r.transpose();
+      // The dynamic step's rotational inverse mass (I + h^2 K)^-1, K the tension of the body's
+      // joints with equal translational springs: the force f = -kappa (x_b - x_a) on b (-f on a)
+      // at the arm r from the centre, where f . r > 0, gives (f . r) (I - r r^T / |r|^2).
+      if (!external_move) {
+        Mat3 k = Mat3::Zero();
+        for (int j : {i - 1, i}) {
+          if (j < 0 || j >= nj || !m.isotropic_translation(j)) continue;
+          const Vec3 arm_a = s.q[j] * m.anchor_a(j), arm_b = s.q[j + 1] * m.anchor_b(j);
+          const Vec3 f_b = -((s.p[j + 1] + arm_b) - (s.p[j] + arm_a)) / m.compliance(j)[0];
+          const Vec3 arm = j == i ? arm_a : arm_b;
+          const Vec3 f = j == i ? Vec3(-f_b) : f_b;
+          const double t = f.dot(arm);
+          if (t > 0) k += t * (Mat3::Identity() - arm * arm.transpose() / arm.squaredNorm());
+        }
+        const Mat3 inertia = r * m.inv_inertia(i).cwiseInverse().asDiagonal() * r.transpose();
+        W.block<3, 3>(6 * i + 3, 6 * i + 3) = (inertia + c.h * c.h * k).inverse();
+      }
     }
     if (external_move) {
       dx.segment<6>(6 * i) = (*external_move)[i];
@@ -406,8 +436,7 @@ Eigen::VectorXd DenseSolve(const DenseCase& c, bool damped, const std::vector<Ma
   for (int j = 0; j < nj; ++j) {
     Mat6 rows = Mat6::Identity();  // the solver's rows: world-frame translation where isotropic
     if (m.isotropic_translation(j)) rows.topLeftCorner<3, 3>() = s.q[j].toRotationMatrix();
-    const Eigen::Matrix<double, 6, 12> jac = rows * RelativeJacobian(m, s, j);
-    J.block<6, 12>(6 * j, 6 * j) = jac;
+    J.block<6, 12>(6 * j, 6 * j) = SolverJacobian(m, s, j);
     C.segment<6>(6 * j) = rows * RelativeConfiguration(m, s.p, s.q, j);
     const Vec6 alpha = m.compliance(j);
     alpha_t.segment<6>(6 * j) = alpha / (c.h * c.h);
@@ -434,6 +463,10 @@ Eigen::VectorXd SolverDlambda(const DenseCase& c, bool damped, const stages::Sta
   ws.p_prev = c.p_prev;
   ws.q_prev = c.q_prev;
   ws.lambda = c.lambda;
+  if (statics == nullptr) {  // the dynamic step's tension term, as the step sets it per substep
+    ws.substep_h = c.h;
+    stages::TensionStiffness(c.model, s, ws);
+  }
   stages::SolveJoints(c.model, s, ws, c.h, damped, statics);
   Eigen::VectorXd out(6 * c.model.num_joints());
   for (int j = 0; j < c.model.num_joints(); ++j) out.segment<6>(6 * j) = ws.dlambda[j];
@@ -470,6 +503,16 @@ TEST(DirectSolve, TestJacobianIsTheDerivativeOfTheJointConfiguration) {
         const Vec6 fd = (RelativeConfiguration(m, pp, qp, j) - RelativeConfiguration(m, pm, qm, j)) / (2 * eps);
         EXPECT_LT((fd - jac.col(col)).norm(), 1e-7 * (1.0 + jac.col(col).norm()))
             << "seed " << seed << " joint " << j << " column " << col;
+        // The solver's rows (world-frame translation where isotropic) against differences of
+        // the solver's own C.
+        ChainState sp = c.state, sm = c.state;
+        sp.p = pp, sp.q = qp, sm.p = pm, sm.q = qm;
+        Vec6 cp, cm;
+        EvaluateJoint(m, sp, j, cp);
+        EvaluateJoint(m, sm, j, cm);
+        const Vec6 solver_col = SolverJacobian(m, c.state, j).col(col);
+        EXPECT_LT(((cp - cm) / (2 * eps) - solver_col).norm(), 1e-7 * (1.0 + solver_col.norm()))
+            << "seed " << seed << " joint " << j << " column " << col << " (solver rows)";
       }
     }
   }
@@ -509,6 +552,69 @@ TEST(DirectSolve, BlockTridiagonalSolveEqualsDenseLdltWithin1e9) {
     }
     stages::StaticTerms statics{&move, &inv_mass};
     compare(SolverDlambda(c, false, &statics), DenseSolve(c, false, &inv_mass, &move), what + " static");
+  }
+}
+
+// A straight cable (the paper's sub-segment: 5 mm, 0.4 g, kappa_x = 1e7 N/m) between two guides
+// pulled apart to `over` beyond its length: S sub-segments in series, the clamp joints twice as
+// stiff, so the tension is T = kappa Delta / S and each internal joint opens by Delta / S (each
+// clamp joint by Delta / (2 S)), Delta = (chord - S l). XPBD's Gauss-Newton step (no geometric
+// stiffness of the tension, and the world rows' Jacobian taken from frame a) overshot the
+// sub-segments' turning at such tensions (T l h^2 / I ~ 1e4): 10 % diverged in 0.13 s, and at
+// 1 % the joints stayed open 10 % short of Delta / S, the cable shaking at 1.6 m/s.
+struct TautCable {
+  int s = 32;
+  double l = 0.005, k = 1e7;
+  ChainModel Model() const {
+    const double m = 0.08 * l, r = 0.004;
+    BodySpec guide;
+    guide.kinematic = true;
+    BodySpec sub;
+    sub.mass = m;
+    sub.inertia = Vec3(m * r * r / 2, m * (3 * r * r + l * l) / 12, m * (3 * r * r + l * l) / 12);
+    std::vector<BodySpec> bodies(s + 2, sub);
+    bodies.front() = bodies.back() = guide;
+    std::vector<JointSpec> joints(s + 1);
+    for (int j = 0; j <= s; ++j) {
+      const double f = (j == 0 || j == s) ? 2.0 : 1.0;  // clamp joints: half a pitch
+      joints[j].anchor_a = j == 0 ? Vec3::Zero() : Vec3(0.5 * l, 0, 0);
+      joints[j].anchor_b = j == s ? Vec3::Zero() : Vec3(-0.5 * l, 0, 0);
+      joints[j].stiffness << f * k, f * k, f * k, f * 1.5, f * 7.1e-2, f * 7.1e-2;
+      joints[j].damping << f * 5e2, f * 5e2, f * 5e2, f * 5e-2, f * 5e-2, f * 5e-2;
+    }
+    return ChainModel(bodies, joints, Vec3(0, 0, -9.8));
+  }
+};
+
+TEST(Tension, CablePulledTautBetweenGuidesOpensEachJointByDeltaOverSWithin1e3) {
+  const TautCable tc;
+  const ChainModel model = tc.Model();
+  const double length = tc.s * tc.l;
+  for (double over : {0.01, 0.1, 0.3}) {
+    std::vector<Pose> poses(tc.s + 2);
+    for (int i = 1; i <= tc.s; ++i) poses[i].p = Vec3((i - 0.5) * tc.l, 0, 0);
+    poses.back().p = Vec3(length, 0, 0);
+    ChainState s = ChainState::AtRest(poses);
+    ChainWorkspace ws(model);
+    const StepOptions opt;
+    // Guide B leaves at 0.1 m/s until the chord is (1 + over) times the length, then holds for 0.5 s.
+    const double ramp = over * length / 0.1;
+    double vmax = 0.0;
+    while (s.time < ramp + 0.5) {
+      const double t = std::min(s.time + opt.dt, ramp);
+      s.kinematic_target.back().p = Vec3(length * (1.0 + over * t / ramp), 0, 0);
+      ASSERT_TRUE(Step(model, s, opt, ws).ok()) << "over " << over << ": " << s.status.message;
+      for (int i = 1; i <= tc.s; ++i) vmax = std::max(vmax, s.v[i].norm());
+    }
+    // Bodies move with the guide (at most 0.1 m/s) and the cable's transverse sag oscillation.
+    EXPECT_LT(vmax, 0.5) << "over " << over;
+    const double delta = over * length;
+    for (int j = 0; j <= tc.s; ++j) {
+      Vec6 c;
+      EvaluateJoint(model, s, j, c);
+      const double ref = (j == 0 || j == tc.s) ? delta / (2 * tc.s) : delta / tc.s;
+      EXPECT_NEAR(c.head<3>().norm(), ref, 1e-3 * ref) << "over " << over << " joint " << j;
+    }
   }
 }
 

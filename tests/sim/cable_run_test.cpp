@@ -237,13 +237,14 @@ struct Running {
 };
 
 TEST(CableRun, StoppingAtTheFirstViolationGivesTheRunThroughExtremesAtThatStep) {
-  // The bump rises 60 mm under the cable's middle over 0.3 s: it lifts the cable (impulses), bends
-  // it tighter (smaller curvature radius) and stretches it. For each condition a limit halfway between its
+  // The bump rises 60 mm under the cable's middle over 0.3 s: it lifts the cable (impulses) and
+  // stretches it; guide B moves 10 mm in meanwhile, deepening the sag (a smaller curvature
+  // radius). For each condition a limit halfway between its
   // value at the first step and its extreme over the whole run: the stopped run must end at the
   // first step that crosses it, holding exactly the run-through's extremes up to that step, and
   // fail the same conditions as the run-through did up to there (a subset of its final ones).
   const Cell cell(true);
-  const Motion motion = CellMotion(301, 0.0, 0.06);
+  const Motion motion = CellMotion(301, -0.01, 0.06);
   const std::vector<int> subs{36};
   Running run;
   const StepObserver observe = [&](double t, const Cable&, const ChainState&, const StepResult&,
