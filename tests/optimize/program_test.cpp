@@ -14,6 +14,7 @@
 #include "optimize/pipeline.h"
 #include "optimize/report.h"
 #include "optimize/study.h"
+#include "tests/optimize/same_choice.h"
 
 namespace cablepath {
 namespace {
@@ -69,15 +70,7 @@ void ExpectSameDecisions(const ProgramResult& p, const MotionResult& ref, const 
                          const Thresholds& th, bool exact_d1) {
   const MotionResult& c = p.combined;
   ASSERT_EQ(c.segments.size(), ref.segments.size());
-  EXPECT_EQ(c.d3, ref.d3);
-  ASSERT_EQ(c.best.has_value(), ref.best.has_value());
-  if (ref.best) {
-    EXPECT_EQ(c.best->s_index, ref.best->s_index);
-    EXPECT_EQ(c.best->config, ref.best->config);
-    EXPECT_EQ(c.best->margins.impulse, ref.best->margins.impulse);
-    EXPECT_EQ(c.best->margins.stretch, ref.best->margins.stretch);
-    EXPECT_EQ(c.best->margins.curvature, ref.best->margins.curvature);
-  }
+  ExpectSameChoice(c, ref);
   for (size_t n = 0; n < ref.segments.size(); ++n) {
     const SegmentResult& a = c.segments[n];
     const SegmentResult& b = ref.segments[n];
@@ -282,11 +275,8 @@ TEST(Program, OneMotionProgramIsThatMotion) {
   ProgramSpec one{"nod-only", {k.sc.programs.front().motions.front()}};
   const ProgramResult p = OptimizeProgram(k.sc, one, {k.motions.front()}, Options(false));
   const MotionResult own = OptimizeMotion(k.sc, k.motions.front(), Options(false));
-  EXPECT_EQ(p.combined.d3, own.d3);
   ASSERT_TRUE(own.best.has_value());
-  ASSERT_TRUE(p.combined.best.has_value());
-  EXPECT_EQ(p.combined.best->s_index, own.best->s_index);
-  EXPECT_EQ(p.combined.best->config, own.best->config);
+  ExpectSameChoice(p.combined, own);
   for (size_t n = 0; n < own.segments.size(); ++n) {
     EXPECT_EQ(p.combined.segments[n].d1, own.segments[n].d1);
     EXPECT_EQ(p.combined.segments[n].d2, own.segments[n].d2);

@@ -6,22 +6,14 @@
 #include <string>
 
 #include "optimize/pipeline.h"
+#include "tests/optimize/same_choice.h"
 
 namespace cablepath {
 namespace {
 
 void ExpectSameDecisions(const MotionResult& pruned, const MotionResult& full) {
   ASSERT_EQ(pruned.segments.size(), full.segments.size());
-  EXPECT_EQ(pruned.d3, full.d3);
-  ASSERT_EQ(pruned.best.has_value(), full.best.has_value());
-  if (full.best) {
-    EXPECT_EQ(pruned.best->s_index, full.best->s_index);
-    EXPECT_EQ(pruned.best->config, full.best->config);
-    EXPECT_EQ(pruned.best->total_sub_segments, full.best->total_sub_segments);
-    EXPECT_EQ(pruned.best->margins.impulse, full.best->margins.impulse);
-    EXPECT_EQ(pruned.best->margins.stretch, full.best->margins.stretch);
-    EXPECT_EQ(pruned.best->margins.curvature, full.best->margins.curvature);
-  }
+  ExpectSameChoice(pruned, full);
   for (size_t n = 0; n < full.segments.size(); ++n) {
     const SegmentResult& p = pruned.segments[n];
     const SegmentResult& f = full.segments[n];
