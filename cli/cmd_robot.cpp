@@ -74,9 +74,7 @@ int MotionCsv(const std::vector<std::string>& argv) {
   CheckValue("--out", out);
   CheckValue("--motion", motion);
   const Scenario sc = LoadScenario(positional[0]);
-  std::vector<std::string> inputs = sc.input_files;
-  inputs.insert(inputs.end(), sc.input_folders.begin(), sc.input_folders.end());
-  CheckOutputPath("--out", out, inputs);
+  CheckOutputPath("--out", out, sc.Inputs());
   if (std::filesystem::is_directory(out))
     throw std::invalid_argument("option --out: '" + out + "' is a folder; give the CSV file to write");
   const Motion m = sc.BuildMotion(sc.motions[sc.MotionIndex(motion)]);

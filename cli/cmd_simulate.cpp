@@ -32,9 +32,9 @@ int Simulate(const std::vector<std::string>& argv) {
   if (positional.size() != 1) throw std::invalid_argument(usage);
   CheckValue("--out", out);
   const Scenario sc = LoadScenario(positional[0]);
-  std::vector<std::string> inputs = sc.input_files;
-  inputs.insert(inputs.end(), sc.input_folders.begin(), sc.input_folders.end());
-  for (const char* f : {"", "/metrics.csv", "/snapshots.csv"}) CheckOutputPath("--out", out + f, inputs);
+  const std::vector<std::string> inputs = sc.Inputs();
+  for (const char* f : {"", "/metrics.csv", "/snapshots.csv", "/markers.csv"})
+    CheckOutputPath("--out", out + f, inputs);
   if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
     throw std::invalid_argument("option --out: '" + out + "' exists and is not a folder");
   const FixedCable fixed = SimulateSetup(sc);
@@ -45,7 +45,7 @@ int Simulate(const std::vector<std::string>& argv) {
   metrics << "time_s,max_impulse_ns,impulse_sub_segment,max_stretch_percent,stretch_joint,min_curvature_mm,"
              "curvature_joint\n";
   snaps << "time_s,sub_segment,x_mm,y_mm,z_mm,qw,qx,qy,qz\n";
-  std::vector<double> pending = sc.simulate.snapshot_times;
+  const std::vector<double>& pending = sc.simulate.snapshot_times;
   // Markers: at the step nearest each marker time (docs/SCENARIO.md).
   const std::vector<double> marker_times = sc.MarkerTimes(motion);
   std::vector<bool> marker_written(marker_times.size(), false);

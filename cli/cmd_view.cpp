@@ -51,8 +51,7 @@ int View(const std::vector<std::string>& argv) {
     CheckValue(option, value);
   const Scenario sc = LoadScenario(positional[0]);
   {
-    std::vector<std::string> inputs = sc.input_files;
-    inputs.insert(inputs.end(), sc.input_folders.begin(), sc.input_folders.end());
+    std::vector<std::string> inputs = sc.Inputs();
     if (!best.empty()) inputs.push_back(best);
     if (!out.empty()) CheckOutputPath("--out", out, inputs);
     if (!html.empty()) CheckOutputPath("--html", html, inputs);

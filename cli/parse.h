@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "optimize/scenario.h"
 #include "robot/parse.h"
 
 namespace cablepath::cli {
@@ -50,7 +51,7 @@ inline void CheckValue(const std::string& option, const std::string& value) {
 }
 
 // The most worker threads --threads accepts (docs/RELIABILITY.md, "Limits").
-constexpr int kMaxThreads = 256;
+constexpr int kMaxThreads = ScenarioLimits::kMaxThreads;
 
 // --threads: a whole number in [0, kMaxThreads] (0: OpenMP's default).
 inline int Threads(const std::string& text) {

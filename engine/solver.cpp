@@ -106,8 +106,9 @@ inline Mat3 InvInertiaWorld(const ChainModel& m, const ChainState& s, int i) {
 // Tournier et al. 2015, "Stable constrained dynamics"). F is the springs' force -kappa C of the
 // state at the substep's start, so the step stays a function of the state. Without it, a cable
 // pulled taut between its guides (T l h^2 / I ~ 2e3 per kN) overshoots and diverges. Only joints
-// with equal x, y, z springs (world rows, whose C = x_b - x_a has exactly this Hessian); the
-// step's fixed point (a static equilibrium, the implicit solution) is unchanged.
+// with equal x, y, z springs (world rows, whose C = x_b - x_a has exactly this Hessian). A static
+// equilibrium is unchanged by it; the dynamic step's rotational inertia becomes I + h^2 K
+// (docs/MODEL.md, "The joints' tension in the rotational inertia").
 void TensionStiffness(const ChainModel& m, const ChainState& s, Scratch& ws) {
   const int nb = m.num_bodies();
   for (int i = 0; i < nb; ++i) {

@@ -42,7 +42,8 @@ struct StepOptions {
 };
 
 // Per contact of the last substep: what the solver applied (N s): the normal impulse lambda_n / h
-// and the friction impulse lambda_t / h (<= mu times the normal one), h the substep.
+// and the friction impulse lambda_t / h (bounded by mu times the normal multiplier at each of its
+// updates, docs/MODEL.md), h the substep.
 struct ContactImpulse {
   double normal = 0.0;
   double friction = 0.0;

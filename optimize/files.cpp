@@ -1,6 +1,7 @@
 #include "optimize/files.h"
 
 #include <cctype>
+#include <cstdio>
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -128,6 +129,16 @@ std::string FileSafe(const std::string& name) {
   std::string out;
   for (char c : name) out += (std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_') ? c : '_';
   return out;
+}
+
+std::string FileSafePair(const std::string& a, const std::string& sep, const std::string& b) {
+  std::string name = FileSafe(a) + sep + FileSafe(b);
+  if (FileSafe(a) != a || FileSafe(b) != b) {
+    char d[20];
+    std::snprintf(d, sizeof d, "~%08llx", static_cast<unsigned long long>(TextDigest(a + '\n' + b) & 0xffffffffull));
+    name += d;
+  }
+  return name;
 }
 
 uint64_t FileDigest(const std::string& path) {

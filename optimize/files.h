@@ -32,6 +32,9 @@ uint64_t TextDigest(const std::string& text, uint64_t seed = 1469598103934665603
 // `name` with every character but letters, digits, '-' and '_' replaced by '_', so that a name
 // from a scenario never leaves the folder it is written to.
 std::string FileSafe(const std::string& name);
+// FileSafe(a) + sep + FileSafe(b), with "~" and a digest of the raw names appended where FileSafe
+// changed either, so that two pairs of names never share one file name.
+std::string FileSafePair(const std::string& a, const std::string& sep, const std::string& b);
 
 // The build's identity: the project version and the source's `git describe` at configure time
 // (docs/RELIABILITY.md). Checkpoints from another build are not reused.

@@ -191,14 +191,7 @@ namespace {
 // A checkpoint's file name: the names made safe for a file name, with a digest of the raw names
 // where that changed them, so that two names never share one file.
 std::string CheckpointName(const std::string& motion, const std::string& part) {
-  std::string name = FileSafe(motion) + "." + FileSafe(part);
-  if (FileSafe(motion) != motion || FileSafe(part) != part) {
-    char b[20];
-    std::snprintf(b, sizeof b, "~%08llx",
-                  static_cast<unsigned long long>(TextDigest(motion + '\n' + part) & 0xffffffffull));
-    name += b;
-  }
-  return name;
+  return FileSafePair(motion, ".", part);
 }
 
 // Fault injection for the reliability tests (docs/RELIABILITY.md): the environment variable
@@ -354,20 +347,12 @@ std::vector<int> RoundCandidates(const SegmentResult& seg, const std::vector<cha
 
 int Threads(const OptimizeOptions& opt) { return opt.threads > 0 ? opt.threads : omp_get_max_threads(); }
 
-// Splits `todo` into the PVs to simulate first, one at a time (`isolate`: suspects of a crashed
-// worker, by checkpoint name and index), and the rest, each in their original order.
-template <typename Task, typename Key>
-void IsolateFirst(std::vector<Task>& todo, const OptimizeOptions& opt, Key key, size_t* num_isolated) {
-  std::vector<Task> first, rest;
-  for (const Task& t : todo) (opt.isolate.count(key(t)) ? first : rest).push_back(t);
-  *num_isolated = first.size();
-  first.insert(first.end(), rest.begin(), rest.end());
-  todo = std::move(first);
-}
-
 // One candidate to simulate: its checkpoint part (a segment's index, or 0 for the whole cable)
 // and its PV index there.
 using Task = std::pair<int, int64_t>;
+
+// CandidateRunner::Pool's `next` for a batch whose tasks make no other ready.
+const auto kNoSuccessors = [](const Task&) { return std::vector<Task>{}; };
 
 // What every candidate over one motion shares (the collision world, the links' poses over the
 // motion, the run options, the checkpoint journal) and the loop that runs a batch of them in
@@ -400,46 +385,15 @@ class CandidateRunner {
     return RunPv(sc_, world_, motion_, link_poses_, guides, subs, o, start);
   }
 
-  // Runs `todo` in parallel; run(task) simulates one, stores its record and returns it. Each task
-  // writes only its own slot. `begin` is journaled before a task and its record after it;
-  // journal appends and progress are serialised, and neither affects any result. The suspects of
-  // a crashed worker run first, alone. After the batch, throws the first failed checkpoint write
-  // (the tasks not started after it have no record).
-  template <typename Run>
-  void Batch(std::vector<Task> todo, Run&& run, Progress& progress, long long& finished) {
-    size_t isolated = 0;
-    if (journal_.on())
-      IsolateFirst(
-          todo, opt_, [&](const Task& t) { return std::make_pair(journal_.Name(t.first), t.second); }, &isolated);
-    auto one = [&](size_t t) {
-      const auto [part, index] = todo[t];
-      bool stopped = false;
-#pragma omp critical(cablepath_checkpoint)
-      {
-        journal_.Begin(part, index);
-        stopped = journal_.failed();
-      }
-      if (stopped) return;
-      const RunRecord& rec = run(todo[t]);
-#pragma omp critical(cablepath_checkpoint)
-      {
-        journal_.Finish(part, index, rec);
-        progress.Done(++finished);
-      }
-    };
-    const long long count = static_cast<long long>(todo.size());
-    for (long long t = 0; t < static_cast<long long>(isolated); ++t) one(t);
-#pragma omp parallel for schedule(dynamic, 1) num_threads(Threads(opt_))
-    for (long long t = static_cast<long long>(isolated); t < count; ++t) one(t);
-    journal_.Rethrow();
-  }
-
-  // Runs `initial` and whatever `next` adds, in parallel, without barriers: after each task,
-  // next(task) (called serialised, so it may read every finished record) returns the tasks that
-  // its completion makes ready. Each task writes only its own slot; which tasks run depends only
-  // on the records `next` reads, never on the order they finish in. Journal, progress and
-  // crash suspects as in Batch: a suspect runs alone (after the running tasks end, before any
-  // other starts), ahead of the queue.
+  // Runs `initial` and whatever `next` adds, in parallel, without barriers; run(task) simulates
+  // one, stores its record and returns it. After each task, next(task) (called serialised, so it
+  // may read every finished record) returns the tasks that its completion makes ready. Each task
+  // writes only its own slot; which tasks run depends only on the records `next` reads, never on
+  // the order they finish in. `begin` is journaled before a task and its record after it; journal
+  // appends and progress are serialised, and neither affects any result. The suspects of a
+  // crashed worker (opt.isolate) go ahead of the queue and each runs alone (after the running
+  // tasks end, before any other starts). After the last task, throws the first failed checkpoint
+  // write (the tasks not started after it have no record).
   template <typename Run, typename Next>
   void Pool(const std::vector<Task>& initial, Run&& run, Next&& next, Progress& progress, long long& finished) {
     std::mutex mu;
@@ -451,7 +405,9 @@ class CandidateRunner {
       return journal_.on() && opt_.isolate.count(std::make_pair(journal_.Name(t.first), t.second)) > 0;
     };
     auto push = [&](const std::vector<Task>& tasks) {
-      for (const Task& t : tasks) suspect(t) ? queue.push_front(t) : queue.push_back(t);
+      std::vector<Task> first;
+      for (const Task& t : tasks) suspect(t) ? first.push_back(t) : queue.push_back(t);
+      queue.insert(queue.begin(), first.begin(), first.end());
     };
     push(initial);
 #pragma omp parallel num_threads(Threads(opt_))
@@ -754,25 +710,25 @@ ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, co
   Progress progress("program " + program.name, total, opt.progress);
   progress.SetFirst(finished);
   // failed[n][idx]: some motion's record fails the PV (it is then simulated in no other motion).
+  // Kept up to date by run_batch.
   std::vector<std::vector<char>> failed(nseg);
-  auto update_failed = [&] {
-    for (int n = 0; n < nseg; ++n) {
-      failed[n].assign(segs[0][n].pvs.size(), 0);
-      for (int m = 0; m < nm; ++m)
-        for (size_t i = 0; i < failed[n].size(); ++i) failed[n][i] |= Fails(segs[m][n].pvs[i], sc.thresholds);
-    }
-  };
-  update_failed();
+  for (int n = 0; n < nseg; ++n) {
+    failed[n].assign(segs[0][n].pvs.size(), 0);
+    for (int m = 0; m < nm; ++m)
+      for (size_t i = 0; i < failed[n].size(); ++i) failed[n][i] |= Fails(segs[m][n].pvs[i], sc.thresholds);
+  }
   auto run_batch = [&](int m, const std::vector<Task>& todo) {
-    runners[m]->Batch(
+    runners[m]->Pool(
         todo,
         [&](const Task& t) -> const RunRecord& {
           return RunSegmentPv(sc, *runners[m], opt, t.first, t.second, segs[m][t.first].pvs[t.second]);
         },
-        progress, finished);
-    for (const auto& [n, idx] : todo)
-      if (segs[m][n].pvs[idx].done) ++segs[m][n].simulated;
-    update_failed();
+        kNoSuccessors, progress, finished);
+    for (const auto& [n, idx] : todo) {
+      const PvRecord& pv = segs[m][n].pvs[idx];
+      segs[m][n].simulated += pv.done;
+      failed[n][idx] |= Fails(pv, sc.thresholds);
+    }
   };
   const int rounds = opt.exhaustive ? 1 : 2 * sc.robustness + 1;
   for (int round = 0; round < rounds; ++round) {
@@ -944,7 +900,7 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
   Progress progress(motion.name + " whole cable", total, opt.progress);
   long long finished = total - static_cast<long long>(todo.size());
   progress.SetFirst(finished);
-  runner.Batch(
+  runner.Pool(
       todo,
       [&](const Task& t) -> const RunRecord& {
         const std::vector<int> dg = decode(t.second);
@@ -957,7 +913,7 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
         records[t.second] = runner.Simulate("whole", t.second, guides, subs, nullptr);
         return records[t.second];
       },
-      progress, finished);
+      kNoSuccessors, progress, finished);
   // D1 (Eq. 3); D2 (Eqs. 4-5) with R-neighbours along every segment's S; d* among D2 (Eq. 7).
   std::vector<bool> d1(static_cast<size_t>(total));
   res.whole_pvs.resize(static_cast<size_t>(total));

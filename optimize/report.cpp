@@ -165,9 +165,17 @@ void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<
 
 void WriteResults(const std::string& dir, const Scenario& sc, const std::vector<MotionResult>& results,
                   const std::vector<ProgramResult>& programs) {
-  WriteFilesAtomically({{dir + "/pvs.csv", PvsCsv(sc, results)},
-                        {dir + "/programs.csv", ProgramsCsv(sc, programs)},
-                        {dir + "/result.json", ResultJson(sc, results, programs)}});
+  WriteResults(dir, ResultFiles(sc, results, programs));
+}
+
+ResultTexts ResultFiles(const Scenario& sc, const std::vector<MotionResult>& results,
+                        const std::vector<ProgramResult>& programs) {
+  return {ResultJson(sc, results, programs), PvsCsv(sc, results), ProgramsCsv(sc, programs)};
+}
+
+void WriteResults(const std::string& dir, const ResultTexts& t) {
+  WriteFilesAtomically(
+      {{dir + "/pvs.csv", t.pvs_csv}, {dir + "/programs.csv", t.programs_csv}, {dir + "/result.json", t.result_json}});
 }
 
 std::string ProgramsCsv(const Scenario& sc, const std::vector<ProgramResult>& programs) {

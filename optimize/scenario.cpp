@@ -851,6 +851,12 @@ Scenario LoadScenario(const std::string& path) {
   return sc;
 }
 
+std::vector<std::string> Scenario::Inputs() const {
+  std::vector<std::string> inputs = input_files;
+  inputs.insert(inputs.end(), input_folders.begin(), input_folders.end());
+  return inputs;
+}
+
 int Scenario::ProgramIndex(const std::string& name) const {
   for (size_t i = 0; i < programs.size(); ++i)
     if (programs[i].name == name) return static_cast<int>(i);

@@ -90,6 +90,7 @@ struct ScenarioLimits {
   static constexpr long long kMaxGuideCandidates = 100000;  // configurations per guide
   static constexpr long long kMaxPvs = 10000000;            // PVs per segment, and whole cables per motion
   static constexpr int kMaxSubsteps = 1000;
+  static constexpr int kMaxThreads = 256;                                       // --threads (docs/RELIABILITY.md)
   static constexpr int kMaxIterations = 1000;                                   // iterations per substep
   static constexpr int kMaxSettleIterations = 100000;                           // settle_max_iterations
   static constexpr long long kMaxSettleSteps = 1000000;                         // settle_s / settle_dt_s
@@ -127,7 +128,9 @@ struct Scenario {
   // the motion and what failed (unreachable pose, CSV error).
   Motion BuildMotion(const MotionSpec& spec) const;
   int MotionIndex(const std::string& name) const;
-  int ProgramIndex(const std::string& name) const;  // throws std::runtime_error naming the programs
+  int ProgramIndex(const std::string& name) const;
+  // input_files then input_folders: what an output may never be or lie inside (CheckOutputPath).
+  std::vector<std::string> Inputs() const;  // throws std::runtime_error naming the programs
   // The simulate section's marker times in seconds on `motion` (built from simulate.motion).
   // Throws std::runtime_error naming the file, the key and the value for a time after the end.
   std::vector<double> MarkerTimes(const Motion& motion) const;

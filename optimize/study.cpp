@@ -1,7 +1,6 @@
 #include "optimize/study.h"
 
 #include <algorithm>
-#include <cstdio>
 #include <filesystem>
 #include <stdexcept>
 
@@ -41,8 +40,7 @@ StudyPlan PlanStudy(const Scenario& sc, const std::string& motion, const std::st
 
 void PrepareStudyFolder(const Scenario& sc, const StudyPlan& plan, const std::string& out, const std::string& option) {
   if (out.empty()) throw std::invalid_argument("option " + option + ": an empty folder name");
-  std::vector<std::string> inputs = sc.input_files;
-  inputs.insert(inputs.end(), sc.input_folders.begin(), sc.input_folders.end());
+  const std::vector<std::string> inputs = sc.Inputs();
   CheckOutputPath(option, out, inputs);
   for (const char* f : {"result.json", "pvs.csv", "programs.csv", "report.html", "checkpoint", "view"})
     CheckOutputPath(option, out + "/" + f, inputs);
@@ -55,13 +53,7 @@ void PrepareStudyFolder(const Scenario& sc, const StudyPlan& plan, const std::st
 }
 
 std::string StudyViewFile(const std::string& out, const std::string& motion, const std::string& program) {
-  std::string name = (program.empty() ? "" : FileSafe(program) + "@") + FileSafe(motion);
-  if (FileSafe(motion) != motion || FileSafe(program) != program) {
-    char b[20];
-    std::snprintf(b, sizeof b, "~%08llx",
-                  static_cast<unsigned long long>(TextDigest(program + '\n' + motion) & 0xffffffffull));
-    name += b;
-  }
+  const std::string name = program.empty() ? FileSafePair("", "", motion) : FileSafePair(program, "@", motion);
   return out + "/view/" + name + ".glb";
 }
 

@@ -1,8 +1,9 @@
 // cablepath python: scenarios, and `simulate` and `optimize` on them, through the same library
 // calls as `cablepath simulate` and `cablepath optimize --no-view --no-supervisor` (cli/).
 //
-// optimize writes DIR/result.json and DIR/pvs.csv exactly as the command does (WriteResults) and
-// returns their text; the package (cablepath/__init__.py) reads them into Python objects.
+// optimize writes DIR/result.json, DIR/pvs.csv and DIR/programs.csv exactly as the command does
+// (WriteResults) and returns their text; the package (cablepath/__init__.py) reads them into
+// Python objects.
 #include <pybind11/stl.h>
 
 #include <filesystem>
@@ -19,8 +20,6 @@
 
 namespace cablepath::python {
 namespace {
-
-// The inputs an output may never overwrite (the files and folders the scenario reads).
 
 // What the simulate command writes, as arrays (SI units) instead of CSV files.
 struct SimulateResult {
@@ -86,19 +85,16 @@ SimulateResult Simulate(const Scenario& sc) {
   return out;
 }
 
-struct OptimizeOutput {
-  std::string result_json, pvs_csv, programs_csv;
-};
-
 // `cablepath optimize --no-view --no-supervisor` (cli/cmd_optimize.cpp): every motion and then
 // every program, or the motion or program named; with `out`, result.json, pvs.csv, programs.csv
 // and the checkpoint in that folder, as the command writes them (optimize/study.h).
-OptimizeOutput Optimize(const Scenario& sc, const std::optional<std::string>& out,
-                        const std::optional<std::string>& motion, const std::optional<std::string>& program,
-                        int threads, bool exhaustive, bool whole_cable, bool progress) {
+ResultTexts Optimize(const Scenario& sc, const std::optional<std::string>& out,
+                     const std::optional<std::string>& motion, const std::optional<std::string>& program, int threads,
+                     bool exhaustive, bool whole_cable, bool progress) {
   OptimizeOptions opt;
-  if (threads < 0)
-    throw std::invalid_argument("option threads: expected a whole number >= 0, got " + std::to_string(threads));
+  if (threads < 0 || threads > ScenarioLimits::kMaxThreads)
+    throw std::invalid_argument("option threads: expected a whole number from 0 to " +
+                                std::to_string(ScenarioLimits::kMaxThreads) + ", got " + std::to_string(threads));
   opt.threads = threads;
   opt.progress = progress;
   opt.exhaustive = exhaustive;
@@ -110,8 +106,9 @@ OptimizeOutput Optimize(const Scenario& sc, const std::optional<std::string>& ou
     opt.checkpoint_dir = *out + "/checkpoint";
   }
   const StudyResult r = RunStudy(sc, plan, opt);
-  if (out) WriteResults(*out, sc, r.motions, r.programs);
-  return {ResultJson(sc, r.motions, r.programs), PvsCsv(sc, r.motions), ProgramsCsv(sc, r.programs)};
+  const ResultTexts texts = ResultFiles(sc, r.motions, r.programs);
+  if (out) WriteResults(*out, texts);
+  return texts;
 }
 
 template <class T>
@@ -232,7 +229,7 @@ void BindStudy(py::module_& m) {
       "_optimize",
       [](const Scenario& sc, const std::optional<std::string>& out, const std::optional<std::string>& motion,
          const std::optional<std::string>& program, int threads, bool exhaustive, bool whole_cable, bool progress) {
-        OptimizeOutput o;
+        ResultTexts o;
         {
           py::gil_scoped_release release;
           o = Optimize(sc, out, motion, program, threads, exhaustive, whole_cable, progress);

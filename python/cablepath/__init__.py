@@ -109,10 +109,10 @@ class Study:
 def optimize(scenario, out=None, motion=None, threads=0, exhaustive=False, whole_cable=False, progress=False,
              program=None):
     """D0 -> D1 -> D2 -> D3 -> d* on a scenario (a path or a Scenario), as
-    ``cablepath optimize SCENARIO --out OUT --no-view --no-supervisor`` runs it: every motion or
-    the one named, on `threads` threads (0: OpenMP's default), exhaustive or pruned, per segment
-    or whole cable. With `out`, writes out/result.json and out/pvs.csv (and resumes from
-    out/checkpoint/). Returns a Study. A candidate that crashes the process ends it (the command's
+    ``cablepath optimize SCENARIO --out OUT --no-view --no-supervisor`` runs it: every motion and
+    then every program, or the motion or the program named, on `threads` threads (0: OpenMP's
+    default), exhaustive or pruned, per segment or whole cable. With `out`, writes
+    out/result.json, out/pvs.csv and out/programs.csv (and resumes from out/checkpoint/). Returns a Study. A candidate that crashes the process ends it (the command's
     supervisor is not used here)."""
     if isinstance(scenario, (str, os.PathLike)):
         scenario = load_scenario(os.fspath(scenario))

@@ -84,8 +84,10 @@ class Optimize(unittest.TestCase):
         with self.assertRaises(ValueError) as e:
             cablepath.optimize(MINI_SCENARIO, out=MINI_SCENARIO)
         self.assertRegex(str(e.exception), r"^option out: '.*mini-scenario.yaml' is the input")
-        with self.assertRaisesRegex(ValueError, r"^option threads: expected a whole number >= 0, got -1$"):
-            cablepath.optimize(MINI_SCENARIO, threads=-1)
+        # The command's limit (docs/RELIABILITY.md, "Limits"), with its message.
+        for bad in (-1, 100000):
+            with self.assertRaisesRegex(ValueError, r"^option threads: expected a whole number from 0 to 256, got %d$" % bad):
+                cablepath.optimize(MINI_SCENARIO, threads=bad)
 
 
 if __name__ == "__main__":

@@ -272,11 +272,6 @@ TEST(Friction, InclineSticksBelowTanThetaAndSlidesAboveAtClosedFormAcceleration)
 // columns. For joints with equal translational springs the solver takes the translation rows in the
 // world frame: rows R_a C_pos, R_a J_pos (an orthogonal change of rows). Here the whole system is
 // assembled as one dense matrix and solved by Eigen's LDLT.
-struct DenseChain {
-  std::vector<BodySpec> bodies;
-  std::vector<JointSpec> joints;
-};
-
 // Eq. 1's C of joint j in body a's frame (translation) and the rest frame (rotation).
 Vec6 RelativeConfiguration(const ChainModel& m, const std::vector<Vec3>& p, const std::vector<Quat>& q, int j) {
   const int a = j, b = j + 1;

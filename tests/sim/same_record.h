@@ -29,6 +29,7 @@ inline void ExpectSameRecord(const RunRecord& a, const RunRecord& b, const std::
   EXPECT_EQ(a.stopped_early, b.stopped_early) << where;
   EXPECT_EQ(a.settle_iterations, b.settle_iterations) << where;
   EXPECT_TRUE(SameBits(a.settle_residual, b.settle_residual)) << where << " settle_residual";
+  EXPECT_EQ(a.failed_contact_queries, b.failed_contact_queries) << where << " failed_contact_queries";
 }
 
 }  // namespace cablepath
