@@ -29,7 +29,7 @@ int Study(const Scenario& sc, const StudyPlan& plan, const std::string& scenario
 int Optimize(const std::vector<std::string>& argv) {
   const std::string usage =
       "usage: cablepath optimize SCENARIO.yaml [--motion NAME | --program NAME] [--threads N] [--whole-cable] "
-      "[--exhaustive] --out DIR";
+      "[--exhaustive] [--pv-timeout S] --out DIR";
   CLI::App app(
       "The shortest robust cable path (D0 -> D1 -> D2 -> D3 -> d*) for each motion of a scenario, and for "
       "each of its programs (one path for a set of motions). Writes DIR/result.json, DIR/pvs.csv, "
@@ -37,7 +37,7 @@ int Optimize(const std::vector<std::string>& argv) {
           usage,
       "cablepath optimize");
   std::vector<std::string> positional;
-  std::string motion_name, program_name, threads_text, out;
+  std::string motion_name, program_name, threads_text, out, pv_timeout_text;
   bool whole_cable = false, quiet = false, no_view = false, no_supervisor = false, exhaustive = false;
   app.add_option("scenario", positional, "the scenario (YAML)");
   app.add_option("--motion", motion_name, "only this motion (default: every motion, then every program)");
@@ -52,6 +52,8 @@ int Optimize(const std::vector<std::string>& argv) {
                "D2, D3 and d* are the same)");
   app.add_flag("--quiet", quiet, "no progress on stderr");
   app.add_flag("--no-view", no_view, "write neither the .glb files nor report.html");
+  app.add_option("--pv-timeout", pv_timeout_text,
+                 "s one PV may run before it is taken as hung and recorded as crashed (default 600; 0: never)");
   app.add_flag("--no-supervisor", no_supervisor,
                "run the study in this process (a crashing candidate then ends it; docs/RELIABILITY.md)");
   if (const int rc = Parse(app, argv, usage); rc >= 0) return rc;
@@ -59,6 +61,12 @@ int Optimize(const std::vector<std::string>& argv) {
   CheckValue("--out", out);
   CheckValue("--motion", motion_name);
   CheckValue("--program", program_name);
+  SuperviseOptions so;
+  so.pv_timeout = NumberOr("--pv-timeout", pv_timeout_text, so.pv_timeout);
+  if (so.pv_timeout < 0 || so.pv_timeout > SuperviseOptions::kMaxPvTimeout)
+    throw std::invalid_argument("option --pv-timeout: expected 0 to " +
+                                std::to_string(static_cast<long long>(SuperviseOptions::kMaxPvTimeout)) + " s, got " +
+                                pv_timeout_text);
   const Scenario sc = LoadScenario(positional[0]);
   OptimizeOptions opt;
   opt.threads = Threads(threads_text);
@@ -81,7 +89,6 @@ int Optimize(const std::vector<std::string>& argv) {
   if (no_supervisor) return study({});
   // The study in a worker process: a candidate that crashes it is recorded as crashed and the
   // study goes on (optimize/supervisor.h).
-  SuperviseOptions so;
   so.checkpoint_dir = opt.checkpoint_dir;
   for (const MotionSpec* m : plan.Simulated(sc))
     for (const CheckpointId& id : StudyCheckpoints(sc, m->name, whole_cable)) so.checkpoints.push_back(id);

@@ -1,6 +1,7 @@
 #include "optimize/pipeline.h"
 
 #include <omp.h>
+#include <signal.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -18,6 +19,7 @@
 
 #include "optimize/checkpoint.h"
 #include "optimize/files.h"
+#include "optimize/supervisor.h"
 
 namespace cablepath {
 
@@ -378,6 +380,9 @@ class CandidateRunner {
                      const std::vector<int>& subs, StartState* start) const {
     RunOptions o = run_opt_;
     if (InjectedFault("CABLEPATH_INJECT_CRASH", motion_.name, part, index)) std::abort();
+    if (InjectedFault("CABLEPATH_INJECT_KILL", motion_.name, part, index)) ::raise(SIGKILL);
+    if (InjectedFault("CABLEPATH_INJECT_HANG", motion_.name, part, index))
+      for (;;) ::pause();  // until a signal ends the process
     if (InjectedFault("CABLEPATH_INJECT_CONTACT_FAILURE", motion_.name, part, index)) {
       o.contact.inject_query_failures = true;
       start = nullptr;  // a shared start state would hide the failing queries of settling
@@ -434,7 +439,9 @@ class CandidateRunner {
           stopped = journal_.failed();
         }
         if (!stopped) {
+          WatchPvBegin(journal_.on() ? journal_.Name(t.first) : std::string(), t.second);
           const RunRecord& rec = run(t);
+          WatchPvEnd();
 #pragma omp critical(cablepath_checkpoint)
           {
             journal_.Finish(t.first, t.second, rec);

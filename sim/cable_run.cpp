@@ -261,6 +261,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     settle.settled = start->settled;
     settle.iterations = start->settle_iterations;
     settle.residual = start->settle_residual;
+    settle_failed_queries = start->failed_contact_queries;
     if (start->diverged) {
       rec.settle_iterations = settle.iterations;
       rec.settle_residual = settle.residual;
@@ -308,6 +309,8 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
     start->diverged = !state.status.ok();
     start->settle_iterations = settle.iterations;
     start->settle_residual = settle.residual;
+    // So far only the settle has queried: the whole cable's own contacts, or its segments'.
+    start->failed_contact_queries = contacts.failed_queries() + settle_failed_queries;
     start->poses.resize(cable.model().num_bodies());
     for (int i = 0; i < cable.model().num_bodies(); ++i) start->poses[i] = Pose{state.p[i], state.q[i]};
   }

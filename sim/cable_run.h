@@ -99,7 +99,10 @@ struct StartState {
   std::string message;  // why it did not settle
   int settle_iterations = 0;
   double settle_residual = 0.0;  // N
-  std::vector<Pose> poses;       // every body of the cable, where settling ended
+  // Contact queries FCL could not answer while settling: a run that reuses this state counts
+  // them as its own (RunRecord::failed_contact_queries), as the run that computed it did.
+  int64_t failed_contact_queries = 0;
+  std::vector<Pose> poses;  // every body of the cable, where settling ended
 };
 
 // Called after every motion step (for the simulate command's CSV and snapshots), with that step's

@@ -117,8 +117,9 @@ set_tests_properties(cli.optimize_kr5_mesh_cell PROPERTIES TIMEOUT 300)
 # The cable seen: glTF export, the viewer page and the report (tests/view/).
 add_subdirectory(view)
 
-# The fault model (docs/RELIABILITY.md): a crashing candidate, a full disk, two runs on one folder.
-foreach(mode crash disk_full lock)
+# The fault model (docs/RELIABILITY.md): a crashing, killed or hanging candidate, a full disk, two
+# runs on one folder, a stopped supervisor.
+foreach(mode crash kill hang disk_full lock stop)
   add_test(NAME cli.fault_${mode}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/faults.sh ${mode} $<TARGET_FILE:cablepath>
             ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)

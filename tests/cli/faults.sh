@@ -7,12 +7,35 @@
 #              naming the file and the reason, leaves no *.tmp, and the run resumed without the
 #              limit gives the unfaulted pvs.csv and result.json.
 #   lock       a second run into a folder in use is refused.
+#   kill       a PV whose process is killed by SIGKILL (as by the out-of-memory killer; injected)
+#              is recorded as crashed; every other PV's row equals an unfaulted run's.
+#   hang       a PV that never ends (injected) is stopped by --pv-timeout and recorded as crashed;
+#              every other PV's row equals an unfaulted run's.
+#   stop       SIGTERM to the supervisor stops its worker too (exit 143, no process left) and the
+#              rerun gives the unfaulted pvs.csv and result.json.
 set -uo pipefail
 mode=$1 bin=$2 scenario=$3
 tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*"; exit 1; }
-"$bin" optimize "$scenario" --threads 2 --quiet --no-view --out "$tmp/ref" >/dev/null || fail "reference run"
+# kill and hang: one motion, exhaustive (pruned, the crashed PV, a failure, would rightly decide its
+# windows without some of the others).
+one_motion_faulted() {  # VAR=VALUE EXPECTED-WARNING [OPTION...]
+  local env=$1 warning=$2
+  shift 2
+  "$bin" optimize "$scenario" --motion nod --threads 2 --quiet --no-view --exhaustive --out "$tmp/ref-nod" >/dev/null ||
+    fail "exhaustive reference run"
+  env "$env" "$bin" optimize "$scenario" --motion nod --threads 2 --quiet --no-view --exhaustive "$@" \
+    --out "$tmp/faulted" >/dev/null 2>"$tmp/err" || fail "the faulted PV ended the study: $(cat "$tmp/err")"
+  grep -q "$warning" "$tmp/err" || fail "no warning '$warning': $(cat "$tmp/err")"
+  grep -q '^nod,C3,5,.*,crashed,crashed,' "$tmp/faulted/pvs.csv" ||
+    fail "PV C3:5 not crashed: $(grep '^nod,C3,5,' "$tmp/faulted/pvs.csv")"
+  diff <(grep -v '^nod,C3,5,' "$tmp/ref-nod/pvs.csv") <(grep -v '^nod,C3,5,' "$tmp/faulted/pvs.csv") ||
+    fail "other PVs differ"
+}
+case $mode in crash | disk_full | stop)
+  "$bin" optimize "$scenario" --threads 2 --quiet --no-view --out "$tmp/ref" >/dev/null || fail "reference run" ;;
+esac
 case $mode in
 crash)
   # Exhaustive, both runs: pruned, the crashed PV (a failure) would rightly decide its windows
@@ -46,6 +69,35 @@ lock)
   flock -n "$tmp/busy/.lock" "$bin" optimize "$scenario" --quiet --no-view --out "$tmp/busy" >/dev/null 2>"$tmp/err" \
     && fail "a second run shared the folder"
   grep -q "is in use by another cablepath run" "$tmp/err" || fail "$(cat "$tmp/err")"
+  ;;
+kill)
+  one_motion_faulted CABLEPATH_INJECT_KILL=nod:C3:5 \
+    "killed (SIGKILL, not sent by cablepath.*while simulating PV 5 of nod.C3; it is recorded as crashed"
+  ;;
+hang)
+  one_motion_faulted CABLEPATH_INJECT_HANG=nod:C3:5 \
+    "PV 5 of nod.C3 hung (no result after 2\.[0-9]* s (the PV time-out, --pv-timeout, is 2 s)" --pv-timeout 2
+  ;;
+stop)
+  # The injected hang keeps the worker running until the signal; no time-out.
+  CABLEPATH_INJECT_HANG=nod:C3:5 "$bin" optimize "$scenario" --threads 2 --quiet --no-view --pv-timeout 0 \
+    --out "$tmp/stop" >/dev/null 2>"$tmp/err" &
+  pid=$!
+  for _ in $(seq 600); do
+    [ -n "$(pgrep -P "$pid")" ] && [ -s "$tmp/stop/checkpoint/nod.C3.ckpt" ] && break
+    sleep 0.1
+  done
+  worker=$(pgrep -P "$pid") || fail "no worker process"
+  kill -TERM "$pid"
+  wait "$pid"
+  rc=$?
+  [ "$rc" -eq 143 ] || fail "exit $rc after SIGTERM, expected 143: $(cat "$tmp/err")"
+  for _ in $(seq 50); do kill -0 "$worker" 2>/dev/null || break; sleep 0.1; done
+  kill -0 "$worker" 2>/dev/null && fail "the worker $worker outlived its supervisor"
+  "$bin" optimize "$scenario" --threads 2 --quiet --no-view --out "$tmp/stop" >/dev/null 2>"$tmp/err2" ||
+    fail "rerun after the stop: $(cat "$tmp/err2")"
+  cmp "$tmp/ref/pvs.csv" "$tmp/stop/pvs.csv" || fail "pvs.csv differs after the rerun"
+  cmp "$tmp/ref/result.json" "$tmp/stop/result.json" || fail "result.json differs after the rerun"
   ;;
 *) fail "unknown mode $mode" ;;
 esac

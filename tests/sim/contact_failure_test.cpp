@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "optimize/pipeline.h"
+#include "tests/sim/same_record.h"
 
 namespace cablepath {
 namespace {
@@ -28,6 +29,28 @@ TEST(CableRun, FailedContactQueriesFailTheRun) {
   std::string violated;
   EXPECT_FALSE(MeetsConditions(faulty, sc.thresholds, &violated));
   EXPECT_NE(violated.find("contact_query_failed"), std::string::npos) << violated;
+}
+
+// A run that starts from a reused start state (StartState, as the optimizer's start cache does for
+// every motion after the first) keeps the settle's failed queries: its record is the one the run
+// that settled gives (docs/DETERMINISM.md, "the same records alone or after others").
+TEST(CableRun, ReusedStartStateKeepsItsFailedQueries) {
+  const Scenario sc = LoadScenario(std::string(CABLEPATH_SOURCE_DIR) + "/tests/data/mini-scenario.yaml");
+  const Motion motion = sc.BuildMotion(sc.motions.front());
+  const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
+  const std::vector<GuideFrame> guides{{sc.guides[1].name, sc.guides[1].link_index,
+                                        sc.guides[1].candidates[0].ToPose()},
+                                       {sc.guides[2].name, sc.guides[2].link_index,
+                                        sc.guides[2].candidates[0].ToPose()}};
+  RunOptions opt = sc.run;
+  opt.contact.inject_query_failures = true;
+  const std::vector<int> subs{sc.segments[1].sub_segments[1]};
+  StartState start;
+  const RunRecord first = RunCable(*sc.robot, world, sc.cable, guides, subs, motion, opt, {}, nullptr, &start);
+  ASSERT_TRUE(start.valid);
+  EXPECT_GT(start.failed_contact_queries, 0);  // the settle queried, and every query failed
+  const RunRecord again = RunCable(*sc.robot, world, sc.cable, guides, subs, motion, opt, {}, nullptr, &start);
+  ExpectSameRecord(again, first, "reused start state");
 }
 
 TEST(CableRun, StatusNamesRoundTrip) {
