@@ -73,9 +73,9 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
   bool has_torque = false;
   for (int i = 0; i < nb; ++i) has_torque = has_torque || m.torque(i).squaredNorm() > 0.0;
   std::vector<Vec6> external(nb, Vec6::Zero());
-  std::vector<Mat3> inv_mass(nb, Mat3::Zero());
-  std::vector<Mat3> contact_stiffness(nb, Mat3::Zero());
-  std::vector<Vec3> contact_force(nb, Vec3::Zero());
+  std::vector<Mat6> inv_mass(nb, Mat6::Zero());
+  std::vector<Mat6> contact_stiffness(nb, Mat6::Zero());
+  std::vector<Vec6> contact_force(nb, Vec6::Zero());
   std::vector<char> active;
   active.reserve(4 * static_cast<size_t>(nb));
   std::vector<Vec3> p_keep(s.p);
@@ -95,7 +95,7 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
     return u;
   };
   double h = o.first_step;
-  double last_accepted_move = INFINITY;
+  std::vector<Vec3> last_dp(nb, Vec3::Zero());  // the last accepted step's moves
   // A step whose joint system failed to factor (a non-positive pivot) is rejected like a
   // non-finite one; if the line search ends on such a step, the status names it.
   int singular_joint = -1, singular_iteration = -1;
@@ -104,6 +104,8 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
     p_keep = s.p;
     q_keep = s.q;
     for (int i = 0; i < nb; ++i) ws.kin_start[i] = Pose{s.p[i], s.q[i]};
+    ws.substep_h = h;
+    stages::TensionStiffness(m, s, ws);
     // Contacts at the current state (planes through the obstacles' nearest points, up to the
     // contact margin away); frictionless: static friction would make the equilibrium depend on
     // the path that reached it (friction acts from the first step of the motion).
@@ -118,40 +120,51 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
     for (size_t c = 0; c < ws.contacts.size(); ++c) active[c] = depth_of(ws.contacts[c]) < 0.0;
     for (int pass = 0; pass < 3; ++pass) {
       for (int i = 0; i < nb; ++i) {
+        s.p[i] = p_keep[i];
+        s.q[i] = q_keep[i];
+        ws.p_prev[i] = s.p[i];
+        ws.q_prev[i] = s.q[i];
         contact_stiffness[i].setZero();
         contact_force[i].setZero();
       }
+      // Each active contact as a spring along its normal at its point on the body (lever arm r):
+      // its depth changes by J_c [dp; dtheta] with J_c = [n; r x n], so the spring adds
+      // k J_c J_c^T to the body's stiffness and k d J_c to its load (a force and its moment).
       for (size_t ci = 0; ci < ws.contacts.size(); ++ci) {
         if (!active[ci]) continue;
         const ContactPlane& c = ws.contacts[ci];
         // d: penetration (m, > 0 inside). Quadratic part: stiffness k, force k d (d < 0 for a
         // contact about to land: the linear model pulls it onto the plane, no further).
         const double d = -depth_of(c);
-        if (d <= d0) contact_stiffness[c.body].noalias() += k * c.normal * c.normal.transpose();
-        contact_force[c.body] += k * std::min(d, d0) * c.normal;
+        Vec6 jc;
+        jc << c.normal, (s.q[c.body] * c.r_local).cross(c.normal);
+        if (d <= d0) contact_stiffness[c.body].noalias() += k * jc * jc.transpose();
+        contact_force[c.body] += k * std::min(d, d0) * jc;
       }
-      // One implicit step from rest, x_{k+1} = x_k + dx with (M/h^2 + K_c + J^T K J) dx = F: the
-      // loads' and contacts' move h^2 W F is linearised about the current state instead of
-      // predicted (a predicted state lies h^2 g away, and the clamp joints' levers there would
-      // be metres long once h is large); W = (m I + h^2 K_c)^-1 per body.
+      // One implicit step from rest, x_{k+1} = x_k + dx with (M/h^2 + K_t + K_c + J^T K J) dx = F:
+      // the loads' and contacts' move h^2 W F is linearised about the current state instead of
+      // predicted (a predicted state lies h^2 g away, and the clamp joints' levers there would be
+      // metres long once h is large). Per body W = (diag(m I, I_w + h^2 K_t) + h^2 K_c)^-1, a 6x6
+      // matrix: K_t the joints' tension as a rotational stiffness (their geometric stiffness,
+      // engine/stages.h; with it each step is Newton's instead of Gauss-Newton's), K_c the
+      // contacts'.
       for (int i = 0; i < nb; ++i) {
-        s.p[i] = p_keep[i];
-        s.q[i] = q_keep[i];
-        ws.p_prev[i] = s.p[i];
-        ws.q_prev[i] = s.q[i];
         if (m.kinematic(i)) {
           inv_mass[i].setZero();
           external[i].setZero();
           continue;
         }
         const double mass = 1.0 / m.inv_mass(i);
-        inv_mass[i] = (mass * Mat3::Identity() + h * h * contact_stiffness[i]).inverse();
-        const Vec3 f = mass * m.gravity() + m.force(i) + contact_force[i];
-        external[i].head<3>() = h * h * (inv_mass[i] * f);
-        // dtheta = h^2 I^-1 (tau + r_F x F), world frame.
-        const Vec3 torque = m.torque(i) + (s.q[i] * m.force_point(i)).cross(m.force(i));
         const Mat3 r = s.q[i].toRotationMatrix();
-        external[i].tail<3>() = h * h * (r * m.inv_inertia(i).asDiagonal() * r.transpose() * torque);
+        Mat6 mass6 = h * h * contact_stiffness[i];
+        mass6.topLeftCorner<3, 3>().diagonal().array() += mass;
+        mass6.bottomRightCorner<3, 3>() += r * m.inv_inertia(i).cwiseInverse().asDiagonal() * r.transpose();
+        if (ws.tensioned[i]) mass6.bottomRightCorner<3, 3>() += h * h * ws.tension_stiffness[i];
+        inv_mass[i] = mass6.llt().solve(Mat6::Identity());
+        Vec6 load = contact_force[i];
+        load.head<3>() += mass * m.gravity() + m.force(i);
+        load.tail<3>() += m.torque(i) + (s.q[i] * m.force_point(i)).cross(m.force(i));
+        external[i] = h * h * (inv_mass[i] * load);
       }
       for (int j = 0; j < m.num_joints(); ++j) ws.lambda[j].setZero();
       const stages::StaticTerms statics{&external, &inv_mass};
@@ -212,18 +225,24 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
       rep.converged = true;
       break;
     }
-    // Near the equilibrium (moves well inside the trust radius) a long step is a Gauss-Newton
-    // step of a Hessian without the loads' geometric stiffness: where that matters (heavy,
-    // sagging cables) it overshoots and the moves stop contracting, cycling about the minimum.
-    // Then shorten the step instead (more of the proximal term M/h^2, as in Levenberg-Marquardt)
-    // until they contract again.
+    // Near the equilibrium (moves well inside the trust radius) a long step can still overshoot
+    // (the Hessian has the joints' tension but not the parts of the loads' geometric stiffness
+    // that soften, nor how a contact's plane changes as the body slides): the bodies then swing
+    // back, each move against the one before. Then shorten the step (more of the proximal term
+    // M/h^2, as in Levenberg-Marquardt); while the moves keep their direction, however slowly they
+    // shrink, lengthen it.
     const bool local = move < 0.1 * trust;
-    if (local && move > 0.8 * last_accepted_move) {
+    double dot = 0.0;
+    for (int i = 0; i < nb; ++i) {
+      const Vec3 dp = s.p[i] - ws.p_prev[i];
+      dot += dp.dot(last_dp[i]);
+      last_dp[i] = dp;
+    }
+    if (local && dot < 0.0) {
       h = std::max(0.5 * h, o.first_step);
     } else {
       h = std::min(h * std::clamp(0.9 * std::sqrt(trust / std::max(move, 1e-300)), 1.0, kGrow), o.max_step);
     }
-    last_accepted_move = move;
   }
   for (int i = 0; i < nb; ++i) {
     s.v[i].setZero();

@@ -6,13 +6,15 @@
 // a sequence of implicit (backward Euler) steps of the undamped chain, each from rest:
 //   x_{k+1} = argmin_x  1/(2 h^2) |x - x_k|_M^2 + U(x),
 //   U = 1/2 sum_j C_j^T K_j C_j - sum_i m_i g . x_i + sum_c U_c(x),
-// a proximal Gauss-Newton iteration on the potential energy U with the pseudo-step h as its step
+// a proximal Newton iteration on the potential energy U with the pseudo-step h as its step
 // length. Each step is `inner_iterations` direct block-tridiagonal solves of all joints
-// (engine/solver.h, SolveJoints) with the loads linearised about the current state and the
-// contacts inside them as stiff springs (U_c: quadratic in the depth, linear beyond
-// contact_huber_depth). h grows after every accepted step (aiming each step's move at the trust
-// radius) and is cut when a step moves a body farther than the trust radius or raises U (a line
-// search on the energy). A mode of stiffness k and mass m loses the factor 1 / (1 + k h^2 / m) per
+// (engine/solver.h, SolveJoints) with the loads linearised about the current state, the joints'
+// tension as a rotational stiffness (their geometric stiffness, as in the dynamic step) and the
+// contacts inside them as stiff springs at their points on the bodies (U_c: quadratic in the
+// depth, linear beyond contact_huber_depth; a contact's force and its moment, so each body's
+// inverse mass is a 6x6 matrix). h grows after every accepted step (aiming each step's move at
+// the trust radius), is cut when a step moves a body farther than the trust radius or raises U
+// (a line search on the energy), and is shortened when successive moves swing back. A mode of stiffness k and mass m loses the factor 1 / (1 + k h^2 / m) per
 // step, so the soft modes that creep for seconds under the paper's damping converge in a few
 // steps (docs/MODEL.md, "The start state").
 #pragma once

@@ -238,7 +238,7 @@ inline Vec6 BodyDelta(const ChainState& s, const Scratch& ws, int i) {
 // The static solve's terms as the parts use them (null in the dynamic step).
 struct StaticInputs {
   const std::vector<Vec6>* external_move = nullptr;
-  const std::vector<Mat3>* inv_mass = nullptr;
+  const std::vector<Mat6>* inv_mass = nullptr;
 };
 
 // The lower triangle of D_j = (J W J^T)_jj + alpha~' and r_j; E_j into ws.schur_solve[j] (when
@@ -248,11 +248,7 @@ struct StaticInputs {
 //   TL = ba Ia ba^T + bb Ib bb^T + rt (wa + wb) rt^T     (rt = I for world rows)
 //   BL = g (Ib bb^T - Ia ba^T)                          (= TR^T)
 //   BR = g (Ia + Ib) g^T
-template <bool kStatic>
-inline void AssembleJoint(const ChainModel& m, Scratch& ws, int j, double h, bool damped, const StaticInputs& st,
-                          Mat6& sj, Vec6& zj) {
-  const std::vector<Vec6>* external_move = st.external_move;
-  const std::vector<Mat3>* inv_mass = st.inv_mass;
+inline void AssembleJoint(const ChainModel& m, Scratch& ws, int j, double h, bool damped, Mat6& sj, Vec6& zj) {
   const int nj = m.num_joints();
   const double inv_h2 = 1.0 / (h * h);
   const int a = j, b = j + 1;
@@ -265,21 +261,13 @@ inline void AssembleJoint(const ChainModel& m, Scratch& ws, int j, double h, boo
     const Mat3& ia = ws.inv_inertia_world[a];
     xa.noalias() = r.ba * ia;
     inv_i += ia;
-    if (kStatic && inv_mass) {
-      tl.noalias() += r.rt * (*inv_mass)[a] * r.rt.transpose();
-    } else {
-      tl.diagonal().array() += m.inv_mass(a);  // w A A^T = w I (A orthogonal)
-    }
+    tl.diagonal().array() += m.inv_mass(a);  // w A A^T = w I (A orthogonal)
   }
   if (dyn_b) {
     const Mat3& ib = ws.inv_inertia_world[b];
     xb.noalias() = r.bb * ib;
     inv_i += ib;
-    if (kStatic && inv_mass) {
-      tl.noalias() += r.rt * (*inv_mass)[b] * r.rt.transpose();
-    } else {
-      tl.diagonal().array() += m.inv_mass(b);
-    }
+    tl.diagonal().array() += m.inv_mass(b);
   }
   for (int c = 0; c < 3; ++c)
     for (int rr = c; rr < 3; ++rr) tl(rr, c) += xa.row(rr).dot(r.ba.row(c)) + xb.row(rr).dot(r.bb.row(c));
@@ -289,10 +277,8 @@ inline void AssembleJoint(const ChainModel& m, Scratch& ws, int j, double h, boo
   // to keep the matrix symmetric: alpha~ = alpha / h^2, gamma = alpha~ zeta h = alpha zeta / h.
   const Vec6& alpha = m.compliance(j);
   const Vec6 alpha_t = alpha * inv_h2;
-  // An external move (the static solve's h^2 W F_ext, see engine/equilibrium.cpp) enters the
-  // right-hand side as the linearised C(x + dx_ext) = C + J dx_ext, with weight one.
-  const Vec6 gamma = external_move ? Vec6::Ones() : damped ? Vec6(alpha.cwiseProduct(m.damping(j)) / h) : Vec6::Zero();
-  const Vec6 scale = external_move ? Vec6::Ones() : Vec6((Vec6::Ones() + gamma).cwiseInverse());
+  const Vec6 gamma = damped ? Vec6(alpha.cwiseProduct(m.damping(j)) / h) : Vec6::Zero();
+  const Vec6 scale = (Vec6::Ones() + gamma).cwiseInverse();
   for (int c = 0; c < 3; ++c)
     for (int rr = c; rr < 3; ++rr) {
       sj(rr, c) = tl(rr, c);
@@ -301,8 +287,8 @@ inline void AssembleJoint(const ChainModel& m, Scratch& ws, int j, double h, boo
   sj.bottomLeftCorner<3, 3>() = bl;
   sj.diagonal() += alpha_t.cwiseProduct(scale);
   // Relative motion this substep (kinematic bodies included) for Eq. 1's damping term.
-  const Vec6& da = external_move ? (*external_move)[a] : ws.body_delta[a];
-  const Vec6& db = external_move ? (*external_move)[b] : ws.body_delta[b];
+  const Vec6& da = ws.body_delta[a];
+  const Vec6& db = ws.body_delta[b];
   Vec6 jdx;
   if (world_rows) {
     jdx.head<3>() = db.head<3>() - da.head<3>();
@@ -319,9 +305,7 @@ inline void AssembleJoint(const ChainModel& m, Scratch& ws, int j, double h, boo
   const JointRows& r1 = ws.rows[j + 1];
   const Mat3 gw = r.g * ws.inv_inertia_world[b];
   Mat3 etl;
-  if (kStatic && inv_mass) {
-    etl.noalias() = -(r.rt * (*inv_mass)[b] * r1.rt.transpose());
-  } else if (world_rows && m.isotropic_translation(j + 1)) {
+  if (world_rows && m.isotropic_translation(j + 1)) {
     etl = Mat3::Identity() * -m.inv_mass(b);
   } else {
     etl.noalias() = -m.inv_mass(b) * (r.rt * r1.rt.transpose());
@@ -331,6 +315,35 @@ inline void AssembleJoint(const ChainModel& m, Scratch& ws, int j, double h, boo
   e.topRightCorner<3, 3>().noalias() = -xb * r1.g.transpose();
   e.bottomLeftCorner<3, 3>().noalias() = gw * r1.ba.transpose();
   e.bottomRightCorner<3, 3>().noalias() = -gw * r1.g.transpose();
+}
+
+// Joint j's Jacobian blocks for body a and body b as dense 6x6 matrices (columns dp, dtheta).
+inline void DenseJacobians(const JointRows& r, Mat6& ja, Mat6& jb) {
+  ja << -r.rt, r.ba, Mat3::Zero(), -r.g;
+  jb << r.rt, r.bb, Mat3::Zero(), r.g;
+}
+
+// The static solve's D_j, r_j and E_j: as AssembleJoint, with each free body's inverse mass W_i
+// a full 6x6 matrix (world frame; engine/equilibrium.cpp: the contacts' stiffness at their lever
+// arms couples a body's translation and rotation), so the blocks are formed densely:
+// D_j = J_a W_a J_a^T + J_b W_b J_b^T + alpha / h^2, r_j = -C - (alpha / h^2) lambda - J dx_ext,
+// E_j = J_{j,b} W_{j+1} J_{j+1,a}^T. No damping (an equilibrium has no velocity).
+inline void AssembleJointStatic(const ChainModel& m, Scratch& ws, int j, double h, const StaticInputs& st, Mat6& sj,
+                                Vec6& zj) {
+  const int nj = m.num_joints();
+  const int a = j, b = j + 1;
+  const std::vector<Mat6>& w = *st.inv_mass;
+  Mat6 ja, jb;
+  DenseJacobians(ws.rows[j], ja, jb);
+  sj = (m.compliance(j) / (h * h)).asDiagonal();
+  if (!m.kinematic(a)) sj.noalias() += ja * w[a] * ja.transpose();
+  if (!m.kinematic(b)) sj.noalias() += jb * w[b] * jb.transpose();
+  zj = -ws.constraint[j] - (m.compliance(j) / (h * h)).cwiseProduct(ws.lambda[j]);
+  if (st.external_move) zj.noalias() -= ja * (*st.external_move)[a] + jb * (*st.external_move)[b];
+  if (j + 1 == nj || m.kinematic(b)) return;
+  Mat6 ja1, jb1;
+  DenseJacobians(ws.rows[j + 1], ja1, jb1);
+  ws.schur_solve[j].noalias() = jb * w[b] * ja1.transpose();
 }
 
 // The block Cholesky step of joint j: Schur complement of the joints before, factor, forward
@@ -369,7 +382,7 @@ inline void BackSubstitute(const ChainModel& m, Scratch& ws) {
 template <bool kStatic>
 inline void ApplyCorrections(const ChainModel& m, ChainState& s, const Scratch& ws, const StaticInputs& st) {
   const std::vector<Vec6>* external_move = st.external_move;
-  const std::vector<Mat3>* inv_mass = st.inv_mass;
+  const std::vector<Mat6>* inv_mass = st.inv_mass;
   const int nj = m.num_joints();
   const int nb = m.num_bodies();
   for (int i = 0; i < nb; ++i) {
@@ -389,12 +402,17 @@ inline void ApplyCorrections(const ChainModel& m, ChainState& s, const Scratch& 
       gr.noalias() += r.ba.transpose() * dl.head<3>();
       gr.noalias() -= r.g.transpose() * dl.tail<3>();
     }
-    if (kStatic && inv_mass) {
-      s.p[i] += (*inv_mass)[i] * gp;
+    Vec3 rot;
+    if constexpr (kStatic) {
+      Vec6 g;
+      g << gp, gr;
+      const Vec6 dx = (*inv_mass)[i] * g;
+      s.p[i] += dx.head<3>();
+      rot = dx.tail<3>();
     } else {
       s.p[i] += m.inv_mass(i) * gp;
+      rot = ws.inv_inertia_world[i] * gr;
     }
-    Vec3 rot = ws.inv_inertia_world[i] * gr;
     if (external_move) {
       s.p[i] += (*external_move)[i].head<3>();
       rot += (*external_move)[i].tail<3>();
@@ -416,16 +434,21 @@ __attribute__((flatten))
 void SolveJointsImpl(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool damped, const StaticInputs& st) {
   const int nj = m.num_joints();
   const int nb = m.num_bodies();
-  for (int i = 0; i < nb; ++i) {
-    ws.inv_inertia_world[i] = kStatic || !ws.tensioned[i] ? InvInertiaWorld(m, s, i) : TensionedInvInertia(m, s, ws, i);
+  if constexpr (!kStatic) {
+    for (int i = 0; i < nb; ++i)
+      ws.inv_inertia_world[i] = !ws.tensioned[i] ? InvInertiaWorld(m, s, i) : TensionedInvInertia(m, s, ws, i);
+    for (int i = 0; i < nb; ++i) ws.body_delta[i] = BodyDelta(s, ws, i);
   }
-  for (int i = 0; i < nb; ++i) ws.body_delta[i] = BodyDelta(s, ws, i);
   for (int j = 0; j < nj; ++j) EvaluateJointRows(m, s, j, ws.constraint[j], &ws.rows[j]);
   ws.factor_failed = -1;
   for (int j = 0; j < nj; ++j) {
     Mat6 sj;
     Vec6 zj;
-    AssembleJoint<kStatic>(m, ws, j, h, damped, st, sj, zj);
+    if constexpr (kStatic) {
+      AssembleJointStatic(m, ws, j, h, st, sj, zj);
+    } else {
+      AssembleJoint(m, ws, j, h, damped, sj, zj);
+    }
     FactorJoint(m, ws, j, sj, zj);
   }
   BackSubstitute(m, ws);

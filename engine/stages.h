@@ -10,8 +10,8 @@ using internal::Scratch;
 
 // Stage 0 (dynamic step). The joints' tension as a rotational stiffness per body (their
 // geometric stiffness, engine/solver.cpp), from the state at the substep's start: Predict and
-// SolveJoints (not the static solve) then use (I_world + h^2 K)^-1 as the rotational inverse
-// mass, SolveContacts the joint solve's. Needs ws.substep_h set.
+// SolveJoints then use (I_world + h^2 K)^-1 as the rotational inverse mass, SolveContacts the
+// joint solve's. Needs ws.substep_h set. (The static solve adds h^2 K into its own W.)
 void TensionStiffness(const ChainModel& m, const ChainState& s, Scratch& ws);
 // Stage 1. Saves the poses as the substep's start; free bodies take an explicit step under
 // gravity and constant loads, kinematic bodies move a fraction `frac` of the way to their target.
@@ -24,11 +24,12 @@ void Predict(const ChainModel& m, ChainState& s, Scratch& ws, double h, double f
 // `damped` = false drops Eq. 1's damping term (the static solve: equilibrium has no velocity).
 // The static solve's terms (engine/equilibrium.cpp). Per body: `external_move`, a move the solve
 // adds and linearises about instead of predicting it (dp, then a world rotation vector; zero for
-// kinematic bodies); `inv_mass` (optional), a world-frame 3x3 translational inverse mass that
-// replaces 1/m (contacts as stiff springs: (m I + h^2 sum k n n^T)^-1).
+// kinematic bodies); `inv_mass` (required), each body's world-frame 6x6 inverse mass W (columns
+// dp, dtheta) that replaces diag(1/m, I^-1): with the joints' tension and the contacts as stiff
+// springs at their lever arms, W = (diag(m I, I_w + h^2 K_t) + h^2 sum k J_c J_c^T)^-1.
 struct StaticTerms {
   const std::vector<Vec6>* external_move = nullptr;
-  const std::vector<Mat3>* inv_mass = nullptr;
+  const std::vector<Mat6>* inv_mass = nullptr;
 };
 // `statics` given: the static solve's step (damping off).
 void SolveJoints(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool damped,

@@ -78,7 +78,12 @@ class Optimize(unittest.TestCase):
         written = cablepath.optimize(sc, out=os.path.join(self.tmp, "text"), threads=1)
         self.assertEqual(study.result_json, written.result_json)
         self.assertEqual(study.pvs_csv, written.pvs_csv)
-        self.assertEqual(study.result["motions"][0]["D3"], 2)
+        # Read back as the command wrote it: nod's |D3| (not zero: the mini scenario has a d*).
+        cli_out = os.path.join(self.tmp, "text-cli")
+        run([CLI, "optimize", MINI_SCENARIO, "--out", cli_out, "--no-view", "--quiet"])
+        d3 = cablepath.read_result(cli_out)["motions"][0]["D3"]
+        self.assertGreater(d3, 0)
+        self.assertEqual(study.result["motions"][0]["D3"], d3)
 
     def test_output_over_an_input_is_refused(self):
         with self.assertRaises(ValueError) as e:

@@ -388,7 +388,7 @@ DenseCase RandomCase(unsigned seed) {
 }
 
 // The dense reference's dlambda (stacked per joint), in the solver's rows.
-Eigen::VectorXd DenseSolve(const DenseCase& c, bool damped, const std::vector<Mat3>* inv_mass,
+Eigen::VectorXd DenseSolve(const DenseCase& c, bool damped, const std::vector<Mat6>* inv_mass,
                            const std::vector<Vec6>* external_move) {
   const ChainModel& m = c.model;
   const ChainState& s = c.state;
@@ -397,9 +397,11 @@ Eigen::VectorXd DenseSolve(const DenseCase& c, bool damped, const std::vector<Ma
   Eigen::VectorXd C(6 * nj), dx(6 * nb), alpha_t(6 * nj), gamma(6 * nj), lambda(6 * nj);
   Eigen::MatrixXd W = Eigen::MatrixXd::Zero(6 * nb, 6 * nb);
   for (int i = 0; i < nb; ++i) {
-    if (!m.kinematic(i)) {
+    if (!m.kinematic(i) && inv_mass) {
+      W.block<6, 6>(6 * i, 6 * i) = (*inv_mass)[i];  // the static solve's full 6x6 W
+    } else if (!m.kinematic(i)) {
       const Mat3 r = s.q[i].toRotationMatrix();
-      W.block<3, 3>(6 * i, 6 * i) = inv_mass ? (*inv_mass)[i] : Mat3(Mat3::Identity() * m.inv_mass(i));
+      W.block<3, 3>(6 * i, 6 * i) = Mat3::Identity() * m.inv_mass(i);
       W.block<3, 3>(6 * i + 3, 6 * i + 3) = r * m.inv_inertia(i).asDiagonal() * r.transpose();
       // The dynamic step's rotational inverse mass (I + h^2 K)^-1, K the tension of the body's
       // joints with equal translational springs: the force f = -kappa (x_b - x_a) on b (-f on a)
@@ -533,16 +535,22 @@ TEST(DirectSolve, BlockTridiagonalSolveEqualsDenseLdltWithin1e9) {
     const std::string what = "seed " + std::to_string(seed);
     compare(SolverDlambda(c, true, nullptr), DenseSolve(c, true, nullptr, nullptr), what + " damped");
     compare(SolverDlambda(c, false, nullptr), DenseSolve(c, false, nullptr, nullptr), what + " undamped");
-    // The static solve's terms: a 3x3 translational inverse mass per body (SPD) and an external move.
+    // The static solve's terms: a full 6x6 inverse mass per body (SPD, translation and rotation
+    // coupled as contacts at a lever arm couple them) and an external move.
     std::mt19937 rng(seed);
     auto u = [&] { return std::uniform_real_distribution<double>(-1, 1)(rng); };
-    std::vector<Mat3> inv_mass(c.model.num_bodies(), Mat3::Zero());
+    std::vector<Mat6> inv_mass(c.model.num_bodies(), Mat6::Zero());
     std::vector<Vec6> move(c.model.num_bodies(), Vec6::Zero());
     for (int i = 0; i < c.model.num_bodies(); ++i) {
       if (c.model.kinematic(i)) continue;
-      Mat3 a;
-      for (int k = 0; k < 9; ++k) a(k / 3, k % 3) = u();
-      inv_mass[i] = c.model.inv_mass(i) * (Mat3::Identity() + 0.5 * a * a.transpose());
+      const Mat3 r = c.state.q[i].toRotationMatrix();
+      Mat6 base = Mat6::Zero(), a;
+      base.topLeftCorner<3, 3>() = Mat3::Identity() * c.model.inv_mass(i);
+      base.bottomRightCorner<3, 3>() = r * c.model.inv_inertia(i).asDiagonal() * r.transpose();
+      for (int k = 0; k < 36; ++k) a(k / 6, k % 6) = u();
+      // W^1/2 (I + 0.5 A A^T) W^1/2 of the diagonal W: SPD, with off-diagonal blocks at its scale.
+      const Mat6 half = base.llt().matrixL();
+      inv_mass[i] = half * (Mat6::Identity() + 0.5 * a * a.transpose()) * half.transpose();
       for (int k = 0; k < 6; ++k) move[i][k] = 1e-4 * u();
     }
     stages::StaticTerms statics{&move, &inv_mass};

@@ -258,8 +258,9 @@ namespace {
 // The KR5 cell (real STL meshes from dart-doc: every contact with the arm goes through FCL's mesh
 // queries), cut to three PVs: G1 at 280 mm with S = 63, 64, 65. Run through (no stop at the first
 // violation), 63 and 64 sag onto the forearm during the motion and stay on it; 65 rests on it
-// already while settling (not_settled). Each record bit-identical at 1, 2 and 8 threads, pvs.csv
-// byte for byte, and a PV run again on its own, after the others, gives its record again.
+// already in its start state (settled there: the static solve with the contacts' moments). Each
+// record bit-identical at 1, 2 and 8 threads, pvs.csv byte for byte, and a PV run again on its
+// own, after the others, gives its record again.
 TEST(Determinism, MeshContactRecordsBitIdenticalAtOneTwoAndEightThreads) {
   Scenario sc = LoadScenario(std::string(CABLEPATH_SOURCE_DIR) + "/data/scenarios/kr5-transit.yaml");
   for (const RobotLink& link : sc.robot->links)
@@ -278,7 +279,8 @@ TEST(Determinism, MeshContactRecordsBitIdenticalAtOneTwoAndEightThreads) {
   ASSERT_EQ(seg.pvs.size(), 3u);
   EXPECT_GT(seg.pvs[0].run.max_impulse.value, 0.0);
   EXPECT_GT(seg.pvs[1].run.max_impulse.value, 0.0);
-  EXPECT_EQ(seg.pvs[2].run.status, RunStatus::kNotSettled) << seg.pvs[2].run.message;
+  EXPECT_EQ(seg.pvs[2].run.status, RunStatus::kOk) << seg.pvs[2].run.message;
+  EXPECT_GT(seg.pvs[2].run.max_impulse.value, 0.0);
   const std::string csv = PvsCsv(sc, runs[0]);
   for (size_t r = 1; r < runs.size(); ++r) {
     const std::string what = std::to_string(r == 1 ? 2 : 8) + " threads";

@@ -136,8 +136,15 @@ TEST(Program, CutDownScenarioIsTheIntersectionOfItsMotions) {
   ExpectSameDecisions(full, k.ref, k.per_motion, k.sc.thresholds, true);
   const ProgramResult pruned = OptimizeProgram(k.sc, prog, k.motions, Options(false));
   ExpectSameDecisions(pruned, k.ref, k.per_motion, k.sc.thresholds, false);
-  // A PV that failed in one motion is simulated in no other, so fewer runs than D0 x motions.
-  long long runs = 0, all = 0;
+  // A PV that failed in one motion is simulated in no other. Listed the other way round (turn-j4
+  // first, which rejects what nod accepts), the same decisions with fewer runs than D0 x motions.
+  ProgramSpec reversed = prog;
+  std::reverse(reversed.motions.begin(), reversed.motions.end());
+  const std::vector<Motion> reversed_motions(k.motions.rbegin(), k.motions.rend());
+  const std::vector<MotionResult> reversed_per_motion(k.per_motion.rbegin(), k.per_motion.rend());
+  const ProgramResult turned = OptimizeProgram(k.sc, reversed, reversed_motions, Options(true));
+  ExpectSameDecisions(turned, k.ref, reversed_per_motion, k.sc.thresholds, true);
+  long long runs = 0, all = 0, turned_runs = 0;
   for (size_t n = 0; n < full.pvs.size(); ++n) {
     for (const ProgramPv& pp : full.pvs[n]) {
       runs += pp.runs;
@@ -145,9 +152,16 @@ TEST(Program, CutDownScenarioIsTheIntersectionOfItsMotions) {
         EXPECT_EQ(pp.runs, pp.rejected_in + 1);
       }
     }
+    for (const ProgramPv& pp : turned.pvs[n]) {
+      turned_runs += pp.runs;
+      if (pp.rejected_in >= 0) {
+        EXPECT_EQ(pp.runs, pp.rejected_in + 1);
+      }
+    }
     all += static_cast<long long>(full.pvs[n].size()) * 2;
   }
-  EXPECT_LT(runs, all);
+  EXPECT_LE(runs, all);
+  EXPECT_LT(turned_runs, all);
   long long pruned_runs = 0;
   for (long long r : pruned.runs) pruned_runs += r;
   EXPECT_LE(pruned_runs, runs);
