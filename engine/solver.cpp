@@ -328,8 +328,13 @@ inline void DenseJacobians(const JointRows& r, Mat6& ja, Mat6& jb) {
 // arms couples a body's translation and rotation), so the blocks are formed densely:
 // D_j = J_a W_a J_a^T + J_b W_b J_b^T + alpha / h^2, r_j = -C - (alpha / h^2) lambda - J dx_ext,
 // E_j = J_{j,b} W_{j+1} J_{j+1,a}^T. No damping (an equilibrium has no velocity).
-inline void AssembleJointStatic(const ChainModel& m, Scratch& ws, int j, double h, const StaticInputs& st, Mat6& sj,
-                                Vec6& zj) {
+// Not inlined into the flattened joint solve: the static solve is not the hot loop, and its dense
+// 6x6 products, flattened, multiply the file's compile time (several minutes under the sanitizers).
+#if defined(__GNUC__)
+__attribute__((noinline))
+#endif
+static void
+AssembleJointStatic(const ChainModel& m, Scratch& ws, int j, double h, const StaticInputs& st, Mat6& sj, Vec6& zj) {
   const int nj = m.num_joints();
   const int a = j, b = j + 1;
   const std::vector<Mat6>& w = *st.inv_mass;
