@@ -67,6 +67,8 @@ int Optimize(const std::vector<std::string>& argv) {
     throw std::invalid_argument("option --pv-timeout: expected 0 to " +
                                 std::to_string(static_cast<long long>(SuperviseOptions::kMaxPvTimeout)) + " s, got " +
                                 pv_timeout_text);
+  if (no_supervisor && !pv_timeout_text.empty())
+    throw std::invalid_argument("option --pv-timeout: the supervisor watches for hangs, and --no-supervisor runs none");
   const Scenario sc = LoadScenario(positional[0]);
   OptimizeOptions opt;
   opt.threads = Threads(threads_text);

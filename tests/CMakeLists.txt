@@ -139,6 +139,14 @@ add_test(NAME cli.optimize_out_is_the_urdf
 add_test(NAME cli.optimize_out_takes_no_option
   COMMAND ${EXPECT_ERROR} "option --out: expected a value, got the option '--quiet'" $<TARGET_FILE:cablepath>
           optimize ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml --out --quiet)
+add_test(NAME cli.optimize_pv_timeout_limit
+  COMMAND ${EXPECT_ERROR} "option --pv-timeout: expected 0 to 1000000 s, got -1"
+          $<TARGET_FILE:cablepath> optimize ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml --pv-timeout -1
+          --out ${PROJECT_BINARY_DIR}/never-written)
+add_test(NAME cli.optimize_pv_timeout_needs_the_supervisor
+  COMMAND ${EXPECT_ERROR} "option --pv-timeout: the supervisor watches for hangs, and --no-supervisor runs none"
+          $<TARGET_FILE:cablepath> optimize ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml --pv-timeout 5
+          --no-supervisor --out ${PROJECT_BINARY_DIR}/never-written)
 add_test(NAME cli.optimize_threads_limit
   COMMAND ${EXPECT_ERROR} "option --threads: expected a whole number from 0 to 256, got 100000"
           $<TARGET_FILE:cablepath> optimize ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml --threads 100000
