@@ -32,11 +32,11 @@ struct Scratch {
   std::vector<Mat3> inv_inertia_world;  // 1/(kg m^2), refreshed each joint solve
   std::vector<Vec6> body_delta;         // (p - p_prev, rotation since substep start) per body
   // The joints' tension about each body's centre (N m/rad, world; engine/stages.h), set at every
-  // substep's start by the dynamic step; `tensioned` where it is not zero. The static solve
-  // ignores both.
+  // substep's start by the dynamic step and at every implicit step by the static solve;
+  // `tensioned` where it is not zero.
   std::vector<Mat3> tension_stiffness;
   std::vector<char> tensioned;
-  double substep_h = 0.0;  // s, the dynamic step's substep
+  double substep_h = 0.0;  // s, the dynamic step's substep (the static solve's pseudo-step there)
   // Per joint.
   std::vector<Vec6> lambda;       // accumulated multipliers this substep
   std::vector<Vec6> constraint;   // C(x)

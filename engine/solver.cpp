@@ -340,10 +340,11 @@ AssembleJointStatic(const ChainModel& m, Scratch& ws, int j, double h, const Sta
   const std::vector<Mat6>& w = *st.inv_mass;
   Mat6 ja, jb;
   DenseJacobians(ws.rows[j], ja, jb);
-  sj = (m.compliance(j) / (h * h)).asDiagonal();
+  const Vec6 alpha_t = m.compliance(j) / (h * h);
+  sj = alpha_t.asDiagonal();
   if (!m.kinematic(a)) sj.noalias() += ja * w[a] * ja.transpose();
   if (!m.kinematic(b)) sj.noalias() += jb * w[b] * jb.transpose();
-  zj = -ws.constraint[j] - (m.compliance(j) / (h * h)).cwiseProduct(ws.lambda[j]);
+  zj = -ws.constraint[j] - alpha_t.cwiseProduct(ws.lambda[j]);
   if (st.external_move) zj.noalias() -= ja * (*st.external_move)[a] + jb * (*st.external_move)[b];
   if (j + 1 == nj || m.kinematic(b)) return;
   Mat6 ja1, jb1;
