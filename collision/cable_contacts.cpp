@@ -105,6 +105,8 @@ struct CableContacts::Impl {
   bool NearObstacle(const ChainState& s, int b, int o, double reach) const;
   AxisDistance PrimitiveDistance(const ChainState& s, int b, int o) const;
   AxisDistance FclDistance(const ChainState& s, int b, int o, const fcl::Transform3d& X);
+  // The plane of body b whose axis is inside box or cylinder o.
+  ContactPlane PrimitivePenetration(const ChainState& s, int b, int o) const;
   // Appends the planes of body b inside obstacle o; returns the number of failed queries.
   int Penetration(const ChainState& s, int b, int o, const fcl::Transform3d& X, std::vector<ContactPlane>& out);
 
@@ -203,8 +205,10 @@ void CableContacts::SetLinkPoses(const std::vector<Pose>& X_WL, double dt) {
 // 2. Primitive shapes: boxes (closed form) and cylinders (convex line search), the distance of
 //    the sub-segment's axis segment in the shape's frame.
 // 3. FCL: any other shape (meshes), FCL's GJK distance of the axis segment.
-// 4. Penetration: where the axis is inside the obstacle, FCL's contacts of the whole capsule.
-// A contact within the margin of stages 2-3 is one plane; stage 4 gives one per FCL contact.
+// 4. Penetration: where the axis is inside the obstacle, the axis's deepest point (closed form
+//    for boxes and cylinders), or FCL's contacts of the whole capsule (meshes).
+// A contact within the margin of stages 2-3 is one plane; stage 4 gives one, or one per FCL
+// contact for a mesh.
 
 bool CableContacts::Impl::NearObstacle(const ChainState& s, int b, int o, double reach) const {
   const Box3 sphere{s.p[b].array() - reach, s.p[b].array() + reach};
@@ -221,6 +225,19 @@ CableContacts::Impl::AxisDistance CableContacts::Impl::PrimitiveDistance(const C
   const SegmentBoxResult sb = is_box[o] ? SegmentBoxDistance(a_G, b_G, local_half[o])
                                         : SegmentCylinderDistance(a_G, b_G, cylinder[o].x(), cylinder[o].y());
   return AxisDistance{true, sb.distance, X_WG[o] * sb.on_segment, X_WG[o] * sb.on_box};
+}
+
+ContactPlane CableContacts::Impl::PrimitivePenetration(const ChainState& s, int b, int o) const {
+  const Quat q_GW = X_WG[o].q.conjugate();
+  const Vec3 half_axis = s.q[b] * Vec3(half_length, 0, 0);
+  const Vec3 a_G = q_GW * (s.p[b] - half_axis - X_WG[o].p);
+  const Vec3 b_G = q_GW * (s.p[b] + half_axis - X_WG[o].p);
+  const SegmentPenetration sp = is_box[o] ? SegmentBoxPenetration(a_G, b_G, local_half[o])
+                                          : SegmentCylinderPenetration(a_G, b_G, cylinder[o].x(), cylinder[o].y());
+  // The plane is the nearest face's, through its point; the body's point is the capsule's
+  // surface below the axis's deepest point (its gap: -(depth + radius)).
+  const Vec3 normal = X_WG[o].q * sp.normal;
+  return Plane(s, b, o, X_WG[o] * sp.on_surface, normal, X_WG[o] * sp.on_segment - radius * normal);
 }
 
 CableContacts::Impl::AxisDistance CableContacts::Impl::FclDistance(const ChainState& s, int b, int o,
@@ -300,11 +317,13 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s, std::ve
         ++failed_queries_;
         continue;
       }
-      const fcl::Transform3d X = ToFcl(Pose{s.p[b], (s.q[b] * m.q_BG).normalized()});
       // Distance of the capsule's axis segment: the capsule's signed distance is that minus the
       // radius, exact while the axis stays outside the obstacle (penetration up to one radius).
-      const Impl::AxisDistance d = (m.is_box[o] || m.is_cylinder[o]) ? m.PrimitiveDistance(s, b, o)  // 2.
-                                                                     : m.FclDistance(s, b, o, X);    // 3.
+      const bool primitive = m.is_box[o] || m.is_cylinder[o];
+      fcl::Transform3d X;
+      if (!primitive) X = ToFcl(Pose{s.p[b], (s.q[b] * m.q_BG).normalized()});
+      const Impl::AxisDistance d = primitive ? m.PrimitiveDistance(s, b, o)  // 2.
+                                             : m.FclDistance(s, b, o, X);    // 3.
       if (!d.ok) {
         ++failed_queries_;
         continue;
@@ -315,7 +334,11 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s, std::ve
         out.push_back(m.Plane(s, b, o, d.on_obstacle, normal, d.on_axis - m.radius * normal));
         continue;
       }
-      failed_queries_ += m.Penetration(s, b, o, X, out);  // 4.
+      if (primitive) {  // 4. the axis inside a box or cylinder: its deepest point, closed form
+        out.push_back(m.PrimitivePenetration(s, b, o));
+        continue;
+      }
+      failed_queries_ += m.Penetration(s, b, o, X, out);  // 4. inside a mesh: FCL
     }
   }
 }

@@ -126,3 +126,137 @@ SegmentBoxResult SegmentCylinderDistance(const Vec3& a, const Vec3& b, double r,
 }
 
 }  // namespace cablepath
+
+namespace cablepath {
+namespace {
+
+// Signed distance inside-or-on the box (the largest face piece |p_i| - h_i) and its face: axis
+// i and sign. The first largest piece wins a tie (x before y before z, + before -).
+double BoxInsideDistance(const Vec3& p, const Vec3& half, int* axis, double* sign) {
+  double best = -INFINITY;
+  for (int i = 0; i < 3; ++i) {
+    for (double s : {1.0, -1.0}) {
+      const double g = s * p[i] - half[i];
+      if (g > best) {
+        best = g;
+        *axis = i;
+        *sign = s;
+      }
+    }
+  }
+  return best;
+}
+
+// Inside the cylinder: max(rho - r, |z| - h_z), and whether the radial piece is the largest.
+double CylinderInsideDistance(const Vec3& p, double r, double hz, bool* radial) {
+  const double gr = std::hypot(p.x(), p.y()) - r;
+  const double gz = std::abs(p.z()) - hz;
+  *radial = gr >= gz;
+  return std::max(gr, gz);
+}
+
+// Keeps the candidate t in [0, 1] with the least g; ties keep the earlier candidate.
+struct Deepest {
+  double t = 0.0, g = INFINITY;
+  template <typename G>
+  void Try(double cand, const G& g_of) {
+    if (!(cand >= 0.0 && cand <= 1.0)) return;
+    const double v = g_of(cand);
+    if (v < g) {
+      g = v;
+      t = cand;
+    }
+  }
+};
+
+// Real roots of A t^2 + B t + C = 0 (A may vanish), at most two, passed to `f`.
+template <typename F>
+void QuadraticRoots(double A, double B, double C, const F& f) {
+  const double scale = std::max({std::abs(A), std::abs(B), std::abs(C)});
+  if (!(scale > 0.0)) return;
+  if (std::abs(A) <= 1e-12 * scale) {
+    if (B != 0.0) f(-C / B);
+    return;
+  }
+  const double disc = B * B - 4.0 * A * C;
+  if (disc < 0.0) return;
+  // The root of larger magnitude first, then the other from the product C / A (no cancellation).
+  const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
+  if (q != 0.0) {
+    f(q / A);
+    f(C / q);
+  } else {
+    f(0.0);
+  }
+}
+
+}  // namespace
+
+SegmentPenetration SegmentBoxPenetration(const Vec3& a, const Vec3& b, const Vec3& half) {
+  const Vec3 d = b - a;
+  int axis = 0;
+  double sign = 1.0;
+  auto g = [&](double t) { return BoxInsideDistance(a + t * d, half, &axis, &sign); };
+  Deepest best;
+  best.Try(0.0, g);
+  best.Try(1.0, g);
+  // Crossings of two face pieces s_i p_i - h_i = s_k p_k - h_k (linear in t).
+  for (int i = 0; i < 3; ++i) {
+    for (double si : {1.0, -1.0}) {
+      for (int k = i; k < 3; ++k) {
+        for (double sk : {1.0, -1.0}) {
+          if (k == i && sk >= si) continue;
+          const double slope = si * d[i] - sk * d[k];
+          if (slope == 0.0) continue;
+          best.Try(((sk * a[k] - half[k]) - (si * a[i] - half[i])) / slope, g);
+        }
+      }
+    }
+  }
+  SegmentPenetration r;
+  r.on_segment = a + best.t * d;
+  const double gmin = BoxInsideDistance(r.on_segment, half, &axis, &sign);
+  r.depth = std::max(0.0, -gmin);
+  r.normal = Vec3::Zero();
+  r.normal[axis] = sign;
+  r.on_surface = r.on_segment + r.depth * r.normal;
+  return r;
+}
+
+SegmentPenetration SegmentCylinderPenetration(const Vec3& a, const Vec3& b, double radius, double hz) {
+  const Vec3 d = b - a;
+  bool radial = false;
+  auto g = [&](double t) { return CylinderInsideDistance(a + t * d, radius, hz, &radial); };
+  Deepest best;
+  best.Try(0.0, g);
+  best.Try(1.0, g);
+  const Eigen::Vector2d u = a.head<2>(), v = d.head<2>();
+  // The radial piece's own minimum (nearest approach to the axis).
+  if (v.squaredNorm() > 0.0) best.Try(-u.dot(v) / v.squaredNorm(), g);
+  // The two axial pieces cross at z = 0.
+  if (d.z() != 0.0) best.Try(-a.z() / d.z(), g);
+  // The radial piece crosses an axial one: rho(t) = L(t) = s z(t) - h_z + r, L >= 0; squared,
+  // |u + t v|^2 = (l0 + l1 t)^2.
+  for (double s : {1.0, -1.0}) {
+    const double l0 = s * a.z() - hz + radius, l1 = s * d.z();
+    QuadraticRoots(v.squaredNorm() - l1 * l1, 2.0 * (u.dot(v) - l0 * l1), u.squaredNorm() - l0 * l0,
+                   [&](double t) { best.Try(t, g); });
+  }
+  SegmentPenetration r;
+  r.on_segment = a + best.t * d;
+  const double gmin = CylinderInsideDistance(r.on_segment, radius, hz, &radial);
+  r.depth = std::max(0.0, -gmin);
+  const double rho = std::hypot(r.on_segment.x(), r.on_segment.y());
+  if (radial) {
+    // On the axis every radial direction is nearest: the one across the segment's own, or x.
+    Eigen::Vector2d n2 = rho > 0.0 ? Eigen::Vector2d(r.on_segment.head<2>() / rho) : Eigen::Vector2d(-v.y(), v.x());
+    if (rho == 0.0) n2 = n2.squaredNorm() > 0.0 ? Eigen::Vector2d(n2.normalized()) : Eigen::Vector2d(1.0, 0.0);
+    r.normal = Vec3(n2.x(), n2.y(), 0.0);
+  } else {
+    r.normal = Vec3(0.0, 0.0, r.on_segment.z() >= 0.0 ? 1.0 : -1.0);
+  }
+  r.on_surface = r.on_segment + r.depth * r.normal;
+  return r;
+}
+
+}  // namespace cablepath

@@ -1,5 +1,5 @@
 // cablepath collision: distances between a line segment and a box or a cylinder, in the shape's
-// frame (closed form for the box).
+// frame (closed form for the box), and the deepest point of a segment inside one (closed form).
 // The squared distance from s(t) = a + t (b - a) to the box is a convex, piecewise quadratic
 // function of t; its pieces change where a coordinate of s(t) crosses a face plane (at most six
 // breakpoints), and each piece is minimised in closed form.
@@ -21,5 +21,22 @@ SegmentBoxResult SegmentBoxDistance(const Vec3& a, const Vec3& b, const Vec3& ha
 // convex set is convex along the segment; it is minimised by golden-section search to 1e-9 of
 // the segment's length (then exact for that point).
 SegmentBoxResult SegmentCylinderDistance(const Vec3& a, const Vec3& b, double radius, double half_length);
+
+// The deepest point of a segment that touches or enters the shape (shape frame). The signed
+// distance of a point to a convex shape, sd(p) (< 0 inside), is convex, so along the segment
+// g(t) = sd(a + t (b - a)) is convex; inside a box it is the largest of six linear pieces
+// (|p_i| - h_i), inside a cylinder of a radial piece (rho - r, convex) and two linear ones
+// (|z| - h_z). Its minimum lies at an end, at a crossing of two pieces or at the radial piece's
+// own minimum: a handful of candidates, each evaluated exactly. This is the continuation inside
+// the shape of SegmentBoxDistance's nearest point (g = the distance outside), so a contact moves
+// continuously as the segment enters.
+struct SegmentPenetration {
+  double depth = 0.0;           // m, -min g (>= 0): how far the deepest point is inside
+  Vec3 on_segment;              // that point
+  Vec3 normal = Vec3::UnitZ();  // outward unit normal of the nearest face there
+  Vec3 on_surface;              // on_segment + depth * normal, on the shape's surface
+};
+SegmentPenetration SegmentBoxPenetration(const Vec3& a, const Vec3& b, const Vec3& half);
+SegmentPenetration SegmentCylinderPenetration(const Vec3& a, const Vec3& b, double radius, double half_length);
 
 }  // namespace cablepath

@@ -1,5 +1,5 @@
-// Contacts between a cable and obstacles: resting on a box, clearing everything, dragged across an
-// edge, and determinism across threads on a box and on a mesh (FCL).
+// Contacts between a cable and obstacles: resting on a box, pushed out of a box it started inside,
+// the plane of an axis inside a cylinder, clearing everything, dragged across an edge, and determinism across threads on a box and on a mesh (FCL).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -105,6 +105,80 @@ TEST(Contact, CableRestsOnAMeshAsOnTheSameBox) {
   d.Run(4.0);
   EXPECT_GT(MeasureCable(d.cable, d.state, d.last).max_impulse, 0.0);
   EXPECT_LT(Penetration(d.cable, d.state, 0.0, 0.5 * d.cable.properties().diameter), 0.5e-3);
+  EXPECT_EQ(d.contacts.failed_queries(), 0);
+}
+
+// The cable laid out level below the top of an obstacle (its axes inside, so the contacts come
+// from the deepest point of each axis, not its distance): it is pushed up out of the obstacle
+// and rests on it. `inside` measures the deepest penetration of any capsule.
+// Resting on it, not fallen through it: the middle sub-segment (above the obstacle's top, at
+// x = 0.075) ends up above `top`.
+template <typename Inside>
+void CheckPushedOut(std::shared_ptr<const CollisionWorld> world, double guide_z, double top, const Inside& inside) {
+  Draped d(world, 60, SideGuide(Vec3(0, 0, guide_z)), SideGuide(Vec3(0.15, 0, guide_z)));
+  const double r = 0.5 * d.cable.properties().diameter;
+  ASSERT_GT(inside(d.cable, d.state, r), r + 2e-3);  // started with the axes inside
+  d.Run(4.0);
+  EXPECT_GT(MeasureCable(d.cable, d.state, d.last).max_impulse, 0.0);
+  EXPECT_LT(inside(d.cable, d.state, r), 0.5e-3);
+  const Vec3 middle = d.state.p[d.cable.BodyOf(d.cable.sub_segments() / 2)];
+  EXPECT_NEAR(middle.x(), 0.075, 0.01);
+  EXPECT_GT(middle.z(), top);
+  EXPECT_EQ(d.contacts.failed_queries(), 0);
+}
+
+TEST(Contact, CableStartedInsideABoxIsPushedOutOfIt) {
+  // Box x in [0.03, 0.12] (the guides stay outside it), top at z = 6 mm; the cable 3 mm below.
+  const Vec3 half(0.045, 0.15, 0.05), centre(0.075, 0, 0.006 - 0.05);
+  // Penetration of a capsule: r minus its axis's signed distance from the box, sampled along it.
+  auto inside = [&](const Cable& c, const ChainState& s, double r) {
+    double worst = 0.0;
+    for (int k = 0; k < c.sub_segments(); ++k) {
+      const int b = c.BodyOf(k);
+      const Vec3 half_axis = s.q[b] * Vec3(0.5 * c.properties().pitch, 0, 0);
+      for (int i = 0; i <= 10; ++i) {
+        const Vec3 p = (s.p[b] + (i / 5.0 - 1.0) * half_axis - centre).cwiseAbs() - half;
+        const double sd = p.maxCoeff() > 0.0 ? p.cwiseMax(0.0).norm() : p.maxCoeff();
+        worst = std::max(worst, r - sd);
+      }
+    }
+    return worst;
+  };
+  CheckPushedOut(BoxWorld(2.0 * half, centre), 0.003, 0.006, inside);
+}
+
+TEST(Contact, AxisInsideACylinderGetsThePlaneOfItsDeepestPoint) {
+  // A cylinder of radius 40 mm along y (a robot link's geometry) with its axis through
+  // (0.075, y, -0.034), and one sub-segment put inside it, its axis along x from x = 0.0825 to
+  // 0.0875 at z = -0.004. Expected, by hand: the deepest point of that axis is its end nearest the
+  // cylinder's axis, x = 0.0825; the plane's normal points from the cylinder's axis to it; the
+  // capsule's surface below it is (radius - distance + r) inside.
+  const double radius = 0.04;
+  const Vec3 axis_point(0.075, 0, -0.034);
+  RobotModel robot;
+  robot.name = "one_cylinder";
+  CollisionGeometry cyl;
+  cyl.type = GeometryType::kCylinder;
+  cyl.size = Vec3(radius, 0.3, 0);
+  cyl.X_LG = Pose{axis_point, Quat(Eigen::AngleAxisd(M_PI / 2, Vec3::UnitX()))};
+  robot.links.push_back(RobotLink{"base", -1, {cyl}});
+  auto world = std::make_shared<const CollisionWorld>(&robot, std::vector<Fixture>{});
+  Draped d(world, 60, SideGuide(Vec3(0, 0, 0.1)), SideGuide(Vec3(0.15, 0, 0.1)));
+  const int k = 30, b = d.cable.BodyOf(k);
+  d.state.p[b] = Vec3(0.085, 0.0, -0.004);
+  d.state.q[b] = Quat::Identity();  // the sub-segment's axis is its body x
+  std::vector<ContactPlane> planes;
+  d.contacts.Detect(d.cable.model(), d.state, planes);
+  const ContactPlane* plane = nullptr;
+  for (const ContactPlane& c : planes)
+    if (c.body == b) plane = &c;
+  ASSERT_NE(plane, nullptr);
+  const Vec3 deepest(0.0825, 0.0, -0.004);
+  const Vec3 out = Vec3(deepest.x() - axis_point.x(), 0.0, deepest.z() - axis_point.z());
+  const double r = 0.5 * d.cable.properties().diameter;
+  EXPECT_NEAR((plane->normal - out.normalized()).norm(), 0.0, 1e-12);
+  EXPECT_NEAR(ContactDepth(d.state, *plane), out.norm() - radius - r, 1e-12);
+  EXPECT_NEAR((d.state.p[b] + d.state.q[b] * plane->r_local - (deepest - r * out.normalized())).norm(), 0.0, 1e-12);
   EXPECT_EQ(d.contacts.failed_queries(), 0);
 }
 

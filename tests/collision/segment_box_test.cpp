@@ -1,5 +1,6 @@
 // The closed-form segment-box distance against FCL's GJK distance (an independent solution) and
-// against brute-force sampling of the segment.
+// against brute-force sampling of the segment; the deepest point inside a box or a cylinder
+// against sampling.
 #include <gtest/gtest.h>
 
 #include <random>
@@ -81,6 +82,83 @@ TEST(SegmentBox, TouchingAndInsideGiveZero) {
   const SegmentBoxResult r = SegmentBoxDistance(Vec3(-3, 0.2, 1.25), Vec3(3, 0.2, 1.25), half);
   EXPECT_NEAR(r.distance, 0.25, 1e-15);
   EXPECT_NEAR(r.on_box.z(), 1.0, 1e-15);
+}
+
+// The deepest point of a segment inside a shape against brute force: the segment sampled at 4001
+// points, each point's signed distance computed here (outside: the Euclidean distance to the
+// solid; inside: minus the distance to the nearest face). Only segments that enter the shape.
+double BoxSignedDistance(const Vec3& p, const Vec3& half) {
+  const Vec3 outside = (p.cwiseAbs() - half).cwiseMax(0.0);
+  if (outside.squaredNorm() > 0.0) return outside.norm();
+  return -(half - p.cwiseAbs()).minCoeff();
+}
+
+double CylinderSignedDistance(const Vec3& p, double r, double hz) {
+  const double radial = std::hypot(p.x(), p.y()) - r, axial = std::abs(p.z()) - hz;
+  if (radial > 0.0 || axial > 0.0) return std::hypot(std::max(radial, 0.0), std::max(axial, 0.0));
+  return -std::min(-radial, -axial);
+}
+
+template <typename Sd, typename Pen>
+void CheckPenetration(const char* shape, int seed, const Vec3& scale, const Sd& sd, const Pen& pen) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int compared = 0;
+  for (int trial = 0; trial < 2000 && compared < 400; ++trial) {
+    const Vec3 a(scale.x() * u(rng), scale.y() * u(rng), scale.z() * u(rng));
+    const Vec3 b = a + 0.6 * Vec3(scale.x() * u(rng), scale.y() * u(rng), scale.z() * u(rng));
+    double sampled = INFINITY;
+    for (int k = 0; k <= 4000; ++k) sampled = std::min(sampled, sd(a + (b - a) * (k / 4000.0)));
+    if (!(sampled < 0.0)) continue;  // the segment must enter the shape
+    ++compared;
+    const SegmentPenetration r = pen(a, b);
+    // Never shallower than any sample, and as deep as the samples to their spacing (the
+    // function's slope is at most 1, the spacing at most |b - a| / 4000).
+    EXPECT_GE(r.depth, -sampled - 1e-12) << shape << " " << trial;
+    EXPECT_NEAR(r.depth, -sampled, (b - a).norm() / 4000.0) << shape << " " << trial;
+    // The point is on the segment at that depth, the normal a unit vector, and the surface point
+    // depth along it on the surface.
+    const Vec3 d = b - a;
+    const double t = (r.on_segment - a).dot(d) / d.squaredNorm();
+    EXPECT_NEAR((a + t * d - r.on_segment).norm(), 0.0, 1e-12) << shape << " " << trial;
+    EXPECT_NEAR(sd(r.on_segment), -r.depth, 1e-12) << shape << " " << trial;
+    EXPECT_NEAR(r.normal.norm(), 1.0, 1e-12) << shape << " " << trial;
+    EXPECT_NEAR(sd(r.on_surface), 0.0, 1e-12) << shape << " " << trial;
+    EXPECT_NEAR((r.on_surface - r.on_segment).norm(), r.depth, 1e-12) << shape << " " << trial;
+  }
+  EXPECT_EQ(compared, 400) << shape;
+}
+
+TEST(SegmentBoxPenetration, DeepestPointMatchesSampling) {
+  const Vec3 half(0.15, 0.05, 0.02);
+  CheckPenetration(
+      "box", 7, Vec3(0.2, 0.08, 0.04), [&](const Vec3& p) { return BoxSignedDistance(p, half); },
+      [&](const Vec3& a, const Vec3& b) { return SegmentBoxPenetration(a, b, half); });
+}
+
+TEST(SegmentCylinderPenetration, DeepestPointMatchesSampling) {
+  const double r = 0.04, hz = 0.045;
+  CheckPenetration(
+      "cylinder", 11, Vec3(0.06, 0.06, 0.07), [&](const Vec3& p) { return CylinderSignedDistance(p, r, hz); },
+      [&](const Vec3& a, const Vec3& b) { return SegmentCylinderPenetration(a, b, r, hz); });
+}
+
+TEST(SegmentPenetration, KnownCases) {
+  // Through a box along x at y = 0.3: the nearest face is +y at 0.7, the whole segment equally
+  // deep (the first end is kept).
+  const SegmentPenetration box = SegmentBoxPenetration(Vec3(-3, 0.3, 0), Vec3(3, 0.3, 0), Vec3(1, 1, 1));
+  EXPECT_NEAR(box.depth, 0.7, 1e-15);
+  EXPECT_EQ(box.normal, Vec3(0, 1, 0));
+  EXPECT_NEAR(box.on_surface.y(), 1.0, 1e-15);
+  // A segment through a long cylinder's axis, across it: deepest on the axis (depth = radius).
+  const SegmentPenetration cyl = SegmentCylinderPenetration(Vec3(-1, 0, 0.1), Vec3(1, 0, 0.1), 0.2, 5.0);
+  EXPECT_NEAR(cyl.depth, 0.2, 1e-15);
+  EXPECT_NEAR(cyl.on_segment.x(), 0.0, 1e-15);
+  EXPECT_NEAR(std::abs(cyl.normal.y()), 1.0, 1e-15);  // across the segment, in the cross-section
+  // Along the axis of a short cylinder: the ends' faces are nearest; deepest at the middle.
+  const SegmentPenetration disc = SegmentCylinderPenetration(Vec3(0, 0, -1), Vec3(0, 0, 1), 1.0, 0.3);
+  EXPECT_NEAR(disc.depth, 0.3, 1e-15);
+  EXPECT_NEAR(disc.on_segment.z(), 0.0, 1e-15);
 }
 
 }  // namespace
