@@ -76,6 +76,7 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
   std::vector<Mat6> inv_mass(nb, Mat6::Zero());
   std::vector<Mat6> contact_stiffness(nb, Mat6::Zero());
   std::vector<Vec6> contact_force(nb, Vec6::Zero());
+  std::vector<char> dense(nb, 0);  // W_i has a contact's stiffness in this pass
   std::vector<char> active;
   active.reserve(4 * static_cast<size_t>(nb));
   std::vector<Vec3> p_keep(s.p);
@@ -126,6 +127,7 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
         ws.q_prev[i] = s.q[i];
         contact_stiffness[i].setZero();
         contact_force[i].setZero();
+        dense[i] = 0;
       }
       // Each active contact as a spring along its normal at its point on the body (lever arm r):
       // its depth changes by J_c [dp; dtheta] with J_c = [n; r x n], so the spring adds
@@ -138,7 +140,10 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
         const double d = -depth_of(c);
         Vec6 jc;
         jc << c.normal, (s.q[c.body] * c.r_local).cross(c.normal);
-        if (d <= d0) contact_stiffness[c.body].noalias() += k * jc * jc.transpose();
+        if (d <= d0) {
+          contact_stiffness[c.body].noalias() += k * jc * jc.transpose();
+          dense[c.body] = 1;
+        }
         contact_force[c.body] += k * std::min(d, d0) * jc;
       }
       // One implicit step from rest, x_{k+1} = x_k + dx with (M/h^2 + K_t + K_c + J^T K J) dx = F:
@@ -147,7 +152,8 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
       // metres long once h is large). Per body W = (diag(m I, I_w + h^2 K_t) + h^2 K_c)^-1, a 6x6
       // matrix: K_t the joints' tension as a rotational stiffness (their geometric stiffness,
       // engine/stages.h; with it each step is Newton's instead of Gauss-Newton's), K_c the
-      // contacts'.
+      // contacts'. Without a contact's stiffness (most bodies) W is block-diagonal,
+      // diag(1/m I, (I_w + h^2 K_t)^-1), and the joint solve takes it by its blocks.
       for (int i = 0; i < nb; ++i) {
         if (m.kinematic(i)) {
           inv_mass[i].setZero();
@@ -156,24 +162,31 @@ EquilibriumReport Equilibrate(const ChainModel& m, ChainState& s, const Equilibr
         }
         const double mass = 1.0 / m.inv_mass(i);
         const Mat3 r = s.q[i].toRotationMatrix();
-        Mat6 mass6 = h * h * contact_stiffness[i];
-        mass6.topLeftCorner<3, 3>().diagonal().array() += mass;
-        mass6.bottomRightCorner<3, 3>() += r * m.inv_inertia(i).cwiseInverse().asDiagonal() * r.transpose();
-        if (ws.tensioned[i]) mass6.bottomRightCorner<3, 3>() += h * h * ws.tension_stiffness[i];
-        inv_mass[i] = mass6.llt().solve(Mat6::Identity());
+        Mat3 rot_mass = r * m.inv_inertia(i).cwiseInverse().asDiagonal() * r.transpose();
+        if (ws.tensioned[i]) rot_mass += h * h * ws.tension_stiffness[i];
+        if (dense[i]) {
+          Mat6 mass6 = h * h * contact_stiffness[i];
+          mass6.topLeftCorner<3, 3>().diagonal().array() += mass;
+          mass6.bottomRightCorner<3, 3>() += rot_mass;
+          inv_mass[i] = mass6.llt().solve(Mat6::Identity());
+        } else {
+          inv_mass[i].setZero();
+          inv_mass[i].topLeftCorner<3, 3>().diagonal().setConstant(m.inv_mass(i));
+          inv_mass[i].bottomRightCorner<3, 3>() = rot_mass.llt().solve(Mat3::Identity());
+        }
         Vec6 load = contact_force[i];
         load.head<3>() += mass * m.gravity() + m.force(i);
         load.tail<3>() += m.torque(i) + (s.q[i] * m.force_point(i)).cross(m.force(i));
         external[i] = h * h * (inv_mass[i] * load);
       }
       for (int j = 0; j < m.num_joints(); ++j) ws.lambda[j].setZero();
-      const stages::StaticTerms statics{&external, &inv_mass};
+      const stages::StaticTerms statics{&external, &inv_mass, &dense};
       stages::SolveJoints(m, s, ws, h, false, &statics);
       if (singular < 0) singular = ws.factor_failed;
       // Further solves of the same step, linearised again where the first one left the bodies:
       // a step that turns the sub-segments leaves the stiff joints apart by a |theta|^2 / 2
       // (about 0.1 mm at 0.3 rad), which alone would raise U by tenths of a joule.
-      const stages::StaticTerms again{nullptr, &inv_mass};
+      const stages::StaticTerms again{nullptr, &inv_mass, &dense};
       for (int it = 1; it < o.inner_iterations; ++it) {
         stages::SolveJoints(m, s, ws, h, false, &again);
         if (singular < 0) singular = ws.factor_failed;

@@ -239,15 +239,64 @@ inline Vec6 BodyDelta(const ChainState& s, const Scratch& ws, int i) {
 struct StaticInputs {
   const std::vector<Vec6>* external_move = nullptr;
   const std::vector<Mat6>* inv_mass = nullptr;
+  // Per body: W_i is dense (a contact's stiffness couples its translation and rotation); else it
+  // is diag(w I, I^-1) and the structured blocks below apply.
+  const std::vector<char>* dense = nullptr;
 };
 
-// The lower triangle of D_j = (J W J^T)_jj + alpha~' and r_j; E_j into ws.schur_solve[j] (when
-// joint j + 1 exists and shares a free body with it).
-// Only the lower triangle of the symmetric S_j is formed: the factorisation reads no more.
-// Blocks of J W J^T (J_a = [[-rt, ba], [0, -g]], J_b = [[rt, bb], [0, g]], W = diag(w I, I^-1)):
+// The lower triangle of (J W J^T)_jj for bodies whose W is diag(w I, I^-1), compliance not yet
+// added; xb = bb Ib (for the coupling E_j).
+// Blocks of J W J^T (J_a = [[-rt, ba], [0, -g]], J_b = [[rt, bb], [0, g]]):
 //   TL = ba Ia ba^T + bb Ib bb^T + rt (wa + wb) rt^T     (rt = I for world rows)
 //   BL = g (Ib bb^T - Ia ba^T)                          (= TR^T)
 //   BR = g (Ia + Ib) g^T
+inline void StructuredDiagonal(const JointRows& r, bool dyn_a, bool dyn_b, double wa, const Mat3& ia, double wb,
+                               const Mat3& ib, Mat6& sj, Mat3& xb) {
+  Mat3 tl = Mat3::Zero(), bl = Mat3::Zero(), inv_i = Mat3::Zero();
+  Mat3 xa = Mat3::Zero();  // ba Ia
+  xb.setZero();
+  if (dyn_a) {
+    xa.noalias() = r.ba * ia;
+    inv_i += ia;
+    tl.diagonal().array() += wa;  // w A A^T = w I (A orthogonal)
+  }
+  if (dyn_b) {
+    xb.noalias() = r.bb * ib;
+    inv_i += ib;
+    tl.diagonal().array() += wb;
+  }
+  for (int c = 0; c < 3; ++c)
+    for (int rr = c; rr < 3; ++rr) tl(rr, c) += xa.row(rr).dot(r.ba.row(c)) + xb.row(rr).dot(r.bb.row(c));
+  bl.noalias() = r.g * (xb - xa).transpose();
+  const Mat3 gi = r.g * inv_i;
+  for (int c = 0; c < 3; ++c)
+    for (int rr = c; rr < 3; ++rr) {
+      sj(rr, c) = tl(rr, c);
+      sj(rr + 3, c + 3) = gi.row(rr).dot(r.g.row(c));
+    }
+  sj.bottomLeftCorner<3, 3>() = bl;
+}
+
+// E_j = J_{j,b} W_{j+1} J_{j+1,a}^T (shared body j + 1, W_{j+1} = diag(wb I, Ib), xb = bb Ib).
+inline void StructuredCoupling(const ChainModel& m, int j, const JointRows& r, const JointRows& r1, double wb,
+                               const Mat3& ib, const Mat3& xb, Mat6& e) {
+  const Mat3 gw = r.g * ib;
+  Mat3 etl;
+  if (m.isotropic_translation(j) && m.isotropic_translation(j + 1)) {
+    etl = Mat3::Identity() * -wb;
+  } else {
+    etl.noalias() = -wb * (r.rt * r1.rt.transpose());
+  }
+  etl.noalias() += xb * r1.ba.transpose();
+  e.topLeftCorner<3, 3>() = etl;
+  e.topRightCorner<3, 3>().noalias() = -xb * r1.g.transpose();
+  e.bottomLeftCorner<3, 3>().noalias() = gw * r1.ba.transpose();
+  e.bottomRightCorner<3, 3>().noalias() = -gw * r1.g.transpose();
+}
+
+// The lower triangle of D_j = (J W J^T)_jj + alpha~' and r_j; E_j into ws.schur_solve[j] (when
+// joint j + 1 exists and shares a free body with it), W = diag(1/m I, I_world^-1).
+// Only the lower triangle of the symmetric S_j is formed: the factorisation reads no more.
 inline void AssembleJoint(const ChainModel& m, Scratch& ws, int j, double h, bool damped, Mat6& sj, Vec6& zj) {
   const int nj = m.num_joints();
   const double inv_h2 = 1.0 / (h * h);
@@ -255,36 +304,15 @@ inline void AssembleJoint(const ChainModel& m, Scratch& ws, int j, double h, boo
   const JointRows& r = ws.rows[j];
   const bool world_rows = m.isotropic_translation(j);
   const bool dyn_a = !m.kinematic(a), dyn_b = !m.kinematic(b);
-  Mat3 tl = Mat3::Zero(), bl = Mat3::Zero(), inv_i = Mat3::Zero();
-  Mat3 xa = Mat3::Zero(), xb = Mat3::Zero();  // ba Ia, bb Ib
-  if (dyn_a) {
-    const Mat3& ia = ws.inv_inertia_world[a];
-    xa.noalias() = r.ba * ia;
-    inv_i += ia;
-    tl.diagonal().array() += m.inv_mass(a);  // w A A^T = w I (A orthogonal)
-  }
-  if (dyn_b) {
-    const Mat3& ib = ws.inv_inertia_world[b];
-    xb.noalias() = r.bb * ib;
-    inv_i += ib;
-    tl.diagonal().array() += m.inv_mass(b);
-  }
-  for (int c = 0; c < 3; ++c)
-    for (int rr = c; rr < 3; ++rr) tl(rr, c) += xa.row(rr).dot(r.ba.row(c)) + xb.row(rr).dot(r.bb.row(c));
-  bl.noalias() = r.g * (xb - xa).transpose();
-  const Mat3 gi = r.g * inv_i;
+  Mat3 xb;
+  StructuredDiagonal(r, dyn_a, dyn_b, m.inv_mass(a), ws.inv_inertia_world[a], m.inv_mass(b), ws.inv_inertia_world[b],
+                     sj, xb);
   // Compliance and damping rows (Macklin et al. 2016, Eqs. 18 and 26), scaled by (1 + gamma)^-1
   // to keep the matrix symmetric: alpha~ = alpha / h^2, gamma = alpha~ zeta h = alpha zeta / h.
   const Vec6& alpha = m.compliance(j);
   const Vec6 alpha_t = alpha * inv_h2;
   const Vec6 gamma = damped ? Vec6(alpha.cwiseProduct(m.damping(j)) / h) : Vec6::Zero();
   const Vec6 scale = (Vec6::Ones() + gamma).cwiseInverse();
-  for (int c = 0; c < 3; ++c)
-    for (int rr = c; rr < 3; ++rr) {
-      sj(rr, c) = tl(rr, c);
-      sj(rr + 3, c + 3) = gi.row(rr).dot(r.g.row(c));
-    }
-  sj.bottomLeftCorner<3, 3>() = bl;
   sj.diagonal() += alpha_t.cwiseProduct(scale);
   // Relative motion this substep (kinematic bodies included) for Eq. 1's damping term.
   const Vec6& da = ws.body_delta[a];
@@ -300,21 +328,7 @@ inline void AssembleJoint(const ChainModel& m, Scratch& ws, int j, double h, boo
   jdx.tail<3>().noalias() = r.g * (db.tail<3>() - da.tail<3>());
   zj = (-ws.constraint[j] - alpha_t.cwiseProduct(ws.lambda[j]) - gamma.cwiseProduct(jdx)).cwiseProduct(scale);
   if (j + 1 == nj || !dyn_b) return;
-  // E_j = J_{j,b} W_{j+1} J_{j+1,a}^T (shared body j + 1).
-  Mat6& e = ws.schur_solve[j];
-  const JointRows& r1 = ws.rows[j + 1];
-  const Mat3 gw = r.g * ws.inv_inertia_world[b];
-  Mat3 etl;
-  if (world_rows && m.isotropic_translation(j + 1)) {
-    etl = Mat3::Identity() * -m.inv_mass(b);
-  } else {
-    etl.noalias() = -m.inv_mass(b) * (r.rt * r1.rt.transpose());
-  }
-  etl.noalias() += xb * r1.ba.transpose();
-  e.topLeftCorner<3, 3>() = etl;
-  e.topRightCorner<3, 3>().noalias() = -xb * r1.g.transpose();
-  e.bottomLeftCorner<3, 3>().noalias() = gw * r1.ba.transpose();
-  e.bottomRightCorner<3, 3>().noalias() = -gw * r1.g.transpose();
+  StructuredCoupling(m, j, r, ws.rows[j + 1], m.inv_mass(b), ws.inv_inertia_world[b], xb, ws.schur_solve[j]);
 }
 
 // Joint j's Jacobian blocks for body a and body b as dense 6x6 matrices (columns dp, dtheta).
@@ -324,10 +338,12 @@ inline void DenseJacobians(const JointRows& r, Mat6& ja, Mat6& jb) {
 }
 
 // The static solve's D_j, r_j and E_j: as AssembleJoint, with each free body's inverse mass W_i
-// a full 6x6 matrix (world frame; engine/equilibrium.cpp: the contacts' stiffness at their lever
-// arms couples a body's translation and rotation), so the blocks are formed densely:
-// D_j = J_a W_a J_a^T + J_b W_b J_b^T + alpha / h^2, r_j = -C - (alpha / h^2) lambda - J dx_ext,
-// E_j = J_{j,b} W_{j+1} J_{j+1,a}^T. No damping (an equilibrium has no velocity).
+// given as a 6x6 matrix (world frame; engine/equilibrium.cpp). Where neither body's W is dense
+// (no contact spring on it in this step: most bodies), W = diag(w I, I^-1) (I with the joints'
+// tension) and the structured blocks apply; where one is (a contact's stiffness at its lever arm
+// couples the body's translation and rotation), the blocks are formed densely:
+// D_j = J_a W_a J_a^T + J_b W_b J_b^T + alpha / h^2, E_j = J_{j,b} W_{j+1} J_{j+1,a}^T;
+// r_j = -C - (alpha / h^2) lambda - J dx_ext. No damping (an equilibrium has no velocity).
 // Not inlined into the flattened joint solve: the static solve is not the hot loop, and its dense
 // 6x6 products, flattened, multiply the file's compile time (several minutes under the sanitizers).
 #if defined(__GNUC__)
@@ -338,17 +354,44 @@ AssembleJointStatic(const ChainModel& m, Scratch& ws, int j, double h, const Sta
   const int nj = m.num_joints();
   const int a = j, b = j + 1;
   const std::vector<Mat6>& w = *st.inv_mass;
-  Mat6 ja, jb;
-  DenseJacobians(ws.rows[j], ja, jb);
+  const JointRows& r = ws.rows[j];
+  const bool dyn_a = !m.kinematic(a), dyn_b = !m.kinematic(b);
+  const bool dense_a = dyn_a && (*st.dense)[a], dense_b = dyn_b && (*st.dense)[b];
   const Vec6 alpha_t = m.compliance(j) / (h * h);
-  sj = alpha_t.asDiagonal();
-  if (!m.kinematic(a)) sj.noalias() += ja * w[a] * ja.transpose();
-  if (!m.kinematic(b)) sj.noalias() += jb * w[b] * jb.transpose();
+  const Mat3 ib = w[b].bottomRightCorner<3, 3>();
+  Mat3 xb;
+  if (!dense_a && !dense_b) {
+    const Mat3 ia = w[a].bottomRightCorner<3, 3>();
+    StructuredDiagonal(r, dyn_a, dyn_b, w[a](0, 0), ia, w[b](0, 0), ib, sj, xb);
+    sj.diagonal() += alpha_t;
+  } else {
+    Mat6 ja, jb;
+    DenseJacobians(r, ja, jb);
+    sj = alpha_t.asDiagonal();
+    if (dyn_a) sj.noalias() += ja * w[a] * ja.transpose();
+    if (dyn_b) sj.noalias() += jb * w[b] * jb.transpose();
+    xb.noalias() = r.bb * ib;
+  }
   zj = -ws.constraint[j] - alpha_t.cwiseProduct(ws.lambda[j]);
-  if (st.external_move) zj.noalias() -= ja * (*st.external_move)[a] + jb * (*st.external_move)[b];
-  if (j + 1 == nj || m.kinematic(b)) return;
-  Mat6 ja1, jb1;
+  if (st.external_move) {
+    // J_a dx_a + J_b dx_b from the blocks.
+    const Vec6& xa_ext = (*st.external_move)[a];
+    const Vec6& xb_ext = (*st.external_move)[b];
+    Vec6 jdx;
+    jdx.head<3>().noalias() = r.rt * (xb_ext.head<3>() - xa_ext.head<3>());
+    jdx.head<3>().noalias() += r.ba * xa_ext.tail<3>();
+    jdx.head<3>().noalias() += r.bb * xb_ext.tail<3>();
+    jdx.tail<3>().noalias() = r.g * (xb_ext.tail<3>() - xa_ext.tail<3>());
+    zj -= jdx;
+  }
+  if (j + 1 == nj || !dyn_b) return;
+  if (!dense_b) {
+    StructuredCoupling(m, j, r, ws.rows[j + 1], w[b](0, 0), ib, xb, ws.schur_solve[j]);
+    return;
+  }
+  Mat6 ja1, jb1, jb;
   DenseJacobians(ws.rows[j + 1], ja1, jb1);
+  jb << r.rt, r.bb, Mat3::Zero(), r.g;
   ws.schur_solve[j].noalias() = jb * w[b] * ja1.transpose();
 }
 
@@ -464,7 +507,7 @@ void SolveJointsImpl(const ChainModel& m, ChainState& s, Scratch& ws, double h, 
 
 void SolveJoints(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool damped, const StaticTerms* statics) {
   if (statics != nullptr) {
-    SolveJointsImpl<true>(m, s, ws, h, false, StaticInputs{statics->external_move, statics->inv_mass});
+    SolveJointsImpl<true>(m, s, ws, h, false, StaticInputs{statics->external_move, statics->inv_mass, statics->dense});
   } else {
     SolveJointsImpl<false>(m, s, ws, h, damped, StaticInputs{});
   }

@@ -535,14 +535,18 @@ TEST(DirectSolve, BlockTridiagonalSolveEqualsDenseLdltWithin1e9) {
     const std::string what = "seed " + std::to_string(seed);
     compare(SolverDlambda(c, true, nullptr), DenseSolve(c, true, nullptr, nullptr), what + " damped");
     compare(SolverDlambda(c, false, nullptr), DenseSolve(c, false, nullptr, nullptr), what + " undamped");
-    // The static solve's terms: a full 6x6 inverse mass per body (SPD, translation and rotation
-    // coupled as contacts at a lever arm couple them) and an external move.
+    // The static solve's terms: a full 6x6 inverse mass on two bodies of three (SPD, translation
+    // and rotation coupled as contacts at a lever arm couple them), diag(w I, I^-1) on the others
+    // (the solver's structured blocks; I^-1 an SPD matrix, as with the joints' tension), and an
+    // external move.
     std::mt19937 rng(seed);
     auto u = [&] { return std::uniform_real_distribution<double>(-1, 1)(rng); };
     std::vector<Mat6> inv_mass(c.model.num_bodies(), Mat6::Zero());
     std::vector<Vec6> move(c.model.num_bodies(), Vec6::Zero());
+    std::vector<char> dense(c.model.num_bodies(), 0);
     for (int i = 0; i < c.model.num_bodies(); ++i) {
       if (c.model.kinematic(i)) continue;
+      dense[i] = i % 3 != 0;
       const Mat3 r = c.state.q[i].toRotationMatrix();
       Mat6 base = Mat6::Zero(), a;
       base.topLeftCorner<3, 3>() = Mat3::Identity() * c.model.inv_mass(i);
@@ -551,9 +555,14 @@ TEST(DirectSolve, BlockTridiagonalSolveEqualsDenseLdltWithin1e9) {
       // W^1/2 (I + 0.5 A A^T) W^1/2 of the diagonal W: SPD, with off-diagonal blocks at its scale.
       const Mat6 half = base.llt().matrixL();
       inv_mass[i] = half * (Mat6::Identity() + 0.5 * a * a.transpose()) * half.transpose();
+      if (!dense[i]) {
+        inv_mass[i].topRightCorner<3, 3>().setZero();
+        inv_mass[i].bottomLeftCorner<3, 3>().setZero();
+        inv_mass[i].topLeftCorner<3, 3>() = Mat3::Identity() * c.model.inv_mass(i);
+      }
       for (int k = 0; k < 6; ++k) move[i][k] = 1e-4 * u();
     }
-    stages::StaticTerms statics{&move, &inv_mass};
+    stages::StaticTerms statics{&move, &inv_mass, &dense};
     compare(SolverDlambda(c, false, &statics), DenseSolve(c, false, &inv_mass, &move), what + " static");
   }
 }
