@@ -192,6 +192,47 @@ void QuadraticRoots(double A, double B, double C, const F& f) {
 
 }  // namespace
 
+PointNearest PointBoxNearest(const Vec3& p, const Vec3& half) {
+  PointNearest r;
+  const Vec3 q = ClampToBox(p, half);
+  const double outside = (p - q).norm();
+  if (outside > 1e-12) {  // else on the surface (to rounding): the face's normal
+    r.signed_distance = outside;
+    r.on_surface = q;
+    r.normal = (p - q) / outside;
+    return r;
+  }
+  int axis = 0;
+  double sign = 1.0;
+  r.signed_distance = BoxInsideDistance(p, half, &axis, &sign);
+  r.normal = Vec3::Zero();
+  r.normal[axis] = sign;
+  r.on_surface = p - r.signed_distance * r.normal;
+  return r;
+}
+
+PointNearest PointCylinderNearest(const Vec3& p, double radius, double hz) {
+  PointNearest r;
+  const Vec3 q = ClampToCylinder(p, radius, hz);
+  const double outside = (p - q).norm();
+  if (outside > 1e-12) {  // else on the surface (to rounding): the face's normal
+    r.signed_distance = outside;
+    r.on_surface = q;
+    r.normal = (p - q) / outside;
+    return r;
+  }
+  bool radial = false;
+  r.signed_distance = CylinderInsideDistance(p, radius, hz, &radial);
+  const double rho = std::hypot(p.x(), p.y());
+  if (radial) {
+    r.normal = rho > 0.0 ? Vec3(p.x() / rho, p.y() / rho, 0.0) : Vec3::UnitX();  // on the axis: any radial
+  } else {
+    r.normal = Vec3(0.0, 0.0, p.z() >= 0.0 ? 1.0 : -1.0);
+  }
+  r.on_surface = p - r.signed_distance * r.normal;
+  return r;
+}
+
 SegmentPenetration SegmentBoxPenetration(const Vec3& a, const Vec3& b, const Vec3& half) {
   const Vec3 d = b - a;
   int axis = 0;

@@ -36,6 +36,18 @@ struct SegmentPenetration {
   Vec3 normal = Vec3::UnitZ();  // outward unit normal of the nearest face there
   Vec3 on_surface;              // on_segment + depth * normal, on the shape's surface
 };
+// The nearest point of the shape's surface to a point p (shape frame), inside or outside, and the
+// surface's outward normal there: sd = (p - on_surface) . normal is p's signed distance (< 0
+// inside). Outside, the normal points from the nearest point to p; inside (or on the surface),
+// it is the nearest face's (for a box the first of equally near faces, x before y before z).
+struct PointNearest {
+  double signed_distance = 0.0;  // m
+  Vec3 on_surface;
+  Vec3 normal = Vec3::UnitZ();
+};
+PointNearest PointBoxNearest(const Vec3& p, const Vec3& half);
+PointNearest PointCylinderNearest(const Vec3& p, double radius, double half_length);
+
 SegmentPenetration SegmentBoxPenetration(const Vec3& a, const Vec3& b, const Vec3& half);
 SegmentPenetration SegmentCylinderPenetration(const Vec3& a, const Vec3& b, double radius, double half_length);
 

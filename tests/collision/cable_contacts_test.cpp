@@ -1,7 +1,9 @@
 // Contacts between a cable and obstacles: resting on a box, pushed out of a box it started inside,
-// the plane of an axis inside a cylinder, clearing everything, dragged across an edge, and determinism across threads on a box and on a mesh (FCL).
+// the plane of an axis inside a cylinder, a sub-segment on a face held at both ends, clearing
+// everything, dragged across an edge, and determinism across threads on a box and on a mesh (FCL).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -180,6 +182,34 @@ TEST(Contact, AxisInsideACylinderGetsThePlaneOfItsDeepestPoint) {
   EXPECT_NEAR(ContactDepth(d.state, *plane), out.norm() - radius - r, 1e-12);
   EXPECT_NEAR((d.state.p[b] + d.state.q[b] * plane->r_local - (deepest - r * out.normalized())).norm(), 0.0, 1e-12);
   EXPECT_EQ(d.contacts.failed_queries(), 0);
+}
+
+TEST(Contact, SubSegmentLyingOnAFaceGetsAPlaneAtEachEnd) {
+  // One sub-segment level 1 mm above a box's top (its capsule 1 mm clear, inside the 2 mm margin)
+  // and tilted by +-1e-4 rad: each tilt gives a plane at each end of its axis, so the contact
+  // does not jump from one end to the other as the tilt changes sign. Expected by hand: normal
+  // +z, each end's gap its height above the top less the radius.
+  auto world = BoxWorld(Vec3(0.3, 0.3, 0.1), Vec3(0.075, 0, -0.05));
+  Draped d(world, 60, SideGuide(Vec3(0, 0, 0.1)), SideGuide(Vec3(0.15, 0, 0.1)));
+  const int b = d.cable.BodyOf(30);
+  const double r = 0.5 * d.cable.properties().diameter, half = 0.5 * d.cable.properties().pitch;
+  for (double tilt : {-1e-4, 1e-4}) {
+    d.state.p[b] = Vec3(0.075, 0.0, r + 1e-3);
+    d.state.q[b] = Quat(Eigen::AngleAxisd(tilt, Vec3::UnitY()));
+    std::vector<ContactPlane> planes;
+    d.contacts.Detect(d.cable.model(), d.state, planes);
+    std::vector<double> gaps;
+    for (const ContactPlane& c : planes) {
+      if (c.body != b) continue;
+      EXPECT_NEAR((c.normal - Vec3::UnitZ()).norm(), 0.0, 1e-12);
+      gaps.push_back(ContactDepth(d.state, c));
+    }
+    ASSERT_EQ(gaps.size(), 2u) << tilt;
+    std::sort(gaps.begin(), gaps.end());
+    // The ends are at heights r + 1e-3 -+ half sin(tilt).
+    EXPECT_NEAR(gaps[0], 1e-3 - half * std::sin(std::abs(tilt)), 1e-12) << tilt;
+    EXPECT_NEAR(gaps[1], 1e-3 + half * std::sin(std::abs(tilt)), 1e-12) << tilt;
+  }
 }
 
 TEST(Contact, CableClearingEverythingHasZeroImpulse) {

@@ -161,5 +161,27 @@ TEST(SegmentPenetration, KnownCases) {
   EXPECT_NEAR(disc.on_segment.z(), 0.0, 1e-15);
 }
 
+TEST(PointNearest, MatchesTheSignedDistanceInsideAndOutside) {
+  // Random points around a box and a cylinder: the reported signed distance is the test's own,
+  // the surface point is on the surface, and p = on_surface + sd * normal with a unit normal.
+  std::mt19937 rng(13);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  const Vec3 half(0.15, 0.05, 0.02);
+  const double r = 0.04, hz = 0.045;
+  for (int trial = 0; trial < 2000; ++trial) {
+    const Vec3 p(0.2 * u(rng), 0.08 * u(rng), 0.06 * u(rng));
+    const PointNearest box = PointBoxNearest(p, half);
+    EXPECT_NEAR(box.signed_distance, BoxSignedDistance(p, half), 1e-12) << trial;
+    EXPECT_NEAR(BoxSignedDistance(box.on_surface, half), 0.0, 1e-12) << trial;
+    EXPECT_NEAR((box.on_surface + box.signed_distance * box.normal - p).norm(), 0.0, 1e-12) << trial;
+    EXPECT_NEAR(box.normal.norm(), 1.0, 1e-12) << trial;
+    const PointNearest cyl = PointCylinderNearest(p, r, hz);
+    EXPECT_NEAR(cyl.signed_distance, CylinderSignedDistance(p, r, hz), 1e-12) << trial;
+    EXPECT_NEAR(CylinderSignedDistance(cyl.on_surface, r, hz), 0.0, 1e-12) << trial;
+    EXPECT_NEAR((cyl.on_surface + cyl.signed_distance * cyl.normal - p).norm(), 0.0, 1e-12) << trial;
+    EXPECT_NEAR(cyl.normal.norm(), 1.0, 1e-12) << trial;
+  }
+}
+
 }  // namespace
 }  // namespace cablepath
