@@ -288,17 +288,21 @@ Checkpoint::~Checkpoint() {
   if (fd_ >= 0) ::close(fd_);
 }
 
-void Checkpoint::WriteLine(const std::string& line) {
+void Checkpoint::WriteLine(const std::string& line, bool sync) {
   const std::string text = line + "\n";
   WriteAll(fd_, text.data(), text.size(), path_);
-  if (::fdatasync(fd_) != 0)
+  if (sync && ::fdatasync(fd_) != 0)
     throw std::runtime_error("cannot write checkpoint '" + path_ + "': " + std::strerror(errno));
 }
 
-void Checkpoint::Begin(int64_t index) { WriteLine(Sealed(fingerprint_, json{{"begin", index}})); }
+// Not synced: the journal is read by the supervisor after its worker died, on the same running
+// system, whose page cache has the line once write() returned. A power loss loses at most the
+// marks of PVs that had not finished, which the rerun simulates anyway. (One fdatasync per PV
+// less: 3-5 s of a 30 s study on one thread went waiting on them.)
+void Checkpoint::Begin(int64_t index) { WriteLine(Sealed(fingerprint_, json{{"begin", index}}), false); }
 
 void Checkpoint::Append(int64_t index, const RunRecord& r) {
-  WriteLine(FormatRecord(fingerprint_, index, r));
+  WriteLine(FormatRecord(fingerprint_, index, r), true);
   finished_[index] = r;
 }
 

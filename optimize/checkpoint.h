@@ -33,9 +33,10 @@ class Checkpoint {
   const std::vector<std::string>& warnings() const { return warnings_; }
   const std::string& path() const { return path_; }
 
-  // Journals that PV `index` is about to be simulated (written and synced before it returns).
-  // Appends PV `index`'s record (written and synced). Both throw std::runtime_error naming the
-  // file and errno when the write fails. Not thread-safe: call from one thread at a time.
+  // Journals that PV `index` is about to be simulated (written before it returns; not synced:
+  // the supervisor reads it on the same running system). Appends PV `index`'s record (written
+  // and synced to the disk). Both throw std::runtime_error naming the file and errno when the
+  // write fails. Not thread-safe: call from one thread at a time.
   void Begin(int64_t index);
   void Append(int64_t index, const RunRecord& record);
 
@@ -57,7 +58,8 @@ class Checkpoint {
   static std::string SealForTesting(uint64_t fingerprint, const std::string& json_object);
 
  private:
-  void WriteLine(const std::string& line);
+  // Appends the line; `sync`: and waits for it to reach the disk (fdatasync).
+  void WriteLine(const std::string& line, bool sync);
   std::string path_;
   uint64_t fingerprint_ = 0;
   int fd_ = -1;
