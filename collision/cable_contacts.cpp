@@ -103,6 +103,8 @@ struct CableContacts::Impl {
   };
   // Detect's stages (below).
   bool NearObstacle(const ChainState& s, int b, int o, double reach) const;
+  // Body b's axis segment (its ends a, b) in the frame of obstacle o.
+  void AxisInShape(const ChainState& s, int b, int o, Vec3& a_G, Vec3& b_G) const;
   AxisDistance PrimitiveDistance(const ChainState& s, int b, int o) const;
   AxisDistance FclDistance(const ChainState& s, int b, int o, const fcl::Transform3d& X);
   // The plane of body b whose axis is inside box or cylinder o.
@@ -228,21 +230,24 @@ bool CableContacts::Impl::NearObstacle(const ChainState& s, int b, int o, double
   return !(p_G.cwiseAbs().array() > local_half[o].array() + reach).any();
 }
 
-CableContacts::Impl::AxisDistance CableContacts::Impl::PrimitiveDistance(const ChainState& s, int b, int o) const {
+void CableContacts::Impl::AxisInShape(const ChainState& s, int b, int o, Vec3& a_G, Vec3& b_G) const {
   const Quat q_GW = X_WG[o].q.conjugate();
   const Vec3 half_axis = s.q[b] * Vec3(half_length, 0, 0);
-  const Vec3 a_G = q_GW * (s.p[b] - half_axis - X_WG[o].p);
-  const Vec3 b_G = q_GW * (s.p[b] + half_axis - X_WG[o].p);
+  a_G = q_GW * (s.p[b] - half_axis - X_WG[o].p);
+  b_G = q_GW * (s.p[b] + half_axis - X_WG[o].p);
+}
+
+CableContacts::Impl::AxisDistance CableContacts::Impl::PrimitiveDistance(const ChainState& s, int b, int o) const {
+  Vec3 a_G, b_G;
+  AxisInShape(s, b, o, a_G, b_G);
   const SegmentBoxResult sb = is_box[o] ? SegmentBoxDistance(a_G, b_G, local_half[o])
                                         : SegmentCylinderDistance(a_G, b_G, cylinder[o].x(), cylinder[o].y());
   return AxisDistance{true, sb.distance, X_WG[o] * sb.on_segment, X_WG[o] * sb.on_box};
 }
 
 ContactPlane CableContacts::Impl::PrimitivePenetration(const ChainState& s, int b, int o) const {
-  const Quat q_GW = X_WG[o].q.conjugate();
-  const Vec3 half_axis = s.q[b] * Vec3(half_length, 0, 0);
-  const Vec3 a_G = q_GW * (s.p[b] - half_axis - X_WG[o].p);
-  const Vec3 b_G = q_GW * (s.p[b] + half_axis - X_WG[o].p);
+  Vec3 a_G, b_G;
+  AxisInShape(s, b, o, a_G, b_G);
   const SegmentPenetration sp = is_box[o] ? SegmentBoxPenetration(a_G, b_G, local_half[o])
                                           : SegmentCylinderPenetration(a_G, b_G, cylinder[o].x(), cylinder[o].y());
   // The plane is the nearest face's, through its point; the body's point is the capsule's

@@ -192,16 +192,24 @@ void QuadraticRoots(double A, double B, double C, const F& f) {
 
 }  // namespace
 
+namespace {
+
+// p outside the shape, q its nearest point of the solid: fills r and returns true; false when p is
+// inside or on the surface (to rounding), where the caller takes the nearest face's normal.
+bool NearestOutside(const Vec3& p, const Vec3& q, PointNearest& r) {
+  const double outside = (p - q).norm();
+  if (!(outside > 1e-12)) return false;
+  r.signed_distance = outside;
+  r.on_surface = q;
+  r.normal = (p - q) / outside;
+  return true;
+}
+
+}  // namespace
+
 PointNearest PointBoxNearest(const Vec3& p, const Vec3& half) {
   PointNearest r;
-  const Vec3 q = ClampToBox(p, half);
-  const double outside = (p - q).norm();
-  if (outside > 1e-12) {  // else on the surface (to rounding): the face's normal
-    r.signed_distance = outside;
-    r.on_surface = q;
-    r.normal = (p - q) / outside;
-    return r;
-  }
+  if (NearestOutside(p, ClampToBox(p, half), r)) return r;
   int axis = 0;
   double sign = 1.0;
   r.signed_distance = BoxInsideDistance(p, half, &axis, &sign);
@@ -213,14 +221,7 @@ PointNearest PointBoxNearest(const Vec3& p, const Vec3& half) {
 
 PointNearest PointCylinderNearest(const Vec3& p, double radius, double hz) {
   PointNearest r;
-  const Vec3 q = ClampToCylinder(p, radius, hz);
-  const double outside = (p - q).norm();
-  if (outside > 1e-12) {  // else on the surface (to rounding): the face's normal
-    r.signed_distance = outside;
-    r.on_surface = q;
-    r.normal = (p - q) / outside;
-    return r;
-  }
+  if (NearestOutside(p, ClampToCylinder(p, radius, hz), r)) return r;
   bool radial = false;
   r.signed_distance = CylinderInsideDistance(p, radius, hz, &radial);
   const double rho = std::hypot(p.x(), p.y());
