@@ -108,10 +108,12 @@ struct CableContacts::Impl {
   AxisDistance PrimitiveDistance(const ChainState& s, int b, int o) const;
   AxisDistance FclDistance(const ChainState& s, int b, int o, const fcl::Transform3d& X);
   // The plane of body b whose axis is inside box or cylinder o.
-  ContactPlane PrimitivePenetration(const ChainState& s, int b, int o) const;
+  // `face`: the face of its normal (SegmentPenetration::face).
+  ContactPlane PrimitivePenetration(const ChainState& s, int b, int o, int* face) const;
   // Appends a plane for each end of body b's axis within the margin of box or cylinder o, other
-  // than the point of `nearest` (the plane just made for b and o; a copy, as `out` may grow).
-  void EndContacts(const ChainState& s, int b, int o, const ContactPlane& nearest,
+  // than the point of `nearest` (the plane just made for b and o; a copy, as `out` may grow);
+  // with `face` >= 0, only an end whose nearest point is on that face.
+  void EndContacts(const ChainState& s, int b, int o, const ContactPlane& nearest, int face,
                    std::vector<ContactPlane>& out) const;
   // Appends the planes of body b inside obstacle o; returns the number of failed queries.
   int Penetration(const ChainState& s, int b, int o, const fcl::Transform3d& X, std::vector<ContactPlane>& out);
@@ -213,15 +215,15 @@ void CableContacts::SetLinkPoses(const std::vector<Pose>& X_WL, double dt) {
 // 3. FCL: any other shape (meshes), FCL's GJK distance of the axis segment.
 // 4. Penetration: where the axis is inside the obstacle, the axis's deepest point (closed form
 //    for boxes and cylinders), or FCL's contacts of the whole capsule (meshes).
-// 5. The ends (boxes and cylinders, the axis outside): a plane for each end of the axis within
-//    the margin, besides the nearest point's. A sub-segment lying along a face has its nearest
-//    point at whichever end is lower, which jumps from one end to the other as the sub-segment
-//    tilts; one contact there makes it rock from end to end (the start state's static solve then
-//    cycles between the two, never converging). Held at both ends, it lies on the face as a rod
-//    does. Not for an axis inside: there its ends' nearest faces can differ from its deepest
-//    point's, and pushes toward different faces would pull the cable apart inside the obstacle.
-// A contact within the margin of stages 2-3 is one plane (up to three with stage 5); stage 4
-// gives one, or one per FCL contact for a mesh.
+// 5. The ends (boxes and cylinders): a plane for each end of the axis within the margin, besides
+//    the nearest (or deepest) point's. A sub-segment lying along a face has its nearest point at
+//    whichever end is lower, which jumps from one end to the other as the sub-segment tilts; one
+//    contact there makes it rock from end to end (the start state's static solve then cycles
+//    between the two, never converging). Held at both ends, it lies on the face as a rod does.
+//    For an axis inside, only the ends nearest to the deepest point's face: pushes toward
+//    different faces would pull the cable apart inside the obstacle.
+// A contact within the margin of stages 2-3 is one plane, stage 4's one for a box or cylinder
+// (each up to three with stage 5), or one per FCL contact for a mesh.
 
 bool CableContacts::Impl::NearObstacle(const ChainState& s, int b, int o, double reach) const {
   const Box3 sphere{s.p[b].array() - reach, s.p[b].array() + reach};
@@ -245,7 +247,7 @@ CableContacts::Impl::AxisDistance CableContacts::Impl::PrimitiveDistance(const C
   return AxisDistance{true, sb.distance, X_WG[o] * sb.on_segment, X_WG[o] * sb.on_box};
 }
 
-ContactPlane CableContacts::Impl::PrimitivePenetration(const ChainState& s, int b, int o) const {
+ContactPlane CableContacts::Impl::PrimitivePenetration(const ChainState& s, int b, int o, int* face) const {
   Vec3 a_G, b_G;
   AxisInShape(s, b, o, a_G, b_G);
   const SegmentPenetration sp = is_box[o] ? SegmentBoxPenetration(a_G, b_G, local_half[o])
@@ -253,23 +255,26 @@ ContactPlane CableContacts::Impl::PrimitivePenetration(const ChainState& s, int 
   // The plane is the nearest face's, through its point; the body's point is the capsule's
   // surface below the axis's deepest point (its gap: -(depth + radius)).
   const Vec3 normal = X_WG[o].q * sp.normal;
+  *face = sp.face;
   return Plane(s, b, o, X_WG[o] * sp.on_surface, normal, X_WG[o] * sp.on_segment - radius * normal);
 }
 
-void CableContacts::Impl::EndContacts(const ChainState& s, int b, int o, const ContactPlane& nearest,
+void CableContacts::Impl::EndContacts(const ChainState& s, int b, int o, const ContactPlane& nearest, int face,
                                       std::vector<ContactPlane>& out) const {
   const Quat q_GW = X_WG[o].q.conjugate();
   for (double side : {-1.0, 1.0}) {
     const Vec3 end_local(side * half_length, 0, 0);
     // The nearest point's own end: already a plane (its axis point is r_local's, less the radius
-    // along the normal).
+    // along the normal). The searches place a nearest point at an end to within 2e-9 of the
+    // axis's length.
     const Vec3 nearest_axis = nearest.r_local + radius * (s.q[b].conjugate() * nearest.normal);
-    if ((nearest_axis - end_local).norm() <= 1e-9 * half_length) continue;
+    if ((nearest_axis - end_local).norm() <= 1e-6 * half_length) continue;
     const Vec3 end_W = s.p[b] + s.q[b] * end_local;
     const Vec3 end_G = q_GW * (end_W - X_WG[o].p);
     const PointNearest pn = is_box[o] ? PointBoxNearest(end_G, local_half[o])
                                       : PointCylinderNearest(end_G, cylinder[o].x(), cylinder[o].y());
     if (pn.signed_distance - radius > options.margin) continue;
+    if (face >= 0 && pn.face != face) continue;
     const Vec3 normal = X_WG[o].q * pn.normal;
     out.push_back(Plane(s, b, o, X_WG[o] * pn.on_surface, normal, end_W - radius * normal));
   }
@@ -367,11 +372,13 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s, std::ve
       if (d.distance > 1e-9) {
         const Vec3 normal = (d.on_axis - d.on_obstacle) / (d.on_axis - d.on_obstacle).norm();
         out.push_back(m.Plane(s, b, o, d.on_obstacle, normal, d.on_axis - m.radius * normal));
-        if (primitive) m.EndContacts(s, b, o, ContactPlane(out.back()), out);  // 5.
+        if (primitive) m.EndContacts(s, b, o, ContactPlane(out.back()), -1, out);  // 5.
         continue;
       }
       if (primitive) {  // 4. the axis inside a box or cylinder: its deepest point, closed form
-        out.push_back(m.PrimitivePenetration(s, b, o));
+        int face = -1;
+        out.push_back(m.PrimitivePenetration(s, b, o, &face));
+        m.EndContacts(s, b, o, ContactPlane(out.back()), face, out);  // 5., the same face only
         continue;
       }
       failed_queries_ += m.Penetration(s, b, o, X, out);  // 4. inside a mesh: FCL

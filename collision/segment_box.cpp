@@ -113,7 +113,7 @@ SegmentBoxResult SegmentCylinderDistance(const Vec3& a, const Vec3& b, double r,
   double best = f(t);
   for (double end : {0.0, 1.0}) {
     const double fe = f(end);
-    if (fe < best) {
+    if (fe <= best) {  // an end as near as the search's point is taken: the end itself
       best = fe;
       t = end;
     }
@@ -205,14 +205,25 @@ bool NearestOutside(const Vec3& p, const Vec3& q, PointNearest& r) {
   return true;
 }
 
+int BoxFace(int axis, double sign) { return 2 * axis + (sign < 0.0 ? 1 : 0); }
+
 }  // namespace
 
 PointNearest PointBoxNearest(const Vec3& p, const Vec3& half) {
   PointNearest r;
-  if (NearestOutside(p, ClampToBox(p, half), r)) return r;
+  const Vec3 q = ClampToBox(p, half);
+  if (NearestOutside(p, q, r)) {
+    // On a face when one coordinate alone was clamped.
+    int clamped = 0, axis = 0;
+    for (int i = 0; i < 3; ++i)
+      if (q[i] != p[i]) ++clamped, axis = i;
+    if (clamped == 1) r.face = BoxFace(axis, p[axis] > 0.0 ? 1.0 : -1.0);
+    return r;
+  }
   int axis = 0;
   double sign = 1.0;
   r.signed_distance = BoxInsideDistance(p, half, &axis, &sign);
+  r.face = BoxFace(axis, sign);
   r.normal = Vec3::Zero();
   r.normal[axis] = sign;
   r.on_surface = p - r.signed_distance * r.normal;
@@ -221,14 +232,22 @@ PointNearest PointBoxNearest(const Vec3& p, const Vec3& half) {
 
 PointNearest PointCylinderNearest(const Vec3& p, double radius, double hz) {
   PointNearest r;
-  if (NearestOutside(p, ClampToCylinder(p, radius, hz), r)) return r;
+  const Vec3 q = ClampToCylinder(p, radius, hz);
+  if (NearestOutside(p, q, r)) {
+    // On a face when only the radius or only the height was clamped.
+    const bool radial_out = q.x() != p.x() || q.y() != p.y(), axial_out = q.z() != p.z();
+    if (radial_out != axial_out) r.face = radial_out ? 0 : (p.z() > 0.0 ? 1 : 2);
+    return r;
+  }
   bool radial = false;
   r.signed_distance = CylinderInsideDistance(p, radius, hz, &radial);
   const double rho = std::hypot(p.x(), p.y());
   if (radial) {
     r.normal = rho > 0.0 ? Vec3(p.x() / rho, p.y() / rho, 0.0) : Vec3::UnitX();  // on the axis: any radial
+    r.face = 0;
   } else {
     r.normal = Vec3(0.0, 0.0, p.z() >= 0.0 ? 1.0 : -1.0);
+    r.face = p.z() >= 0.0 ? 1 : 2;
   }
   r.on_surface = p - r.signed_distance * r.normal;
   return r;
@@ -261,6 +280,7 @@ SegmentPenetration SegmentBoxPenetration(const Vec3& a, const Vec3& b, const Vec
   r.depth = std::max(0.0, -gmin);
   r.normal = Vec3::Zero();
   r.normal[axis] = sign;
+  r.face = BoxFace(axis, sign);
   r.on_surface = r.on_segment + r.depth * r.normal;
   return r;
 }
@@ -294,8 +314,10 @@ SegmentPenetration SegmentCylinderPenetration(const Vec3& a, const Vec3& b, doub
     Eigen::Vector2d n2 = rho > 0.0 ? Eigen::Vector2d(r.on_segment.head<2>() / rho) : Eigen::Vector2d(-v.y(), v.x());
     if (rho == 0.0) n2 = n2.squaredNorm() > 0.0 ? Eigen::Vector2d(n2.normalized()) : Eigen::Vector2d(1.0, 0.0);
     r.normal = Vec3(n2.x(), n2.y(), 0.0);
+    r.face = 0;
   } else {
     r.normal = Vec3(0.0, 0.0, r.on_segment.z() >= 0.0 ? 1.0 : -1.0);
+    r.face = r.on_segment.z() >= 0.0 ? 1 : 2;
   }
   r.on_surface = r.on_segment + r.depth * r.normal;
   return r;

@@ -356,7 +356,9 @@ AssembleJointStatic(const ChainModel& m, Scratch& ws, int j, double h, const Sta
   const std::vector<Mat6>& w = *st.inv_mass;
   const JointRows& r = ws.rows[j];
   const bool dyn_a = !m.kinematic(a), dyn_b = !m.kinematic(b);
-  const bool dense_a = dyn_a && (*st.dense)[a], dense_b = dyn_b && (*st.dense)[b];
+  // No per-body flags: every W dense.
+  const bool dense_a = dyn_a && (st.dense == nullptr || (*st.dense)[a]);
+  const bool dense_b = dyn_b && (st.dense == nullptr || (*st.dense)[b]);
   const Vec6 alpha_t = m.compliance(j) / (h * h);
   const Mat3 ib = w[b].bottomRightCorner<3, 3>();
   Mat3 xb;

@@ -27,8 +27,9 @@ void Predict(const ChainModel& m, ChainState& s, Scratch& ws, double h, double f
 // kinematic bodies); `inv_mass` (required), each body's world-frame 6x6 inverse mass W (columns
 // dp, dtheta) that replaces diag(1/m, I^-1): with the joints' tension and the contacts as stiff
 // springs at their lever arms, W = (diag(m I, I_w + h^2 K_t) + h^2 sum k J_c J_c^T)^-1.
-// `dense` (required): per body, whether W has a contact's coupling; where not, W must be
-// diag(1/m I, (I_w + h^2 K_t)^-1) exactly, and the solve takes its blocks as such.
+// `dense`: per body, whether W has a contact's coupling; where not, W must be
+// diag(1/m I, (I_w + h^2 K_t)^-1) exactly, and the solve takes its blocks as such (null: every
+// W dense).
 struct StaticTerms {
   const std::vector<Vec6>* external_move = nullptr;
   const std::vector<Mat6>* inv_mass = nullptr;

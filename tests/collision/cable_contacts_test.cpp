@@ -154,7 +154,8 @@ TEST(Contact, AxisInsideACylinderGetsThePlaneOfItsDeepestPoint) {
   // (0.075, y, -0.034), and one sub-segment put inside it, its axis along x from x = 0.0825 to
   // 0.0875 at z = -0.004. Expected, by hand: the deepest point of that axis is its end nearest the
   // cylinder's axis, x = 0.0825; the plane's normal points from the cylinder's axis to it; the
-  // capsule's surface below it is (radius - distance + r) inside.
+  // capsule's surface below it is (radius - distance + r) inside. The other end gets its plane
+  // the same way.
   const double radius = 0.04;
   const Vec3 axis_point(0.075, 0, -0.034);
   RobotModel robot;
@@ -171,45 +172,53 @@ TEST(Contact, AxisInsideACylinderGetsThePlaneOfItsDeepestPoint) {
   d.state.q[b] = Quat::Identity();  // the sub-segment's axis is its body x
   std::vector<ContactPlane> planes;
   d.contacts.Detect(d.cable.model(), d.state, planes);
-  const ContactPlane* plane = nullptr;
+  std::vector<const ContactPlane*> mine;
   for (const ContactPlane& c : planes)
-    if (c.body == b) plane = &c;
-  ASSERT_NE(plane, nullptr);
-  const Vec3 deepest(0.0825, 0.0, -0.004);
-  const Vec3 out = Vec3(deepest.x() - axis_point.x(), 0.0, deepest.z() - axis_point.z());
+    if (c.body == b) mine.push_back(&c);
+  // Two planes: the deepest point's, then the other end's (inside too, 32.5 mm from the axis,
+  // nearest to the same face, the curved one).
+  ASSERT_EQ(mine.size(), 2u);
   const double r = 0.5 * d.cable.properties().diameter;
-  EXPECT_NEAR((plane->normal - out.normalized()).norm(), 0.0, 1e-12);
-  EXPECT_NEAR(ContactDepth(d.state, *plane), out.norm() - radius - r, 1e-12);
-  EXPECT_NEAR((d.state.p[b] + d.state.q[b] * plane->r_local - (deepest - r * out.normalized())).norm(), 0.0, 1e-12);
+  const Vec3 ends[2] = {Vec3(0.0825, 0.0, -0.004), Vec3(0.0875, 0.0, -0.004)};
+  for (int e = 0; e < 2; ++e) {
+    const ContactPlane& plane = *mine[e];
+    const Vec3 out = Vec3(ends[e].x() - axis_point.x(), 0.0, ends[e].z() - axis_point.z());
+    EXPECT_NEAR((plane.normal - out.normalized()).norm(), 0.0, 1e-12) << e;
+    EXPECT_NEAR(ContactDepth(d.state, plane), out.norm() - radius - r, 1e-12) << e;
+    EXPECT_NEAR((d.state.p[b] + d.state.q[b] * plane.r_local - (ends[e] - r * out.normalized())).norm(), 0.0, 1e-12)
+        << e;
+  }
   EXPECT_EQ(d.contacts.failed_queries(), 0);
 }
 
 TEST(Contact, SubSegmentLyingOnAFaceGetsAPlaneAtEachEnd) {
-  // One sub-segment level 1 mm above a box's top (its capsule 1 mm clear, inside the 2 mm margin)
-  // and tilted by +-1e-4 rad: each tilt gives a plane at each end of its axis, so the contact
-  // does not jump from one end to the other as the tilt changes sign. Expected by hand: normal
-  // +z, each end's gap its height above the top less the radius.
+  // One sub-segment level with a box's top, its axis 1 mm above the top plus the radius (the
+  // capsule 1 mm clear, inside the 2 mm margin) or 1 mm below the top (the axis inside), tilted by
+  // +-1e-4 rad: each gives a plane at each end of its axis, so the contact does not jump from one
+  // end to the other as the tilt changes sign. Expected by hand: normal +z, each end's gap its
+  // height above the top less the radius.
   auto world = BoxWorld(Vec3(0.3, 0.3, 0.1), Vec3(0.075, 0, -0.05));
   Draped d(world, 60, SideGuide(Vec3(0, 0, 0.1)), SideGuide(Vec3(0.15, 0, 0.1)));
   const int b = d.cable.BodyOf(30);
   const double r = 0.5 * d.cable.properties().diameter, half = 0.5 * d.cable.properties().pitch;
-  for (double tilt : {-1e-4, 1e-4}) {
-    d.state.p[b] = Vec3(0.075, 0.0, r + 1e-3);
-    d.state.q[b] = Quat(Eigen::AngleAxisd(tilt, Vec3::UnitY()));
-    std::vector<ContactPlane> planes;
-    d.contacts.Detect(d.cable.model(), d.state, planes);
-    std::vector<double> gaps;
-    for (const ContactPlane& c : planes) {
-      if (c.body != b) continue;
-      EXPECT_NEAR((c.normal - Vec3::UnitZ()).norm(), 0.0, 1e-12);
-      gaps.push_back(ContactDepth(d.state, c));
+  for (double height : {r + 1e-3, -1e-3})
+    for (double tilt : {-1e-4, 1e-4}) {
+      d.state.p[b] = Vec3(0.075, 0.0, height);
+      d.state.q[b] = Quat(Eigen::AngleAxisd(tilt, Vec3::UnitY()));
+      std::vector<ContactPlane> planes;
+      d.contacts.Detect(d.cable.model(), d.state, planes);
+      std::vector<double> gaps;
+      for (const ContactPlane& c : planes) {
+        if (c.body != b) continue;
+        EXPECT_NEAR((c.normal - Vec3::UnitZ()).norm(), 0.0, 1e-12);
+        gaps.push_back(ContactDepth(d.state, c));
+      }
+      ASSERT_EQ(gaps.size(), 2u) << height << " " << tilt;
+      std::sort(gaps.begin(), gaps.end());
+      // The ends are at heights height -+ half sin(tilt).
+      EXPECT_NEAR(gaps[0], height - r - half * std::sin(std::abs(tilt)), 1e-12) << height << " " << tilt;
+      EXPECT_NEAR(gaps[1], height - r + half * std::sin(std::abs(tilt)), 1e-12) << height << " " << tilt;
     }
-    ASSERT_EQ(gaps.size(), 2u) << tilt;
-    std::sort(gaps.begin(), gaps.end());
-    // The ends are at heights r + 1e-3 -+ half sin(tilt).
-    EXPECT_NEAR(gaps[0], 1e-3 - half * std::sin(std::abs(tilt)), 1e-12) << tilt;
-    EXPECT_NEAR(gaps[1], 1e-3 + half * std::sin(std::abs(tilt)), 1e-12) << tilt;
-  }
 }
 
 TEST(Contact, CableClearingEverythingHasZeroImpulse) {

@@ -144,12 +144,13 @@ TEST(SegmentCylinderPenetration, DeepestPointMatchesSampling) {
 }
 
 TEST(SegmentPenetration, KnownCases) {
-  // Through a box along x at y = 0.3: the nearest face is +y at 0.7, the whole segment equally
-  // deep (the first end is kept).
+  // Through a box along x at y = 0.3: the nearest face is +y, 0.7 away, for |x| <= 0.3 (equally
+  // deep there; the first candidate at that depth is kept, the middle, where the +-x pieces cross).
   const SegmentPenetration box = SegmentBoxPenetration(Vec3(-3, 0.3, 0), Vec3(3, 0.3, 0), Vec3(1, 1, 1));
   EXPECT_NEAR(box.depth, 0.7, 1e-15);
   EXPECT_EQ(box.normal, Vec3(0, 1, 0));
   EXPECT_NEAR(box.on_surface.y(), 1.0, 1e-15);
+  EXPECT_EQ(box.face, 2);  // +y
   // A segment through a long cylinder's axis, across it: deepest on the axis (depth = radius).
   const SegmentPenetration cyl = SegmentCylinderPenetration(Vec3(-1, 0, 0.1), Vec3(1, 0, 0.1), 0.2, 5.0);
   EXPECT_NEAR(cyl.depth, 0.2, 1e-15);

@@ -535,10 +535,12 @@ TEST(DirectSolve, BlockTridiagonalSolveEqualsDenseLdltWithin1e9) {
     const std::string what = "seed " + std::to_string(seed);
     compare(SolverDlambda(c, true, nullptr), DenseSolve(c, true, nullptr, nullptr), what + " damped");
     compare(SolverDlambda(c, false, nullptr), DenseSolve(c, false, nullptr, nullptr), what + " undamped");
-    // The static solve's terms: a full 6x6 inverse mass on two bodies of three (SPD, translation
-    // and rotation coupled as contacts at a lever arm couple them), diag(w I, I^-1) on the others
+    // The static solve's terms: a full 6x6 inverse mass on bodies 1 and 4 (SPD, translation and
+    // rotation coupled as contacts at a lever arm couple them), diag(w I, I^-1) on bodies 2 and 5
     // (the solver's structured blocks; I^-1 an SPD matrix, as with the joints' tension), and an
-    // external move.
+    // external move. Of the chain K F F K F F K, joints 1 and 4 then join a dense body to a
+    // structured one, joints 2 and 5 a structured one to a guide, and the couplings E_1 and E_4
+    // go through structured bodies, E_0 and E_3 through dense ones.
     std::mt19937 rng(seed);
     auto u = [&] { return std::uniform_real_distribution<double>(-1, 1)(rng); };
     std::vector<Mat6> inv_mass(c.model.num_bodies(), Mat6::Zero());
@@ -546,7 +548,7 @@ TEST(DirectSolve, BlockTridiagonalSolveEqualsDenseLdltWithin1e9) {
     std::vector<char> dense(c.model.num_bodies(), 0);
     for (int i = 0; i < c.model.num_bodies(); ++i) {
       if (c.model.kinematic(i)) continue;
-      dense[i] = i % 3 != 0;
+      dense[i] = i % 3 == 1;
       const Mat3 r = c.state.q[i].toRotationMatrix();
       Mat6 base = Mat6::Zero(), a;
       base.topLeftCorner<3, 3>() = Mat3::Identity() * c.model.inv_mass(i);
