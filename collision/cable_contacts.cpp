@@ -75,6 +75,7 @@ struct CableContacts::Impl {
   std::unique_ptr<fcl::CollisionObjectd> capsule_object, axis_object;
   std::vector<std::unique_ptr<fcl::CollisionObjectd>> obstacle_objects;
   std::vector<Pose> X_WG, X_WG_prev;           // obstacle poses, now and one step before
+  std::vector<char> moving;                    // attached to a robot link
   std::vector<Box3> aabb;                      // world AABB per obstacle
   std::vector<Vec3> local_centre, local_half;  // obstacle's AABB in its own frame
   std::vector<char> is_box;                    // boxes get the closed-form distance
@@ -100,6 +101,7 @@ struct CableContacts::Impl {
     bool ok = false;
     double distance = 0.0;
     Vec3 on_axis = Vec3::Zero(), on_obstacle = Vec3::Zero();
+    Vec3 a_G = Vec3::Zero(), b_G = Vec3::Zero(), on_axis_G = Vec3::Zero();  // boxes, cylinders: shape frame
   };
   // Detect's stages (below).
   bool NearObstacle(const ChainState& s, int b, int o, double reach) const;
@@ -107,18 +109,20 @@ struct CableContacts::Impl {
   void AxisInShape(const ChainState& s, int b, int o, Vec3& a_G, Vec3& b_G) const;
   AxisDistance PrimitiveDistance(const ChainState& s, int b, int o) const;
   AxisDistance FclDistance(const ChainState& s, int b, int o, const fcl::Transform3d& X);
-  // The plane of body b whose axis is inside box or cylinder o.
-  // `face`: the face of its normal (SegmentPenetration::face).
-  ContactPlane PrimitivePenetration(const ChainState& s, int b, int o, int* face) const;
-  // Appends a plane for each end of body b's axis within the margin of box or cylinder o, other
-  // than the point of `nearest` (the plane just made for b and o; a copy, as `out` may grow);
-  // with `face` >= 0, only an end whose nearest point is on that face.
-  void EndContacts(const ChainState& s, int b, int o, const ContactPlane& nearest, int face,
+  // The plane of body b whose axis (a_G, b_G in the shape's frame) is inside box or cylinder o;
+  // its deepest point (shape frame) and the face of its normal (SegmentPenetration::face).
+  ContactPlane PrimitivePenetration(const ChainState& s, int b, int o, const Vec3& a_G, const Vec3& b_G,
+                                    Vec3* deepest_G, int* face) const;
+  // Appends a plane for each end of body b's axis (a_G, b_G) within the margin of box or cylinder
+  // o, other than `nearest_G` (the axis point of the plane just made for b and o); with `face` >= 0,
+  // only an end whose nearest point is on that face.
+  void EndContacts(const ChainState& s, int b, int o, const Vec3& a_G, const Vec3& b_G, const Vec3& nearest_G, int face,
                    std::vector<ContactPlane>& out) const;
   // Appends the planes of body b inside obstacle o; returns the number of failed queries.
   int Penetration(const ChainState& s, int b, int o, const fcl::Transform3d& X, std::vector<ContactPlane>& out);
 
   Vec3 ObstacleVelocity(int o, const Vec3& p_W) const {
+    if (!moving[o]) return Vec3::Zero();  // a fixture (X_WG_prev == X_WG: the same zero)
     const Vec3 p_G = X_WG[o].Inverse() * p_W;
     return (X_WG[o] * p_G - X_WG_prev[o] * p_G) / dt;
   }
@@ -164,6 +168,7 @@ CableContacts::CableContacts(std::shared_ptr<const CollisionWorld> world, const 
   }
   m.X_WG_prev = m.X_WG;
   for (const auto& o : m.world->obstacles()) {
+    m.moving.push_back(o.link >= 0);
     m.is_box.push_back(o.geometry->getNodeType() == fcl::GEOM_BOX);
     m.is_cylinder.push_back(o.geometry->getNodeType() == fcl::GEOM_CYLINDER);
     if (m.is_cylinder.back()) {
@@ -244,39 +249,34 @@ CableContacts::Impl::AxisDistance CableContacts::Impl::PrimitiveDistance(const C
   AxisInShape(s, b, o, a_G, b_G);
   const SegmentBoxResult sb = is_box[o] ? SegmentBoxDistance(a_G, b_G, local_half[o])
                                         : SegmentCylinderDistance(a_G, b_G, cylinder[o].x(), cylinder[o].y());
-  return AxisDistance{true, sb.distance, X_WG[o] * sb.on_segment, X_WG[o] * sb.on_box};
+  return AxisDistance{true, sb.distance, X_WG[o] * sb.on_segment, X_WG[o] * sb.on_box, a_G, b_G, sb.on_segment};
 }
 
-ContactPlane CableContacts::Impl::PrimitivePenetration(const ChainState& s, int b, int o, int* face) const {
-  Vec3 a_G, b_G;
-  AxisInShape(s, b, o, a_G, b_G);
+ContactPlane CableContacts::Impl::PrimitivePenetration(const ChainState& s, int b, int o, const Vec3& a_G,
+                                                       const Vec3& b_G, Vec3* deepest_G, int* face) const {
   const SegmentPenetration sp = is_box[o] ? SegmentBoxPenetration(a_G, b_G, local_half[o])
                                           : SegmentCylinderPenetration(a_G, b_G, cylinder[o].x(), cylinder[o].y());
   // The plane is the nearest face's, through its point; the body's point is the capsule's
   // surface below the axis's deepest point (its gap: -(depth + radius)).
   const Vec3 normal = X_WG[o].q * sp.normal;
+  *deepest_G = sp.on_segment;
   *face = sp.face;
   return Plane(s, b, o, X_WG[o] * sp.on_surface, normal, X_WG[o] * sp.on_segment - radius * normal);
 }
 
-void CableContacts::Impl::EndContacts(const ChainState& s, int b, int o, const ContactPlane& nearest, int face,
-                                      std::vector<ContactPlane>& out) const {
-  const Quat q_GW = X_WG[o].q.conjugate();
-  for (double side : {-1.0, 1.0}) {
-    const Vec3 end_local(side * half_length, 0, 0);
-    // The nearest point's own end: already a plane (its axis point is r_local's, less the radius
-    // along the normal). The searches place a nearest point at an end to within 2e-9 of the
-    // axis's length.
-    const Vec3 nearest_axis = nearest.r_local + radius * (s.q[b].conjugate() * nearest.normal);
-    if ((nearest_axis - end_local).norm() <= 1e-6 * half_length) continue;
-    const Vec3 end_W = s.p[b] + s.q[b] * end_local;
-    const Vec3 end_G = q_GW * (end_W - X_WG[o].p);
+void CableContacts::Impl::EndContacts(const ChainState& s, int b, int o, const Vec3& a_G, const Vec3& b_G,
+                                      const Vec3& nearest_G, int face, std::vector<ContactPlane>& out) const {
+  for (const Vec3* end : {&a_G, &b_G}) {
+    const Vec3& end_G = *end;
+    // The nearest point's own end: already a plane. The searches place a nearest point at an end
+    // to within 2e-9 of the axis's length.
+    if ((nearest_G - end_G).norm() <= 2e-6 * half_length) continue;
     const PointNearest pn = is_box[o] ? PointBoxNearest(end_G, local_half[o])
                                       : PointCylinderNearest(end_G, cylinder[o].x(), cylinder[o].y());
     if (pn.signed_distance - radius > options.margin) continue;
     if (face >= 0 && pn.face != face) continue;
     const Vec3 normal = X_WG[o].q * pn.normal;
-    out.push_back(Plane(s, b, o, X_WG[o] * pn.on_surface, normal, end_W - radius * normal));
+    out.push_back(Plane(s, b, o, X_WG[o] * pn.on_surface, normal, X_WG[o] * end_G - radius * normal));
   }
 }
 
@@ -372,13 +372,14 @@ void CableContacts::Detect(const ChainModel& model, const ChainState& s, std::ve
       if (d.distance > 1e-9) {
         const Vec3 normal = (d.on_axis - d.on_obstacle) / (d.on_axis - d.on_obstacle).norm();
         out.push_back(m.Plane(s, b, o, d.on_obstacle, normal, d.on_axis - m.radius * normal));
-        if (primitive) m.EndContacts(s, b, o, ContactPlane(out.back()), -1, out);  // 5.
+        if (primitive) m.EndContacts(s, b, o, d.a_G, d.b_G, d.on_axis_G, -1, out);  // 5.
         continue;
       }
       if (primitive) {  // 4. the axis inside a box or cylinder: its deepest point, closed form
         int face = -1;
-        out.push_back(m.PrimitivePenetration(s, b, o, &face));
-        m.EndContacts(s, b, o, ContactPlane(out.back()), face, out);  // 5., the same face only
+        Vec3 deepest_G;
+        out.push_back(m.PrimitivePenetration(s, b, o, d.a_G, d.b_G, &deepest_G, &face));
+        m.EndContacts(s, b, o, d.a_G, d.b_G, deepest_G, face, out);  // 5., the same face only
         continue;
       }
       failed_queries_ += m.Penetration(s, b, o, X, out);  // 4. inside a mesh: FCL
