@@ -518,7 +518,8 @@ void SolveJoints(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool
 // --- Stage 4: contacts, position-level non-penetration and Coulomb friction -----------------
 // (Mueller et al. 2020, "Detailed rigid body simulation with extended position based dynamics",
 // Sec. 3.5: normal correction with zero compliance, static friction clamped by mu lambda_n.)
-void SolveContacts(const ChainModel& m, ChainState& s, Scratch& ws, double h, double max_push) {
+bool SolveContacts(const ChainModel& m, ChainState& s, Scratch& ws, double h, double max_push) {
+  bool pushing = false;
   for (size_t k = 0; k < ws.contacts.size(); ++k) {
     const ContactPlane& c = ws.contacts[k];
     ContactLambda& lam = ws.contact_lambda[k];
@@ -539,6 +540,7 @@ void SolveContacts(const ChainModel& m, ChainState& s, Scratch& ws, double h, do
     double dl = -std::max(depth, -push_limit) / w_n;
     if (lam.n + dl < 0.0) dl = -lam.n;
     lam.n += dl;
+    pushing = pushing || lam.n > 0.0;
     s.p[i] += m.inv_mass(i) * dl * c.normal;
     ApplyRotation(s.q[i], iinv * (rn * dl));
     if (c.friction <= 0.0 || lam.n <= 0.0) continue;
@@ -562,6 +564,7 @@ void SolveContacts(const ChainModel& m, ChainState& s, Scratch& ws, double h, do
     s.p[i] -= m.inv_mass(i) * dlt * t;
     ApplyRotation(s.q[i], -(iinv * (rt * dlt)));
   }
+  return pushing;
 }
 
 // --- Stage 5: velocities from positions ----------------------------------------------------
@@ -642,15 +645,19 @@ const SimStatus& StepImpl(const ChainModel& m, ChainState& s, const StepOptions&
     }
     ws.contact_lambda.assign(ws.contacts.size(), ContactLambda{});
     for (int j = 0; j < nj; ++j) ws.lambda[j].setZero();
-    const bool touching = !ws.contacts.empty();
-    const int iterations = touching ? o.contact_iterations : o.iterations;
+    // While a contact pushes, `contact_iterations` passes and a last joint solve; planes that no
+    // body reaches (speculative ones, within the margin) leave the substep a free one.
+    const bool planes = !ws.contacts.empty();
+    const int iterations = planes ? o.contact_iterations : o.iterations;
     int singular = -1;
+    bool pushed = false;
     for (int it = 0; it < iterations; ++it) {
       SolveJoints(m, s, ws, h, true);
       if (singular < 0) singular = ws.factor_failed;
-      if (touching) SolveContacts(m, s, ws, h, o.max_depenetration_speed * h);
+      if (planes) pushed = SolveContacts(m, s, ws, h, o.max_depenetration_speed * h) || pushed;
+      if (!pushed && it + 1 >= o.iterations) break;
     }
-    if (touching) {
+    if (pushed) {
       SolveJoints(m, s, ws, h, true);
       if (singular < 0) singular = ws.factor_failed;
     }

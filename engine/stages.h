@@ -40,7 +40,8 @@ void SolveJoints(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool
                  const StaticTerms* statics = nullptr);
 // Stage 4. Non-penetration and Coulomb friction for ws.contacts (multipliers in ws.contact_lambda), at most `max_push` (m) of
 // depenetration per substep beyond the obstacle's own approach.
-void SolveContacts(const ChainModel& m, ChainState& s, Scratch& ws, double h, double max_push);
+// Returns whether any contact pushes (a normal multiplier > 0) after the pass.
+bool SolveContacts(const ChainModel& m, ChainState& s, Scratch& ws, double h, double max_push);
 // Stage 5. v = (x - x_prev) / h.
 void UpdateVelocities(const ChainModel& m, ChainState& s, const Scratch& ws, double h);
 // Stage 6. Finite and bounded, else s.status names the step and body.
