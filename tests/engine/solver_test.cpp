@@ -197,6 +197,36 @@ TEST(Determinism, SameRunWithContactsAndFrictionTwiceIsBitIdentical) {
   }
 }
 
+TEST(Contact, PlanesNoBodyReachesLeaveTheStepAFreeOne) {
+  // Every free body gets a contact plane at every step (a margin of 10 m), but the plane lies
+  // 1 m below the swinging rope, which never reaches it: the run must be bit-identical to the
+  // same run without contacts (no contact iterations, no last joint solve: nothing pushed).
+  const ChainModel model = Rope(30, Vec3::Zero());
+  StepOptions opt;
+  ChainState free_run = Straight(30), with_planes = Straight(30);
+  ChainWorkspace wf(model), wp(model);
+  PlaneContacts plane(Vec3::UnitZ(), 0.3, 10.0);
+  for (auto& p : with_planes.p) p.z() += 1.0;  // the plane z = 0, the rope 1 m above it
+  for (auto& t : with_planes.kinematic_target) t.p.z() += 1.0;
+  for (auto& p : free_run.p) p.z() += 1.0;
+  for (auto& t : free_run.kinematic_target) t.p.z() += 1.0;
+  StepResult out;
+  size_t planes_seen = 0;
+  for (int k = 0; k < 500; ++k) {
+    Step(model, free_run, opt, wf);
+    Step(model, with_planes, opt, wp, out, &plane);
+    planes_seen += out.contacts.size();
+  }
+  ASSERT_TRUE(with_planes.status.ok()) << with_planes.status.message;
+  EXPECT_EQ(planes_seen, 500u * 30u);
+  for (double i : out.impulse) EXPECT_EQ(i, 0.0);
+  for (int i = 0; i <= 30; ++i) {
+    EXPECT_EQ(0, std::memcmp(free_run.p[i].data(), with_planes.p[i].data(), sizeof(double) * 3)) << i;
+    EXPECT_EQ(0, std::memcmp(free_run.q[i].coeffs().data(), with_planes.q[i].coeffs().data(), sizeof(double) * 4));
+    EXPECT_EQ(0, std::memcmp(free_run.v[i].data(), with_planes.v[i].data(), sizeof(double) * 3));
+  }
+}
+
 // --- Coulomb friction against the closed form ----------------------------------------------
 // A sled (two bodies side by side, joined across the slope) released at rest on an incline of
 // angle theta with friction mu: it sticks while tan(theta) < mu; above, it slides down with
