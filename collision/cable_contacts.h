@@ -5,10 +5,13 @@
 // Each sub-segment is a capsule of the cable's radius around the segment between its two joint
 // points (one pitch long), so neighbouring capsules form a continuous tube. A broad phase (the
 // cable's bounding box, then each sub-segment's bounding sphere, against every obstacle's world
-// AABB) leaves far obstacles at no cost; the narrow phase is a closed-form distance for boxes and
-// cylinders, an FCL distance query for other shapes, with contacts created up to `margin` before
-// touching (speculative, so that a moving cable cannot tunnel), and an FCL collision query when
-// already penetrating (Detect's stages: broad phase, primitive shapes, FCL, penetration).
+// AABB) leaves far obstacles at no cost; the narrow phase is the distance of the capsule's axis,
+// in closed form for boxes and cylinders (a search for cylinders), an FCL distance query for
+// other shapes, with contacts created up to `margin` before touching (speculative, so that a
+// moving cable cannot tunnel). An axis inside a box or cylinder gets its deepest point (closed
+// form), inside a mesh FCL's collision query; for boxes and cylinders each end of the axis within
+// the margin gets a plane too (Detect's stages: broad phase, primitive shapes, FCL, penetration,
+// the ends).
 #pragma once
 
 #include <memory>
