@@ -125,34 +125,61 @@ SegmentBoxResult SegmentCylinderDistance(const Vec3& a, const Vec3& b, double r,
   return out;
 }
 
-}  // namespace cablepath
-
-namespace cablepath {
 namespace {
 
-// Signed distance inside-or-on the box (the largest face piece |p_i| - h_i) and its face: axis
-// i and sign. The first largest piece wins a tie (x before y before z, + before -).
-double BoxInsideDistance(const Vec3& p, const Vec3& half, int* axis, double* sign) {
-  double best = -INFINITY;
+// The nearest face of a point inside or on the box: signed distance (the largest face piece
+// s p_i - h_i), outward normal and face (SegmentPenetration's numbering). The first largest piece
+// wins a tie (x before y before z, + before -).
+PointNearest BoxInside(const Vec3& p, const Vec3& half) {
+  PointNearest r;
+  r.signed_distance = -INFINITY;
+  int axis = 0;
+  double sign = 1.0;
   for (int i = 0; i < 3; ++i) {
     for (double s : {1.0, -1.0}) {
       const double g = s * p[i] - half[i];
-      if (g > best) {
-        best = g;
-        *axis = i;
-        *sign = s;
+      if (g > r.signed_distance) {
+        r.signed_distance = g;
+        axis = i;
+        sign = s;
       }
     }
   }
-  return best;
+  r.normal = Vec3::Zero();
+  r.normal[axis] = sign;
+  r.face = 2 * axis + (sign < 0.0 ? 1 : 0);
+  r.on_surface = p - r.signed_distance * r.normal;
+  return r;
 }
 
-// Inside the cylinder: max(rho - r, |z| - h_z), and whether the radial piece is the largest.
-double CylinderInsideDistance(const Vec3& p, double r, double hz, bool* radial) {
-  const double gr = std::hypot(p.x(), p.y()) - r;
-  const double gz = std::abs(p.z()) - hz;
-  *radial = gr >= gz;
-  return std::max(gr, gz);
+// Inside the cylinder: the signed distance max(rho - r, |z| - h_z).
+double CylinderInsideDistance(const Vec3& p, double r, double hz) {
+  return std::max(std::hypot(p.x(), p.y()) - r, std::abs(p.z()) - hz);
+}
+
+// The nearest face of a point inside or on the cylinder (the larger piece): signed distance,
+// outward normal and face. On the axis every radial direction is nearest: `across` (xy, need not
+// be unit), or x if it is zero.
+PointNearest CylinderInside(const Vec3& p, double r, double hz, const Eigen::Vector2d& across) {
+  PointNearest out;
+  const double rho = std::hypot(p.x(), p.y());
+  const double gr = rho - r, gz = std::abs(p.z()) - hz;
+  out.signed_distance = std::max(gr, gz);
+  if (gr >= gz) {
+    Eigen::Vector2d n2 = p.head<2>();
+    if (rho > 0.0) {
+      n2 /= rho;
+    } else {
+      n2 = across.squaredNorm() > 0.0 ? Eigen::Vector2d(across.normalized()) : Eigen::Vector2d(1.0, 0.0);
+    }
+    out.normal = Vec3(n2.x(), n2.y(), 0.0);
+    out.face = 0;
+  } else {
+    out.normal = Vec3(0.0, 0.0, p.z() >= 0.0 ? 1.0 : -1.0);
+    out.face = p.z() >= 0.0 ? 1 : 2;
+  }
+  out.on_surface = p - out.signed_distance * out.normal;
+  return out;
 }
 
 // Keeps the candidate t in [0, 1] with the least g; ties keep the earlier candidate.
@@ -190,10 +217,6 @@ void QuadraticRoots(double A, double B, double C, const F& f) {
   }
 }
 
-}  // namespace
-
-namespace {
-
 // p outside the shape, q its nearest point of the solid: fills r and returns true; false when p is
 // inside or on the surface (to rounding), where the caller takes the nearest face's normal.
 bool NearestOutside(const Vec3& p, const Vec3& q, PointNearest& r) {
@@ -205,7 +228,16 @@ bool NearestOutside(const Vec3& p, const Vec3& q, PointNearest& r) {
   return true;
 }
 
-int BoxFace(int axis, double sign) { return 2 * axis + (sign < 0.0 ? 1 : 0); }
+// A segment's deepest point `on_segment`, from its nearest face there.
+SegmentPenetration Penetration(const Vec3& on_segment, const PointNearest& inside) {
+  SegmentPenetration r;
+  r.on_segment = on_segment;
+  r.depth = std::max(0.0, -inside.signed_distance);
+  r.normal = inside.normal;
+  r.face = inside.face;
+  r.on_surface = r.on_segment + r.depth * r.normal;
+  return r;
+}
 
 }  // namespace
 
@@ -217,17 +249,10 @@ PointNearest PointBoxNearest(const Vec3& p, const Vec3& half) {
     int clamped = 0, axis = 0;
     for (int i = 0; i < 3; ++i)
       if (q[i] != p[i]) ++clamped, axis = i;
-    if (clamped == 1) r.face = BoxFace(axis, p[axis] > 0.0 ? 1.0 : -1.0);
+    if (clamped == 1) r.face = 2 * axis + (p[axis] > 0.0 ? 0 : 1);
     return r;
   }
-  int axis = 0;
-  double sign = 1.0;
-  r.signed_distance = BoxInsideDistance(p, half, &axis, &sign);
-  r.face = BoxFace(axis, sign);
-  r.normal = Vec3::Zero();
-  r.normal[axis] = sign;
-  r.on_surface = p - r.signed_distance * r.normal;
-  return r;
+  return BoxInside(p, half);
 }
 
 PointNearest PointCylinderNearest(const Vec3& p, double radius, double hz) {
@@ -239,25 +264,12 @@ PointNearest PointCylinderNearest(const Vec3& p, double radius, double hz) {
     if (radial_out != axial_out) r.face = radial_out ? 0 : (p.z() > 0.0 ? 1 : 2);
     return r;
   }
-  bool radial = false;
-  r.signed_distance = CylinderInsideDistance(p, radius, hz, &radial);
-  const double rho = std::hypot(p.x(), p.y());
-  if (radial) {
-    r.normal = rho > 0.0 ? Vec3(p.x() / rho, p.y() / rho, 0.0) : Vec3::UnitX();  // on the axis: any radial
-    r.face = 0;
-  } else {
-    r.normal = Vec3(0.0, 0.0, p.z() >= 0.0 ? 1.0 : -1.0);
-    r.face = p.z() >= 0.0 ? 1 : 2;
-  }
-  r.on_surface = p - r.signed_distance * r.normal;
-  return r;
+  return CylinderInside(p, radius, hz, Eigen::Vector2d::Zero());
 }
 
 SegmentPenetration SegmentBoxPenetration(const Vec3& a, const Vec3& b, const Vec3& half) {
   const Vec3 d = b - a;
-  int axis = 0;
-  double sign = 1.0;
-  auto g = [&](double t) { return BoxInsideDistance(a + t * d, half, &axis, &sign); };
+  auto g = [&](double t) { return BoxInside(a + t * d, half).signed_distance; };
   Deepest best;
   best.Try(0.0, g);
   best.Try(1.0, g);
@@ -274,21 +286,13 @@ SegmentPenetration SegmentBoxPenetration(const Vec3& a, const Vec3& b, const Vec
       }
     }
   }
-  SegmentPenetration r;
-  r.on_segment = a + best.t * d;
-  const double gmin = BoxInsideDistance(r.on_segment, half, &axis, &sign);
-  r.depth = std::max(0.0, -gmin);
-  r.normal = Vec3::Zero();
-  r.normal[axis] = sign;
-  r.face = BoxFace(axis, sign);
-  r.on_surface = r.on_segment + r.depth * r.normal;
-  return r;
+  const Vec3 p = a + best.t * d;
+  return Penetration(p, BoxInside(p, half));
 }
 
 SegmentPenetration SegmentCylinderPenetration(const Vec3& a, const Vec3& b, double radius, double hz) {
   const Vec3 d = b - a;
-  bool radial = false;
-  auto g = [&](double t) { return CylinderInsideDistance(a + t * d, radius, hz, &radial); };
+  auto g = [&](double t) { return CylinderInsideDistance(a + t * d, radius, hz); };
   Deepest best;
   best.Try(0.0, g);
   best.Try(1.0, g);
@@ -304,23 +308,9 @@ SegmentPenetration SegmentCylinderPenetration(const Vec3& a, const Vec3& b, doub
     QuadraticRoots(v.squaredNorm() - l1 * l1, 2.0 * (u.dot(v) - l0 * l1), u.squaredNorm() - l0 * l0,
                    [&](double t) { best.Try(t, g); });
   }
-  SegmentPenetration r;
-  r.on_segment = a + best.t * d;
-  const double gmin = CylinderInsideDistance(r.on_segment, radius, hz, &radial);
-  r.depth = std::max(0.0, -gmin);
-  const double rho = std::hypot(r.on_segment.x(), r.on_segment.y());
-  if (radial) {
-    // On the axis every radial direction is nearest: the one across the segment's own, or x.
-    Eigen::Vector2d n2 = rho > 0.0 ? Eigen::Vector2d(r.on_segment.head<2>() / rho) : Eigen::Vector2d(-v.y(), v.x());
-    if (rho == 0.0) n2 = n2.squaredNorm() > 0.0 ? Eigen::Vector2d(n2.normalized()) : Eigen::Vector2d(1.0, 0.0);
-    r.normal = Vec3(n2.x(), n2.y(), 0.0);
-    r.face = 0;
-  } else {
-    r.normal = Vec3(0.0, 0.0, r.on_segment.z() >= 0.0 ? 1.0 : -1.0);
-    r.face = r.on_segment.z() >= 0.0 ? 1 : 2;
-  }
-  r.on_surface = r.on_segment + r.depth * r.normal;
-  return r;
+  const Vec3 p = a + best.t * d;
+  // On the axis: the radial direction across the segment's own.
+  return Penetration(p, CylinderInside(p, radius, hz, Eigen::Vector2d(-v.y(), v.x())));
 }
 
 }  // namespace cablepath

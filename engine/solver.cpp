@@ -362,12 +362,12 @@ AssembleJointStatic(const ChainModel& m, Scratch& ws, int j, double h, const Sta
   const Vec6 alpha_t = m.compliance(j) / (h * h);
   const Mat3 ib = w[b].bottomRightCorner<3, 3>();
   Mat3 xb;
+  Mat6 ja, jb;  // formed where a body's W is dense
   if (!dense_a && !dense_b) {
     const Mat3 ia = w[a].bottomRightCorner<3, 3>();
     StructuredDiagonal(r, dyn_a, dyn_b, w[a](0, 0), ia, w[b](0, 0), ib, sj, xb);
     sj.diagonal() += alpha_t;
   } else {
-    Mat6 ja, jb;
     DenseJacobians(r, ja, jb);
     sj = alpha_t.asDiagonal();
     if (dyn_a) sj.noalias() += ja * w[a] * ja.transpose();
@@ -391,9 +391,9 @@ AssembleJointStatic(const ChainModel& m, Scratch& ws, int j, double h, const Sta
     StructuredCoupling(m, j, r, ws.rows[j + 1], w[b](0, 0), ib, xb, ws.schur_solve[j]);
     return;
   }
-  Mat6 ja1, jb1, jb;
+  // dense_b: jb was formed above.
+  Mat6 ja1, jb1;
   DenseJacobians(ws.rows[j + 1], ja1, jb1);
-  jb << r.rt, r.bb, Mat3::Zero(), r.g;
   ws.schur_solve[j].noalias() = jb * w[b] * ja1.transpose();
 }
 
