@@ -40,6 +40,28 @@ void BM_Step(benchmark::State& st) {
 }
 BENCHMARK(BM_Step)->Arg(20)->Arg(60)->Arg(200);
 
+// Four such cables stepped together (StepBatch: one per SIMD lane), the same motion each. Time and
+// items per cable-step: us_per_step is one cable's share of a batch step, to set against BM_Step.
+void BM_StepBatch(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  HangingCable c(n);
+  std::vector<ChainState> states(kBatchLanes, c.state);
+  const std::vector<ChainState> start = states;
+  std::vector<ChainState*> ptrs;
+  for (ChainState& s : states) ptrs.push_back(&s);
+  BatchWorkspace ws(c.seg.model());
+  int64_t k = 0;
+  for (auto _ : st) {
+    if (++k % 1000 == 0) states = start;
+    StepBatch(c.seg.model(), ptrs, c.opt, ws);
+    benchmark::DoNotOptimize(states[0].p.data());
+  }
+  st.SetItemsProcessed(st.iterations() * n * kBatchLanes);
+  st.counters["us_per_step"] = benchmark::Counter(static_cast<double>(st.iterations()) * kBatchLanes * 1e-6,
+                                                  benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_StepBatch)->Arg(20)->Arg(60)->Arg(200);
+
 void BM_SettleCantilever(benchmark::State& st) {
   const int n = static_cast<int>(st.range(0));
   const Cable seg = Cable::Cantilever(CableProperties{}, n, Vec3(0, 0, -9.8));

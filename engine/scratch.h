@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "engine/cholesky6.h"
+#include "engine/joint_core.h"
 #include "engine/solver.h"
 
 namespace cablepath::internal {
@@ -30,7 +31,6 @@ struct Scratch {
   std::vector<Quat> q_prev;
   std::vector<Pose> kin_start;          // kinematic body pose at the start of the step
   std::vector<Mat3> inv_inertia_world;  // 1/(kg m^2), refreshed each joint solve
-  std::vector<Vec6> body_delta;         // (p - p_prev, rotation since substep start) per body
   // The joints' tension about each body's centre (N m/rad, world; engine/stages.h), set at every
   // substep's start by the dynamic step and at every implicit step by the static solve;
   // `tensioned` where it is not zero.
@@ -38,13 +38,16 @@ struct Scratch {
   std::vector<char> tensioned;
   double substep_h = 0.0;  // s, the dynamic step's substep (the static solve's pseudo-step there)
   // Per joint.
-  std::vector<Vec6> lambda;       // accumulated multipliers this substep
+  std::vector<Vec6> lambda;  // accumulated multipliers this substep
+  // The static solve's joint solve (Eigen blocks; engine/solver.cpp):
   std::vector<Vec6> constraint;   // C(x)
   std::vector<JointRows> rows;    // Jacobian blocks
   std::vector<Mat6> schur_solve;  // Y_j = L_j^{-1} E_j (E_j: off-diagonal block)
   std::vector<Cholesky6> factor;
   std::vector<Vec6> y, dlambda;  // y: forward-solved right-hand side z_j
   int factor_failed = -1;        // first joint whose S_j had a non-positive pivot, or -1
+  // The dynamic joint solve's arrays (engine/joint_core.h), one chain.
+  CoreArrays<double> core;
   // Contacts of this substep (from the ContactSource) and their multipliers.
   std::vector<ContactPlane> contacts;
   std::vector<ContactLambda> contact_lambda;

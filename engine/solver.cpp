@@ -8,9 +8,13 @@
 
 namespace cablepath {
 
+using internal::Col6;
 using internal::ContactLambda;
+using internal::CoreArrays;
 using internal::JointRows;
+using internal::RowsOf;
 using internal::Scratch;
+namespace core = internal::core;
 
 void StepOptions::Validate() const {
   auto fail = [](const char* name, double v) {
@@ -39,7 +43,6 @@ Scratch::Scratch(const ChainModel& model) {
   inv_inertia_world.resize(nb);
   lambda.resize(nj);
   constraint.resize(nj);
-  body_delta.resize(nb);
   tension_stiffness.assign(nb, Mat3::Zero());
   tensioned.assign(nb, 0);
   rows.resize(nj);
@@ -47,6 +50,7 @@ Scratch::Scratch(const ChainModel& model) {
   factor.resize(nj);
   y.resize(nj);
   dlambda.resize(nj);
+  core = CoreArrays<double>(nb, nj);
   contacts.reserve(4 * static_cast<size_t>(nb));
   contact_lambda.reserve(4 * static_cast<size_t>(nb));
 }
@@ -294,43 +298,6 @@ inline void StructuredCoupling(const ChainModel& m, int j, const JointRows& r, c
   e.bottomRightCorner<3, 3>().noalias() = -gw * r1.g.transpose();
 }
 
-// The lower triangle of D_j = (J W J^T)_jj + alpha~' and r_j; E_j into ws.schur_solve[j] (when
-// joint j + 1 exists and shares a free body with it), W = diag(1/m I, I_world^-1).
-// Only the lower triangle of the symmetric S_j is formed: the factorisation reads no more.
-inline void AssembleJoint(const ChainModel& m, Scratch& ws, int j, double h, bool damped, Mat6& sj, Vec6& zj) {
-  const int nj = m.num_joints();
-  const double inv_h2 = 1.0 / (h * h);
-  const int a = j, b = j + 1;
-  const JointRows& r = ws.rows[j];
-  const bool world_rows = m.isotropic_translation(j);
-  const bool dyn_a = !m.kinematic(a), dyn_b = !m.kinematic(b);
-  Mat3 xb;
-  StructuredDiagonal(r, dyn_a, dyn_b, m.inv_mass(a), ws.inv_inertia_world[a], m.inv_mass(b), ws.inv_inertia_world[b],
-                     sj, xb);
-  // Compliance and damping rows (Macklin et al. 2016, Eqs. 18 and 26), scaled by (1 + gamma)^-1
-  // to keep the matrix symmetric: alpha~ = alpha / h^2, gamma = alpha~ zeta h = alpha zeta / h.
-  const Vec6& alpha = m.compliance(j);
-  const Vec6 alpha_t = alpha * inv_h2;
-  const Vec6 gamma = damped ? Vec6(alpha.cwiseProduct(m.damping(j)) / h) : Vec6::Zero();
-  const Vec6 scale = (Vec6::Ones() + gamma).cwiseInverse();
-  sj.diagonal() += alpha_t.cwiseProduct(scale);
-  // Relative motion this substep (kinematic bodies included) for Eq. 1's damping term.
-  const Vec6& da = ws.body_delta[a];
-  const Vec6& db = ws.body_delta[b];
-  Vec6 jdx;
-  if (world_rows) {
-    jdx.head<3>() = db.head<3>() - da.head<3>();
-  } else {
-    jdx.head<3>().noalias() = r.rt * (db.head<3>() - da.head<3>());
-  }
-  jdx.head<3>().noalias() += r.ba * da.tail<3>();
-  jdx.head<3>().noalias() += r.bb * db.tail<3>();
-  jdx.tail<3>().noalias() = r.g * (db.tail<3>() - da.tail<3>());
-  zj = (-ws.constraint[j] - alpha_t.cwiseProduct(ws.lambda[j]) - gamma.cwiseProduct(jdx)).cwiseProduct(scale);
-  if (j + 1 == nj || !dyn_b) return;
-  StructuredCoupling(m, j, r, ws.rows[j + 1], m.inv_mass(b), ws.inv_inertia_world[b], xb, ws.schur_solve[j]);
-}
-
 // Joint j's Jacobian blocks for body a and body b as dense 6x6 matrices (columns dp, dtheta).
 inline void DenseJacobians(const JointRows& r, Mat6& ja, Mat6& jb) {
   ja << -r.rt, r.ba, Mat3::Zero(), -r.g;
@@ -430,10 +397,12 @@ inline void BackSubstitute(const ChainModel& m, Scratch& ws) {
   }
 }
 
-template <bool kStatic>
-inline void ApplyCorrections(const ChainModel& m, ChainState& s, const Scratch& ws, const StaticInputs& st) {
+// dx_i = W_i (J_{i-1,b}^T dl_{i-1} + J_{i,a}^T dl_i) on every free body, W_i dense (the static
+// solve's), plus its external move; the exact rotation (its steps may turn a body by tenths of a
+// radian).
+inline void ApplyCorrectionsStatic(const ChainModel& m, ChainState& s, const Scratch& ws, const StaticInputs& st) {
   const std::vector<Vec6>* external_move = st.external_move;
-  const std::vector<Mat6>* inv_mass = st.inv_mass;
+  const std::vector<Mat6>& inv_mass = *st.inv_mass;
   const int nj = m.num_joints();
   const int nb = m.num_bodies();
   for (int i = 0; i < nb; ++i) {
@@ -453,66 +422,102 @@ inline void ApplyCorrections(const ChainModel& m, ChainState& s, const Scratch& 
       gr.noalias() += r.ba.transpose() * dl.head<3>();
       gr.noalias() -= r.g.transpose() * dl.tail<3>();
     }
-    Vec3 rot;
-    if constexpr (kStatic) {
-      Vec6 g;
-      g << gp, gr;
-      const Vec6 dx = (*inv_mass)[i] * g;
-      s.p[i] += dx.head<3>();
-      rot = dx.tail<3>();
-    } else {
-      s.p[i] += m.inv_mass(i) * gp;
-      rot = ws.inv_inertia_world[i] * gr;
-    }
+    Vec6 g;
+    g << gp, gr;
+    const Vec6 dx = inv_mass[i] * g;
+    s.p[i] += dx.head<3>();
+    Vec3 rot = dx.tail<3>();
     if (external_move) {
       s.p[i] += (*external_move)[i].head<3>();
       rot += (*external_move)[i].tail<3>();
     }
-    if (kStatic) {
-      // The static solve's steps may turn a body by tenths of a radian: the exact rotation.
-      const double angle = rot.norm();
-      if (angle > 0.0) s.q[i] = (Quat(Eigen::AngleAxisd(angle, rot / angle)) * s.q[i]).normalized();
-    } else {
-      ApplyRotation(s.q[i], rot);
-    }
+    const double angle = rot.norm();
+    if (angle > 0.0) s.q[i] = (Quat(Eigen::AngleAxisd(angle, rot / angle)) * s.q[i]).normalized();
   }
 }
 
-template <bool kStatic>
+// The static solve's joint solve (engine/equilibrium.cpp): Eigen blocks, dense where a contact's
+// spring couples a body's translation and rotation.
 #if defined(__GNUC__)
 __attribute__((flatten))
 #endif
-void SolveJointsImpl(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool damped, const StaticInputs& st) {
+static void
+SolveJointsStatic(const ChainModel& m, ChainState& s, Scratch& ws, double h, const StaticInputs& st) {
   const int nj = m.num_joints();
-  const int nb = m.num_bodies();
-  if constexpr (!kStatic) {
-    for (int i = 0; i < nb; ++i)
-      ws.inv_inertia_world[i] = !ws.tensioned[i] ? InvInertiaWorld(m, s, i) : TensionedInvInertia(m, s, ws, i);
-    for (int i = 0; i < nb; ++i) ws.body_delta[i] = BodyDelta(s, ws, i);
-  }
   for (int j = 0; j < nj; ++j) EvaluateJointRows(m, s, j, ws.constraint[j], &ws.rows[j]);
   ws.factor_failed = -1;
   for (int j = 0; j < nj; ++j) {
     Mat6 sj;
     Vec6 zj;
-    if constexpr (kStatic) {
-      AssembleJointStatic(m, ws, j, h, st, sj, zj);
-    } else {
-      AssembleJoint(m, ws, j, h, damped, sj, zj);
-    }
+    AssembleJointStatic(m, ws, j, h, st, sj, zj);
     FactorJoint(m, ws, j, sj, zj);
   }
   BackSubstitute(m, ws);
-  ApplyCorrections<kStatic>(m, s, ws, st);
+  ApplyCorrectionsStatic(m, s, ws, st);
   for (int j = 0; j < nj; ++j) ws.lambda[j] += ws.dlambda[j];
+}
+
+// The dynamic joint solve's inputs, lane l of the core's arrays (engine/joint_core.h): each body's
+// pose now and at the substep's start, the joints' tension h^2 K, each joint's multipliers.
+template <class V>
+void FillLane(const ChainModel& m, const ChainState& s, const Scratch& ws, CoreArrays<V>& ca, int l) {
+  using lanes::Put;
+  const int nb = m.num_bodies();
+  const double h2 = ws.substep_h * ws.substep_h;
+  for (int i = 0; i < nb; ++i) {
+    for (int k = 0; k < 3; ++k) {
+      Put(ca.p[i][k], l, s.p[i][k]);
+      Put(ca.p_prev[i][k], l, ws.p_prev[i][k]);
+    }
+    for (int k = 0; k < 4; ++k) {
+      Put(ca.q[i][k], l, s.q[i].coeffs()[k]);
+      Put(ca.q_prev[i][k], l, ws.q_prev[i].coeffs()[k]);
+    }
+    const Mat3& t = ws.tension_stiffness[i];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) Put(ca.tension[i][3 * r + c], l, ws.tensioned[i] ? h2 * t(r, c) : 0.0);
+  }
+  for (int j = 0; j < m.num_joints(); ++j)
+    for (int k = 0; k < 6; ++k) Put(ca.lambda[j][k], l, ws.lambda[j][k]);
+}
+
+// The core's outputs, lane l: each free body's pose, each joint's multipliers, and (where the lane
+// has contacts, whose solve uses them) the rotational inverse inertias.
+template <class V>
+void ApplyLane(const ChainModel& m, ChainState& s, Scratch& ws, const CoreArrays<V>& ca, int l) {
+  using lanes::Get;
+  const int nb = m.num_bodies();
+  for (int i = 0; i < nb; ++i) {
+    if (m.kinematic(i)) continue;
+    for (int k = 0; k < 3; ++k) s.p[i][k] = Get(ca.p[i][k], l);
+    for (int k = 0; k < 4; ++k) s.q[i].coeffs()[k] = Get(ca.q[i][k], l);
+  }
+  for (int j = 0; j < m.num_joints(); ++j)
+    for (int k = 0; k < 6; ++k) ws.lambda[j][k] += Get(ca.dlambda[j][k], l);
+  if (ws.contacts.empty()) return;
+  for (int i = 0; i < nb; ++i)
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) ws.inv_inertia_world[i](r, c) = Get(ca.inv_inertia[i][3 * r + c], l);
+}
+
+#if defined(__GNUC__)
+__attribute__((flatten))
+#endif
+static void
+SolveCoreOne(const ChainModel& m, CoreArrays<double>& ca, double h, bool damped, int* failed_joint) {
+  core::SolveCore(m, ca, h, damped, failed_joint);
 }
 
 void SolveJoints(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool damped, const StaticTerms* statics) {
   if (statics != nullptr) {
-    SolveJointsImpl<true>(m, s, ws, h, false, StaticInputs{statics->external_move, statics->inv_mass, statics->dense});
-  } else {
-    SolveJointsImpl<false>(m, s, ws, h, damped, StaticInputs{});
+    SolveJointsStatic(m, s, ws, h, StaticInputs{statics->external_move, statics->inv_mass, statics->dense});
+    return;
   }
+  FillLane(m, s, ws, ws.core, 0);
+  int failed = -1;
+  SolveCoreOne(m, ws.core, h, damped, &failed);
+  ApplyLane(m, s, ws, ws.core, 0);
+  ws.factor_failed = failed;
 }
 
 // --- Stage 4: contacts, position-level non-penetration and Coulomb friction -----------------
@@ -614,81 +619,208 @@ void CheckContacts(const ChainModel& m, const std::vector<ContactPlane>& contact
   }
 }
 
-// The step, with its outputs written to `out` when given.
+// One chain's progress through a step: StepLanes runs the stages for each lane as the step of
+// one chain would, and the joint solves of all lanes at once.
+struct Lane {
+  ChainState* s = nullptr;
+  Scratch* ws = nullptr;
+  ContactSource* source = nullptr;
+  StepResult* out = nullptr;
+  bool running = false;  // status ok and not ended by a singular joint system
+  // This substep: contact planes; a contact pushed; iterations allowed; joint solves done; the
+  // first joint with a failed pivot; kSolve / kLastSolve / kSolved.
+  bool planes = false, pushed = false;
+  int iterations = 1, it = 0, singular = -1;
+  enum { kSolve, kLastSolve, kSolved } phase = kSolved;
+};
+
+// The step of `n` chains of model m (n = 1 for V = double), each chain's stages in the fixed order
+// of engine/solver.h; `solve_core` runs the joint solve's core on the lanes' arrays `ca`. Every
+// lane's substep alternates joint solves with its contacts exactly as it would alone (while a
+// contact pushes, `contact_iterations` passes and a last joint solve); a lane whose solves are done
+// waits while the others go on, its arrays' lane ignored.
+template <class V, class CoreFn>
+void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, CoreArrays<V>& ca, CoreFn solve_core) {
+  const int nb = m.num_bodies();
+  const int nj = m.num_joints();
+  const double h = o.dt / o.substeps;
+  for (int l = 0; l < n; ++l) {
+    Lane& ln = chains[l];
+    if (ln.out != nullptr) {
+      ln.out->joint_force.resize(nj, Vec6::Zero());
+      ln.out->impulse.assign(nb, 0.0);
+      ln.out->contacts.clear();
+      ln.out->contact_impulse.clear();
+    }
+    ln.running = ln.s->status.ok();
+    if (!ln.running) continue;
+    for (int i = 0; i < nb; ++i) ln.ws->kin_start[i] = Pose{ln.s->p[i], ln.s->q[i]};
+    ln.ws->substep_h = h;
+  }
+  for (int sub = 0; sub < o.substeps; ++sub) {
+    for (int l = 0; l < n; ++l) {
+      Lane& ln = chains[l];
+      if (!ln.running) continue;
+      ChainState& s = *ln.s;
+      Scratch& ws = *ln.ws;
+      TensionStiffness(m, s, ws);
+      Predict(m, s, ws, h, static_cast<double>(sub + 1) / o.substeps);
+      ws.contacts.clear();
+      if (ln.source != nullptr) {
+        ln.source->Detect(m, s, ws.contacts);
+        CheckContacts(m, ws.contacts);
+      }
+      ws.contact_lambda.assign(ws.contacts.size(), ContactLambda{});
+      for (int j = 0; j < nj; ++j) ws.lambda[j].setZero();
+      // Planes that no body reaches (speculative ones, within the margin) leave the substep a free one.
+      ln.planes = !ws.contacts.empty();
+      ln.iterations = ln.planes ? o.contact_iterations : o.iterations;
+      ln.it = 0;
+      ln.pushed = false;
+      ln.singular = -1;
+      ln.phase = Lane::kSolve;
+    }
+    // Joint solves, all lanes that need one at once, until every lane's are done.
+    for (;;) {
+      bool any = false;
+      for (int l = 0; l < n; ++l) {
+        Lane& ln = chains[l];
+        if (!ln.running || ln.phase == Lane::kSolved) continue;
+        FillLane(m, *ln.s, *ln.ws, ca, l);
+        any = true;
+      }
+      if (!any) break;
+      int failed[lanes::kLanes] = {-1, -1, -1, -1};
+      solve_core(m, ca, h, true, failed);
+      for (int l = 0; l < n; ++l) {
+        Lane& ln = chains[l];
+        if (!ln.running || ln.phase == Lane::kSolved) continue;
+        ApplyLane(m, *ln.s, *ln.ws, ca, l);
+        if (ln.singular < 0) ln.singular = failed[l];
+        if (ln.phase == Lane::kLastSolve) {
+          ln.phase = Lane::kSolved;
+          continue;
+        }
+        if (ln.planes) ln.pushed = SolveContacts(m, *ln.s, *ln.ws, h, o.max_depenetration_speed * h) || ln.pushed;
+        const bool done = (!ln.pushed && ln.it + 1 >= o.iterations) || ln.it + 1 == ln.iterations;
+        ++ln.it;
+        if (done) ln.phase = ln.pushed ? Lane::kLastSolve : Lane::kSolved;
+      }
+    }
+    for (int l = 0; l < n; ++l) {
+      Lane& ln = chains[l];
+      if (!ln.running) continue;
+      ChainState& s = *ln.s;
+      Scratch& ws = *ln.ws;
+      if (ln.singular >= 0) {
+        ln.running = false;
+        CheckState(m, s, o);  // a non-finite state (the usual cause) is reported as such
+        if (!s.status.ok()) continue;
+        s.status = {SimCode::kSingular, s.step, ln.singular,
+                    "singular joint system at step " + std::to_string(s.step) + ", joint " +
+                        std::to_string(ln.singular)};
+        continue;
+      }
+      UpdateVelocities(m, s, ws, h);
+      if (ln.out != nullptr) {
+        StepResult& out = *ln.out;
+        // Joint reactions (Eq. 1's force and torque) from the multipliers: f = lambda / h^2.
+        const double inv_h2 = 1.0 / (h * h);
+        for (int j = 0; j < nj; ++j) out.joint_force[j] = ws.lambda[j] * inv_h2;
+        for (size_t k = 0; k < ws.contacts.size(); ++k) out.impulse[ws.contacts[k].body] += ws.contact_lambda[k].n / h;
+        if (sub + 1 == o.substeps) {
+          out.contacts.assign(ws.contacts.begin(), ws.contacts.end());
+          out.contact_impulse.resize(ws.contacts.size());
+          for (size_t k = 0; k < ws.contacts.size(); ++k)
+            out.contact_impulse[k] = ContactImpulse{ws.contact_lambda[k].n / h, ws.contact_lambda[k].t / h};
+        }
+      }
+    }
+  }
+  for (int l = 0; l < n; ++l) {
+    Lane& ln = chains[l];
+    if (ln.running) {
+      ln.s->time += o.dt;
+      CheckState(m, *ln.s, o);
+      ++ln.s->step;
+    }
+    if (ln.out != nullptr) ln.out->status = ln.s->status;
+  }
+}
+
+// The step of one chain, with its outputs written to `out` when given.
 const SimStatus& StepImpl(const ChainModel& m, ChainState& s, const StepOptions& o, ChainWorkspace& work,
                           ContactSource* source, StepResult* out) {
   work.CheckMatch(m, s);
   Scratch& ws = internal::ScratchOf(work);
-  const int nb = m.num_bodies();
-  const int nj = m.num_joints();
-  if (out != nullptr) {
-    out->joint_force.resize(nj, Vec6::Zero());
-    out->impulse.assign(nb, 0.0);
-    out->contacts.clear();
-    out->contact_impulse.clear();
-  }
-  auto finish = [&]() -> const SimStatus& {
-    if (out != nullptr) out->status = s.status;
-    return s.status;
-  };
-  if (!s.status.ok()) return finish();
-  const double h = o.dt / o.substeps;
-  for (int i = 0; i < nb; ++i) ws.kin_start[i] = Pose{s.p[i], s.q[i]};
-  ws.substep_h = h;
-  for (int sub = 0; sub < o.substeps; ++sub) {
-    TensionStiffness(m, s, ws);
-    Predict(m, s, ws, h, static_cast<double>(sub + 1) / o.substeps);
-    ws.contacts.clear();
-    if (source != nullptr) {
-      source->Detect(m, s, ws.contacts);
-      CheckContacts(m, ws.contacts);
-    }
-    ws.contact_lambda.assign(ws.contacts.size(), ContactLambda{});
-    for (int j = 0; j < nj; ++j) ws.lambda[j].setZero();
-    // While a contact pushes, `contact_iterations` passes and a last joint solve; planes that no
-    // body reaches (speculative ones, within the margin) leave the substep a free one.
-    const bool planes = !ws.contacts.empty();
-    const int iterations = planes ? o.contact_iterations : o.iterations;
-    int singular = -1;
-    bool pushed = false;
-    for (int it = 0; it < iterations; ++it) {
-      SolveJoints(m, s, ws, h, true);
-      if (singular < 0) singular = ws.factor_failed;
-      if (planes) pushed = SolveContacts(m, s, ws, h, o.max_depenetration_speed * h) || pushed;
-      if (!pushed && it + 1 >= o.iterations) break;
-    }
-    if (pushed) {
-      SolveJoints(m, s, ws, h, true);
-      if (singular < 0) singular = ws.factor_failed;
-    }
-    if (singular >= 0) {
-      CheckState(m, s, o);  // a non-finite state (the usual cause) is reported as such
-      if (!s.status.ok()) return finish();
-      s.status = {SimCode::kSingular, s.step, singular,
-                  "singular joint system at step " + std::to_string(s.step) + ", joint " + std::to_string(singular)};
-      return finish();
-    }
-    UpdateVelocities(m, s, ws, h);
-    if (out != nullptr) {
-      // Joint reactions (Eq. 1's force and torque) from the multipliers: f = lambda / h^2.
-      const double inv_h2 = 1.0 / (h * h);
-      for (int j = 0; j < nj; ++j) out->joint_force[j] = ws.lambda[j] * inv_h2;
-      for (size_t k = 0; k < ws.contacts.size(); ++k) out->impulse[ws.contacts[k].body] += ws.contact_lambda[k].n / h;
-      if (sub + 1 == o.substeps) {
-        out->contacts.assign(ws.contacts.begin(), ws.contacts.end());
-        out->contact_impulse.resize(ws.contacts.size());
-        for (size_t k = 0; k < ws.contacts.size(); ++k)
-          out->contact_impulse[k] = ContactImpulse{ws.contact_lambda[k].n / h, ws.contact_lambda[k].t / h};
-      }
-    }
-  }
-  s.time += o.dt;
-  CheckState(m, s, o);
-  ++s.step;
-  return finish();
+  Lane lane;
+  lane.s = &s;
+  lane.ws = &ws;
+  lane.source = source;
+  lane.out = out;
+  StepLanes<double>(m, o, &lane, 1, ws.core, SolveCoreOne);
+  return s.status;
 }
 
+// The core on four lanes, built twice: for the x86-64 baseline (SSE2) and for AVX2, chosen once by
+// the CPU (the same operations, so the same bits; tests/engine/solver_test.cpp compares them).
+using PackCore = void (*)(const ChainModel&, CoreArrays<lanes::Pack>&, double, bool, int*);
+#if defined(__GNUC__)
+__attribute__((flatten))
+#endif
+void SolveCoreBaseline(const ChainModel& m, CoreArrays<lanes::Pack>& ca, double h, bool damped, int* failed) {
+  core::SolveCore(m, ca, h, damped, failed);
+}
+#if defined(__GNUC__) && defined(__x86_64__)
+__attribute__((flatten, target("avx2"))) void SolveCoreAvx2(const ChainModel& m, CoreArrays<lanes::Pack>& ca, double h,
+                                                            bool damped, int* failed) {
+  core::SolveCore(m, ca, h, damped, failed);
+}
+#endif
+
 }  // namespace
+
+namespace internal {
+
+// Up to kLanes chains' scratch, and the core's arrays with one lane per chain.
+struct BatchScratch {
+  explicit BatchScratch(const ChainModel& model) : arrays(model.num_bodies(), model.num_joints()) {
+    scratch.reserve(kBatchLanes);
+    for (int l = 0; l < kBatchLanes; ++l) scratch.emplace_back(model);
+  }
+  std::vector<Scratch> scratch;  // one per lane
+  CoreArrays<lanes::Pack> arrays;
+};
+
+bool BatchCoreAvx2Available() {
+#if defined(__GNUC__) && defined(__x86_64__)
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
+namespace {
+int forced_core = -1;  // tests only: -1 by the CPU, 0 baseline, 1 AVX2
+}
+void ForceBatchCore(int which) { forced_core = which; }
+
+static PackCore ChooseCore() {
+#if defined(__GNUC__) && defined(__x86_64__)
+  const bool avx2 = forced_core < 0 ? BatchCoreAvx2Available() : forced_core == 1;
+  if (avx2) return SolveCoreAvx2;
+#endif
+  return SolveCoreBaseline;
+}
+
+}  // namespace internal
+
+BatchWorkspace::BatchWorkspace() = default;
+BatchWorkspace::BatchWorkspace(const ChainModel& model)
+    : scratch_(std::make_unique<internal::BatchScratch>(model)), model_id_(model.id()) {}
+BatchWorkspace::~BatchWorkspace() = default;
+BatchWorkspace::BatchWorkspace(BatchWorkspace&&) noexcept = default;
+BatchWorkspace& BatchWorkspace::operator=(BatchWorkspace&&) noexcept = default;
 
 const SimStatus& Step(const ChainModel& m, ChainState& s, const StepOptions& o, ChainWorkspace& ws,
                       ContactSource* source) {
@@ -698,6 +830,40 @@ const SimStatus& Step(const ChainModel& m, ChainState& s, const StepOptions& o, 
 const SimStatus& Step(const ChainModel& m, ChainState& s, const StepOptions& o, ChainWorkspace& ws, StepResult& result,
                       ContactSource* source) {
   return StepImpl(m, s, o, ws, source, &result);
+}
+
+void StepBatch(const ChainModel& m, std::span<ChainState* const> states, const StepOptions& o, BatchWorkspace& work,
+               std::span<ContactSource* const> sources, std::span<StepResult* const> results) {
+  const int n = static_cast<int>(states.size());
+  auto fail = [](const std::string& what) { throw std::invalid_argument("StepBatch: " + what); };
+  if (n < 1 || n > kBatchLanes)
+    fail(std::to_string(n) + " states (1 to " + std::to_string(kBatchLanes) + " per batch)");
+  if (!sources.empty() && static_cast<int>(sources.size()) != n)
+    fail(std::to_string(sources.size()) + " contact sources for " + std::to_string(n) + " states (none or one each)");
+  if (!results.empty() && static_cast<int>(results.size()) != n)
+    fail(std::to_string(results.size()) + " results for " + std::to_string(n) + " states (none or one each)");
+  if (work.model_id_ != m.id() || !work.scratch_)
+    fail("workspace built for " +
+         (work.model_id_ == 0 ? std::string("no model") : "model #" + std::to_string(work.model_id_)) +
+         ", used with model #" + std::to_string(m.id()));
+  internal::BatchScratch& bs = *work.scratch_;
+  Lane chains[kBatchLanes];
+  for (int l = 0; l < n; ++l) {
+    if (states[l] == nullptr) fail("state " + std::to_string(l) + " is null");
+    for (int k = 0; k < l; ++k)
+      if (states[k] == states[l]) fail("states " + std::to_string(k) + " and " + std::to_string(l) + " are the same");
+    // A workspace of this model for the size check (each lane's scratch is the batch's).
+    const size_t nb = static_cast<size_t>(m.num_bodies());
+    const ChainState& s = *states[l];
+    if (s.p.size() != nb || s.q.size() != nb || s.v.size() != nb || s.w.size() != nb || s.kinematic_target.size() != nb)
+      fail("state " + std::to_string(l) + " has " + std::to_string(s.p.size()) + " bodies for a model of " +
+           std::to_string(nb));
+    chains[l].s = states[l];
+    chains[l].ws = &bs.scratch[l];
+    chains[l].source = sources.empty() ? nullptr : sources[l];
+    chains[l].out = results.empty() ? nullptr : results[l];
+  }
+  StepLanes<lanes::Pack>(m, o, chains, n, bs.arrays, internal::ChooseCore());
 }
 
 }  // namespace cablepath

@@ -17,6 +17,7 @@
 
 #include <cstdint>
 #include <memory>
+#include <span>
 #include <vector>
 
 #include "engine/chain.h"
@@ -107,6 +108,49 @@ const SimStatus& Step(const ChainModel& model, ChainState& state, const StepOpti
 // leaves is bit for bit the one of the call above.
 const SimStatus& Step(const ChainModel& model, ChainState& state, const StepOptions& options, ChainWorkspace& work,
                       StepResult& result, ContactSource* contacts = nullptr);
+
+// Chains stepped together: up to kBatchLanes chains of one model, their joint solves done at once
+// in SIMD lanes (one chain per lane; AVX2 where the CPU has it, else SSE2). Each chain's step is
+// bit for bit what Step gives it alone, on any CPU: a chain's result does not depend on the batch
+// it was stepped in nor on the others in it.
+inline constexpr int kBatchLanes = 4;
+
+class BatchWorkspace;
+namespace internal {
+struct BatchScratch;
+}  // namespace internal
+
+// The scratch memory of one batch (kBatchLanes chains' worth), sized once for one model. Opaque.
+// One per thread; refused with another model.
+class BatchWorkspace {
+ public:
+  BatchWorkspace();  // for no model
+  explicit BatchWorkspace(const ChainModel& model);
+  ~BatchWorkspace();
+  BatchWorkspace(BatchWorkspace&&) noexcept;
+  BatchWorkspace& operator=(BatchWorkspace&&) noexcept;
+  BatchWorkspace(const BatchWorkspace&) = delete;
+  BatchWorkspace& operator=(const BatchWorkspace&) = delete;
+
+  uint64_t model_id() const { return model_id_; }
+
+ private:
+  friend void StepBatch(const ChainModel&, std::span<ChainState* const>, const StepOptions&, BatchWorkspace&,
+                        std::span<ContactSource* const>, std::span<StepResult* const>);
+  std::unique_ptr<internal::BatchScratch> scratch_;
+  uint64_t model_id_ = 0;
+};
+
+// Advances each of `states` (1 to kBatchLanes distinct chains of `model`) by options.dt, as Step
+// does each alone; a state whose status is not ok is left as it is. `sources` and `results`: empty,
+// or one per state (an entry may be null: no obstacles, no outputs). Throws std::invalid_argument
+// (before any state changes) for 0 or more than kBatchLanes states, spans of other lengths, a null
+// or repeated state, a state of another size or a workspace of another model; a contact source's
+// plane on a body that is not a dynamic body throws as in Step (the batch's states are then
+// part-way through the step).
+void StepBatch(const ChainModel& model, std::span<ChainState* const> states, const StepOptions& options,
+               BatchWorkspace& work, std::span<ContactSource* const> sources = {},
+               std::span<StepResult* const> results = {});
 
 // Joint constraint C_j (6) for the current poses: relative position (m; in body a's frame, or in the
 // world frame when the joint's x, y, z springs are equal) and 2 vec(q_rest^* q_a^* q_b) (about

@@ -48,3 +48,11 @@ void UpdateVelocities(const ChainModel& m, ChainState& s, const Scratch& ws, dou
 void CheckState(const ChainModel& m, ChainState& s, const StepOptions& o);
 
 }  // namespace cablepath::stages
+
+namespace cablepath::internal {
+// The batch's joint-solve core (engine/solver.cpp): whether the CPU runs the AVX2 build of it, and,
+// for tests, which build StepBatch uses (-1: by the CPU, 0: the SSE2 baseline, 1: AVX2; not
+// thread-safe: set it before stepping).
+bool BatchCoreAvx2Available();
+void ForceBatchCore(int which);
+}  // namespace cablepath::internal

@@ -495,8 +495,10 @@ Eigen::VectorXd SolverDlambda(const DenseCase& c, bool damped, const stages::Sta
     stages::TensionStiffness(c.model, s, ws);
   }
   stages::SolveJoints(c.model, s, ws, c.h, damped, statics);
+  // The dynamic solve's multipliers are in its core's arrays (engine/joint_core.h), the static's in ws.
   Eigen::VectorXd out(6 * c.model.num_joints());
-  for (int j = 0; j < c.model.num_joints(); ++j) out.segment<6>(6 * j) = ws.dlambda[j];
+  for (int j = 0; j < c.model.num_joints(); ++j)
+    for (int k = 0; k < 6; ++k) out[6 * j + k] = statics == nullptr ? ws.core.dlambda[j][k] : ws.dlambda[j][k];
   return out;
 }
 
@@ -804,6 +806,185 @@ TEST(Api, StepResultLeavesTheStepBitIdenticalAndItsImpulsesAddUp) {
     EXPECT_EQ(0, std::memcmp(a.q[i].coeffs().data(), b.q[i].coeffs().data(), sizeof(double) * 4)) << i;
     EXPECT_EQ(0, std::memcmp(a.v[i].data(), b.v[i].data(), sizeof(double) * 3)) << i;
   }
+}
+
+// A rope clamped at both ends, the far clamp moving on a circle; translational springs unequal
+// (rows in body a's frame) and a twisted rest rotation: the core's other branches.
+ChainModel ClampedRope(int n) {
+  std::vector<BodySpec> bodies(n + 2);
+  bodies[0].kinematic = true;
+  bodies[n + 1].kinematic = true;
+  for (int i = 1; i <= n; ++i) {
+    bodies[i].mass = 4e-4;
+    bodies[i].inertia = Vec3(3e-9, 1e-8, 1e-8);
+  }
+  std::vector<JointSpec> joints(n + 1);
+  for (auto& j : joints) {
+    j.anchor_a = Vec3(0.0025, 0, 0);
+    j.anchor_b = Vec3(-0.0025, 0, 0);
+    j.rest_rotation = Quat(Eigen::AngleAxisd(0.01, Vec3::UnitX()));
+    j.stiffness << 1e7, 2e7, 1.5e7, 1.5, 7.1e-2, 7.1e-2;
+    j.damping << 5e2, 5e2, 5e2, 5e-2, 5e-2, 5e-2;
+  }
+  joints[0].anchor_a = Vec3::Zero();
+  joints[n].anchor_b = Vec3::Zero();
+  return ChainModel(bodies, joints, Vec3(0, 0, -9.8));
+}
+
+void ExpectSameBits(const ChainState& a, const ChainState& b, const std::string& what) {
+  ASSERT_EQ(a.p.size(), b.p.size());
+  EXPECT_EQ(a.step, b.step) << what;
+  EXPECT_EQ(a.status.code, b.status.code) << what;
+  for (size_t i = 0; i < a.p.size(); ++i) {
+    EXPECT_EQ(0, std::memcmp(a.p[i].data(), b.p[i].data(), sizeof(double) * 3)) << what << ", body " << i;
+    EXPECT_EQ(0, std::memcmp(a.q[i].coeffs().data(), b.q[i].coeffs().data(), sizeof(double) * 4)) << what;
+    EXPECT_EQ(0, std::memcmp(a.v[i].data(), b.v[i].data(), sizeof(double) * 3)) << what;
+    EXPECT_EQ(0, std::memcmp(a.w[i].data(), b.w[i].data(), sizeof(double) * 3)) << what;
+  }
+}
+
+// Four different motions of one model: at rest, dropped onto an inclined plane with friction
+// (contact iterations in some substeps, not in others), the clamp (or far clamp) moving, and
+// started with a twist. Each stepped alone with Step, then all four together with StepBatch on
+// each build of the batch core this CPU runs (SSE2; AVX2 where it has it): every lane must be bit
+// for bit its chain alone, with the same step outputs, every 50 steps.
+void RunBatchAgainstSingles(const ChainModel& model, int n, bool far_clamp) {
+  const int nb = model.num_bodies();
+  const Vec3 plane_n = Vec3(0.2, 0, 1).normalized();
+  auto start = [&](int lane) {
+    std::vector<Pose> poses(nb);
+    for (int i = 1; i < nb; ++i) poses[i].p = Vec3(0.005 * (i - 0.5), 0, 0);
+    if (far_clamp) poses[nb - 1].p = Vec3(0.005 * n, 0, 0);
+    ChainState s = ChainState::AtRest(poses);
+    if (lane == 1) {
+      for (auto& p : s.p) p -= 0.003 * plane_n;
+      for (auto& t : s.kinematic_target) t.p -= 0.003 * plane_n;
+    }
+    if (lane == 3)
+      for (int i = 1; i < nb; ++i) s.w[i] = Vec3(20.0 * std::sin(0.3 * i), 0, 5.0);
+    return s;
+  };
+  const int moving = far_clamp ? nb - 1 : 0;
+  const Vec3 clamp_at = start(2).p[moving];
+  auto move = [&](int lane, int k, ChainState& s) {
+    if (lane != 2) return;
+    const double a = 0.002 * k;
+    const int g = moving;
+    s.kinematic_target[g].p = clamp_at + 0.01 * Vec3(std::sin(a), 0, 1 - std::cos(a));
+    s.kinematic_target[g].q = Quat(Eigen::AngleAxisd(a, Vec3::UnitZ()));
+  };
+  constexpr int kSteps = 400;
+  StepOptions opt;
+  // Alone.
+  std::vector<std::vector<ChainState>> alone(kBatchLanes);
+  std::vector<std::vector<std::vector<Vec6>>> alone_force(kBatchLanes);
+  std::vector<std::vector<std::vector<double>>> alone_impulse(kBatchLanes);
+  int touching = 0;
+  for (int l = 0; l < kBatchLanes; ++l) {
+    ChainState s = start(l);
+    ChainWorkspace ws(model);
+    PlaneContacts plane(plane_n, 0.3, 0.002);
+    StepResult out;
+    for (int k = 1; k <= kSteps; ++k) {
+      move(l, k, s);
+      Step(model, s, opt, ws, out, l == 1 ? &plane : nullptr);
+      ASSERT_TRUE(s.status.ok()) << "lane " << l << ": " << s.status.message;
+      if (l == 1) touching += !out.contacts.empty();
+      if (k % 50 == 0) {
+        alone[l].push_back(s);
+        alone_force[l].push_back(out.joint_force);
+        alone_impulse[l].push_back(out.impulse);
+      }
+    }
+  }
+  EXPECT_GT(touching, 100);  // the contacts ran
+  std::vector<int> cores = {0};
+  if (internal::BatchCoreAvx2Available()) cores.push_back(1);
+  for (int core : cores) {
+    internal::ForceBatchCore(core);
+    std::vector<ChainState> s;
+    for (int l = 0; l < kBatchLanes; ++l) s.push_back(start(l));
+    std::vector<PlaneContacts> planes(kBatchLanes, PlaneContacts(plane_n, 0.3, 0.002));
+    std::vector<StepResult> out(kBatchLanes);
+    std::vector<ChainState*> sp;
+    std::vector<ContactSource*> src;
+    std::vector<StepResult*> op;
+    for (int l = 0; l < kBatchLanes; ++l) {
+      sp.push_back(&s[l]);
+      src.push_back(l == 1 ? &planes[l] : nullptr);
+      op.push_back(&out[l]);
+    }
+    BatchWorkspace ws(model);
+    for (int k = 1; k <= kSteps; ++k) {
+      for (int l = 0; l < kBatchLanes; ++l) move(l, k, s[l]);
+      StepBatch(model, sp, opt, ws, src, op);
+      if (k % 50 != 0) continue;
+      for (int l = 0; l < kBatchLanes; ++l) {
+        const std::string what = "core " + std::to_string(core) + ", lane " + std::to_string(l) + ", step " +
+                                 std::to_string(k);
+        ExpectSameBits(alone[l][k / 50 - 1], s[l], what);
+        for (int j = 0; j < model.num_joints(); ++j)
+          EXPECT_EQ(0, std::memcmp(alone_force[l][k / 50 - 1][j].data(), out[l].joint_force[j].data(), 6 * 8)) << what;
+        EXPECT_EQ(alone_impulse[l][k / 50 - 1], out[l].impulse) << what;
+      }
+    }
+  }
+  internal::ForceBatchCore(-1);
+}
+
+TEST(Batch, EachLaneIsBitForBitItsChainSteppedAlone) { RunBatchAgainstSingles(Rope(30, Vec3(0, 0, -0.01)), 30, false); }
+
+TEST(Batch, EachLaneIsBitForBitItsChainSteppedAloneBetweenTwoClamps) {
+  RunBatchAgainstSingles(ClampedRope(30), 30, true);
+}
+
+TEST(Batch, FewerChainsThanLanesAndAStoppedChainAreAsAlone) {
+  // Three chains: the middle one already diverged (left exactly as it is), the others as alone.
+  const ChainModel model = Rope(20, Vec3::Zero());
+  ChainState a = Straight(20), b = Straight(20), c = Straight(20);
+  c.w[5] = Vec3(0, 3, 0);
+  b.status = {SimCode::kDiverged, 0, 3, "diverged (set by the test)"};
+  const ChainState b0 = b;
+  ChainState a1 = a, c1 = c;
+  ChainWorkspace ws1(model);
+  BatchWorkspace ws(model);
+  std::vector<ChainState*> three = {&a, &b, &c};
+  for (int k = 0; k < 200; ++k) {
+    Step(model, a1, StepOptions{}, ws1);
+    Step(model, c1, StepOptions{}, ws1);
+    StepBatch(model, three, StepOptions{}, ws);
+  }
+  ExpectSameBits(a1, a, "lane 0");
+  ExpectSameBits(b0, b, "stopped lane 1");
+  ExpectSameBits(c1, c, "lane 2");
+}
+
+TEST(Batch, BadBatchesAreRefusedNamingWhatIsWrong) {
+  const ChainModel model = Rope(10, Vec3::Zero()), other = Rope(12, Vec3::Zero());
+  BatchWorkspace ws(model);
+  std::vector<ChainState> s(kBatchLanes + 1, Straight(10));
+  std::vector<ChainState*> all;
+  for (ChainState& x : s) all.push_back(&x);
+  const ChainState before = s[0];
+  auto refused = [&](std::span<ChainState* const> states, std::span<ContactSource* const> sources, BatchWorkspace& w) {
+    return InvalidArgument([&] { StepBatch(model, states, StepOptions{}, w, sources); });
+  };
+  EXPECT_NE(refused(all, {}, ws).find("5 states (1 to 4 per batch)"), std::string::npos);
+  EXPECT_NE(refused({}, {}, ws).find("0 states"), std::string::npos);
+  std::vector<ContactSource*> one_source = {nullptr};
+  EXPECT_NE(refused(std::span(all).first(2), one_source, ws).find("1 contact sources for 2 states"), std::string::npos);
+  std::vector<ChainState*> twice = {all[0], all[1], all[0]};
+  EXPECT_NE(refused(twice, {}, ws).find("states 0 and 2 are the same"), std::string::npos);
+  ChainState small = Straight(5);
+  std::vector<ChainState*> wrong_size = {all[0], &small};
+  EXPECT_NE(refused(wrong_size, {}, ws).find("state 1 has 6 bodies for a model of 11"), std::string::npos);
+  BatchWorkspace other_ws(other);
+  const std::string msg = refused(std::span(all).first(1), {}, other_ws);
+  EXPECT_NE(msg.find("workspace built for model #" + std::to_string(other.id()) + ", used with model #" +
+                     std::to_string(model.id())),
+            std::string::npos)
+      << msg;
+  ExpectSameBits(before, s[0], "refused batches leave the states");
 }
 
 }  // namespace

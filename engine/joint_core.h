@@ -1,0 +1,472 @@
+// cablepath engine (internal): the core of the dynamic joint solve (stage 3, engine/stages.h),
+// written once over a value type V (engine/lanes.h): V = double steps one chain (Step), V = Pack
+// steps up to four chains of one model at once, one per lane (StepBatch). The same operations in
+// the same order on every lane: a chain's lane of a batch is bit for bit the chain stepped alone.
+//
+// The linearised XPBD solve of all joint rows at once (Macklin et al. 2016; direct, as Deul et
+// al. 2018): (J W J^T + alpha~') dlambda = rhs, block tridiagonal along the chain (6x6 blocks),
+// factorised by block Cholesky in one forward sweep and solved back (engine/solver.cpp has the
+// Eigen form of the same blocks for the static solve). Its parts:
+//   AssembleJoint     D_j, r_j and the coupling E_j of joint j from its Jacobian blocks
+//                     (J_a = [[-rt, ba], [0, -g]], J_b = [[rt, bb], [0, g]], W = diag(w I, I_w^-1)):
+//                       TL = ba Ia ba^T + bb Ib bb^T + (wa + wb) I,  BL = g (Ib bb^T - Ia ba^T),
+//                       BR = g (Ia + Ib) g^T,  E_j = J_{j,b} W_{j+1} J_{j+1,a}^T;
+//   FactorJoint       L_j L_j^T = D_j - Y_{j-1}^T Y_{j-1}, z_j = L_j^-1 (r_j - Y_{j-1}^T z_{j-1}),
+//                     Y_j = L_j^-1 E_j;
+//   BackSubstitute    dlambda_j = L_j^-T (z_j - Y_j dlambda_{j+1}), from the last joint back;
+//   Corrections       dx_i = W_i (J_{i-1,b}^T dl_{i-1} + J_{i,a}^T dl_i) on every free body.
+// Inputs and outputs are flat arrays of V (CoreArrays), filled and read lane by lane by the step.
+// Not installed: not part of the API.
+#pragma once
+
+#include <array>
+#include <vector>
+
+#include "engine/chain.h"
+#include "engine/lanes.h"
+#include "engine/math.h"
+
+namespace cablepath::internal {
+
+// 3x3 blocks row-major (element (r, c) at 3 r + c), 6-vectors as (translation, rotation).
+template <class V>
+using Blk3 = std::array<V, 9>;
+template <class V>
+using Col6 = std::array<V, 6>;
+
+// A joint's Jacobian blocks (engine/scratch.h's JointRows, row-major).
+template <class V>
+struct RowsOf {
+  Blk3<V> rt, ba, bb, g;
+};
+
+// Each element a whole number of Packs (sizeof 32): on Aligned32's boundaries, every Pack is
+// 32-byte aligned.
+template <class T>
+using Array = std::vector<T, lanes::Aligned32<T>>;
+
+// The core's flat arrays, sized once for a model.
+template <class V>
+struct CoreArrays {
+  CoreArrays() = default;
+  CoreArrays(int nb, int nj)
+      : p(nb), p_prev(nb), q(nb), q_prev(nb), tension(nb), rot(nb), inv_inertia(nb), delta(nb), dx(nb), rows(nj),
+        constraint(nj), lambda(nj), y_mat(nj), l(nj), inv_diag(nj), y(nj), dlambda(nj) {}
+  // In, per body: pose (p; q as x, y, z, w), pose at the substep's start, the joints' tension
+  // h^2 K (N m s^2/rad = kg m^2, world; zero where none).
+  Array<std::array<V, 3>> p, p_prev;
+  Array<std::array<V, 4>> q, q_prev;
+  Array<Blk3<V>> tension;
+  // Per body: rotation matrix, rotational inverse inertia (I_w + h^2 K)^-1 (world; zero for
+  // kinematic bodies), motion this substep (dp, rotation vector); out: the pose moved by dx.
+  Array<Blk3<V>> rot, inv_inertia;
+  Array<Col6<V>> delta, dx;
+  // Per joint: Jacobian blocks and C(x); in: the multipliers so far this substep.
+  Array<RowsOf<V>> rows;
+  Array<Col6<V>> constraint, lambda;
+  // The factorisation, per joint: Y_j row-major, L_j packed by rows (i (i + 1) / 2 + k), 1 / L_ii,
+  // the forward-solved right-hand side; out: dlambda.
+  Array<std::array<V, 36>> y_mat;
+  Array<std::array<V, 21>> l;
+  Array<Col6<V>> inv_diag, y, dlambda;
+};
+
+namespace core {
+
+using lanes::Holds;
+using lanes::Positive;
+using lanes::Select;
+using lanes::Sqrt;
+
+inline constexpr int Tri(int i, int k) { return i * (i + 1) / 2 + k; }
+
+// out = A B.
+template <class V>
+inline void Mul(const Blk3<V>& a, const Blk3<V>& b, Blk3<V>& out) {
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) out[3 * r + c] = a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
+}
+// Row r of A dotted with row c of B: (A B^T)_rc.
+template <class V>
+inline V RowDot(const Blk3<V>& a, int r, const Blk3<V>& b, int c) {
+  return a[3 * r] * b[3 * c] + a[3 * r + 1] * b[3 * c + 1] + a[3 * r + 2] * b[3 * c + 2];
+}
+// out[0..2] = A x.
+template <class V>
+inline void MulVec(const Blk3<V>& a, const V* x, V* out) {
+  for (int r = 0; r < 3; ++r) out[r] = a[3 * r] * x[0] + a[3 * r + 1] * x[1] + a[3 * r + 2] * x[2];
+}
+// out[0..2] += A^T x (sign -1: -=).
+template <class V>
+inline void AddMulTVec(const Blk3<V>& a, const V* x, V* out, double sign) {
+  for (int c = 0; c < 3; ++c) {
+    const V t = a[c] * x[0] + a[3 + c] * x[1] + a[6 + c] * x[2];
+    out[c] = sign > 0.0 ? out[c] + t : out[c] - t;
+  }
+}
+
+// Quaternions as (x, y, z, w): a b.
+template <class V>
+inline std::array<V, 4> QuatMul(const std::array<V, 4>& a, const std::array<V, 4>& b) {
+  return {a[3] * b[0] + a[0] * b[3] + a[1] * b[2] - a[2] * b[1], a[3] * b[1] - a[0] * b[2] + a[1] * b[3] + a[2] * b[0],
+          a[3] * b[2] + a[0] * b[1] - a[1] * b[0] + a[2] * b[3], a[3] * b[3] - a[0] * b[0] - a[1] * b[1] - a[2] * b[2]};
+}
+template <class V>
+inline std::array<V, 4> Conj(const std::array<V, 4>& a) {
+  return {-a[0], -a[1], -a[2], a[3]};
+}
+// The rotation matrix of a unit quaternion.
+template <class V>
+inline void RotationOf(const std::array<V, 4>& q, Blk3<V>& r) {
+  const V x = q[0], y = q[1], z = q[2], w = q[3];
+  const V tx = 2.0 * x, ty = 2.0 * y, tz = 2.0 * z;
+  const V twx = tx * w, twy = ty * w, twz = tz * w;
+  const V txx = tx * x, txy = ty * x, txz = tz * x;
+  const V tyy = ty * y, tyz = tz * y, tzz = tz * z;
+  r = {1.0 - (tyy + tzz), txy - twz, txz + twy, txy + twz, 1.0 - (txx + tzz), tyz - twx,
+       txz - twy, tyz + twx, 1.0 - (txx + tyy)};
+}
+// The short-way sign: q or -q, whichever has w >= 0.
+template <class V>
+inline std::array<V, 4> ShortWay(const std::array<V, 4>& q) {
+  const auto neg = Positive(-q[3]);
+  return {Select(neg, -q[0], q[0]), Select(neg, -q[1], q[1]), Select(neg, -q[2], q[2]), Select(neg, -q[3], q[3])};
+}
+template <class V>
+inline void Skew(const V* a, Blk3<V>& s, double sign) {
+  const V z{};
+  const V x = sign * a[0], y = sign * a[1], w = sign * a[2];
+  s = {z, -w, y, w, z, -x, -y, x, z};
+}
+
+// Per body: rotation, rotational inverse inertia (I_w + h^2 K)^-1 with I_w = R diag(I) R^T (the
+// joints' tension in the rotational inertia, docs/MODEL.md), motion this substep
+// (p - p_prev, 2 vec(q q_prev^*) the short way).
+template <class V>
+inline void Bodies(const ChainModel& m, CoreArrays<V>& ca) {
+  const int nb = m.num_bodies();
+  for (int i = 0; i < nb; ++i) {
+    Blk3<V>& r = ca.rot[i];
+    RotationOf(ca.q[i], r);
+    Col6<V>& d = ca.delta[i];
+    for (int k = 0; k < 3; ++k) d[k] = ca.p[i][k] - ca.p_prev[i][k];
+    const std::array<V, 4> dq = ShortWay(QuatMul(ca.q[i], Conj(ca.q_prev[i])));
+    for (int k = 0; k < 3; ++k) d[3 + k] = 2.0 * dq[k];
+    Blk3<V>& inv = ca.inv_inertia[i];
+    if (m.kinematic(i)) {
+      inv.fill(V{});
+      continue;
+    }
+    const Vec3& inv_i = m.inv_inertia(i);
+    const double i0 = 1.0 / inv_i[0], i1 = 1.0 / inv_i[1], i2 = 1.0 / inv_i[2];
+    // A = R diag(I) R^T + h^2 K (symmetric), then its inverse by cofactors.
+    V a[3][3];
+    for (int rr = 0; rr < 3; ++rr)
+      for (int c = rr; c < 3; ++c) {
+        a[rr][c] = ((r[3 * rr] * i0) * r[3 * c] + (r[3 * rr + 1] * i1) * r[3 * c + 1]) + (r[3 * rr + 2] * i2) * r[3 * c + 2];
+        a[rr][c] = a[rr][c] + ca.tension[i][3 * rr + c];
+        a[c][rr] = a[rr][c];
+      }
+    const V c00 = a[1][1] * a[2][2] - a[1][2] * a[2][1];
+    const V c01 = a[1][2] * a[2][0] - a[1][0] * a[2][2];
+    const V c02 = a[1][0] * a[2][1] - a[1][1] * a[2][0];
+    const V c11 = a[0][0] * a[2][2] - a[0][2] * a[2][0];
+    const V c12 = a[0][1] * a[2][0] - a[0][0] * a[2][1];
+    const V c22 = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+    const V inv_det = 1.0 / ((a[0][0] * c00 + a[0][1] * c01) + a[0][2] * c02);
+    inv = {c00 * inv_det, c01 * inv_det, c02 * inv_det, c01 * inv_det, c11 * inv_det,
+           c12 * inv_det, c02 * inv_det, c12 * inv_det, c22 * inv_det};
+  }
+}
+
+// Per joint: Eq. 1's relative configuration C_pos = R_a^T (x_b - x_a) (world rows, x_b - x_a, where
+// the joint's x, y, z springs are equal), C_rot = 2 vec(q_rest^* q_a^* q_b) (short way), and its
+// Jacobian blocks (columns dp, dtheta in the world frame): rt = R_a^T (I for world rows),
+// ba = rt [x_b - p_a]x (world rows: [arm_a]x), bb = -rt [arm_b]x, g = (w I - [v]x) R_rest^T R_a^T
+// with (v, w) = q_rel (d(2 vec q)/d(left perturbation in the rest frame), exact for this measure).
+template <class V>
+inline void Rows(const ChainModel& m, CoreArrays<V>& ca) {
+  const int nj = m.num_joints();
+  for (int j = 0; j < nj; ++j) {
+    const int a = j, b = j + 1;
+    const Blk3<V>& ra = ca.rot[a];
+    const Blk3<V>& rb = ca.rot[b];
+    const Vec3& an_a = m.anchor_a(j);
+    const Vec3& an_b = m.anchor_b(j);
+    V arm_a[3], arm_b[3], xb_pa[3], d[3];
+    for (int k = 0; k < 3; ++k) {
+      arm_a[k] = (ra[3 * k] * an_a[0] + ra[3 * k + 1] * an_a[1]) + ra[3 * k + 2] * an_a[2];
+      arm_b[k] = (rb[3 * k] * an_b[0] + rb[3 * k + 1] * an_b[1]) + rb[3 * k + 2] * an_b[2];
+      xb_pa[k] = (ca.p[b][k] + arm_b[k]) - ca.p[a][k];
+      d[k] = xb_pa[k] - arm_a[k];
+    }
+    const Quat& rc = m.rest_rotation_conj(j);
+    const std::array<V, 4> rest{lanes::Splat<V>(rc.x()), lanes::Splat<V>(rc.y()), lanes::Splat<V>(rc.z()),
+                                lanes::Splat<V>(rc.w())};
+    const std::array<V, 4> qrel = ShortWay(QuatMul(QuatMul(rest, Conj(ca.q[a])), ca.q[b]));
+    Col6<V>& c = ca.constraint[j];
+    for (int k = 0; k < 3; ++k) c[3 + k] = 2.0 * qrel[k];
+    RowsOf<V>& r = ca.rows[j];
+    Blk3<V> rat;
+    for (int rr = 0; rr < 3; ++rr)
+      for (int cc = 0; cc < 3; ++cc) rat[3 * rr + cc] = ra[3 * cc + rr];
+    if (m.isotropic_translation(j)) {
+      for (int k = 0; k < 3; ++k) c[k] = d[k];
+      r.rt = {lanes::Splat<V>(1.0), V{}, V{}, V{}, lanes::Splat<V>(1.0), V{}, V{}, V{}, lanes::Splat<V>(1.0)};
+      Skew(arm_a, r.ba, 1.0);
+      Skew(arm_b, r.bb, -1.0);
+    } else {
+      MulVec(rat, d, &c[0]);
+      r.rt = rat;
+      Blk3<V> s;
+      Skew(xb_pa, s, 1.0);
+      Mul(rat, s, r.ba);
+      Skew(arm_b, s, -1.0);
+      Mul(rat, s, r.bb);
+    }
+    Blk3<V> g;
+    Skew(&qrel[0], g, -1.0);
+    for (int k = 0; k < 3; ++k) g[4 * k] = g[4 * k] + qrel[3];
+    if (m.rest_identity(j)) {
+      Mul(g, rat, r.g);
+    } else {
+      const Mat3 rr_c = rc.toRotationMatrix();
+      Blk3<V> rest_rat, rest_m;
+      for (int k = 0; k < 9; ++k) rest_m[k] = lanes::Splat<V>(rr_c(k / 3, k % 3));
+      Mul(rest_m, rat, rest_rat);
+      Mul(g, rest_rat, r.g);
+    }
+  }
+}
+
+// AssembleJoint: the lower triangle of D_j into s, r_j into z; E_j into the arrays' y_mat[j] when
+// joint j + 1 exists and shares a free body with it (dynamic step: damping on when `damped`).
+template <class V>
+inline void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca, int j, double h, bool damped, V (&s)[6][6],
+                          V (&z)[6]) {
+  const int nj = m.num_joints();
+  const int a = j, b = j + 1;
+  const RowsOf<V>& r = ca.rows[j];
+  const bool dyn_a = !m.kinematic(a), dyn_b = !m.kinematic(b);
+  const bool world_rows = m.isotropic_translation(j);
+  Blk3<V> xa{}, xb{}, inv_i{};  // ba Ia, bb Ib, Ia + Ib (zero for a kinematic body)
+  double w = 0.0;               // wa + wb
+  if (dyn_a) {
+    Mul(r.ba, ca.inv_inertia[a], xa);
+    for (int k = 0; k < 9; ++k) inv_i[k] = inv_i[k] + ca.inv_inertia[a][k];
+    w += m.inv_mass(a);
+  }
+  if (dyn_b) {
+    Mul(r.bb, ca.inv_inertia[b], xb);
+    for (int k = 0; k < 9; ++k) inv_i[k] = inv_i[k] + ca.inv_inertia[b][k];
+    w += m.inv_mass(b);
+  }
+  // TL = (wa + wb) I + ba Ia ba^T + bb Ib bb^T (rt (wa + wb) rt^T = (wa + wb) I: rt is a rotation).
+  for (int c = 0; c < 3; ++c)
+    for (int rr = c; rr < 3; ++rr) {
+      const V t = RowDot(xa, rr, r.ba, c) + RowDot(xb, rr, r.bb, c);
+      s[rr][c] = rr == c ? t + w : t;
+    }
+  // BL = g (xb - xa)^T; BR = g (Ia + Ib) g^T.
+  Blk3<V> diff, gi;
+  for (int k = 0; k < 9; ++k) diff[k] = xb[k] - xa[k];
+  Mul(r.g, inv_i, gi);
+  for (int rr = 0; rr < 3; ++rr)
+    for (int c = 0; c < 3; ++c) {
+      s[rr + 3][c] = RowDot(r.g, rr, diff, c);
+      if (c <= rr) s[rr + 3][c + 3] = RowDot(gi, rr, r.g, c);
+    }
+  // Compliance and damping rows (Macklin et al. 2016, Eqs. 18 and 26), scaled by (1 + gamma)^-1
+  // to keep the matrix symmetric: alpha~ = alpha / h^2, gamma = alpha~ zeta h = alpha zeta / h.
+  const Vec6& alpha = m.compliance(j);
+  const Vec6& zeta = m.damping(j);
+  const double inv_h2 = 1.0 / (h * h);
+  double alpha_t[6], gamma[6], scale[6];
+  for (int k = 0; k < 6; ++k) {
+    alpha_t[k] = alpha[k] * inv_h2;
+    gamma[k] = damped ? alpha[k] * zeta[k] / h : 0.0;
+    scale[k] = 1.0 / (1.0 + gamma[k]);
+    s[k][k] = s[k][k] + alpha_t[k] * scale[k];
+  }
+  // J dx: the relative motion this substep (kinematic bodies included), for Eq. 1's damping term.
+  const Col6<V>& da = ca.delta[a];
+  const Col6<V>& db = ca.delta[b];
+  V dp[3] = {db[0] - da[0], db[1] - da[1], db[2] - da[2]};
+  V drot[3] = {db[3] - da[3], db[4] - da[4], db[5] - da[5]};
+  V jdx[6], t1[3], t2[3];
+  if (world_rows) {
+    jdx[0] = dp[0], jdx[1] = dp[1], jdx[2] = dp[2];
+  } else {
+    MulVec(r.rt, dp, jdx);
+  }
+  MulVec(r.ba, &da[3], t1);
+  MulVec(r.bb, &db[3], t2);
+  for (int k = 0; k < 3; ++k) jdx[k] = (jdx[k] + t1[k]) + t2[k];
+  MulVec(r.g, drot, jdx + 3);
+  const Col6<V>& cj = ca.constraint[j];
+  const Col6<V>& lj = ca.lambda[j];
+  for (int k = 0; k < 6; ++k) z[k] = ((-cj[k] - alpha_t[k] * lj[k]) - gamma[k] * jdx[k]) * scale[k];
+  if (j + 1 == nj || !dyn_b) return;
+  // E_j = J_{j,b} W_{j+1} J_{j+1,a}^T:
+  //   TL = -wb rt rt1^T + xb ba1^T, TR = -xb g1^T, BL = g Ib ba1^T, BR = -g Ib g1^T.
+  const RowsOf<V>& r1 = ca.rows[j + 1];
+  const double wb = m.inv_mass(b);
+  Blk3<V> gw;
+  Mul(r.g, ca.inv_inertia[b], gw);
+  const bool both_world = world_rows && m.isotropic_translation(j + 1);
+  std::array<V, 36>& e = ca.y_mat[j];
+  for (int rr = 0; rr < 3; ++rr)
+    for (int c = 0; c < 3; ++c) {
+      const V rot_part = both_world ? lanes::Splat<V>(rr == c ? -wb : 0.0) : -wb * RowDot(r.rt, rr, r1.rt, c);
+      e[6 * rr + c] = rot_part + RowDot(xb, rr, r1.ba, c);
+      e[6 * rr + c + 3] = -RowDot(xb, rr, r1.g, c);
+      e[6 * (rr + 3) + c] = RowDot(gw, rr, r1.ba, c);
+      e[6 * (rr + 3) + c + 3] = -RowDot(gw, rr, r1.g, c);
+    }
+}
+
+// FactorJoint: Schur complement of the joints before, the 6x6 Cholesky factor (a pivot that is
+// not positive is replaced by 1 and marks the lane in `failed`), the forward solves of z_j and of
+// Y_j = L_j^-1 E_j.
+template <class V>
+inline void FactorJoint(const ChainModel& m, CoreArrays<V>& ca, int j, V (&s)[6][6], V (&z)[6],
+                        lanes::MaskOf<V>& failed) {
+  const int nj = m.num_joints();
+  if (j > 0) {
+    const std::array<V, 36>& yp = ca.y_mat[j - 1];
+    const Col6<V>& zp = ca.y[j - 1];
+    for (int c = 0; c < 6; ++c)
+      for (int rr = c; rr < 6; ++rr) {
+        V d = yp[rr] * yp[c];
+        for (int k = 1; k < 6; ++k) d = d + yp[6 * k + rr] * yp[6 * k + c];
+        s[rr][c] = s[rr][c] - d;
+      }
+    for (int rr = 0; rr < 6; ++rr) {
+      V d = yp[rr] * zp[0];
+      for (int k = 1; k < 6; ++k) d = d + yp[6 * k + rr] * zp[k];
+      z[rr] = z[rr] - d;
+    }
+  }
+  std::array<V, 21>& l = ca.l[j];
+  Col6<V>& inv_diag = ca.inv_diag[j];
+  for (int c = 0; c < 6; ++c) {
+    V d = s[c][c];
+    for (int k = 0; k < c; ++k) d = d - l[Tri(c, k)] * l[Tri(c, k)];
+    const auto ok = Positive(d);
+    failed = lanes::Or(failed, lanes::Not(ok));
+    const V lcc = Sqrt(Select(ok, d, lanes::Splat<V>(1.0)));
+    l[Tri(c, c)] = lcc;
+    inv_diag[c] = 1.0 / lcc;
+    for (int i = c + 1; i < 6; ++i) {
+      V t = s[i][c];
+      for (int k = 0; k < c; ++k) t = t - l[Tri(i, k)] * l[Tri(c, k)];
+      l[Tri(i, c)] = t * inv_diag[c];
+    }
+  }
+  // Forward solves: x <- L^-1 x, for z and for each column of E_j.
+  auto forward = [&](V* x, int stride) {
+    for (int i = 0; i < 6; ++i) {
+      V t = x[stride * i];
+      for (int k = 0; k < i; ++k) t = t - l[Tri(i, k)] * x[stride * k];
+      x[stride * i] = t * inv_diag[i];
+    }
+  };
+  forward(z, 1);
+  for (int k = 0; k < 6; ++k) ca.y[j][k] = z[k];
+  if (j + 1 == nj) return;
+  std::array<V, 36>& e = ca.y_mat[j];
+  if (m.kinematic(j + 1)) {
+    e.fill(V{});  // no shared free body: joints j and j + 1 are uncoupled
+    return;
+  }
+  for (int c = 0; c < 6; ++c) forward(e.data() + c, 6);
+}
+
+// BackSubstitute, then the bodies' corrections dx_i = W_i J^T dlambda.
+template <class V>
+inline void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca) {
+  const int nj = m.num_joints();
+  const int nb = m.num_bodies();
+  for (int j = nj - 1; j >= 0; --j) {
+    V x[6];
+    for (int k = 0; k < 6; ++k) x[k] = ca.y[j][k];
+    if (j + 1 < nj) {
+      const std::array<V, 36>& ym = ca.y_mat[j];
+      const Col6<V>& dn = ca.dlambda[j + 1];
+      for (int rr = 0; rr < 6; ++rr) {
+        V d = ym[6 * rr] * dn[0];
+        for (int k = 1; k < 6; ++k) d = d + ym[6 * rr + k] * dn[k];
+        x[rr] = x[rr] - d;
+      }
+    }
+    const std::array<V, 21>& l = ca.l[j];
+    for (int i = 5; i >= 0; --i) {
+      V t = x[i];
+      for (int k = i + 1; k < 6; ++k) t = t - l[Tri(k, i)] * x[k];
+      x[i] = t * ca.inv_diag[j][i];
+    }
+    for (int k = 0; k < 6; ++k) ca.dlambda[j][k] = x[k];
+  }
+  for (int i = 0; i < nb; ++i) {
+    if (m.kinematic(i)) continue;
+    V gp[3] = {}, gr[3] = {};
+    if (i > 0) {
+      const RowsOf<V>& r = ca.rows[i - 1];
+      const Col6<V>& dl = ca.dlambda[i - 1];
+      if (m.isotropic_translation(i - 1)) {
+        for (int k = 0; k < 3; ++k) gp[k] = gp[k] + dl[k];
+      } else {
+        AddMulTVec(r.rt, &dl[0], gp, 1.0);
+      }
+      AddMulTVec(r.bb, &dl[0], gr, 1.0);
+      AddMulTVec(r.g, &dl[3], gr, 1.0);
+    }
+    if (i < nj) {
+      const RowsOf<V>& r = ca.rows[i];
+      const Col6<V>& dl = ca.dlambda[i];
+      if (m.isotropic_translation(i)) {
+        for (int k = 0; k < 3; ++k) gp[k] = gp[k] - dl[k];
+      } else {
+        AddMulTVec(r.rt, &dl[0], gp, -1.0);
+      }
+      AddMulTVec(r.ba, &dl[0], gr, 1.0);
+      AddMulTVec(r.g, &dl[3], gr, -1.0);
+    }
+    Col6<V>& dx = ca.dx[i];
+    const double w = m.inv_mass(i);
+    for (int k = 0; k < 3; ++k) dx[k] = w * gp[k];
+    MulVec(ca.inv_inertia[i], gr, &dx[3]);
+    // The pose moved: p += dp; q <- normalize(q + 0.5 [dtheta, 0] q) (engine/math.h's ApplyRotation).
+    for (int k = 0; k < 3; ++k) ca.p[i][k] = ca.p[i][k] + dx[k];
+    const std::array<V, 4> half{0.5 * dx[3], 0.5 * dx[4], 0.5 * dx[5], V{}};
+    const std::array<V, 4> prod = QuatMul(half, ca.q[i]);
+    std::array<V, 4>& q = ca.q[i];
+    for (int k = 0; k < 4; ++k) q[k] = q[k] + prod[k];
+    const V inv_norm = 1.0 / Sqrt(((q[0] * q[0] + q[1] * q[1]) + q[2] * q[2]) + q[3] * q[3]);
+    for (int k = 0; k < 4; ++k) q[k] = q[k] * inv_norm;
+  }
+}
+
+// The whole core: every joint assembled and factored in one forward sweep, solved back, the
+// bodies' corrections formed. failed_joint[lane] (one entry per lane; -1 on entry): the first
+// joint whose pivot was not positive, else left -1.
+template <class V>
+inline void SolveCore(const ChainModel& m, CoreArrays<V>& ca, double h, bool damped, int* failed_joint) {
+  const int nj = m.num_joints();
+  constexpr int kWidth = static_cast<int>(sizeof(V) / sizeof(double));
+  Bodies(m, ca);
+  Rows(m, ca);
+  for (int j = 0; j < nj; ++j) {
+    V s[6][6];
+    V z[6];
+    AssembleJoint(m, ca, j, h, damped, s, z);
+    lanes::MaskOf<V> failed{};
+    FactorJoint(m, ca, j, s, z, failed);
+    for (int l = 0; l < kWidth; ++l)
+      if (Holds(failed, l) && failed_joint[l] < 0) failed_joint[l] = j;
+  }
+  BackAndCorrect(m, ca);
+}
+
+}  // namespace core
+}  // namespace cablepath::internal

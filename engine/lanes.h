@@ -1,0 +1,94 @@
+// cablepath engine (internal): the value types of the joint solve's core (engine/joint_core.h).
+// The core is written once over a value type V: `double` for one chain (Step), `Pack` for up to
+// kLanes chains of one model stepped together (StepBatch), one chain per lane. Every operation on a
+// Pack is the same IEEE operation on each lane (add, subtract, multiply, divide, sqrt, compare:
+// correctly rounded, no fused multiply-add: the build has -ffp-contract=off), so each lane of a
+// batch gives bit for bit what Step gives for its chain alone. Not installed: not part of the API.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <new>
+
+// A Pack passed by value is passed in an AVX register only by code built for AVX. GCC notes that
+// ABI difference on every such function; these are inline helpers of one translation unit's core,
+// never called across a build boundary.
+#pragma GCC diagnostic ignored "-Wpsabi"
+
+namespace cablepath::lanes {
+
+inline constexpr int kLanes = 4;  // chains per batch: four doubles, one AVX2 register
+
+// Four doubles (GCC vector extension): SSE2 code by default, AVX2 in the core built for it.
+// Code built for AVX takes a Pack to be 32-byte aligned, code built for the baseline only 16
+// (alignof): arrays of Packs come from Aligned32.
+typedef double Pack __attribute__((vector_size(8 * kLanes)));
+using PackMask = decltype(Pack{} > Pack{});  // -1 (all bits) where a comparison holds, else 0
+
+// The mask type of a value type: bool for the scalar.
+template <class V>
+struct MaskOfT {
+  using Type = bool;
+};
+template <>
+struct MaskOfT<Pack> {
+  using Type = PackMask;
+};
+template <class V>
+using MaskOf = typename MaskOfT<V>::Type;
+
+// A std::allocator on 32-byte boundaries.
+template <class T>
+struct Aligned32 {
+  using value_type = T;
+  static constexpr std::align_val_t kAlign{32};
+  Aligned32() = default;
+  template <class U>
+  Aligned32(const Aligned32<U>&) {}
+  T* allocate(std::size_t n) { return static_cast<T*>(::operator new(n * sizeof(T), kAlign)); }
+  void deallocate(T* p, std::size_t n) { ::operator delete(p, n * sizeof(T), kAlign); }
+  template <class U>
+  bool operator==(const Aligned32<U>&) const {
+    return true;
+  }
+};
+
+template <class V>
+inline V Splat(double x);
+template <>
+inline double Splat<double>(double x) {
+  return x;
+}
+template <>
+inline Pack Splat<Pack>(double x) {
+  return Pack{} + x;
+}
+
+// Lane `l` of a value, read and written (the scalar has only lane 0).
+inline double Get(double v, int) { return v; }
+inline double Get(const Pack& v, int l) { return v[l]; }
+inline void Put(double& v, int, double x) { v = x; }
+inline void Put(Pack& v, int l, double x) { v[l] = x; }
+
+// a where the mask holds, else b.
+inline double Select(bool m, double a, double b) { return m ? a : b; }
+inline Pack Select(PackMask m, Pack a, Pack b) { return m ? a : b; }
+inline bool Positive(double x) { return x > 0.0; }
+inline PackMask Positive(const Pack& x) { return x > Pack{}; }
+inline bool Not(bool m) { return !m; }
+inline PackMask Not(const PackMask& m) { return ~m; }
+inline bool Or(bool a, bool b) { return a || b; }
+inline PackMask Or(const PackMask& a, const PackMask& b) { return a | b; }
+// Whether the mask holds in lane l.
+inline bool Holds(bool m, int) { return m; }
+inline bool Holds(const PackMask& m, int l) { return m[l] != 0; }
+
+inline double Sqrt(double x) { return std::sqrt(x); }
+// Lane by lane (the build has -fno-math-errno: a vector square root where the ISA has one).
+inline Pack Sqrt(const Pack& x) {
+  Pack r;
+  for (int l = 0; l < kLanes; ++l) r[l] = std::sqrt(x[l]);
+  return r;
+}
+
+}  // namespace cablepath::lanes
