@@ -52,8 +52,8 @@ struct CoreArrays {
   CoreArrays(int nb, int nj)
       : p(nb), p_prev(nb), q(nb), q_prev(nb), tension(nb), rot(nb), inv_inertia(nb), delta(nb), dx(nb), rows(nj),
         constraint(nj), lambda(nj), y_mat(nj), l(nj), inv_diag(nj), y(nj), dlambda(nj) {}
-  // In, per body: pose (p; q as x, y, z, w), pose at the substep's start, the joints' tension
-  // h^2 K (N m s^2/rad = kg m^2, world; zero where none).
+  // In, per body: pose (p; q as x, y, z, w), pose at the substep's start. Then the joints'
+  // tension h^2 K (kg m^2, world; zero where none), from the poses at the substep's start.
   Array<std::array<V, 3>> p, p_prev;
   Array<std::array<V, 4>> q, q_prev;
   Array<Blk3<V>> tension;
@@ -137,6 +137,51 @@ inline void Skew(const V* a, Blk3<V>& s, double sign) {
   const V z{};
   const V x = sign * a[0], y = sign * a[1], w = sign * a[2];
   s = {z, -w, y, w, z, -x, -y, x, z};
+}
+
+// The joints' tension as a rotational stiffness per body, h^2 K (engine/solver.cpp's
+// TensionStiffness, from the same state: the poses at the substep's start). For each joint with
+// equal x, y, z springs, its spring force on b, F = -((x_b - x_a)) / alpha_x, acts at the arm a
+// of each free body; under tension (t = F . a > 0) it adds K = t (I - a a^T / |a|^2).
+template <class V>
+inline void Tension(const ChainModel& m, CoreArrays<V>& ca, double h2) {
+  const int nb = m.num_bodies();
+  for (int i = 0; i < nb; ++i) ca.tension[i].fill(V{});
+  auto add = [&](int i, const V* arm, const V* f) {
+    if (m.kinematic(i)) return;
+    const V t = (f[0] * arm[0] + f[1] * arm[1]) + f[2] * arm[2];
+    const V n2 = (arm[0] * arm[0] + arm[1] * arm[1]) + arm[2] * arm[2];
+    const auto pulls = Positive(t);
+    const V tt = Select(pulls, t, V{});
+    const V coef = Select(pulls, t / n2, V{});  // a zero arm: no pull, the 0 / 0 left unused
+    Blk3<V>& k = ca.tension[i];
+    for (int r = 0; r < 3; ++r)
+      for (int c = 0; c < 3; ++c) {
+        const V aa = coef * (arm[r] * arm[c]);
+        k[3 * r + c] = r == c ? (k[3 * r + c] + tt) - aa : k[3 * r + c] - aa;
+      }
+  };
+  for (int j = 0; j < m.num_joints(); ++j) {
+    if (!m.isotropic_translation(j)) continue;
+    const int a = j, b = j + 1;
+    Blk3<V> ra, rb;
+    RotationOf(ca.q_prev[a], ra);
+    RotationOf(ca.q_prev[b], rb);
+    const Vec3& an_a = m.anchor_a(j);
+    const Vec3& an_b = m.anchor_b(j);
+    const double inv_alpha = 1.0 / m.compliance(j)[0];
+    V arm_a[3], arm_b[3], f_b[3], f_a[3];
+    for (int k = 0; k < 3; ++k) {
+      arm_a[k] = (ra[3 * k] * an_a[0] + ra[3 * k + 1] * an_a[1]) + ra[3 * k + 2] * an_a[2];
+      arm_b[k] = (rb[3 * k] * an_b[0] + rb[3 * k + 1] * an_b[1]) + rb[3 * k + 2] * an_b[2];
+      f_b[k] = -(((ca.p_prev[b][k] + arm_b[k]) - (ca.p_prev[a][k] + arm_a[k])) * inv_alpha);
+      f_a[k] = -f_b[k];
+    }
+    add(b, arm_b, f_b);
+    add(a, arm_a, f_a);
+  }
+  for (int i = 0; i < nb; ++i)
+    for (int k = 0; k < 9; ++k) ca.tension[i][k] = h2 * ca.tension[i][k];
 }
 
 // Per body: rotation, rotational inverse inertia (I_w + h^2 K)^-1 with I_w = R diag(I) R^T (the
@@ -335,43 +380,55 @@ inline void FactorJoint(const ChainModel& m, CoreArrays<V>& ca, int j, V (&s)[6]
   if (j > 0) {
     const std::array<V, 36>& yp = ca.y_mat[j - 1];
     const Col6<V>& zp = ca.y[j - 1];
+    _Pragma("GCC unroll 6")
     for (int c = 0; c < 6; ++c)
+      _Pragma("GCC unroll 6")
       for (int rr = c; rr < 6; ++rr) {
         V d = yp[rr] * yp[c];
+        _Pragma("GCC unroll 6")
         for (int k = 1; k < 6; ++k) d = d + yp[6 * k + rr] * yp[6 * k + c];
         s[rr][c] = s[rr][c] - d;
       }
+    _Pragma("GCC unroll 6")
     for (int rr = 0; rr < 6; ++rr) {
       V d = yp[rr] * zp[0];
+      _Pragma("GCC unroll 6")
       for (int k = 1; k < 6; ++k) d = d + yp[6 * k + rr] * zp[k];
       z[rr] = z[rr] - d;
     }
   }
   std::array<V, 21>& l = ca.l[j];
   Col6<V>& inv_diag = ca.inv_diag[j];
+  _Pragma("GCC unroll 6")
   for (int c = 0; c < 6; ++c) {
     V d = s[c][c];
+    _Pragma("GCC unroll 6")
     for (int k = 0; k < c; ++k) d = d - l[Tri(c, k)] * l[Tri(c, k)];
     const auto ok = Positive(d);
     failed = lanes::Or(failed, lanes::Not(ok));
     const V lcc = Sqrt(Select(ok, d, lanes::Splat<V>(1.0)));
     l[Tri(c, c)] = lcc;
     inv_diag[c] = 1.0 / lcc;
+    _Pragma("GCC unroll 6")
     for (int i = c + 1; i < 6; ++i) {
       V t = s[i][c];
+      _Pragma("GCC unroll 6")
       for (int k = 0; k < c; ++k) t = t - l[Tri(i, k)] * l[Tri(c, k)];
       l[Tri(i, c)] = t * inv_diag[c];
     }
   }
   // Forward solves: x <- L^-1 x, for z and for each column of E_j.
   auto forward = [&](V* x, int stride) {
+    _Pragma("GCC unroll 6")
     for (int i = 0; i < 6; ++i) {
       V t = x[stride * i];
+      _Pragma("GCC unroll 6")
       for (int k = 0; k < i; ++k) t = t - l[Tri(i, k)] * x[stride * k];
       x[stride * i] = t * inv_diag[i];
     }
   };
   forward(z, 1);
+  _Pragma("GCC unroll 6")
   for (int k = 0; k < 6; ++k) ca.y[j][k] = z[k];
   if (j + 1 == nj) return;
   std::array<V, 36>& e = ca.y_mat[j];
@@ -379,6 +436,7 @@ inline void FactorJoint(const ChainModel& m, CoreArrays<V>& ca, int j, V (&s)[6]
     e.fill(V{});  // no shared free body: joints j and j + 1 are uncoupled
     return;
   }
+  _Pragma("GCC unroll 6")
   for (int c = 0; c < 6; ++c) forward(e.data() + c, 6);
 }
 
@@ -387,26 +445,34 @@ template <class V>
 inline void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca) {
   const int nj = m.num_joints();
   const int nb = m.num_bodies();
+  _Pragma("GCC unroll 6")
   for (int j = nj - 1; j >= 0; --j) {
     V x[6];
+    _Pragma("GCC unroll 6")
     for (int k = 0; k < 6; ++k) x[k] = ca.y[j][k];
     if (j + 1 < nj) {
       const std::array<V, 36>& ym = ca.y_mat[j];
       const Col6<V>& dn = ca.dlambda[j + 1];
+      _Pragma("GCC unroll 6")
       for (int rr = 0; rr < 6; ++rr) {
         V d = ym[6 * rr] * dn[0];
+        _Pragma("GCC unroll 6")
         for (int k = 1; k < 6; ++k) d = d + ym[6 * rr + k] * dn[k];
         x[rr] = x[rr] - d;
       }
     }
     const std::array<V, 21>& l = ca.l[j];
+    _Pragma("GCC unroll 6")
     for (int i = 5; i >= 0; --i) {
       V t = x[i];
+      _Pragma("GCC unroll 6")
       for (int k = i + 1; k < 6; ++k) t = t - l[Tri(k, i)] * x[k];
       x[i] = t * ca.inv_diag[j][i];
     }
+    _Pragma("GCC unroll 6")
     for (int k = 0; k < 6; ++k) ca.dlambda[j][k] = x[k];
   }
+  _Pragma("GCC unroll 6")
   for (int i = 0; i < nb; ++i) {
     if (m.kinematic(i)) continue;
     V gp[3] = {}, gr[3] = {};
@@ -414,6 +480,7 @@ inline void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca) {
       const RowsOf<V>& r = ca.rows[i - 1];
       const Col6<V>& dl = ca.dlambda[i - 1];
       if (m.isotropic_translation(i - 1)) {
+        _Pragma("GCC unroll 6")
         for (int k = 0; k < 3; ++k) gp[k] = gp[k] + dl[k];
       } else {
         AddMulTVec(r.rt, &dl[0], gp, 1.0);
@@ -425,6 +492,7 @@ inline void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca) {
       const RowsOf<V>& r = ca.rows[i];
       const Col6<V>& dl = ca.dlambda[i];
       if (m.isotropic_translation(i)) {
+        _Pragma("GCC unroll 6")
         for (int k = 0; k < 3; ++k) gp[k] = gp[k] - dl[k];
       } else {
         AddMulTVec(r.rt, &dl[0], gp, -1.0);
@@ -434,15 +502,19 @@ inline void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca) {
     }
     Col6<V>& dx = ca.dx[i];
     const double w = m.inv_mass(i);
+    _Pragma("GCC unroll 6")
     for (int k = 0; k < 3; ++k) dx[k] = w * gp[k];
     MulVec(ca.inv_inertia[i], gr, &dx[3]);
     // The pose moved: p += dp; q <- normalize(q + 0.5 [dtheta, 0] q) (engine/math.h's ApplyRotation).
+    _Pragma("GCC unroll 6")
     for (int k = 0; k < 3; ++k) ca.p[i][k] = ca.p[i][k] + dx[k];
     const std::array<V, 4> half{0.5 * dx[3], 0.5 * dx[4], 0.5 * dx[5], V{}};
     const std::array<V, 4> prod = QuatMul(half, ca.q[i]);
     std::array<V, 4>& q = ca.q[i];
+    _Pragma("GCC unroll 6")
     for (int k = 0; k < 4; ++k) q[k] = q[k] + prod[k];
     const V inv_norm = 1.0 / Sqrt(((q[0] * q[0] + q[1] * q[1]) + q[2] * q[2]) + q[3] * q[3]);
+    _Pragma("GCC unroll 6")
     for (int k = 0; k < 4; ++k) q[k] = q[k] * inv_norm;
   }
 }
@@ -454,6 +526,7 @@ template <class V>
 inline void SolveCore(const ChainModel& m, CoreArrays<V>& ca, double h, bool damped, int* failed_joint) {
   const int nj = m.num_joints();
   constexpr int kWidth = static_cast<int>(sizeof(V) / sizeof(double));
+  Tension(m, ca, h * h);
   Bodies(m, ca);
   Rows(m, ca);
   for (int j = 0; j < nj; ++j) {

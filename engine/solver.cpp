@@ -458,12 +458,11 @@ SolveJointsStatic(const ChainModel& m, ChainState& s, Scratch& ws, double h, con
 }
 
 // The dynamic joint solve's inputs, lane l of the core's arrays (engine/joint_core.h): each body's
-// pose now and at the substep's start, the joints' tension h^2 K, each joint's multipliers.
+// pose now and at the substep's start, each joint's multipliers.
 template <class V>
 void FillLane(const ChainModel& m, const ChainState& s, const Scratch& ws, CoreArrays<V>& ca, int l) {
   using lanes::Put;
   const int nb = m.num_bodies();
-  const double h2 = ws.substep_h * ws.substep_h;
   for (int i = 0; i < nb; ++i) {
     for (int k = 0; k < 3; ++k) {
       Put(ca.p[i][k], l, s.p[i][k]);
@@ -473,9 +472,6 @@ void FillLane(const ChainModel& m, const ChainState& s, const Scratch& ws, CoreA
       Put(ca.q[i][k], l, s.q[i].coeffs()[k]);
       Put(ca.q_prev[i][k], l, ws.q_prev[i].coeffs()[k]);
     }
-    const Mat3& t = ws.tension_stiffness[i];
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) Put(ca.tension[i][3 * r + c], l, ws.tensioned[i] ? h2 * t(r, c) : 0.0);
   }
   for (int j = 0; j < m.num_joints(); ++j)
     for (int k = 0; k < 6; ++k) Put(ca.lambda[j][k], l, ws.lambda[j][k]);
@@ -657,13 +653,19 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
     for (int i = 0; i < nb; ++i) ln.ws->kin_start[i] = Pose{ln.s->p[i], ln.s->q[i]};
     ln.ws->substep_h = h;
   }
+  // The joint solve's core forms the joints' tension itself (engine/joint_core.h); Predict needs
+  // it only for bodies under a constant load's torque.
+  bool load_torque = false;
+  for (int i = 0; i < nb && !load_torque; ++i)
+    load_torque = !m.kinematic(i) && (m.torque(i).squaredNorm() > 0.0 ||
+                                      (m.force(i).squaredNorm() > 0.0 && m.force_point(i).squaredNorm() > 0.0));
   for (int sub = 0; sub < o.substeps; ++sub) {
     for (int l = 0; l < n; ++l) {
       Lane& ln = chains[l];
       if (!ln.running) continue;
       ChainState& s = *ln.s;
       Scratch& ws = *ln.ws;
-      TensionStiffness(m, s, ws);
+      if (load_torque) TensionStiffness(m, s, ws);
       Predict(m, s, ws, h, static_cast<double>(sub + 1) / o.substeps);
       ws.contacts.clear();
       if (ln.source != nullptr) {

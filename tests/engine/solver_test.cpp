@@ -434,14 +434,15 @@ Eigen::VectorXd DenseSolve(const DenseCase& c, bool damped, const std::vector<Ma
       W.block<3, 3>(6 * i, 6 * i) = Mat3::Identity() * m.inv_mass(i);
       W.block<3, 3>(6 * i + 3, 6 * i + 3) = r * m.inv_inertia(i).asDiagonal() * r.transpose();
       // The dynamic step's rotational inverse mass (I + h^2 K)^-1, K the tension of the body's
-      // joints with equal translational springs: the force f = -kappa (x_b - x_a) on b (-f on a)
-      // at the arm r from the centre, where f . r > 0, gives (f . r) (I - r r^T / |r|^2).
+      // joints with equal translational springs in the poses at the substep's start: the force
+      // f = -kappa (x_b - x_a) on b (-f on a) at the arm r from the centre, where f . r > 0, gives
+      // (f . r) (I - r r^T / |r|^2).
       if (!external_move) {
         Mat3 k = Mat3::Zero();
         for (int j : {i - 1, i}) {
           if (j < 0 || j >= nj || !m.isotropic_translation(j)) continue;
-          const Vec3 arm_a = s.q[j] * m.anchor_a(j), arm_b = s.q[j + 1] * m.anchor_b(j);
-          const Vec3 f_b = -((s.p[j + 1] + arm_b) - (s.p[j] + arm_a)) / m.compliance(j)[0];
+          const Vec3 arm_a = c.q_prev[j] * m.anchor_a(j), arm_b = c.q_prev[j + 1] * m.anchor_b(j);
+          const Vec3 f_b = -((c.p_prev[j + 1] + arm_b) - (c.p_prev[j] + arm_a)) / m.compliance(j)[0];
           const Vec3 arm = j == i ? arm_a : arm_b;
           const Vec3 f = j == i ? Vec3(-f_b) : f_b;
           const double t = f.dot(arm);
@@ -490,10 +491,7 @@ Eigen::VectorXd SolverDlambda(const DenseCase& c, bool damped, const stages::Sta
   ws.p_prev = c.p_prev;
   ws.q_prev = c.q_prev;
   ws.lambda = c.lambda;
-  if (statics == nullptr) {  // the dynamic step's tension term, as the step sets it per substep
-    ws.substep_h = c.h;
-    stages::TensionStiffness(c.model, s, ws);
-  }
+  ws.substep_h = c.h;  // the dynamic solve forms the joints' tension from the poses at the substep's start
   stages::SolveJoints(c.model, s, ws, c.h, damped, statics);
   // The dynamic solve's multipliers are in its core's arrays (engine/joint_core.h), the static's in ws.
   Eigen::VectorXd out(6 * c.model.num_joints());
