@@ -50,8 +50,23 @@ template <class V>
 struct CoreArrays {
   CoreArrays() = default;
   CoreArrays(int nb, int nj)
-      : p(nb), p_prev(nb), q(nb), q_prev(nb), tension(nb), rot(nb), inv_inertia(nb), delta(nb), dx(nb), rows(nj),
-        constraint(nj), lambda(nj), y_mat(nj), l(nj), inv_diag(nj), y(nj), dlambda(nj) {}
+      : p(nb),
+        p_prev(nb),
+        q(nb),
+        q_prev(nb),
+        tension(nb),
+        rot(nb),
+        inv_inertia(nb),
+        delta(nb),
+        dx(nb),
+        rows(nj),
+        constraint(nj),
+        lambda(nj),
+        y_mat(nj),
+        l(nj),
+        inv_diag(nj),
+        y(nj),
+        dlambda(nj) {}
   // In, per body: pose (p; q as x, y, z, w), pose at the substep's start. Then the joints'
   // tension h^2 K (kg m^2, world; zero where none), from the poses at the substep's start.
   Array<std::array<V, 3>> p, p_prev;
@@ -80,27 +95,41 @@ using lanes::Sqrt;
 
 inline constexpr int Tri(int i, int k) { return i * (i + 1) / 2 + k; }
 
-// out = A B.
-template <class V>
+// a0 b0 + a1 b1 + a2 b2, left to right; kSkip: the term `skip` is known to be a zero product
+// (a skew-symmetric matrix's diagonal) and left out, which changes no value (x + 0 = x).
+template <bool kSkip, class V>
+inline V Dot3(const V& a0, const V& a1, const V& a2, const V& b0, const V& b1, const V& b2, int skip) {
+  if constexpr (kSkip) {
+    if (skip == 0) return a1 * b1 + a2 * b2;
+    if (skip == 1) return a0 * b0 + a2 * b2;
+    return a0 * b0 + a1 * b1;
+  }
+  return (a0 * b0 + a1 * b1) + a2 * b2;
+}
+// The lever blocks ba, bb of a joint with world rows are skew-symmetric ([arm]x): kSkew marks
+// that matrix argument, whose zero diagonal the products skip.
+// out = A B (kSkew: A).
+template <bool kSkew = false, class V>
 inline void Mul(const Blk3<V>& a, const Blk3<V>& b, Blk3<V>& out) {
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) out[3 * r + c] = a[3 * r] * b[c] + a[3 * r + 1] * b[3 + c] + a[3 * r + 2] * b[6 + c];
+    for (int c = 0; c < 3; ++c)
+      out[3 * r + c] = Dot3<kSkew>(a[3 * r], a[3 * r + 1], a[3 * r + 2], b[c], b[3 + c], b[6 + c], r);
 }
-// Row r of A dotted with row c of B: (A B^T)_rc.
-template <class V>
+// Row r of A dotted with row c of B: (A B^T)_rc (kSkew: B).
+template <bool kSkew = false, class V>
 inline V RowDot(const Blk3<V>& a, int r, const Blk3<V>& b, int c) {
-  return a[3 * r] * b[3 * c] + a[3 * r + 1] * b[3 * c + 1] + a[3 * r + 2] * b[3 * c + 2];
+  return Dot3<kSkew>(a[3 * r], a[3 * r + 1], a[3 * r + 2], b[3 * c], b[3 * c + 1], b[3 * c + 2], c);
 }
-// out[0..2] = A x.
-template <class V>
+// out[0..2] = A x (kSkew: A).
+template <bool kSkew = false, class V>
 inline void MulVec(const Blk3<V>& a, const V* x, V* out) {
-  for (int r = 0; r < 3; ++r) out[r] = a[3 * r] * x[0] + a[3 * r + 1] * x[1] + a[3 * r + 2] * x[2];
+  for (int r = 0; r < 3; ++r) out[r] = Dot3<kSkew>(a[3 * r], a[3 * r + 1], a[3 * r + 2], x[0], x[1], x[2], r);
 }
-// out[0..2] += A^T x (sign -1: -=).
-template <class V>
+// out[0..2] += A^T x (sign -1: -=; kSkew: A).
+template <bool kSkew = false, class V>
 inline void AddMulTVec(const Blk3<V>& a, const V* x, V* out, double sign) {
   for (int c = 0; c < 3; ++c) {
-    const V t = a[c] * x[0] + a[3 + c] * x[1] + a[6 + c] * x[2];
+    const V t = Dot3<kSkew>(a[c], a[3 + c], a[6 + c], x[0], x[1], x[2], c);
     out[c] = sign > 0.0 ? out[c] + t : out[c] - t;
   }
 }
@@ -123,8 +152,8 @@ inline void RotationOf(const std::array<V, 4>& q, Blk3<V>& r) {
   const V twx = tx * w, twy = ty * w, twz = tz * w;
   const V txx = tx * x, txy = ty * x, txz = tz * x;
   const V tyy = ty * y, tyz = tz * y, tzz = tz * z;
-  r = {1.0 - (tyy + tzz), txy - twz, txz + twy, txy + twz, 1.0 - (txx + tzz), tyz - twx,
-       txz - twy, tyz + twx, 1.0 - (txx + tyy)};
+  r = {1.0 - (tyy + tzz), txy - twz, txz + twy, txy + twz,        1.0 - (txx + tzz),
+       tyz - twx,         txz - twy, tyz + twx, 1.0 - (txx + tyy)};
 }
 // The short-way sign: q or -q, whichever has w >= 0.
 template <class V>
@@ -208,7 +237,8 @@ inline void Bodies(const ChainModel& m, CoreArrays<V>& ca) {
     V a[3][3];
     for (int rr = 0; rr < 3; ++rr)
       for (int c = rr; c < 3; ++c) {
-        a[rr][c] = ((r[3 * rr] * i0) * r[3 * c] + (r[3 * rr + 1] * i1) * r[3 * c + 1]) + (r[3 * rr + 2] * i2) * r[3 * c + 2];
+        a[rr][c] = ((r[3 * rr] * i0) * r[3 * c] + (r[3 * rr + 1] * i1) * r[3 * c + 1]) +
+                   (r[3 * rr + 2] * i2) * r[3 * c + 2];
         a[rr][c] = a[rr][c] + ca.tension[i][3 * rr + c];
         a[c][rr] = a[rr][c];
       }
@@ -297,19 +327,20 @@ inline void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca, int j, double 
   Blk3<V> xa{}, xb{}, inv_i{};  // ba Ia, bb Ib, Ia + Ib (zero for a kinematic body)
   double w = 0.0;               // wa + wb
   if (dyn_a) {
-    Mul(r.ba, ca.inv_inertia[a], xa);
+    world_rows ? Mul<true>(r.ba, ca.inv_inertia[a], xa) : Mul(r.ba, ca.inv_inertia[a], xa);
     for (int k = 0; k < 9; ++k) inv_i[k] = inv_i[k] + ca.inv_inertia[a][k];
     w += m.inv_mass(a);
   }
   if (dyn_b) {
-    Mul(r.bb, ca.inv_inertia[b], xb);
+    world_rows ? Mul<true>(r.bb, ca.inv_inertia[b], xb) : Mul(r.bb, ca.inv_inertia[b], xb);
     for (int k = 0; k < 9; ++k) inv_i[k] = inv_i[k] + ca.inv_inertia[b][k];
     w += m.inv_mass(b);
   }
   // TL = (wa + wb) I + ba Ia ba^T + bb Ib bb^T (rt (wa + wb) rt^T = (wa + wb) I: rt is a rotation).
   for (int c = 0; c < 3; ++c)
     for (int rr = c; rr < 3; ++rr) {
-      const V t = RowDot(xa, rr, r.ba, c) + RowDot(xb, rr, r.bb, c);
+      const V t = world_rows ? RowDot<true>(xa, rr, r.ba, c) + RowDot<true>(xb, rr, r.bb, c)
+                             : RowDot(xa, rr, r.ba, c) + RowDot(xb, rr, r.bb, c);
       s[rr][c] = rr == c ? t + w : t;
     }
   // BL = g (xb - xa)^T; BR = g (Ia + Ib) g^T.
@@ -344,8 +375,13 @@ inline void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca, int j, double 
   } else {
     MulVec(r.rt, dp, jdx);
   }
-  MulVec(r.ba, &da[3], t1);
-  MulVec(r.bb, &db[3], t2);
+  if (world_rows) {
+    MulVec<true>(r.ba, &da[3], t1);
+    MulVec<true>(r.bb, &db[3], t2);
+  } else {
+    MulVec(r.ba, &da[3], t1);
+    MulVec(r.bb, &db[3], t2);
+  }
   for (int k = 0; k < 3; ++k) jdx[k] = (jdx[k] + t1[k]) + t2[k];
   MulVec(r.g, drot, jdx + 3);
   const Col6<V>& cj = ca.constraint[j];
@@ -358,14 +394,15 @@ inline void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca, int j, double 
   const double wb = m.inv_mass(b);
   Blk3<V> gw;
   Mul(r.g, ca.inv_inertia[b], gw);
-  const bool both_world = world_rows && m.isotropic_translation(j + 1);
+  const bool world1 = m.isotropic_translation(j + 1);
+  const bool both_world = world_rows && world1;
   std::array<V, 36>& e = ca.y_mat[j];
   for (int rr = 0; rr < 3; ++rr)
     for (int c = 0; c < 3; ++c) {
       const V rot_part = both_world ? lanes::Splat<V>(rr == c ? -wb : 0.0) : -wb * RowDot(r.rt, rr, r1.rt, c);
-      e[6 * rr + c] = rot_part + RowDot(xb, rr, r1.ba, c);
+      e[6 * rr + c] = rot_part + (world1 ? RowDot<true>(xb, rr, r1.ba, c) : RowDot(xb, rr, r1.ba, c));
       e[6 * rr + c + 3] = -RowDot(xb, rr, r1.g, c);
-      e[6 * (rr + 3) + c] = RowDot(gw, rr, r1.ba, c);
+      e[6 * (rr + 3) + c] = world1 ? RowDot<true>(gw, rr, r1.ba, c) : RowDot(gw, rr, r1.ba, c);
       e[6 * (rr + 3) + c + 3] = -RowDot(gw, rr, r1.g, c);
     }
 }
@@ -380,64 +417,50 @@ inline void FactorJoint(const ChainModel& m, CoreArrays<V>& ca, int j, V (&s)[6]
   if (j > 0) {
     const std::array<V, 36>& yp = ca.y_mat[j - 1];
     const Col6<V>& zp = ca.y[j - 1];
-    _Pragma("GCC unroll 6")
-    for (int c = 0; c < 6; ++c)
-      _Pragma("GCC unroll 6")
-      for (int rr = c; rr < 6; ++rr) {
-        V d = yp[rr] * yp[c];
-        _Pragma("GCC unroll 6")
-        for (int k = 1; k < 6; ++k) d = d + yp[6 * k + rr] * yp[6 * k + c];
-        s[rr][c] = s[rr][c] - d;
-      }
-    _Pragma("GCC unroll 6")
-    for (int rr = 0; rr < 6; ++rr) {
+    _Pragma("GCC unroll 6") for (int c = 0; c < 6; ++c) _Pragma("GCC unroll 6") for (int rr = c; rr < 6; ++rr) {
+      V d = yp[rr] * yp[c];
+      _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) d = d + yp[6 * k + rr] * yp[6 * k + c];
+      s[rr][c] = s[rr][c] - d;
+    }
+    _Pragma("GCC unroll 6") for (int rr = 0; rr < 6; ++rr) {
       V d = yp[rr] * zp[0];
-      _Pragma("GCC unroll 6")
-      for (int k = 1; k < 6; ++k) d = d + yp[6 * k + rr] * zp[k];
+      _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) d = d + yp[6 * k + rr] * zp[k];
       z[rr] = z[rr] - d;
     }
   }
   std::array<V, 21>& l = ca.l[j];
   Col6<V>& inv_diag = ca.inv_diag[j];
-  _Pragma("GCC unroll 6")
-  for (int c = 0; c < 6; ++c) {
+  _Pragma("GCC unroll 6") for (int c = 0; c < 6; ++c) {
     V d = s[c][c];
-    _Pragma("GCC unroll 6")
-    for (int k = 0; k < c; ++k) d = d - l[Tri(c, k)] * l[Tri(c, k)];
+    _Pragma("GCC unroll 6") for (int k = 0; k < c; ++k) d = d - l[Tri(c, k)] * l[Tri(c, k)];
     const auto ok = Positive(d);
     failed = lanes::Or(failed, lanes::Not(ok));
     const V lcc = Sqrt(Select(ok, d, lanes::Splat<V>(1.0)));
     l[Tri(c, c)] = lcc;
     inv_diag[c] = 1.0 / lcc;
-    _Pragma("GCC unroll 6")
-    for (int i = c + 1; i < 6; ++i) {
+    _Pragma("GCC unroll 6") for (int i = c + 1; i < 6; ++i) {
       V t = s[i][c];
-      _Pragma("GCC unroll 6")
-      for (int k = 0; k < c; ++k) t = t - l[Tri(i, k)] * l[Tri(c, k)];
+      _Pragma("GCC unroll 6") for (int k = 0; k < c; ++k) t = t - l[Tri(i, k)] * l[Tri(c, k)];
       l[Tri(i, c)] = t * inv_diag[c];
     }
   }
   // Forward solves: x <- L^-1 x, for z and for each column of E_j.
   auto forward = [&](V* x, int stride) {
-    _Pragma("GCC unroll 6")
-    for (int i = 0; i < 6; ++i) {
+    _Pragma("GCC unroll 6") for (int i = 0; i < 6; ++i) {
       V t = x[stride * i];
-      _Pragma("GCC unroll 6")
-      for (int k = 0; k < i; ++k) t = t - l[Tri(i, k)] * x[stride * k];
+      _Pragma("GCC unroll 6") for (int k = 0; k < i; ++k) t = t - l[Tri(i, k)] * x[stride * k];
       x[stride * i] = t * inv_diag[i];
     }
   };
   forward(z, 1);
-  _Pragma("GCC unroll 6")
-  for (int k = 0; k < 6; ++k) ca.y[j][k] = z[k];
+  _Pragma("GCC unroll 6") for (int k = 0; k < 6; ++k) ca.y[j][k] = z[k];
   if (j + 1 == nj) return;
   std::array<V, 36>& e = ca.y_mat[j];
   if (m.kinematic(j + 1)) {
     e.fill(V{});  // no shared free body: joints j and j + 1 are uncoupled
     return;
   }
-  _Pragma("GCC unroll 6")
-  for (int c = 0; c < 6; ++c) forward(e.data() + c, 6);
+  _Pragma("GCC unroll 6") for (int c = 0; c < 6; ++c) forward(e.data() + c, 6);
 }
 
 // BackSubstitute, then the bodies' corrections dx_i = W_i J^T dlambda.
@@ -445,77 +468,63 @@ template <class V>
 inline void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca) {
   const int nj = m.num_joints();
   const int nb = m.num_bodies();
-  _Pragma("GCC unroll 6")
-  for (int j = nj - 1; j >= 0; --j) {
+  _Pragma("GCC unroll 6") for (int j = nj - 1; j >= 0; --j) {
     V x[6];
-    _Pragma("GCC unroll 6")
-    for (int k = 0; k < 6; ++k) x[k] = ca.y[j][k];
+    _Pragma("GCC unroll 6") for (int k = 0; k < 6; ++k) x[k] = ca.y[j][k];
     if (j + 1 < nj) {
       const std::array<V, 36>& ym = ca.y_mat[j];
       const Col6<V>& dn = ca.dlambda[j + 1];
-      _Pragma("GCC unroll 6")
-      for (int rr = 0; rr < 6; ++rr) {
+      _Pragma("GCC unroll 6") for (int rr = 0; rr < 6; ++rr) {
         V d = ym[6 * rr] * dn[0];
-        _Pragma("GCC unroll 6")
-        for (int k = 1; k < 6; ++k) d = d + ym[6 * rr + k] * dn[k];
+        _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) d = d + ym[6 * rr + k] * dn[k];
         x[rr] = x[rr] - d;
       }
     }
     const std::array<V, 21>& l = ca.l[j];
-    _Pragma("GCC unroll 6")
-    for (int i = 5; i >= 0; --i) {
+    _Pragma("GCC unroll 6") for (int i = 5; i >= 0; --i) {
       V t = x[i];
-      _Pragma("GCC unroll 6")
-      for (int k = i + 1; k < 6; ++k) t = t - l[Tri(k, i)] * x[k];
+      _Pragma("GCC unroll 6") for (int k = i + 1; k < 6; ++k) t = t - l[Tri(k, i)] * x[k];
       x[i] = t * ca.inv_diag[j][i];
     }
-    _Pragma("GCC unroll 6")
-    for (int k = 0; k < 6; ++k) ca.dlambda[j][k] = x[k];
+    _Pragma("GCC unroll 6") for (int k = 0; k < 6; ++k) ca.dlambda[j][k] = x[k];
   }
-  _Pragma("GCC unroll 6")
-  for (int i = 0; i < nb; ++i) {
+  _Pragma("GCC unroll 6") for (int i = 0; i < nb; ++i) {
     if (m.kinematic(i)) continue;
     V gp[3] = {}, gr[3] = {};
     if (i > 0) {
       const RowsOf<V>& r = ca.rows[i - 1];
       const Col6<V>& dl = ca.dlambda[i - 1];
       if (m.isotropic_translation(i - 1)) {
-        _Pragma("GCC unroll 6")
-        for (int k = 0; k < 3; ++k) gp[k] = gp[k] + dl[k];
+        _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) gp[k] = gp[k] + dl[k];
       } else {
         AddMulTVec(r.rt, &dl[0], gp, 1.0);
       }
-      AddMulTVec(r.bb, &dl[0], gr, 1.0);
+      m.isotropic_translation(i - 1) ? AddMulTVec<true>(r.bb, &dl[0], gr, 1.0) : AddMulTVec(r.bb, &dl[0], gr, 1.0);
       AddMulTVec(r.g, &dl[3], gr, 1.0);
     }
     if (i < nj) {
       const RowsOf<V>& r = ca.rows[i];
       const Col6<V>& dl = ca.dlambda[i];
       if (m.isotropic_translation(i)) {
-        _Pragma("GCC unroll 6")
-        for (int k = 0; k < 3; ++k) gp[k] = gp[k] - dl[k];
+        _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) gp[k] = gp[k] - dl[k];
       } else {
         AddMulTVec(r.rt, &dl[0], gp, -1.0);
       }
-      AddMulTVec(r.ba, &dl[0], gr, 1.0);
+      m.isotropic_translation(i) ? AddMulTVec<true>(r.ba, &dl[0], gr, 1.0) : AddMulTVec(r.ba, &dl[0], gr, 1.0);
       AddMulTVec(r.g, &dl[3], gr, -1.0);
     }
     Col6<V>& dx = ca.dx[i];
     const double w = m.inv_mass(i);
-    _Pragma("GCC unroll 6")
-    for (int k = 0; k < 3; ++k) dx[k] = w * gp[k];
+    _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) dx[k] = w * gp[k];
     MulVec(ca.inv_inertia[i], gr, &dx[3]);
     // The pose moved: p += dp; q <- normalize(q + 0.5 [dtheta, 0] q) (engine/math.h's ApplyRotation).
-    _Pragma("GCC unroll 6")
-    for (int k = 0; k < 3; ++k) ca.p[i][k] = ca.p[i][k] + dx[k];
+    _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) ca.p[i][k] = ca.p[i][k] + dx[k];
     const std::array<V, 4> half{0.5 * dx[3], 0.5 * dx[4], 0.5 * dx[5], V{}};
     const std::array<V, 4> prod = QuatMul(half, ca.q[i]);
     std::array<V, 4>& q = ca.q[i];
-    _Pragma("GCC unroll 6")
-    for (int k = 0; k < 4; ++k) q[k] = q[k] + prod[k];
+    _Pragma("GCC unroll 6") for (int k = 0; k < 4; ++k) q[k] = q[k] + prod[k];
     const V inv_norm = 1.0 / Sqrt(((q[0] * q[0] + q[1] * q[1]) + q[2] * q[2]) + q[3] * q[3]);
-    _Pragma("GCC unroll 6")
-    for (int k = 0; k < 4; ++k) q[k] = q[k] * inv_norm;
+    _Pragma("GCC unroll 6") for (int k = 0; k < 4; ++k) q[k] = q[k] * inv_norm;
   }
 }
 
