@@ -72,7 +72,7 @@ inline void Put(Pack& v, int l, double x) { v[l] = x; }
 
 // a where the mask holds, else b.
 inline double Select(bool m, double a, double b) { return m ? a : b; }
-inline Pack Select(PackMask m, Pack a, Pack b) { return m ? a : b; }
+inline Pack Select(const PackMask& m, const Pack& a, const Pack& b) { return m ? a : b; }
 inline bool Positive(double x) { return x > 0.0; }
 inline PackMask Positive(const Pack& x) { return x > Pack{}; }
 inline bool Not(bool m) { return !m; }
