@@ -846,7 +846,7 @@ void ExpectSameBits(const ChainState& a, const ChainState& b, const std::string&
 // started with a twist. Each stepped alone with Step, then all four together with StepBatch on
 // each build of the batch core this CPU runs (SSE2; AVX2 where it has it): every lane must be bit
 // for bit its chain alone, with the same step outputs, every 50 steps.
-void RunBatchAgainstSingles(const ChainModel& model, int n, bool far_clamp) {
+void RunBatchAgainstSingles(const ChainModel& model, int n, bool far_clamp, const StepOptions& opt) {
   const int nb = model.num_bodies();
   const Vec3 plane_n = Vec3(0.2, 0, 1).normalized();
   auto start = [&](int lane) {
@@ -872,7 +872,6 @@ void RunBatchAgainstSingles(const ChainModel& model, int n, bool far_clamp) {
     s.kinematic_target[g].q = Quat(Eigen::AngleAxisd(a, Vec3::UnitZ()));
   };
   constexpr int kSteps = 400;
-  StepOptions opt;
   // Alone.
   std::vector<std::vector<ChainState>> alone(kBatchLanes);
   std::vector<std::vector<std::vector<Vec6>>> alone_force(kBatchLanes);
@@ -930,10 +929,22 @@ void RunBatchAgainstSingles(const ChainModel& model, int n, bool far_clamp) {
   internal::ForceBatchCore(-1);
 }
 
-TEST(Batch, EachLaneIsBitForBitItsChainSteppedAlone) { RunBatchAgainstSingles(Rope(30, Vec3(0, 0, -0.01)), 30, false); }
+TEST(Batch, EachLaneIsBitForBitItsChainSteppedAlone) {
+  RunBatchAgainstSingles(Rope(30, Vec3(0, 0, -0.01)), 30, false, StepOptions{});
+}
 
 TEST(Batch, EachLaneIsBitForBitItsChainSteppedAloneBetweenTwoClamps) {
-  RunBatchAgainstSingles(ClampedRope(30), 30, true);
+  RunBatchAgainstSingles(ClampedRope(30), 30, true, StepOptions{});
+}
+
+TEST(Batch, EachLaneIsBitForBitItsChainSteppedAloneWithSubstepsAndIterations) {
+  // Two substeps of two iterations (three while a contact pushes, then the last joint solve): the
+  // lanes' joint solves interleave with their own contact passes in different rounds.
+  StepOptions opt;
+  opt.substeps = 2;
+  opt.iterations = 2;
+  opt.contact_iterations = 3;
+  RunBatchAgainstSingles(Rope(30, Vec3(0, 0, -0.01)), 30, false, opt);
 }
 
 TEST(Batch, FewerChainsThanLanesAndAStoppedChainAreAsAlone) {
