@@ -26,6 +26,9 @@
 #include "engine/lanes.h"
 #include "engine/math.h"
 
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"  // engine/lanes.h: every Pack helper is always inlined
+
 namespace cablepath::internal {
 
 // 3x3 blocks row-major (element (r, c) at 3 r + c), 6-vectors as (translation, rotation).
@@ -66,7 +69,11 @@ struct CoreArrays {
         l(nj),
         inv_diag(nj),
         y(nj),
-        dlambda(nj) {}
+        dlambda(nj) {
+    // Unit quaternions, so that a lane never filled holds a valid pose.
+    for (auto* qs : {&q, &q_prev})
+      for (std::array<V, 4>& x : *qs) x = {V{}, V{}, V{}, lanes::Splat<V>(1.0)};
+  }
   // In, per body: pose (p; q as x, y, z, w), pose at the substep's start. Then the joints'
   // tension h^2 K (kg m^2, world; zero where none), from the poses at the substep's start.
   Array<std::array<V, 3>> p, p_prev;
@@ -98,7 +105,7 @@ inline constexpr int Tri(int i, int k) { return i * (i + 1) / 2 + k; }
 // a0 b0 + a1 b1 + a2 b2, left to right; kSkip: the term `skip` is known to be a zero product
 // (a skew-symmetric matrix's diagonal) and left out, which changes no value (x + 0 = x).
 template <bool kSkip, class V>
-inline V Dot3(const V& a0, const V& a1, const V& a2, const V& b0, const V& b1, const V& b2, int skip) {
+CABLEPATH_LANE_INLINE V Dot3(const V& a0, const V& a1, const V& a2, const V& b0, const V& b1, const V& b2, int skip) {
   if constexpr (kSkip) {
     if (skip == 0) return a1 * b1 + a2 * b2;
     if (skip == 1) return a0 * b0 + a2 * b2;
@@ -110,24 +117,24 @@ inline V Dot3(const V& a0, const V& a1, const V& a2, const V& b0, const V& b1, c
 // that matrix argument, whose zero diagonal the products skip.
 // out = A B (kSkew: A).
 template <bool kSkew = false, class V>
-inline void Mul(const Blk3<V>& a, const Blk3<V>& b, Blk3<V>& out) {
+CABLEPATH_LANE_INLINE void Mul(const Blk3<V>& a, const Blk3<V>& b, Blk3<V>& out) {
   for (int r = 0; r < 3; ++r)
     for (int c = 0; c < 3; ++c)
       out[3 * r + c] = Dot3<kSkew>(a[3 * r], a[3 * r + 1], a[3 * r + 2], b[c], b[3 + c], b[6 + c], r);
 }
 // Row r of A dotted with row c of B: (A B^T)_rc (kSkew: B).
 template <bool kSkew = false, class V>
-inline V RowDot(const Blk3<V>& a, int r, const Blk3<V>& b, int c) {
+CABLEPATH_LANE_INLINE V RowDot(const Blk3<V>& a, int r, const Blk3<V>& b, int c) {
   return Dot3<kSkew>(a[3 * r], a[3 * r + 1], a[3 * r + 2], b[3 * c], b[3 * c + 1], b[3 * c + 2], c);
 }
 // out[0..2] = A x (kSkew: A).
 template <bool kSkew = false, class V>
-inline void MulVec(const Blk3<V>& a, const V* x, V* out) {
+CABLEPATH_LANE_INLINE void MulVec(const Blk3<V>& a, const V* x, V* out) {
   for (int r = 0; r < 3; ++r) out[r] = Dot3<kSkew>(a[3 * r], a[3 * r + 1], a[3 * r + 2], x[0], x[1], x[2], r);
 }
 // out[0..2] += A^T x (sign -1: -=; kSkew: A).
 template <bool kSkew = false, class V>
-inline void AddMulTVec(const Blk3<V>& a, const V* x, V* out, double sign) {
+CABLEPATH_LANE_INLINE void AddMulTVec(const Blk3<V>& a, const V* x, V* out, double sign) {
   for (int c = 0; c < 3; ++c) {
     const V t = Dot3<kSkew>(a[c], a[3 + c], a[6 + c], x[0], x[1], x[2], c);
     out[c] = sign > 0.0 ? out[c] + t : out[c] - t;
@@ -136,17 +143,17 @@ inline void AddMulTVec(const Blk3<V>& a, const V* x, V* out, double sign) {
 
 // Quaternions as (x, y, z, w): a b.
 template <class V>
-inline std::array<V, 4> QuatMul(const std::array<V, 4>& a, const std::array<V, 4>& b) {
+CABLEPATH_LANE_INLINE std::array<V, 4> QuatMul(const std::array<V, 4>& a, const std::array<V, 4>& b) {
   return {a[3] * b[0] + a[0] * b[3] + a[1] * b[2] - a[2] * b[1], a[3] * b[1] - a[0] * b[2] + a[1] * b[3] + a[2] * b[0],
           a[3] * b[2] + a[0] * b[1] - a[1] * b[0] + a[2] * b[3], a[3] * b[3] - a[0] * b[0] - a[1] * b[1] - a[2] * b[2]};
 }
 template <class V>
-inline std::array<V, 4> Conj(const std::array<V, 4>& a) {
+CABLEPATH_LANE_INLINE std::array<V, 4> Conj(const std::array<V, 4>& a) {
   return {-a[0], -a[1], -a[2], a[3]};
 }
 // The rotation matrix of a unit quaternion.
 template <class V>
-inline void RotationOf(const std::array<V, 4>& q, Blk3<V>& r) {
+CABLEPATH_LANE_INLINE void RotationOf(const std::array<V, 4>& q, Blk3<V>& r) {
   const V x = q[0], y = q[1], z = q[2], w = q[3];
   const V tx = 2.0 * x, ty = 2.0 * y, tz = 2.0 * z;
   const V twx = tx * w, twy = ty * w, twz = tz * w;
@@ -157,12 +164,12 @@ inline void RotationOf(const std::array<V, 4>& q, Blk3<V>& r) {
 }
 // The short-way sign: q or -q, whichever has w >= 0.
 template <class V>
-inline std::array<V, 4> ShortWay(const std::array<V, 4>& q) {
+CABLEPATH_LANE_INLINE std::array<V, 4> ShortWay(const std::array<V, 4>& q) {
   const auto neg = Positive(-q[3]);
   return {Select(neg, -q[0], q[0]), Select(neg, -q[1], q[1]), Select(neg, -q[2], q[2]), Select(neg, -q[3], q[3])};
 }
 template <class V>
-inline void Skew(const V* a, Blk3<V>& s, double sign) {
+CABLEPATH_LANE_INLINE void Skew(const V* a, Blk3<V>& s, double sign) {
   const V z{};
   const V x = sign * a[0], y = sign * a[1], w = sign * a[2];
   s = {z, -w, y, w, z, -x, -y, x, z};
@@ -173,23 +180,26 @@ inline void Skew(const V* a, Blk3<V>& s, double sign) {
 // equal x, y, z springs, its spring force on b, F = -((x_b - x_a)) / alpha_x, acts at the arm a
 // of each free body; under tension (t = F . a > 0) it adds K = t (I - a a^T / |a|^2).
 template <class V>
-inline void Tension(const ChainModel& m, CoreArrays<V>& ca, double h2) {
+CABLEPATH_LANE_INLINE void AddTension(const ChainModel& m, CoreArrays<V>& ca, int i, const V* arm, const V* f) {
+  if (m.kinematic(i)) return;
+  const V t = (f[0] * arm[0] + f[1] * arm[1]) + f[2] * arm[2];
+  const V n2 = (arm[0] * arm[0] + arm[1] * arm[1]) + arm[2] * arm[2];
+  const auto pulls = Positive(t);
+  const V tt = Select(pulls, t, V{});
+  // Pulling implies a non-zero arm; elsewhere divide by 1, not by a zero arm's 0 (no NaN formed).
+  const V coef = Select(pulls, t / Select(pulls, n2, lanes::Splat<V>(1.0)), V{});
+  Blk3<V>& k = ca.tension[i];
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) {
+      const V aa = coef * (arm[r] * arm[c]);
+      k[3 * r + c] = r == c ? (k[3 * r + c] + tt) - aa : k[3 * r + c] - aa;
+    }
+}
+
+template <class V>
+CABLEPATH_LANE_INLINE void Tension(const ChainModel& m, CoreArrays<V>& ca, double h2) {
   const int nb = m.num_bodies();
   for (int i = 0; i < nb; ++i) ca.tension[i].fill(V{});
-  auto add = [&](int i, const V* arm, const V* f) {
-    if (m.kinematic(i)) return;
-    const V t = (f[0] * arm[0] + f[1] * arm[1]) + f[2] * arm[2];
-    const V n2 = (arm[0] * arm[0] + arm[1] * arm[1]) + arm[2] * arm[2];
-    const auto pulls = Positive(t);
-    const V tt = Select(pulls, t, V{});
-    const V coef = Select(pulls, t / n2, V{});  // a zero arm: no pull, the 0 / 0 left unused
-    Blk3<V>& k = ca.tension[i];
-    for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) {
-        const V aa = coef * (arm[r] * arm[c]);
-        k[3 * r + c] = r == c ? (k[3 * r + c] + tt) - aa : k[3 * r + c] - aa;
-      }
-  };
   for (int j = 0; j < m.num_joints(); ++j) {
     if (!m.isotropic_translation(j)) continue;
     const int a = j, b = j + 1;
@@ -206,8 +216,8 @@ inline void Tension(const ChainModel& m, CoreArrays<V>& ca, double h2) {
       f_b[k] = -(((ca.p_prev[b][k] + arm_b[k]) - (ca.p_prev[a][k] + arm_a[k])) * inv_alpha);
       f_a[k] = -f_b[k];
     }
-    add(b, arm_b, f_b);
-    add(a, arm_a, f_a);
+    AddTension(m, ca, b, arm_b, f_b);
+    AddTension(m, ca, a, arm_a, f_a);
   }
   for (int i = 0; i < nb; ++i)
     for (int k = 0; k < 9; ++k) ca.tension[i][k] = h2 * ca.tension[i][k];
@@ -217,7 +227,7 @@ inline void Tension(const ChainModel& m, CoreArrays<V>& ca, double h2) {
 // joints' tension in the rotational inertia, docs/MODEL.md), motion this substep
 // (p - p_prev, 2 vec(q q_prev^*) the short way).
 template <class V>
-inline void Bodies(const ChainModel& m, CoreArrays<V>& ca) {
+CABLEPATH_LANE_INLINE void Bodies(const ChainModel& m, CoreArrays<V>& ca) {
   const int nb = m.num_bodies();
   for (int i = 0; i < nb; ++i) {
     Blk3<V>& r = ca.rot[i];
@@ -260,7 +270,7 @@ inline void Bodies(const ChainModel& m, CoreArrays<V>& ca) {
 // ba = rt [x_b - p_a]x (world rows: [arm_a]x), bb = -rt [arm_b]x, g = (w I - [v]x) R_rest^T R_a^T
 // with (v, w) = q_rel (d(2 vec q)/d(left perturbation in the rest frame), exact for this measure).
 template <class V>
-inline void Rows(const ChainModel& m, CoreArrays<V>& ca) {
+CABLEPATH_LANE_INLINE void Rows(const ChainModel& m, CoreArrays<V>& ca) {
   const int nj = m.num_joints();
   for (int j = 0; j < nj; ++j) {
     const int a = j, b = j + 1;
@@ -317,8 +327,8 @@ inline void Rows(const ChainModel& m, CoreArrays<V>& ca) {
 // AssembleJoint: the lower triangle of D_j into s, r_j into z; E_j into the arrays' y_mat[j] when
 // joint j + 1 exists and shares a free body with it (dynamic step: damping on when `damped`).
 template <class V>
-inline void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca, int j, double h, bool damped, V (&s)[6][6],
-                          V (&z)[6]) {
+CABLEPATH_LANE_INLINE void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca, int j, double h, bool damped,
+                                         V (&s)[6][6], V (&z)[6]) {
   const int nj = m.num_joints();
   const int a = j, b = j + 1;
   const RowsOf<V>& r = ca.rows[j];
@@ -411,22 +421,26 @@ inline void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca, int j, double 
 // not positive is replaced by 1 and marks the lane in `failed`), the forward solves of z_j and of
 // Y_j = L_j^-1 E_j.
 template <class V>
-inline void FactorJoint(const ChainModel& m, CoreArrays<V>& ca, int j, V (&s)[6][6], V (&z)[6],
-                        lanes::MaskOf<V>& failed) {
+CABLEPATH_LANE_INLINE void FactorJoint(const ChainModel& m, CoreArrays<V>& ca, int j, V (&s)[6][6], V (&z)[6],
+                                       lanes::MaskOf<V>& failed) {
   const int nj = m.num_joints();
   if (j > 0) {
+    // S_j -= Y^T Y (lower triangle) and z_j -= Y^T z_{j-1}, each entry summed over k in order;
+    // the loops run over the entries innermost (independent: SIMD pairs for the scalar build).
     const std::array<V, 36>& yp = ca.y_mat[j - 1];
     const Col6<V>& zp = ca.y[j - 1];
-    _Pragma("GCC unroll 6") for (int c = 0; c < 6; ++c) _Pragma("GCC unroll 6") for (int rr = c; rr < 6; ++rr) {
-      V d = yp[rr] * yp[c];
-      _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) d = d + yp[6 * k + rr] * yp[6 * k + c];
-      s[rr][c] = s[rr][c] - d;
+    _Pragma("GCC unroll 6") for (int c = 0; c < 6; ++c) {
+      V acc[6];
+      _Pragma("GCC unroll 6") for (int rr = c; rr < 6; ++rr) acc[rr] = yp[rr] * yp[c];
+      _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) _Pragma("GCC unroll 6") for (int rr = c; rr < 6; ++rr)
+          acc[rr] = acc[rr] + yp[6 * k + rr] * yp[6 * k + c];
+      _Pragma("GCC unroll 6") for (int rr = c; rr < 6; ++rr) s[rr][c] = s[rr][c] - acc[rr];
     }
-    _Pragma("GCC unroll 6") for (int rr = 0; rr < 6; ++rr) {
-      V d = yp[rr] * zp[0];
-      _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) d = d + yp[6 * k + rr] * zp[k];
-      z[rr] = z[rr] - d;
-    }
+    V acc[6];
+    _Pragma("GCC unroll 6") for (int rr = 0; rr < 6; ++rr) acc[rr] = yp[rr] * zp[0];
+    _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) _Pragma("GCC unroll 6") for (int rr = 0; rr < 6; ++rr)
+        acc[rr] = acc[rr] + yp[6 * k + rr] * zp[k];
+    _Pragma("GCC unroll 6") for (int rr = 0; rr < 6; ++rr) z[rr] = z[rr] - acc[rr];
   }
   std::array<V, 21>& l = ca.l[j];
   Col6<V>& inv_diag = ca.inv_diag[j];
@@ -445,14 +459,11 @@ inline void FactorJoint(const ChainModel& m, CoreArrays<V>& ca, int j, V (&s)[6]
     }
   }
   // Forward solves: x <- L^-1 x, for z and for each column of E_j.
-  auto forward = [&](V* x, int stride) {
-    _Pragma("GCC unroll 6") for (int i = 0; i < 6; ++i) {
-      V t = x[stride * i];
-      _Pragma("GCC unroll 6") for (int k = 0; k < i; ++k) t = t - l[Tri(i, k)] * x[stride * k];
-      x[stride * i] = t * inv_diag[i];
-    }
-  };
-  forward(z, 1);
+  _Pragma("GCC unroll 6") for (int i = 0; i < 6; ++i) {
+    V t = z[i];
+    _Pragma("GCC unroll 6") for (int k = 0; k < i; ++k) t = t - l[Tri(i, k)] * z[k];
+    z[i] = t * inv_diag[i];
+  }
   _Pragma("GCC unroll 6") for (int k = 0; k < 6; ++k) ca.y[j][k] = z[k];
   if (j + 1 == nj) return;
   std::array<V, 36>& e = ca.y_mat[j];
@@ -460,15 +471,22 @@ inline void FactorJoint(const ChainModel& m, CoreArrays<V>& ca, int j, V (&s)[6]
     e.fill(V{});  // no shared free body: joints j and j + 1 are uncoupled
     return;
   }
-  _Pragma("GCC unroll 6") for (int c = 0; c < 6; ++c) forward(e.data() + c, 6);
+  // E's six columns at once, row by row (each entry: the same operations, in order, as z's).
+  _Pragma("GCC unroll 6") for (int i = 0; i < 6; ++i) {
+    V t[6];
+    _Pragma("GCC unroll 6") for (int c = 0; c < 6; ++c) t[c] = e[6 * i + c];
+    _Pragma("GCC unroll 6") for (int k = 0; k < i; ++k) _Pragma("GCC unroll 6") for (int c = 0; c < 6; ++c)
+        t[c] = t[c] - l[Tri(i, k)] * e[6 * k + c];
+    _Pragma("GCC unroll 6") for (int c = 0; c < 6; ++c) e[6 * i + c] = t[c] * inv_diag[i];
+  }
 }
 
 // BackSubstitute, then the bodies' corrections dx_i = W_i J^T dlambda.
 template <class V>
-inline void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca) {
+CABLEPATH_LANE_INLINE void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca) {
   const int nj = m.num_joints();
   const int nb = m.num_bodies();
-  _Pragma("GCC unroll 6") for (int j = nj - 1; j >= 0; --j) {
+  for (int j = nj - 1; j >= 0; --j) {
     V x[6];
     _Pragma("GCC unroll 6") for (int k = 0; k < 6; ++k) x[k] = ca.y[j][k];
     if (j + 1 < nj) {
@@ -488,7 +506,7 @@ inline void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca) {
     }
     _Pragma("GCC unroll 6") for (int k = 0; k < 6; ++k) ca.dlambda[j][k] = x[k];
   }
-  _Pragma("GCC unroll 6") for (int i = 0; i < nb; ++i) {
+  for (int i = 0; i < nb; ++i) {
     if (m.kinematic(i)) continue;
     V gp[3] = {}, gr[3] = {};
     if (i > 0) {
@@ -517,7 +535,8 @@ inline void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca) {
     const double w = m.inv_mass(i);
     _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) dx[k] = w * gp[k];
     MulVec(ca.inv_inertia[i], gr, &dx[3]);
-    // The pose moved: p += dp; q <- normalize(q + 0.5 [dtheta, 0] q) (engine/math.h's ApplyRotation).
+    // The pose moved: p += dp; q <- normalize(q + 0.5 [dtheta, 0] q), the update of engine/math.h's
+    // ApplyRotation (its own rounding: ApplyRotation serves the other stages).
     _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) ca.p[i][k] = ca.p[i][k] + dx[k];
     const std::array<V, 4> half{0.5 * dx[3], 0.5 * dx[4], 0.5 * dx[5], V{}};
     const std::array<V, 4> prod = QuatMul(half, ca.q[i]);
@@ -532,7 +551,7 @@ inline void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca) {
 // bodies' corrections formed. failed_joint[lane] (one entry per lane; -1 on entry): the first
 // joint whose pivot was not positive, else left -1.
 template <class V>
-inline void SolveCore(const ChainModel& m, CoreArrays<V>& ca, double h, bool damped, int* failed_joint) {
+CABLEPATH_LANE_INLINE void SolveCore(const ChainModel& m, CoreArrays<V>& ca, double h, bool damped, int* failed_joint) {
   const int nj = m.num_joints();
   constexpr int kWidth = static_cast<int>(sizeof(V) / sizeof(double));
   Tension(m, ca, h * h);
@@ -552,3 +571,5 @@ inline void SolveCore(const ChainModel& m, CoreArrays<V>& ca, double h, bool dam
 
 }  // namespace core
 }  // namespace cablepath::internal
+
+#pragma GCC diagnostic pop

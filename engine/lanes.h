@@ -10,10 +10,14 @@
 #include <cstddef>
 #include <new>
 
-// A Pack passed by value is passed in an AVX register only by code built for AVX. GCC notes that
-// ABI difference on every such function; these are inline helpers of one translation unit's core,
-// never called across a build boundary.
+// A Pack passed by value is passed in an AVX register only by code built for AVX. So every helper
+// here and in engine/joint_core.h that takes or returns one is always inlined
+// (CABLEPATH_LANE_INLINE: a call left out of line would be a compile error, not a call from AVX
+// code into baseline code), and GCC's note on that ABI difference is silenced in this header and
+// in joint_core.h only.
+#pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wpsabi"
+#define CABLEPATH_LANE_INLINE inline __attribute__((always_inline))
 
 namespace cablepath::lanes {
 
@@ -54,41 +58,43 @@ struct Aligned32 {
 };
 
 template <class V>
-inline V Splat(double x);
+CABLEPATH_LANE_INLINE V Splat(double x);
 template <>
-inline double Splat<double>(double x) {
+CABLEPATH_LANE_INLINE double Splat<double>(double x) {
   return x;
 }
 template <>
-inline Pack Splat<Pack>(double x) {
-  return Pack{} + x;
+CABLEPATH_LANE_INLINE Pack Splat<Pack>(double x) {
+  return Pack{x, x, x, x};  // not Pack{} + x: +0 + -0 is +0, and -0 must stay -0 as in a double
 }
 
 // Lane `l` of a value, read and written (the scalar has only lane 0).
-inline double Get(double v, int) { return v; }
-inline double Get(const Pack& v, int l) { return v[l]; }
-inline void Put(double& v, int, double x) { v = x; }
-inline void Put(Pack& v, int l, double x) { v[l] = x; }
+CABLEPATH_LANE_INLINE double Get(double v, int) { return v; }
+CABLEPATH_LANE_INLINE double Get(const Pack& v, int l) { return v[l]; }
+CABLEPATH_LANE_INLINE void Put(double& v, int, double x) { v = x; }
+CABLEPATH_LANE_INLINE void Put(Pack& v, int l, double x) { v[l] = x; }
 
 // a where the mask holds, else b.
-inline double Select(bool m, double a, double b) { return m ? a : b; }
-inline Pack Select(const PackMask& m, const Pack& a, const Pack& b) { return m ? a : b; }
-inline bool Positive(double x) { return x > 0.0; }
-inline PackMask Positive(const Pack& x) { return x > Pack{}; }
-inline bool Not(bool m) { return !m; }
-inline PackMask Not(const PackMask& m) { return ~m; }
-inline bool Or(bool a, bool b) { return a || b; }
-inline PackMask Or(const PackMask& a, const PackMask& b) { return a | b; }
+CABLEPATH_LANE_INLINE double Select(bool m, double a, double b) { return m ? a : b; }
+CABLEPATH_LANE_INLINE Pack Select(const PackMask& m, const Pack& a, const Pack& b) { return m ? a : b; }
+CABLEPATH_LANE_INLINE bool Positive(double x) { return x > 0.0; }
+CABLEPATH_LANE_INLINE PackMask Positive(const Pack& x) { return x > Pack{}; }
+CABLEPATH_LANE_INLINE bool Not(bool m) { return !m; }
+CABLEPATH_LANE_INLINE PackMask Not(const PackMask& m) { return ~m; }
+CABLEPATH_LANE_INLINE bool Or(bool a, bool b) { return a || b; }
+CABLEPATH_LANE_INLINE PackMask Or(const PackMask& a, const PackMask& b) { return a | b; }
 // Whether the mask holds in lane l.
-inline bool Holds(bool m, int) { return m; }
-inline bool Holds(const PackMask& m, int l) { return m[l] != 0; }
+CABLEPATH_LANE_INLINE bool Holds(bool m, int) { return m; }
+CABLEPATH_LANE_INLINE bool Holds(const PackMask& m, int l) { return m[l] != 0; }
 
-inline double Sqrt(double x) { return std::sqrt(x); }
+CABLEPATH_LANE_INLINE double Sqrt(double x) { return std::sqrt(x); }
 // Lane by lane (the build has -fno-math-errno: a vector square root where the ISA has one).
-inline Pack Sqrt(const Pack& x) {
+CABLEPATH_LANE_INLINE Pack Sqrt(const Pack& x) {
   Pack r;
   for (int l = 0; l < kLanes; ++l) r[l] = std::sqrt(x[l]);
   return r;
 }
 
 }  // namespace cablepath::lanes
+
+#pragma GCC diagnostic pop

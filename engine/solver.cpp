@@ -66,23 +66,37 @@ ChainWorkspace::~ChainWorkspace() = default;
 ChainWorkspace::ChainWorkspace(ChainWorkspace&&) noexcept = default;
 ChainWorkspace& ChainWorkspace::operator=(ChainWorkspace&&) noexcept = default;
 
-void ChainWorkspace::CheckMatch(const ChainModel& model, const ChainState& state) const {
-  if (model_id_ != model.id()) {
-    std::ostringstream os;
-    os << "chain workspace: built for "
-       << (model_id_ == 0 ? std::string("no model") : "model #" + std::to_string(model_id_)) << ", used with model #"
-       << model.id() << " (" << model.num_bodies() << " bodies)";
-    throw std::invalid_argument(os.str());
-  }
+namespace {
+
+// "built for model #A, used with model #B (n bodies)", or "" where the ids agree.
+std::string ModelMismatch(uint64_t built_for, const ChainModel& model) {
+  if (built_for == model.id()) return "";
+  std::ostringstream os;
+  os << "built for " << (built_for == 0 ? std::string("no model") : "model #" + std::to_string(built_for))
+     << ", used with model #" << model.id() << " (" << model.num_bodies() << " bodies)";
+  return os.str();
+}
+
+// "n positions, ... for a model of N bodies", or "" where every array of the state has one entry
+// per body.
+std::string StateMismatch(const ChainModel& model, const ChainState& state) {
   const size_t nb = static_cast<size_t>(model.num_bodies());
-  if (state.p.size() != nb || state.q.size() != nb || state.v.size() != nb || state.w.size() != nb ||
-      state.kinematic_target.size() != nb) {
-    std::ostringstream os;
-    os << "chain state: " << state.p.size() << " positions, " << state.q.size() << " orientations, " << state.v.size()
-       << " velocities, " << state.w.size() << " angular velocities, " << state.kinematic_target.size()
-       << " kinematic targets for a model of " << nb << " bodies";
-    throw std::invalid_argument(os.str());
-  }
+  if (state.p.size() == nb && state.q.size() == nb && state.v.size() == nb && state.w.size() == nb &&
+      state.kinematic_target.size() == nb)
+    return "";
+  std::ostringstream os;
+  os << state.p.size() << " positions, " << state.q.size() << " orientations, " << state.v.size() << " velocities, "
+     << state.w.size() << " angular velocities, " << state.kinematic_target.size()
+     << " kinematic targets for a model of " << nb << " bodies";
+  return os.str();
+}
+
+}  // namespace
+
+void ChainWorkspace::CheckMatch(const ChainModel& model, const ChainState& state) const {
+  if (const std::string e = ModelMismatch(model_id_, model); !e.empty())
+    throw std::invalid_argument("chain workspace: " + e);
+  if (const std::string e = StateMismatch(model, state); !e.empty()) throw std::invalid_argument("chain state: " + e);
 }
 
 StepResult::StepResult(const ChainModel& model)
@@ -615,6 +629,31 @@ void CheckContacts(const ChainModel& m, const std::vector<ContactPlane>& contact
   }
 }
 
+// Lanes of a value type: 1 for double, 4 for a Pack.
+template <class V>
+constexpr int CoreWidth() {
+  return static_cast<int>(sizeof(V) / sizeof(double));
+}
+
+// Lane `to` of the core's inputs made a copy of lane `from` (poses, multipliers).
+template <class V>
+void CopyLaneInputs(const ChainModel& m, CoreArrays<V>& ca, int from, int to) {
+  using lanes::Get;
+  using lanes::Put;
+  for (int i = 0; i < m.num_bodies(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      Put(ca.p[i][k], to, Get(ca.p[i][k], from));
+      Put(ca.p_prev[i][k], to, Get(ca.p_prev[i][k], from));
+    }
+    for (int k = 0; k < 4; ++k) {
+      Put(ca.q[i][k], to, Get(ca.q[i][k], from));
+      Put(ca.q_prev[i][k], to, Get(ca.q_prev[i][k], from));
+    }
+  }
+  for (int j = 0; j < m.num_joints(); ++j)
+    for (int k = 0; k < 6; ++k) Put(ca.lambda[j][k], to, Get(ca.lambda[j][k], from));
+}
+
 // One chain's progress through a step: StepLanes runs the stages for each lane as the step of
 // one chain would, and the joint solves of all lanes at once.
 struct Lane {
@@ -684,14 +723,20 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
     }
     // Joint solves, all lanes that need one at once, until every lane's are done.
     for (;;) {
-      bool any = false;
+      int first = -1;  // the first lane that solves this round
+      bool solving[lanes::kLanes] = {};
       for (int l = 0; l < n; ++l) {
         Lane& ln = chains[l];
         if (!ln.running || ln.phase == Lane::kSolved) continue;
         FillLane(m, *ln.s, *ln.ws, ca, l);
-        any = true;
+        solving[l] = true;
+        if (first < 0) first = l;
       }
-      if (!any) break;
+      if (first < 0) break;
+      // The other lanes compute on a copy of the first's inputs, never on a stopped chain's
+      // (perhaps non-finite) ones: no floating-point exception is raised for a result unused.
+      for (int l = 0; l < CoreWidth<V>(); ++l)
+        if (!solving[l]) CopyLaneInputs(m, ca, first, l);
       int failed[lanes::kLanes] = {-1, -1, -1, -1};
       solve_core(m, ca, h, true, failed);
       for (int l = 0; l < n; ++l) {
@@ -704,7 +749,7 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
           continue;
         }
         if (ln.planes) ln.pushed = SolveContacts(m, *ln.s, *ln.ws, h, o.max_depenetration_speed * h) || ln.pushed;
-        const bool done = (!ln.pushed && ln.it + 1 >= o.iterations) || ln.it + 1 == ln.iterations;
+        const bool done = (!ln.pushed && ln.it + 1 >= o.iterations) || ln.it + 1 >= ln.iterations;
         ++ln.it;
         if (done) ln.phase = ln.pushed ? Lane::kLastSolve : Lane::kSolved;
       }
@@ -754,6 +799,7 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
 const SimStatus& StepImpl(const ChainModel& m, ChainState& s, const StepOptions& o, ChainWorkspace& work,
                           ContactSource* source, StepResult* out) {
   work.CheckMatch(m, s);
+  o.Validate();
   Scratch& ws = internal::ScratchOf(work);
   Lane lane;
   lane.s = &s;
@@ -809,7 +855,8 @@ void ForceBatchCore(int which) { forced_core = which; }
 
 static PackCore ChooseCore() {
 #if defined(__GNUC__) && defined(__x86_64__)
-  const bool avx2 = forced_core < 0 ? BatchCoreAvx2Available() : forced_core == 1;
+  static const bool cpu_avx2 = BatchCoreAvx2Available();  // asked once
+  const bool avx2 = forced_core < 0 ? cpu_avx2 : forced_core == 1;
   if (avx2) return SolveCoreAvx2;
 #endif
   return SolveCoreBaseline;
@@ -844,22 +891,19 @@ void StepBatch(const ChainModel& m, std::span<ChainState* const> states, const S
     fail(std::to_string(sources.size()) + " contact sources for " + std::to_string(n) + " states (none or one each)");
   if (!results.empty() && static_cast<int>(results.size()) != n)
     fail(std::to_string(results.size()) + " results for " + std::to_string(n) + " states (none or one each)");
-  if (work.model_id_ != m.id() || !work.scratch_)
-    fail("workspace built for " +
-         (work.model_id_ == 0 ? std::string("no model") : "model #" + std::to_string(work.model_id_)) +
-         ", used with model #" + std::to_string(m.id()));
+  if (!work.scratch_) fail("workspace built for no model (default-constructed or moved from)");
+  if (const std::string e = ModelMismatch(work.model_id_, m); !e.empty()) fail("workspace " + e);
+  o.Validate();
   internal::BatchScratch& bs = *work.scratch_;
   Lane chains[kBatchLanes];
   for (int l = 0; l < n; ++l) {
     if (states[l] == nullptr) fail("state " + std::to_string(l) + " is null");
-    for (int k = 0; k < l; ++k)
+    for (int k = 0; k < l; ++k) {
       if (states[k] == states[l]) fail("states " + std::to_string(k) + " and " + std::to_string(l) + " are the same");
-    // A workspace of this model for the size check (each lane's scratch is the batch's).
-    const size_t nb = static_cast<size_t>(m.num_bodies());
-    const ChainState& s = *states[l];
-    if (s.p.size() != nb || s.q.size() != nb || s.v.size() != nb || s.w.size() != nb || s.kinematic_target.size() != nb)
-      fail("state " + std::to_string(l) + " has " + std::to_string(s.p.size()) + " bodies for a model of " +
-           std::to_string(nb));
+      if (!results.empty() && results[l] != nullptr && results[k] == results[l])
+        fail("results " + std::to_string(k) + " and " + std::to_string(l) + " are the same");
+    }
+    if (const std::string e = StateMismatch(m, *states[l]); !e.empty()) fail("state " + std::to_string(l) + ": " + e);
     chains[l].s = states[l];
     chains[l].ws = &bs.scratch[l];
     chains[l].source = sources.empty() ? nullptr : sources[l];

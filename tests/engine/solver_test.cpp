@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <cstring>
+#include <limits>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -806,11 +807,13 @@ TEST(Api, StepResultLeavesTheStepBitIdenticalAndItsImpulsesAddUp) {
   }
 }
 
-// A rope clamped at both ends, the far clamp moving on a circle; translational springs unequal
-// (rows in body a's frame) and a twisted rest rotation: the core's other branches.
+// A rope clamped at both ends and in its middle, the far clamp moving on a circle; translational
+// springs unequal (rows in body a's frame) and a twisted rest rotation: the core's other branches
+// (uncoupled joints at the middle clamp).
 ChainModel ClampedRope(int n) {
   std::vector<BodySpec> bodies(n + 2);
   bodies[0].kinematic = true;
+  bodies[n / 2].kinematic = true;
   bodies[n + 1].kinematic = true;
   for (int i = 1; i <= n; ++i) {
     bodies[i].mass = 4e-4;
@@ -877,6 +880,8 @@ void RunBatchAgainstSingles(const ChainModel& model, int n, bool far_clamp, cons
   std::vector<std::vector<std::vector<Vec6>>> alone_force(kBatchLanes);
   std::vector<std::vector<std::vector<double>>> alone_impulse(kBatchLanes);
   int touching = 0;
+  // Lanes 1 and 3 against the plane (lane 1 from 3 mm above it, lane 3 falling onto it later).
+  auto touches = [](int lane) { return lane == 1 || lane == 3; };
   for (int l = 0; l < kBatchLanes; ++l) {
     ChainState s = start(l);
     ChainWorkspace ws(model);
@@ -884,7 +889,7 @@ void RunBatchAgainstSingles(const ChainModel& model, int n, bool far_clamp, cons
     StepResult out;
     for (int k = 1; k <= kSteps; ++k) {
       move(l, k, s);
-      Step(model, s, opt, ws, out, l == 1 ? &plane : nullptr);
+      Step(model, s, opt, ws, out, touches(l) ? &plane : nullptr);
       ASSERT_TRUE(s.status.ok()) << "lane " << l << ": " << s.status.message;
       if (l == 1) touching += !out.contacts.empty();
       if (k % 50 == 0) {
@@ -908,7 +913,7 @@ void RunBatchAgainstSingles(const ChainModel& model, int n, bool far_clamp, cons
     std::vector<StepResult*> op;
     for (int l = 0; l < kBatchLanes; ++l) {
       sp.push_back(&s[l]);
-      src.push_back(l == 1 ? &planes[l] : nullptr);
+      src.push_back(touches(l) ? &planes[l] : nullptr);
       op.push_back(&out[l]);
     }
     BatchWorkspace ws(model);
@@ -922,7 +927,10 @@ void RunBatchAgainstSingles(const ChainModel& model, int n, bool far_clamp, cons
         ExpectSameBits(alone[l][k / 50 - 1], s[l], what);
         for (int j = 0; j < model.num_joints(); ++j)
           EXPECT_EQ(0, std::memcmp(alone_force[l][k / 50 - 1][j].data(), out[l].joint_force[j].data(), 6 * 8)) << what;
-        EXPECT_EQ(alone_impulse[l][k / 50 - 1], out[l].impulse) << what;
+        ASSERT_EQ(alone_impulse[l][k / 50 - 1].size(), out[l].impulse.size());
+        EXPECT_EQ(0, std::memcmp(alone_impulse[l][k / 50 - 1].data(), out[l].impulse.data(),
+                                 out[l].impulse.size() * sizeof(double)))
+            << what;
       }
     }
   }
@@ -944,28 +952,58 @@ TEST(Batch, EachLaneIsBitForBitItsChainSteppedAloneWithSubstepsAndIterations) {
   opt.substeps = 2;
   opt.iterations = 2;
   opt.contact_iterations = 3;
-  RunBatchAgainstSingles(Rope(30, Vec3(0, 0, -0.01)), 30, false, opt);
+  // A tip load off the body's centre: a constant torque, for which the prediction takes the
+  // joints' tension too.
+  std::vector<BodySpec> bodies(31);
+  bodies[0].kinematic = true;
+  for (int i = 1; i <= 30; ++i) {
+    bodies[i].mass = 4e-4;
+    bodies[i].inertia = Vec3(3e-9, 1e-8, 1e-8);
+  }
+  bodies[30].force = Vec3(0, 0.003, -0.01);
+  bodies[30].force_point = Vec3(0.0025, 0, 0.001);
+  const ChainModel rope = Rope(30, Vec3::Zero());
+  std::vector<JointSpec> joints(30);
+  for (int j = 0; j < 30; ++j) {
+    joints[j].anchor_a = rope.anchor_a(j);
+    joints[j].anchor_b = rope.anchor_b(j);
+    joints[j].stiffness << 1e7, 1e7, 1e7, 1.5, 7.1e-2, 7.1e-2;
+    joints[j].damping << 5e2, 5e2, 5e2, 5e-2, 5e-2, 5e-2;
+  }
+  RunBatchAgainstSingles(ChainModel(bodies, joints, Vec3(0, 0, -9.8)), 30, false, opt);
 }
 
 TEST(Batch, FewerChainsThanLanesAndAStoppedChainAreAsAlone) {
-  // Three chains: the middle one already diverged (left exactly as it is), the others as alone.
+  // Three chains for 100 steps, then four: the second one already diverged (left exactly as it
+  // is), the others as alone.
   const ChainModel model = Rope(20, Vec3::Zero());
   ChainState a = Straight(20), b = Straight(20), c = Straight(20);
   c.w[5] = Vec3(0, 3, 0);
   b.status = {SimCode::kDiverged, 0, 3, "diverged (set by the test)"};
   const ChainState b0 = b;
-  ChainState a1 = a, c1 = c;
+  // A fourth goes non-finite in the batch (a NaN velocity: a status at its first step's end), and
+  // the NaN stays in its lane while the others go on.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  ChainState d = Straight(20);
+  d.v[7] = Vec3(nan, 0, 0);
+  ChainState a1 = a, c1 = c, d1 = d;
   ChainWorkspace ws1(model);
   BatchWorkspace ws(model);
-  std::vector<ChainState*> three = {&a, &b, &c};
+  std::vector<ChainState*> three = {&a, &b, &c}, four = {&a, &b, &c, &d};
   for (int k = 0; k < 200; ++k) {
     Step(model, a1, StepOptions{}, ws1);
     Step(model, c1, StepOptions{}, ws1);
-    StepBatch(model, three, StepOptions{}, ws);
+    Step(model, d1, StepOptions{}, ws1);
+    StepBatch(model, k < 100 ? std::span<ChainState* const>(three) : std::span<ChainState* const>(four), StepOptions{},
+              ws);
+    if (k == 99) d = d1 = Straight(20), d.v[7] = d1.v[7] = Vec3(nan, 0, 0);
   }
   ExpectSameBits(a1, a, "lane 0");
   ExpectSameBits(b0, b, "stopped lane 1");
   ExpectSameBits(c1, c, "lane 2");
+  EXPECT_EQ(d1.status.code, d.status.code);  // (NaN states: compared by their status)
+  EXPECT_EQ(d1.step, d.step);
+  EXPECT_EQ(d.status.code, SimCode::kNonFinite) << d.status.message;
 }
 
 TEST(Batch, BadBatchesAreRefusedNamingWhatIsWrong) {
@@ -986,7 +1024,20 @@ TEST(Batch, BadBatchesAreRefusedNamingWhatIsWrong) {
   EXPECT_NE(refused(twice, {}, ws).find("states 0 and 2 are the same"), std::string::npos);
   ChainState small = Straight(5);
   std::vector<ChainState*> wrong_size = {all[0], &small};
-  EXPECT_NE(refused(wrong_size, {}, ws).find("state 1 has 6 bodies for a model of 11"), std::string::npos);
+  EXPECT_NE(refused(wrong_size, {}, ws).find("state 1: 6 positions, 6 orientations"), std::string::npos);
+  StepResult r0, r1;
+  std::vector<StepResult*> same_result = {&r0, &r0};
+  EXPECT_NE(InvalidArgument([&] {
+              StepBatch(model, std::span(all).first(2), StepOptions{}, ws, {}, same_result);
+            }).find("results 0 and 1 are the same"),
+            std::string::npos);
+  std::vector<StepResult*> null_results = {nullptr, nullptr};  // no outputs: fine
+  BatchWorkspace moved(model), taken(std::move(moved));
+  EXPECT_NE(refused(std::span(all).first(1), {}, moved).find("workspace built for no model"), std::string::npos);
+  StepOptions bad;
+  bad.contact_iterations = 0;
+  EXPECT_NE(InvalidArgument([&] { StepBatch(model, std::span(all).first(1), bad, ws); }).find("contact_iterations"),
+            std::string::npos);
   BatchWorkspace other_ws(other);
   const std::string msg = refused(std::span(all).first(1), {}, other_ws);
   EXPECT_NE(msg.find("workspace built for model #" + std::to_string(other.id()) + ", used with model #" +
@@ -994,6 +1045,8 @@ TEST(Batch, BadBatchesAreRefusedNamingWhatIsWrong) {
             std::string::npos)
       << msg;
   ExpectSameBits(before, s[0], "refused batches leave the states");
+  StepBatch(model, std::span(all).first(2), StepOptions{}, taken, {}, null_results);
+  EXPECT_EQ(s[0].step, 1);
 }
 
 }  // namespace
