@@ -29,11 +29,13 @@ struct Scratch {
   // Per body.
   std::vector<Vec3> p_prev;
   std::vector<Quat> q_prev;
-  std::vector<Pose> kin_start;          // kinematic body pose at the start of the step
-  std::vector<Mat3> inv_inertia_world;  // 1/(kg m^2), refreshed each joint solve
-  // The joints' tension about each body's centre (N m/rad, world; engine/stages.h), set at every
-  // substep's start by the dynamic step and at every implicit step by the static solve;
-  // `tensioned` where it is not zero.
+  std::vector<Pose> kin_start;  // kinematic body pose at the start of the step
+  // 1/(kg m^2), world, with the joints' tension: from each dynamic joint solve where the chain has
+  // contacts (SolveContacts reads it).
+  std::vector<Mat3> inv_inertia_world;
+  // The joints' tension about each body's centre (N m/rad, world; engine/stages.h), set by
+  // TensionStiffness: at a substep's start where a constant load has a torque (Predict), and at
+  // every implicit step of the static solve; `tensioned` where it is not zero.
   std::vector<Mat3> tension_stiffness;
   std::vector<char> tensioned;
   double substep_h = 0.0;  // s, the dynamic step's substep (the static solve's pseudo-step there)

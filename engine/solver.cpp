@@ -174,7 +174,13 @@ void Predict(const ChainModel& m, ChainState& s, Scratch& ws, double h, double f
     }
     // Symplectic Euler prediction (XPBD, Macklin et al. 2016, Alg. 1 line 3).
     s.v[i] += h * (m.gravity() + m.inv_mass(i) * m.force(i));
-    // Torque of the constant loads about the centre of mass, the force's lever arm following the body.
+    // Torque of the constant loads about the centre of mass, the force's lever arm following the body
+    // (none without a torque or an offset force: the common case, skipped).
+    if (m.torque(i).squaredNorm() == 0.0 && m.force_point(i).squaredNorm() == 0.0) {
+      s.p[i] += h * s.v[i];
+      ApplyRotation(s.q[i], h * s.w[i]);
+      continue;
+    }
     const Vec3 torque = m.torque(i) + (s.q[i] * m.force_point(i)).cross(m.force(i));
     if (torque.squaredNorm() > 0.0) {
       const Mat3 iinv = ws.tensioned[i] ? TensionedInvInertia(m, s, ws, i) : InvInertiaWorld(m, s, i);
@@ -600,7 +606,8 @@ void CheckState(const ChainModel& m, ChainState& s, const StepOptions& o) {
                   "non-finite state at step " + std::to_string(s.step) + ", body " + std::to_string(i)};
       return;
     }
-    if (s.v[i].norm() > o.max_speed || s.p[i].norm() > o.max_distance) {
+    // Squared norms against squared bounds (no square root per body; the norms for the message).
+    if (s.v[i].squaredNorm() > o.max_speed * o.max_speed || s.p[i].squaredNorm() > o.max_distance * o.max_distance) {
       std::ostringstream os;
       os << "diverged at step " << s.step << ", body " << i << ": speed " << s.v[i].norm() << " m/s, distance "
          << s.p[i].norm() << " m";

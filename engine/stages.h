@@ -8,19 +8,21 @@ namespace cablepath::stages {
 
 using internal::Scratch;
 
-// Stage 0 (dynamic step). The joints' tension as a rotational stiffness per body (their
-// geometric stiffness, engine/solver.cpp), from the state at the substep's start: Predict and
-// SolveJoints then use (I_world + h^2 K)^-1 as the rotational inverse mass, SolveContacts the
-// joint solve's. Needs ws.substep_h set. (The static solve adds h^2 K into its own W.)
+// The joints' tension as a rotational stiffness per body (their geometric stiffness,
+// engine/solver.cpp), from the state `s`, into ws.tension_stiffness: for Predict (with
+// ws.substep_h set, it uses (I_world + h^2 K)^-1 for a constant load's torque) and for the static
+// solve (which adds h^2 K into its own W). The dynamic joint solve forms the same K from the
+// substep's starting poses itself (engine/joint_core.h), and SolveContacts uses its inverse mass.
 void TensionStiffness(const ChainModel& m, const ChainState& s, Scratch& ws);
 // Stage 1. Saves the poses as the substep's start; free bodies take an explicit step under
 // gravity and constant loads, kinematic bodies move a fraction `frac` of the way to their target.
 void Predict(const ChainModel& m, ChainState& s, Scratch& ws, double h, double frac);
-// Stage 3. One linearised solve of every joint row at once (block-tridiagonal, direct), in three
-// parts (engine/solver.cpp): per joint along the chain, AssembleJoint (S_j's blocks, the
-// right-hand side, the coupling E_j to the next joint) then FactorJoint (Schur complement of the
-// joints before, Cholesky, forward solve); BackSubstitute (dlambda, back along the chain);
-// ApplyCorrections (dx = W J^T dlambda on every free body).
+// Stage 3. One linearised solve of every joint row at once (block-tridiagonal, direct): per joint
+// along the chain, AssembleJoint (S_j's blocks, the right-hand side, the coupling E_j to the next
+// joint) then FactorJoint (Schur complement of the joints before, Cholesky, forward solve);
+// BackSubstitute (dlambda, back along the chain); the corrections (dx = W J^T dlambda on every
+// free body). The dynamic solve is engine/joint_core.h's (its multipliers in ws.core), the
+// static one engine/solver.cpp's Eigen blocks (in ws.dlambda).
 // `damped` = false drops Eq. 1's damping term (the static solve: equilibrium has no velocity).
 // The static solve's terms (engine/equilibrium.cpp). Per body: `external_move`, a move the solve
 // adds and linearises about instead of predicting it (dp, then a world rotation vector; zero for
