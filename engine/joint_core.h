@@ -7,6 +7,9 @@
 // al. 2018): (J W J^T + alpha~') dlambda = rhs, block tridiagonal along the chain (6x6 blocks),
 // factorised by block Cholesky in one forward sweep and solved back (engine/solver.cpp has the
 // Eigen form of the same blocks for the static solve). Its parts:
+//   Tension, Bodies   per body, the joints' tension h^2 K from the poses at the substep's start,
+//                     the rotation, (I_w + h^2 K)^-1 and the motion this substep;
+//   Rows              per joint, C(x) and the Jacobian blocks;
 //   AssembleJoint     D_j, r_j and the coupling E_j of joint j from its Jacobian blocks
 //                     (J_a = [[-rt, ba], [0, -g]], J_b = [[rt, bb], [0, g]], W = diag(w I, I_w^-1)):
 //                       TL = ba Ia ba^T + bb Ib bb^T + (wa + wb) I,  BL = g (Ib bb^T - Ia ba^T),
