@@ -556,7 +556,6 @@ CABLEPATH_LANE_INLINE void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca
 template <class V>
 CABLEPATH_LANE_INLINE void SolveCore(const ChainModel& m, CoreArrays<V>& ca, double h, bool damped, int* failed_joint) {
   const int nj = m.num_joints();
-  constexpr int kWidth = static_cast<int>(sizeof(V) / sizeof(double));
   Tension(m, ca, h * h);
   Bodies(m, ca);
   Rows(m, ca);
@@ -566,7 +565,7 @@ CABLEPATH_LANE_INLINE void SolveCore(const ChainModel& m, CoreArrays<V>& ca, dou
     AssembleJoint(m, ca, j, h, damped, s, z);
     lanes::MaskOf<V> failed{};
     FactorJoint(m, ca, j, s, z, failed);
-    for (int l = 0; l < kWidth; ++l)
+    for (int l = 0; l < lanes::kWidthOf<V>; ++l)
       if (Holds(failed, l) && failed_joint[l] < 0) failed_joint[l] = j;
   }
   BackAndCorrect(m, ca);

@@ -41,6 +41,10 @@ struct MaskOfT<Pack> {
 template <class V>
 using MaskOf = typename MaskOfT<V>::Type;
 
+// Lanes of a value type: 1 for double, kLanes for a Pack.
+template <class V>
+inline constexpr int kWidthOf = static_cast<int>(sizeof(V) / sizeof(double));
+
 // A std::allocator on 32-byte boundaries.
 template <class T>
 struct Aligned32 {

@@ -158,6 +158,12 @@ inline Mat3 TensionedInvInertia(const ChainModel& m, const ChainState& s, const 
   return (inertia + (ws.substep_h * ws.substep_h) * ws.tension_stiffness[i]).inverse();
 }
 
+// Whether free body i's constant loads can have a torque: a torque, or a force off its centre.
+inline bool LoadTorque(const ChainModel& m, int i) {
+  return !m.kinematic(i) &&
+         (m.torque(i).squaredNorm() > 0.0 || (m.force(i).squaredNorm() > 0.0 && m.force_point(i).squaredNorm() > 0.0));
+}
+
 // --- Stage 1: predict ---------------------------------------------------------------------
 void Predict(const ChainModel& m, ChainState& s, Scratch& ws, double h, double frac) {
   const int nb = m.num_bodies();
@@ -175,8 +181,8 @@ void Predict(const ChainModel& m, ChainState& s, Scratch& ws, double h, double f
     // Symplectic Euler prediction (XPBD, Macklin et al. 2016, Alg. 1 line 3).
     s.v[i] += h * (m.gravity() + m.inv_mass(i) * m.force(i));
     // Torque of the constant loads about the centre of mass, the force's lever arm following the body
-    // (none without a torque or an offset force: the common case, skipped).
-    if (m.torque(i).squaredNorm() == 0.0 && m.force_point(i).squaredNorm() == 0.0) {
+    // (none in the common case, skipped).
+    if (!LoadTorque(m, i)) {
       s.p[i] += h * s.v[i];
       ApplyRotation(s.q[i], h * s.w[i]);
       continue;
@@ -236,13 +242,6 @@ void EvaluateJoint(const ChainModel& model, const ChainState& state, int j, Vec6
 }
 
 namespace stages {
-
-inline Vec6 BodyDelta(const ChainState& s, const Scratch& ws, int i) {
-  Vec6 d;
-  d.head<3>() = s.p[i] - ws.p_prev[i];
-  d.tail<3>() = RotationDelta(s.q[i], ws.q_prev[i]);
-  return d;
-}
 
 // --- Stage 3: all joints at once, direct block-tridiagonal solve ----------------------------
 // XPBD (Macklin et al. 2016) with all six rows of every joint solved together, as in the direct
@@ -636,12 +635,6 @@ void CheckContacts(const ChainModel& m, const std::vector<ContactPlane>& contact
   }
 }
 
-// Lanes of a value type: 1 for double, 4 for a Pack.
-template <class V>
-constexpr int CoreWidth() {
-  return static_cast<int>(sizeof(V) / sizeof(double));
-}
-
 // Lane `to` of the core's inputs made a copy of lane `from` (poses, multipliers).
 template <class V>
 void CopyLaneInputs(const ChainModel& m, CoreArrays<V>& ca, int from, int to) {
@@ -702,9 +695,7 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
   // The joint solve's core forms the joints' tension itself (engine/joint_core.h); Predict needs
   // it only for bodies under a constant load's torque.
   bool load_torque = false;
-  for (int i = 0; i < nb && !load_torque; ++i)
-    load_torque = !m.kinematic(i) && (m.torque(i).squaredNorm() > 0.0 ||
-                                      (m.force(i).squaredNorm() > 0.0 && m.force_point(i).squaredNorm() > 0.0));
+  for (int i = 0; i < nb && !load_torque; ++i) load_torque = LoadTorque(m, i);
   for (int sub = 0; sub < o.substeps; ++sub) {
     for (int l = 0; l < n; ++l) {
       Lane& ln = chains[l];
@@ -742,7 +733,7 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
       if (first < 0) break;
       // The other lanes compute on a copy of the first's inputs, never on a stopped chain's
       // (perhaps non-finite) ones: no floating-point exception is raised for a result unused.
-      for (int l = 0; l < CoreWidth<V>(); ++l)
+      for (int l = 0; l < lanes::kWidthOf<V>; ++l)
         if (!solving[l]) CopyLaneInputs(m, ca, first, l);
       int failed[lanes::kLanes] = {-1, -1, -1, -1};
       solve_core(m, ca, h, true, failed);
