@@ -28,8 +28,8 @@ int Study(const Scenario& sc, const StudyPlan& plan, const std::string& scenario
 
 int Optimize(const std::vector<std::string>& argv) {
   const std::string usage =
-      "usage: cablepath optimize SCENARIO.yaml [--motion NAME | --program NAME] [--threads N] [--whole-cable] "
-      "[--exhaustive] [--pv-timeout S] --out DIR";
+      "usage: cablepath optimize SCENARIO.yaml [--motion NAME | --program NAME] [--threads N] [--lanes N] "
+      "[--whole-cable] [--exhaustive] [--pv-timeout S] --out DIR";
   CLI::App app(
       "The shortest robust cable path (D0 -> D1 -> D2 -> D3 -> d*) for each motion of a scenario, and for "
       "each of its programs (one path for a set of motions). Writes DIR/result.json, DIR/pvs.csv, "
@@ -37,7 +37,7 @@ int Optimize(const std::vector<std::string>& argv) {
           usage,
       "cablepath optimize");
   std::vector<std::string> positional;
-  std::string motion_name, program_name, threads_text, out, pv_timeout_text;
+  std::string motion_name, program_name, threads_text, lanes_text, out, pv_timeout_text;
   bool whole_cable = false, quiet = false, no_view = false, no_supervisor = false, exhaustive = false;
   app.add_option("scenario", positional, "the scenario (YAML)");
   app.add_option("--motion", motion_name, "only this motion (default: every motion, then every program)");
@@ -45,6 +45,10 @@ int Optimize(const std::vector<std::string>& argv) {
                  "only this program: one path for all its motions, a PV failing in one motion simulated in no "
                  "other (the motions' own optima are not computed)");
   app.add_option("--threads", threads_text, "worker threads (default 0: OpenMP's default)");
+  app.add_option("--lanes", lanes_text,
+                 "PVs of one cable build each thread steps together, one per SIMD lane: 1 to " +
+                     std::to_string(kBatchLanes) + " (default " + std::to_string(kBatchLanes) +
+                     "); every result is the same at any value");
   app.add_option("--out", out, "the output folder (required)");
   app.add_flag("--whole-cable", whole_cable, "simulate whole cables instead of segments (Sec. 5.2)");
   app.add_flag("--exhaustive", exhaustive,
@@ -72,6 +76,11 @@ int Optimize(const std::vector<std::string>& argv) {
   const Scenario sc = LoadScenario(positional[0]);
   OptimizeOptions opt;
   opt.threads = Threads(threads_text);
+  const double lanes = NumberOr("--lanes", lanes_text, kBatchLanes);
+  if (lanes < 1 || lanes > kBatchLanes || lanes != static_cast<int>(lanes))
+    throw std::invalid_argument("option --lanes: expected a whole number from 1 to " + std::to_string(kBatchLanes) +
+                                ", got " + lanes_text);
+  opt.lanes = static_cast<int>(lanes);
   opt.progress = !quiet;
   opt.exhaustive = exhaustive;
   // What runs: one motion; one program; or every motion, then every program (from the motions'

@@ -369,7 +369,11 @@ class CandidateRunner {
         world_(std::move(world)),
         link_poses_(LinkPosesOverMotion(*sc.robot, motion)),
         run_opt_(PvRunOptions(sc)),
-        journal_(sc, motion.name, whole_cable, opt.checkpoint_dir) {}
+        journal_(sc, motion.name, whole_cable, opt.checkpoint_dir) {
+    if (opt.lanes < 1 || opt.lanes > kBatchLanes)
+      throw std::invalid_argument("optimize: lanes = " + std::to_string(opt.lanes) + ", expected 1 to " +
+                                  std::to_string(kBatchLanes));
+  }
 
   const PvJournal& journal() const { return journal_; }
 
@@ -390,17 +394,57 @@ class CandidateRunner {
     return RunPv(sc_, world_, motion_, link_poses_, guides, subs, o, start);
   }
 
-  // Runs `initial` and whatever `next` adds, in parallel, without barriers; run(task) simulates
-  // one, stores its record and returns it. After each task, next(task) (called serialised, so it
-  // may read every finished record) returns the tasks that its completion makes ready. Each task
-  // writes only its own slot; which tasks run depends only on the records `next` reads, never on
-  // the order they finish in. `begin` is journaled before a task and its record after it; journal
-  // appends and progress are serialised, and neither affects any result. The suspects of a
-  // crashed worker (opt.isolate) go ahead of the queue and each runs alone (after the running
-  // tasks end, before any other starts). After the last task, throws the first failed checkpoint
-  // write (the tasks not started after it have no record).
-  template <typename Run, typename Next>
-  void Pool(const std::vector<Task>& initial, Run&& run, Next&& next, Progress& progress, long long& finished) {
+  // Candidates of one cable build (`subs`, the same sub-segments per segment), as Simulate runs
+  // each, with their motions stepped together (RunCables): each record is the one Simulate gives.
+  // A candidate named by an injected contact failure runs alone. Never throws.
+  std::vector<RunRecord> SimulateTogether(const std::string& part, std::span<const int64_t> indices,
+                                          std::span<const CableJob> jobs, const std::vector<int>& subs) const {
+    if (jobs.size() == 1) return {Simulate(part, indices[0], jobs[0].guides, subs, jobs[0].start)};
+    std::vector<RunRecord> out(jobs.size());
+    std::vector<CableJob> together;
+    std::vector<size_t> slot;
+    for (size_t j = 0; j < jobs.size(); ++j) {
+      if (InjectedFault("CABLEPATH_INJECT_CONTACT_FAILURE", motion_.name, part, indices[j])) {
+        out[j] = Simulate(part, indices[j], jobs[j].guides, subs, jobs[j].start);
+        continue;
+      }
+      if (InjectedFault("CABLEPATH_INJECT_CRASH", motion_.name, part, indices[j])) std::abort();
+      if (InjectedFault("CABLEPATH_INJECT_KILL", motion_.name, part, indices[j])) ::raise(SIGKILL);
+      if (InjectedFault("CABLEPATH_INJECT_HANG", motion_.name, part, indices[j]))
+        for (;;) ::pause();
+      together.push_back(jobs[j]);
+      slot.push_back(j);
+    }
+    try {
+      std::vector<RunRecord> r = RunCables(*sc_.robot, world_, sc_.cable, together, subs, motion_, run_opt_,
+                                           &link_poses_);
+      for (size_t i = 0; i < slot.size(); ++i) out[slot[i]] = std::move(r[i]);
+    } catch (const std::exception& e) {  // RunCables does not throw; an allocation might
+      for (size_t i : slot) {
+        out[i].status = RunStatus::kFailed;
+        out[i].message = e.what();
+      }
+    }
+    return out;
+  }
+
+  // Runs `initial` and whatever `next` adds, in parallel, without barriers. A thread takes the
+  // task at the head of the queue and, if key(task) >= 0, up to opt.lanes - 1 more of the same key
+  // from the next kLookAhead queued (candidates of one cable build, stepped together);
+  // run(tasks) simulates them, stores their records and returns them, in order. After each task,
+  // next(task) (called serialised, so it may read every finished record) returns the tasks that
+  // its completion makes ready. Each task writes only its own slot; which tasks run depends only
+  // on the records `next` reads, never on the order they finish in nor on which were run
+  // together. `begin` is journaled before a task and its record after it; journal appends and
+  // progress are serialised, and neither affects any result. The suspects of a crashed worker
+  // (opt.isolate) go ahead of the queue and each runs alone (after the running tasks end, before
+  // any other starts). After the last task, throws the first failed checkpoint write (the tasks
+  // not started after it have no record).
+  template <typename Run, typename Key, typename Next>
+  void Pool(const std::vector<Task>& initial, Run&& run, Key&& key, Next&& next, Progress& progress,
+            long long& finished) {
+    constexpr size_t kLookAhead = 512;
+    const size_t lanes = static_cast<size_t>(opt_.lanes);
     std::mutex mu;
     std::condition_variable cv;
     std::deque<Task> queue;
@@ -417,8 +461,8 @@ class CandidateRunner {
     push(initial);
 #pragma omp parallel num_threads(Threads(opt_))
     {
+      std::vector<Task> batch;
       for (;;) {
-        Task t;
         bool alone = false;
         {
           std::unique_lock<std::mutex> lock(mu);
@@ -427,30 +471,44 @@ class CandidateRunner {
             return !exclusive && (!suspect(queue.front()) || active == 0);
           });
           if (queue.empty()) break;
-          t = queue.front();
+          batch.assign(1, queue.front());
           queue.pop_front();
-          alone = exclusive = suspect(t);
+          alone = exclusive = suspect(batch.front());
+          const int64_t k = alone ? -1 : key(batch.front());
+          size_t scanned = 0;
+          for (auto it = queue.begin(); k >= 0 && batch.size() < lanes && it != queue.end() && scanned < kLookAhead;
+               ++scanned)
+            if (key(*it) == k && !suspect(*it)) {
+              batch.push_back(*it);
+              it = queue.erase(it);
+            } else {
+              ++it;
+            }
           ++active;
         }
         bool stopped = false;
 #pragma omp critical(cablepath_checkpoint)
         {
-          journal_.Begin(t.first, t.second);
+          for (const Task& t : batch) journal_.Begin(t.first, t.second);
           stopped = journal_.failed();
         }
         if (!stopped) {
-          WatchPvBegin(journal_.on() ? journal_.Name(t.first) : std::string(), t.second);
-          const RunRecord& rec = run(t);
+          WatchPvBegin(journal_.on() ? journal_.Name(batch.front().first) : std::string(), batch.front().second,
+                       static_cast<int>(batch.size()));
+          const std::vector<const RunRecord*> recs = run(std::span<const Task>(batch));
           WatchPvEnd();
 #pragma omp critical(cablepath_checkpoint)
           {
-            journal_.Finish(t.first, t.second, rec);
-            progress.Done(++finished);
+            for (size_t i = 0; i < batch.size(); ++i) {
+              journal_.Finish(batch[i].first, batch[i].second, *recs[i]);
+              progress.Done(++finished);
+            }
           }
         }
         {
           std::lock_guard<std::mutex> lock(mu);
-          if (!stopped && !journal_.failed()) push(next(t));
+          if (!stopped && !journal_.failed())
+            for (const Task& t : batch) push(next(t));
           if (alone) exclusive = false;
           --active;
         }
@@ -507,18 +565,42 @@ void PrepareStartCache(const OptimizeOptions& opt, const std::vector<SegmentResu
   for (size_t n = 0; n < segs.size(); ++n) opt.start_cache->segments[n].resize(segs[n].pvs.size());
 }
 
-// Simulates PV `idx` of segment `n` (that segment alone between its two guides) into `pv`.
-const RunRecord& RunSegmentPv(const Scenario& sc, const CandidateRunner& runner, const OptimizeOptions& opt, int n,
-                              int64_t idx, PvRecord& pv) {
+// Which segment PVs are of one cable build (CandidateRunner::Pool's key): those of one segment
+// with the same number of sub-segments.
+int64_t SegmentBuild(const Scenario& sc, const std::vector<SegmentResult>& segs, const Task& t) {
+  const PvRecord& pv = segs[t.first].pvs[t.second];
+  return static_cast<int64_t>(t.first) * (ScenarioLimits::kMaxSubSegments + 1) +
+         sc.segments[t.first].sub_segments[pv.s_index];
+}
+
+// Simulates the PVs `tasks` of one segment build (SegmentBuild; each segment alone between its two
+// guides) into their records in `segs`, stepped together; returns the records.
+std::vector<const RunRecord*> RunSegmentPvs(const Scenario& sc, const CandidateRunner& runner,
+                                            const OptimizeOptions& opt, std::span<const Task> tasks,
+                                            std::vector<SegmentResult>& segs) {
+  const int n = tasks.front().first;
   const SegmentSpec& spec = sc.segments[n];
   const GuideSpec& ga = sc.guides[spec.from];
   const GuideSpec& gb = sc.guides[spec.to];
-  const std::vector<GuideFrame> guides{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
-                                       {gb.name, gb.link_index, gb.candidates[pv.config_b].ToPose()}};
-  StartState* start = opt.start_cache ? &opt.start_cache->segments[n][idx] : nullptr;
-  pv.run = runner.Simulate(spec.name, idx, guides, {spec.sub_segments[pv.s_index]}, start);
-  pv.done = true;
-  return pv.run;
+  std::vector<CableJob> jobs;
+  std::vector<int64_t> indices;
+  for (const Task& t : tasks) {
+    const PvRecord& pv = segs[n].pvs[t.second];
+    jobs.push_back({{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
+                     {gb.name, gb.link_index, gb.candidates[pv.config_b].ToPose()}},
+                    opt.start_cache ? &opt.start_cache->segments[n][t.second] : nullptr});
+    indices.push_back(t.second);
+  }
+  const int subs = spec.sub_segments[segs[n].pvs[tasks.front().second].s_index];
+  std::vector<RunRecord> records = runner.SimulateTogether(spec.name, indices, jobs, {subs});
+  std::vector<const RunRecord*> out;
+  for (size_t i = 0; i < tasks.size(); ++i) {
+    PvRecord& pv = segs[n].pvs[tasks[i].second];
+    pv.run = std::move(records[i]);
+    pv.done = true;
+    out.push_back(&pv.run);
+  }
+  return out;
 }
 
 // D1 (Eq. 3) and D2 (Eqs. 4-5) of every segment from its records (serial, in index order), then
@@ -661,10 +743,8 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
     initial.insert(initial.end(), t.begin(), t.end());
   }
   runner.Pool(
-      initial,
-      [&](const Task& t) -> const RunRecord& {
-        return RunSegmentPv(sc, runner, opt, t.first, t.second, res.segments[t.first].pvs[t.second]);
-      },
+      initial, [&](std::span<const Task> tasks) { return RunSegmentPvs(sc, runner, opt, tasks, res.segments); },
+      [&](const Task& t) { return SegmentBuild(sc, res.segments, t); },
       [&](const Task& t) {
         Column& c = column_of(t);
         return --c.pending == 0 ? advance(c) : std::vector<Task>{};
@@ -726,11 +806,8 @@ ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, co
   }
   auto run_batch = [&](int m, const std::vector<Task>& todo) {
     runners[m]->Pool(
-        todo,
-        [&](const Task& t) -> const RunRecord& {
-          return RunSegmentPv(sc, *runners[m], opt, t.first, t.second, segs[m][t.first].pvs[t.second]);
-        },
-        kNoSuccessors, progress, finished);
+        todo, [&](std::span<const Task> tasks) { return RunSegmentPvs(sc, *runners[m], opt, tasks, segs[m]); },
+        [&](const Task& t) { return SegmentBuild(sc, segs[m], t); }, kNoSuccessors, progress, finished);
     for (const auto& [n, idx] : todo) {
       const PvRecord& pv = segs[m][n].pvs[idx];
       segs[m][n].simulated += pv.done;
@@ -907,20 +984,36 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
   Progress progress(motion.name + " whole cable", total, opt.progress);
   long long finished = total - static_cast<long long>(todo.size());
   progress.SetFirst(finished);
+  // The guides' digits vary fastest: whole cables of one build (the same S digits) share the
+  // index divided by the number of guide configurations.
+  long long configs = 1;
+  for (int g = 0; g < ng; ++g) configs *= radix[nseg + g];
   runner.Pool(
       todo,
-      [&](const Task& t) -> const RunRecord& {
-        const std::vector<int> dg = decode(t.second);
-        std::vector<GuideFrame> guides;
-        for (int g = 0; g < ng; ++g)
-          guides.push_back(
-              {sc.guides[g].name, sc.guides[g].link_index, sc.guides[g].candidates[dg[nseg + g]].ToPose()});
+      [&](std::span<const Task> tasks) {
+        std::vector<CableJob> jobs;
+        std::vector<int64_t> indices;
         std::vector<int> subs;
-        for (int n = 0; n < nseg; ++n) subs.push_back(sc.segments[n].sub_segments[dg[n]]);
-        records[t.second] = runner.Simulate("whole", t.second, guides, subs, nullptr);
-        return records[t.second];
+        for (const Task& t : tasks) {
+          const std::vector<int> dg = decode(t.second);
+          CableJob job;
+          for (int g = 0; g < ng; ++g)
+            job.guides.push_back(
+                {sc.guides[g].name, sc.guides[g].link_index, sc.guides[g].candidates[dg[nseg + g]].ToPose()});
+          jobs.push_back(std::move(job));
+          indices.push_back(t.second);
+          if (subs.empty())
+            for (int n = 0; n < nseg; ++n) subs.push_back(sc.segments[n].sub_segments[dg[n]]);
+        }
+        std::vector<RunRecord> recs = runner.SimulateTogether("whole", indices, jobs, subs);
+        std::vector<const RunRecord*> out;
+        for (size_t i = 0; i < tasks.size(); ++i) {
+          records[tasks[i].second] = std::move(recs[i]);
+          out.push_back(&records[tasks[i].second]);
+        }
+        return out;
       },
-      kNoSuccessors, progress, finished);
+      [&](const Task& t) { return static_cast<int64_t>(t.second / configs); }, kNoSuccessors, progress, finished);
   // D1 (Eq. 3); D2 (Eqs. 4-5) with R-neighbours along every segment's S; d* among D2 (Eq. 7).
   std::vector<bool> d1(static_cast<size_t>(total));
   res.whole_pvs.resize(static_cast<size_t>(total));

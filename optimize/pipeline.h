@@ -87,6 +87,9 @@ struct OptimizeOptions {
   // PVs (checkpoint name, PV index) to simulate first, one at a time: the suspects of a crashed
   // worker (docs/RELIABILITY.md), so that a second crash names one PV. No effect on any result.
   std::set<std::pair<std::string, int64_t>> isolate;
+  // Candidates of one cable build (a segment's PVs with the same sub-segments) a thread steps
+  // together (RunCables, one per SIMD lane): 1 to kBatchLanes. No effect on any result.
+  int lanes = kBatchLanes;
 };
 
 // A program (ProgramSpec): its motions optimised as one. A PV is in the program's D1 of a segment

@@ -32,6 +32,7 @@ struct WatchSlot {
   std::atomic<int64_t> started_ns{0};  // steady clock when the PV began; 0: no PV
   std::atomic<int64_t> index{-1};
   std::atomic<uint64_t> checkpoint{0};  // TextDigest of the checkpoint name
+  std::atomic<int> count{1};            // PVs stepped together, from `index` on
 };
 static_assert(std::atomic<int64_t>::is_always_lock_free && std::atomic<uint64_t>::is_always_lock_free,
               "the watch table is shared between processes: its atomics must be lock-free");
@@ -56,12 +57,16 @@ void ClearWatchTable() {
   for (int i = 0; i < kWatchSlots; ++i) g_watch[i].started_ns.store(0, std::memory_order_release);
 }
 
-// A PV running for longer than `timeout_ns`: true with its checkpoint digest and index.
-bool FindHungPv(int64_t timeout_ns, uint64_t* checkpoint, int64_t* index, double* seconds) {
+// PVs running for longer than `timeout_ns` each (a slot's `count` PVs stepped together: count
+// times that): true with their checkpoint digest, the first one's index and their count.
+bool FindHungPv(int64_t timeout_ns, uint64_t* checkpoint, int64_t* index, int* count, double* seconds) {
   const int64_t now = NowNs();
   for (int i = 0; i < kWatchSlots; ++i) {
     const int64_t started = g_watch[i].started_ns.load(std::memory_order_acquire);
-    if (started == 0 || now - started <= timeout_ns) continue;
+    if (started == 0) continue;
+    const int n = g_watch[i].count.load(std::memory_order_relaxed);
+    if (now - started <= timeout_ns * n) continue;
+    *count = n;
     *index = g_watch[i].index.load(std::memory_order_relaxed);
     *checkpoint = g_watch[i].checkpoint.load(std::memory_order_relaxed);
     if (g_watch[i].started_ns.load(std::memory_order_acquire) != started) continue;  // it moved on meanwhile
@@ -112,6 +117,7 @@ struct WorkerEnd {
   bool hung = false;
   uint64_t hung_checkpoint = 0;
   int64_t hung_index = -1;
+  int hung_count = 1;  // PVs stepped together in the hung slot
   double hung_seconds = 0.0;
 };
 
@@ -155,7 +161,7 @@ WorkerEnd ForkWorker(const std::function<int(const std::set<PvKey>&)>& worker, c
       throw std::runtime_error(std::string("cannot wait for the worker: ") + std::strerror(errno));
     }
     if (pv_timeout > 0 && !end.hung &&
-        FindHungPv(timeout_ns, &end.hung_checkpoint, &end.hung_index, &end.hung_seconds)) {
+        FindHungPv(timeout_ns, &end.hung_checkpoint, &end.hung_index, &end.hung_count, &end.hung_seconds)) {
       end.hung = true;
       ::kill(pid, SIGKILL);
     }
@@ -184,12 +190,13 @@ void AppendCrashed(const SuperviseOptions& options, const CheckpointId& id, int6
 
 }  // namespace
 
-void WatchPvBegin(const std::string& checkpoint, int64_t index) {
+void WatchPvBegin(const std::string& checkpoint, int64_t index, int count) {
   if (g_watch == nullptr) return;
   const int t = omp_get_thread_num();
   if (t < 0 || t >= kWatchSlots) return;
   WatchSlot& s = g_watch[t];
   s.index.store(index, std::memory_order_relaxed);
+  s.count.store(std::max(count, 1), std::memory_order_relaxed);
   s.checkpoint.store(TextDigest(checkpoint), std::memory_order_relaxed);
   s.started_ns.store(NowNs(), std::memory_order_release);
 }
@@ -228,6 +235,15 @@ int RunSupervised(const std::function<int(const std::set<PvKey>& isolate)>& work
       std::cerr << "cablepath optimize: error: " << (end.hung ? "a PV hung" : SignalText(sig)) << "; " << restart
                 << " restarts already, giving up\n";
       return 3;
+    }
+    if (end.hung && end.hung_count > 1) {
+      // The watch names PVs stepped together: which of them hung is not known. As after a crash
+      // with several in flight, they are simulated again one at a time, so a hang names one.
+      for (const auto& [id, index] : in_flight) isolate.insert({id->name, index});
+      std::cerr << "cablepath optimize: warning: " << end.hung_count << " PVs stepped together from PV "
+                << end.hung_index << " gave no result after " << end.hung_seconds
+                << " s; the PVs in flight are simulated again one at a time\n";
+      continue;
     }
     if (end.hung) {
       // The watch names the PV: it alone fails; the others in flight are simulated again.

@@ -43,9 +43,10 @@ struct SuperviseOptions {
 // checkpoints cannot be read or written.
 int RunSupervised(const std::function<int(const std::set<PvKey>& isolate)>& worker, const SuperviseOptions& options);
 
-// The worker's side of the hang watch: the PV this thread (OpenMP thread number) simulates from
-// now on, by checkpoint name and index, and its end. No-ops outside a supervised worker.
-void WatchPvBegin(const std::string& checkpoint, int64_t index);
+// The worker's side of the hang watch: the PVs this thread (OpenMP thread number) simulates from
+// now on, by checkpoint name and the first one's index, `count` of them stepped together (their
+// time-out is count times one PV's), and their end. No-ops outside a supervised worker.
+void WatchPvBegin(const std::string& checkpoint, int64_t index, int count = 1);
 void WatchPvEnd();
 
 }  // namespace cablepath

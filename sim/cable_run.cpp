@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -176,10 +178,11 @@ std::vector<std::vector<Pose>> LinkPosesOverMotion(const RobotModel& robot, cons
   return out;
 }
 
-RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
-                   const CableProperties& props, const std::vector<GuideFrame>& guides,
-                   const std::vector<int>& sub_segments, const Motion& motion, const RunOptions& options,
-                   const StepObserver& observer, const std::vector<std::vector<Pose>>* link_poses, StartState* start) {
+namespace {
+
+// RunCable's checks of its inputs, in its order; throws std::invalid_argument.
+void CheckRun(const RobotModel& robot, const std::vector<GuideFrame>& guides, const std::vector<int>& sub_segments,
+              const Motion& motion, const RunOptions& options, const std::vector<std::vector<Pose>>* link_poses) {
   options.Validate();
   if (guides.size() != sub_segments.size() + 1)
     throw std::invalid_argument("cable run: " + std::to_string(guides.size()) + " guides for " +
@@ -197,174 +200,344 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   if (link_poses && link_poses->size() != motion.q.size())
     throw std::invalid_argument("cable run: link poses for " + std::to_string(link_poses->size()) +
                                 " samples, motion '" + motion.name + "' has " + std::to_string(motion.q.size()));
+}
 
-  const Cable cable = Cable::ThroughGuides(props, sub_segments, options.gravity);
-  CableContacts contacts(world, cable, options.contact);
-  ConfigureContacts(*world, guides, sub_segments, options, contacts);
-  // Queries FCL could not answer in the start states of the segments settled on their own.
-  int64_t settle_failed_queries = 0;
-  RunRecord rec;
-  // Every return passes here: a run in which a contact query failed (no impulse where there may
-  // have been one) is not trusted (kContactQueryFailed), whatever else it recorded.
-  auto finish = [&](RunRecord& r) -> RunRecord& {
-    r.failed_contact_queries = contacts.failed_queries() + settle_failed_queries;
-    if (r.failed_contact_queries > 0 && r.status != RunStatus::kContactQueryFailed) {
-      std::ostringstream os;
-      os << r.failed_contact_queries << " contact queries failed (FCL gave an exception or a non-finite result)";
-      if (r.status != RunStatus::kOk) os << "; then " << RunStatusName(r.status) << ": " << r.message;
-      r.status = RunStatus::kContactQueryFailed;
-      r.message = os.str();
-    }
-    return r;
-  };
-  rec.min_curvature.value = std::numeric_limits<double>::infinity();
-  const double dt = options.step.dt;
-  std::vector<Pose> X_WL = link_poses ? link_poses->front() : robot.ForwardKinematics(motion.q.front());
-  {
-    const std::vector<Pose> X_WG = GuidePoses(X_WL, guides);
-    for (size_t m = 0; m < sub_segments.size(); ++m) {
-      const double stretch = (X_WG[m + 1].p - X_WG[m].p).norm() / (sub_segments[m] * props.pitch);
-      if (stretch > rec.max_stretch.value) rec.max_stretch = {stretch, 0.0, -1};
-    }
-    if (rec.max_stretch.value >= 1.0) {
-      rec.status = RunStatus::kTooShort;
-      rec.stopped_early = true;
-      rec.message = "too short to reach between its guides at Theta(0)";
-      return finish(rec);
-    }
-    rec.max_stretch = Extreme{};
+// One cable's run over the motion, in the parts RunCable and RunCables share: Start (the start
+// state and the conditions at t = 0), then for each step k of the motion PoseAt(k) (the guides and
+// the obstacles at Theta(t_k)), the solver's step (by the caller: Step alone, or StepBatch), and
+// Stepped(k) (the conditions after it), until one of them says the run is over; then Record().
+// The inputs are checked (CheckRun) and `cable` is the cable through `guides`.
+class Run {
+ public:
+  Run(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world, const CableProperties& props,
+      const Cable& cable, const std::vector<GuideFrame>& guides, const std::vector<int>& sub_segments,
+      const Motion& motion, const RunOptions& options, const StepObserver* observer,
+      const std::vector<std::vector<Pose>>* link_poses, StartState* start)
+      : robot_(robot),
+        world_(world),
+        props_(props),
+        cable_(cable),
+        guides_(guides),
+        sub_segments_(sub_segments),
+        motion_(motion),
+        options_(options),
+        observer_(observer != nullptr && *observer ? observer : nullptr),
+        link_poses_(link_poses),
+        start_(start),
+        contacts_(world, cable, options.contact),
+        ws_(cable.model()),
+        step_(cable.model()) {
+    ConfigureContacts(*world, guides, sub_segments, options, contacts_);
+    rec_.min_curvature.value = std::numeric_limits<double>::infinity();
   }
-  const std::vector<Pose> X_WG0 = GuidePoses(X_WL, guides);
-  ChainState state = ChainState::AtRest(cable.InitialPoses(X_WG0));
-  ChainWorkspace ws(cable.model());
-  StepResult step(cable.model());  // the outputs of the last step
-  contacts.SetLinkPoses(X_WL, dt);
-  contacts.SetLinkPoses(X_WL, dt);  // twice: no obstacle velocity at rest
-  auto fail = [&](const SimStatus& st, const char* phase) {
-    rec.status = RunStatus::kDiverged;
-    rec.message = std::string(phase) + ": " + st.message;
-    rec.steps = state.step;
-    return finish(rec);
-  };
+
+  ChainState& state() { return state_; }
+  ChainWorkspace& workspace() { return ws_; }
+  StepResult& step() { return step_; }
+  CableContacts& contacts() { return contacts_; }
+
+  // The start state and the conditions at t = 0: true if the motion is to be stepped.
+  bool Start();
+  // Before the motion's step k (1 ..): the guides and the obstacles at Theta(t_k).
+  void PoseAt(size_t k) {
+    if (!link_poses_) X_WL_ = robot_.ForwardKinematics(motion_.q[k]);
+    const std::vector<Pose>& X = link_poses_ ? (*link_poses_)[k] : X_WL_;
+    for (int g = 0; g < cable_.num_guides(); ++g)
+      state_.kinematic_target[cable_.GuideBody(g)] = X[guides_[g].link] * guides_[g].X_LG;
+    contacts_.SetLinkPoses(X, options_.step.dt);
+  }
+  // After the motion's step k: true if the motion goes on.
+  bool Stepped(size_t k) {
+    if (!state_.status.ok()) {
+      Fail(state_.status, "motion");
+      return false;
+    }
+    return !Measure(static_cast<double>(k) * options_.step.dt);
+  }
+  // The record, once the run is over (Start or Stepped returned false, or the motion ended).
+  RunRecord Record() {
+    if (!over_) rec_.steps = state_.step;
+    // A run in which a contact query failed (no impulse where there may have been one) is not
+    // trusted (kContactQueryFailed), whatever else it recorded.
+    rec_.failed_contact_queries = contacts_.failed_queries() + settle_failed_queries_;
+    if (rec_.failed_contact_queries > 0 && rec_.status != RunStatus::kContactQueryFailed) {
+      std::ostringstream os;
+      os << rec_.failed_contact_queries << " contact queries failed (FCL gave an exception or a non-finite result)";
+      if (rec_.status != RunStatus::kOk) os << "; then " << RunStatusName(rec_.status) << ": " << rec_.message;
+      rec_.status = RunStatus::kContactQueryFailed;
+      rec_.message = os.str();
+    }
+    return rec_;
+  }
+
+ private:
+  void Fail(const SimStatus& st, const char* phase) {
+    rec_.status = RunStatus::kDiverged;
+    rec_.message = std::string(phase) + ": " + st.message;
+    rec_.steps = state_.step;
+    over_ = true;
+  }
+  // The conditions of the state at time t (s); true if a stop limit is crossed.
+  bool Measure(double t) {
+    const CableMetrics m = MeasureCable(cable_, state_, step_);
+    if (m.max_impulse > rec_.max_impulse.value || rec_.max_impulse.time < 0)
+      rec_.max_impulse = {m.max_impulse, t, m.max_impulse_sub_segment};
+    if (m.max_stretch > rec_.max_stretch.value || rec_.max_stretch.time < 0)
+      rec_.max_stretch = {m.max_stretch, t, m.max_stretch_joint};
+    if (m.min_curvature_radius < rec_.min_curvature.value || rec_.min_curvature.time < 0)
+      rec_.min_curvature = {m.min_curvature_radius, t, m.min_curvature_joint};
+    if (observer_) (*observer_)(t, cable_, state_, step_, m);
+    const bool stop = m.max_impulse > options_.stop_impulse || m.max_stretch >= options_.stop_stretch ||
+                      m.min_curvature_radius < options_.stop_curvature;
+    if (stop) {
+      rec_.stopped_early = true;
+      rec_.steps = state_.step;
+      over_ = true;
+    }
+    return stop;
+  }
+
+  const RobotModel& robot_;
+  const std::shared_ptr<const CollisionWorld>& world_;
+  const CableProperties& props_;
+  const Cable& cable_;
+  const std::vector<GuideFrame>& guides_;
+  const std::vector<int>& sub_segments_;
+  const Motion& motion_;
+  const RunOptions& options_;
+  const StepObserver* observer_;
+  const std::vector<std::vector<Pose>>* link_poses_;
+  StartState* start_;
+  CableContacts contacts_;
+  ChainState state_;
+  ChainWorkspace ws_;
+  StepResult step_;  // the outputs of the last step
+  std::vector<Pose> X_WL_;
+  RunRecord rec_;
+  // Queries FCL could not answer in the start states of the segments settled on their own.
+  int64_t settle_failed_queries_ = 0;
+  bool over_ = false;  // the record's steps are final
+};
+
+bool Run::Start() {
+  const double dt = options_.step.dt;
+  X_WL_ = link_poses_ ? link_poses_->front() : robot_.ForwardKinematics(motion_.q.front());
+  {
+    const std::vector<Pose> X_WG = GuidePoses(X_WL_, guides_);
+    for (size_t m = 0; m < sub_segments_.size(); ++m) {
+      const double stretch = (X_WG[m + 1].p - X_WG[m].p).norm() / (sub_segments_[m] * props_.pitch);
+      if (stretch > rec_.max_stretch.value) rec_.max_stretch = {stretch, 0.0, -1};
+    }
+    if (rec_.max_stretch.value >= 1.0) {
+      rec_.status = RunStatus::kTooShort;
+      rec_.stopped_early = true;
+      rec_.message = "too short to reach between its guides at Theta(0)";
+      over_ = true;
+      return false;
+    }
+    rec_.max_stretch = Extreme{};
+  }
+  const std::vector<Pose> X_WG0 = GuidePoses(X_WL_, guides_);
+  state_ = ChainState::AtRest(cable_.InitialPoses(X_WG0));
+  contacts_.SetLinkPoses(X_WL_, dt);
+  contacts_.SetLinkPoses(X_WL_, dt);  // twice: no obstacle velocity at rest
   // The start state: the static equilibrium at Theta(0), contacts included. The guides are
   // kinematic, so segments do not act on each other: each is settled on its own, and a cable of
   // several segments (Sec. 5.2's whole cable) starts from exactly its segments' start states.
-  const bool reuse = start != nullptr && start->valid && start->q0.size() == motion.q.front().size() &&
-                     start->q0 == motion.q.front() &&
-                     static_cast<int>(start->poses.size()) == cable.model().num_bodies();
+  StartState* start = start_;
+  const bool reuse = start != nullptr && start->valid && start->q0.size() == motion_.q.front().size() &&
+                     start->q0 == motion_.q.front() &&
+                     static_cast<int>(start->poses.size()) == cable_.model().num_bodies();
   SettleResult settle;
   if (reuse) {
-    for (int i = 0; i < cable.model().num_bodies(); ++i) {
-      state.p[i] = start->poses[i].p;
-      state.q[i] = start->poses[i].q;
+    for (int i = 0; i < cable_.model().num_bodies(); ++i) {
+      state_.p[i] = start->poses[i].p;
+      state_.q[i] = start->poses[i].q;
     }
     settle.settled = start->settled;
     settle.iterations = start->settle_iterations;
     settle.residual = start->settle_residual;
-    settle_failed_queries = start->failed_contact_queries;
+    settle_failed_queries_ = start->failed_contact_queries;
     if (start->diverged) {
-      rec.settle_iterations = settle.iterations;
-      rec.settle_residual = settle.residual;
-      rec.status = RunStatus::kDiverged;
-      rec.message = start->message;
-      return finish(rec);
+      rec_.settle_iterations = settle.iterations;
+      rec_.settle_residual = settle.residual;
+      rec_.status = RunStatus::kDiverged;
+      rec_.message = start->message;
+      return false;
     }
   } else {
-    if (cable.num_segments() == 1) {
-      settle = SettleStart(cable, X_WG0[0], X_WG0[1], state, ws, contacts, options, &step);
+    if (cable_.num_segments() == 1) {
+      settle = SettleStart(cable_, X_WG0[0], X_WG0[1], state_, ws_, contacts_, options_, &step_);
     } else {
       settle.settled = true;
       int first = 0;
-      for (int m = 0; m < cable.num_segments() && settle.settled; ++m) {
-        const Cable one = Cable::ThroughGuides(props, {sub_segments[m]}, options.gravity);
-        CableContacts one_contacts(world, one, options.contact);
-        ConfigureContacts(*world, {guides[m], guides[m + 1]}, {sub_segments[m]}, options, one_contacts);
-        one_contacts.SetLinkPoses(X_WL, dt);
-        one_contacts.SetLinkPoses(X_WL, dt);
+      for (int m = 0; m < cable_.num_segments() && settle.settled; ++m) {
+        const Cable one = Cable::ThroughGuides(props_, {sub_segments_[m]}, options_.gravity);
+        CableContacts one_contacts(world_, one, options_.contact);
+        ConfigureContacts(*world_, {guides_[m], guides_[m + 1]}, {sub_segments_[m]}, options_, one_contacts);
+        one_contacts.SetLinkPoses(X_WL_, dt);
+        one_contacts.SetLinkPoses(X_WL_, dt);
         ChainState one_state;
         ChainWorkspace one_ws(one.model());
-        const SettleResult r = SettleStart(one, X_WG0[m], X_WG0[m + 1], one_state, one_ws, one_contacts, options,
+        const SettleResult r = SettleStart(one, X_WG0[m], X_WG0[m + 1], one_state, one_ws, one_contacts, options_,
                                            nullptr);
-        settle_failed_queries += one_contacts.failed_queries();
-        if (!one_state.status.ok()) state.status = one_state.status;
+        settle_failed_queries_ += one_contacts.failed_queries();
+        if (!one_state.status.ok()) state_.status = one_state.status;
         settle.settled = r.settled && one_state.status.ok();
         settle.iterations += r.iterations;
         settle.residual = std::max(settle.residual, r.residual);
         settle.last_move = std::max(settle.last_move, r.last_move);
         settle.touching += r.touching;
-        for (int k = 0; k < sub_segments[m]; ++k) {
-          state.p[cable.BodyOf(first + k)] = one_state.p[one.BodyOf(k)];
-          state.q[cable.BodyOf(first + k)] = one_state.q[one.BodyOf(k)];
+        for (int k = 0; k < sub_segments_[m]; ++k) {
+          state_.p[cable_.BodyOf(first + k)] = one_state.p[one.BodyOf(k)];
+          state_.q[cable_.BodyOf(first + k)] = one_state.q[one.BodyOf(k)];
         }
-        first += sub_segments[m];
+        first += sub_segments_[m];
       }
     }
   }
-  rec.settle_iterations = settle.iterations;
-  rec.settle_residual = settle.residual;
+  rec_.settle_iterations = settle.iterations;
+  rec_.settle_residual = settle.residual;
   if (start != nullptr && !reuse) {
     start->valid = true;
-    start->q0 = motion.q.front();
-    start->settled = settle.settled && state.status.ok();
-    start->diverged = !state.status.ok();
+    start->q0 = motion_.q.front();
+    start->settled = settle.settled && state_.status.ok();
+    start->diverged = !state_.status.ok();
     start->settle_iterations = settle.iterations;
     start->settle_residual = settle.residual;
     // So far only the settle has queried: the whole cable's own contacts, or its segments'.
-    start->failed_contact_queries = contacts.failed_queries() + settle_failed_queries;
-    start->poses.resize(cable.model().num_bodies());
-    for (int i = 0; i < cable.model().num_bodies(); ++i) start->poses[i] = Pose{state.p[i], state.q[i]};
+    start->failed_contact_queries = contacts_.failed_queries() + settle_failed_queries_;
+    start->poses.resize(cable_.model().num_bodies());
+    for (int i = 0; i < cable_.model().num_bodies(); ++i) start->poses[i] = Pose{state_.p[i], state_.q[i]};
   }
-  if (!state.status.ok()) {
-    fail(state.status, "settling");
-    if (start != nullptr && !reuse) start->message = rec.message;
-    return finish(rec);
+  if (!state_.status.ok()) {
+    Fail(state_.status, "settling");
+    if (start != nullptr && !reuse) start->message = rec_.message;
+    return false;
   }
   if (!settle.settled) {
     std::ostringstream os;
     os << "start state not settled: " << settle.iterations << " iterations, residual " << settle.residual
        << " N, last move " << settle.last_move << " m, " << settle.touching << " sub-segments against an obstacle";
-    rec.status = RunStatus::kNotSettled;
-    rec.message = reuse ? start->message : os.str();
-    if (start != nullptr && !reuse) start->message = rec.message;
+    rec_.status = RunStatus::kNotSettled;
+    rec_.message = reuse ? start->message : os.str();
+    if (start != nullptr && !reuse) start->message = rec_.message;
     // The observer sees where settling stopped (a cable laid through the arm shows as such).
-    if (observer) observer(0.0, cable, state, step, MeasureCable(cable, state, step));
-    return finish(rec);
+    if (observer_) (*observer_)(0.0, cable_, state_, step_, MeasureCable(cable_, state_, step_));
+    return false;
   }
-  // Conditions at t = 0 (Theta(0)), then over the motion.
-  auto measure = [&](double t) {
-    const CableMetrics m = MeasureCable(cable, state, step);
-    if (m.max_impulse > rec.max_impulse.value || rec.max_impulse.time < 0)
-      rec.max_impulse = {m.max_impulse, t, m.max_impulse_sub_segment};
-    if (m.max_stretch > rec.max_stretch.value || rec.max_stretch.time < 0)
-      rec.max_stretch = {m.max_stretch, t, m.max_stretch_joint};
-    if (m.min_curvature_radius < rec.min_curvature.value || rec.min_curvature.time < 0)
-      rec.min_curvature = {m.min_curvature_radius, t, m.min_curvature_joint};
-    if (observer) observer(t, cable, state, step, m);
-    const bool stop = m.max_impulse > options.stop_impulse || m.max_stretch >= options.stop_stretch ||
-                      m.min_curvature_radius < options.stop_curvature;
-    if (stop) rec.stopped_early = true;
-    return stop;
-  };
-  // Impulses are per step: a contact of the start state shows at the first step of the motion.
-  // (Cleared here: settling by the dynamics leaves its last step's outputs, and a start state
-  // reused from another motion has none.)
-  step = StepResult(cable.model());
-  if (measure(0.0)) {
-    rec.steps = state.step;
-    return finish(rec);
+  // Conditions at t = 0 (Theta(0)), then over the motion. Impulses are per step: a contact of the
+  // start state shows at the first step of the motion. (Cleared here: settling by the dynamics
+  // leaves its last step's outputs, and a start state reused from another motion has none.)
+  step_ = StepResult(cable_.model());
+  return !Measure(0.0);
+}
+
+RunRecord FailedRecord(const std::exception& e) {
+  RunRecord r;
+  r.status = RunStatus::kFailed;
+  r.message = e.what();
+  return r;
+}
+
+}  // namespace
+
+RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
+                   const CableProperties& props, const std::vector<GuideFrame>& guides,
+                   const std::vector<int>& sub_segments, const Motion& motion, const RunOptions& options,
+                   const StepObserver& observer, const std::vector<std::vector<Pose>>* link_poses, StartState* start) {
+  CheckRun(robot, guides, sub_segments, motion, options, link_poses);
+  const Cable cable = Cable::ThroughGuides(props, sub_segments, options.gravity);
+  Run run(robot, world, props, cable, guides, sub_segments, motion, options, &observer, link_poses, start);
+  if (run.Start())
+    for (size_t k = 1; k < motion.q.size(); ++k) {
+      run.PoseAt(k);
+      Step(cable.model(), run.state(), options.step, run.workspace(), run.step(), &run.contacts());
+      if (!run.Stepped(k)) break;
+    }
+  return run.Record();
+}
+
+std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
+                                 const CableProperties& props, std::span<const CableJob> jobs,
+                                 const std::vector<int>& sub_segments, const Motion& motion, const RunOptions& options,
+                                 const std::vector<std::vector<Pose>>* link_poses) {
+  std::vector<RunRecord> out(jobs.size());
+  // Each job's checks, as RunCable makes them: a job that fails them fails alone.
+  std::vector<char> checked(jobs.size(), 0);
+  for (size_t j = 0; j < jobs.size(); ++j) try {
+      CheckRun(robot, jobs[j].guides, sub_segments, motion, options, link_poses);
+      checked[j] = 1;
+    } catch (const std::exception& e) {
+      out[j] = FailedRecord(e);
+    }
+  std::optional<Cable> cable;
+  try {
+    cable.emplace(Cable::ThroughGuides(props, sub_segments, options.gravity));
+  } catch (const std::exception& e) {
+    for (size_t j = 0; j < jobs.size(); ++j)
+      if (checked[j]) out[j] = FailedRecord(e);
+    return out;
   }
-  // The motion.
-  for (size_t k = 1; k < motion.q.size(); ++k) {
-    if (!link_poses) X_WL = robot.ForwardKinematics(motion.q[k]);
-    const std::vector<Pose>& X = link_poses ? (*link_poses)[k] : X_WL;
-    for (int g = 0; g < cable.num_guides(); ++g)
-      state.kinematic_target[cable.GuideBody(g)] = X[guides[g].link] * guides[g].X_LG;
-    contacts.SetLinkPoses(X, dt);
-    if (!Step(cable.model(), state, options.step, ws, step, &contacts).ok()) return fail(state.status, "motion");
-    if (measure(k * dt)) break;
+  // The start states, one job after another; the jobs whose motion is to be stepped stay.
+  std::vector<std::unique_ptr<Run>> runs(jobs.size());
+  std::vector<size_t> stepping;
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    if (!checked[j]) continue;
+    try {
+      runs[j] = std::make_unique<Run>(robot, world, props, *cable, jobs[j].guides, sub_segments, motion, options,
+                                      nullptr, link_poses, jobs[j].start);
+      if (runs[j]->Start())
+        stepping.push_back(j);
+      else
+        out[j] = runs[j]->Record();
+    } catch (const std::exception& e) {
+      out[j] = FailedRecord(e);
+      runs[j].reset();
+    }
   }
-  rec.steps = state.step;
-  return finish(rec);
+  // The motion, kBatchLanes runs per StepBatch: each lane steps as Step steps its chain alone, so
+  // each record is the one RunCable gives.
+  std::optional<BatchWorkspace> work;
+  std::vector<ChainState*> states;
+  std::vector<ContactSource*> sources;
+  std::vector<StepResult*> results;
+  try {
+    if (!stepping.empty()) work.emplace(cable->model());
+    for (size_t k = 1; k < motion.q.size() && !stepping.empty(); ++k) {
+      for (size_t j : stepping) runs[j]->PoseAt(k);
+      for (size_t first = 0; first < stepping.size(); first += kBatchLanes) {
+        const size_t n = std::min<size_t>(kBatchLanes, stepping.size() - first);
+        states.clear();
+        sources.clear();
+        results.clear();
+        for (size_t l = first; l < first + n; ++l) {
+          Run& r = *runs[stepping[l]];
+          states.push_back(&r.state());
+          sources.push_back(&r.contacts());
+          results.push_back(&r.step());
+        }
+        StepBatch(cable->model(), states, options.step, *work, sources, results);
+      }
+      std::erase_if(stepping, [&](size_t j) {
+        if (runs[j]->Stepped(k)) return false;
+        out[j] = runs[j]->Record();
+        return true;
+      });
+    }
+    for (size_t j : stepping) out[j] = runs[j]->Record();
+  } catch (const std::exception&) {
+    // A batch step that threw left its lanes part-way through the step: the runs still stepping
+    // run again alone, each failing (or not) as it would have alone. Their start states are
+    // reused where a job keeps one.
+    for (size_t j : stepping) try {
+        out[j] = RunCable(robot, world, props, jobs[j].guides, sub_segments, motion, options, nullptr, link_poses,
+                          jobs[j].start);
+      } catch (const std::exception& e) {
+        out[j] = FailedRecord(e);
+      }
+  }
+  return out;
 }
 
 }  // namespace cablepath

@@ -10,6 +10,7 @@
 #include <cmath>
 #include <functional>
 #include <memory>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -124,5 +125,23 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
                    const std::vector<int>& sub_segments, const Motion& motion, const RunOptions& options,
                    const StepObserver& observer = nullptr, const std::vector<std::vector<Pose>>* link_poses = nullptr,
                    StartState* start = nullptr);
+
+// One of several cables RunCables runs together: its guides and, optionally, its start state (as
+// RunCable's `start`).
+struct CableJob {
+  std::vector<GuideFrame> guides;
+  StartState* start = nullptr;
+};
+
+// Runs one cable build (the same properties and sub-segments per segment) through each job's
+// guides over the motion, as RunCable runs each, with the motions of the jobs that get past their
+// start states stepped together (StepBatch, kBatchLanes at a time). Each record is bit for bit the
+// one RunCable gives for that job, whatever the other jobs are. Never throws: a job whose inputs
+// RunCable would refuse, or whose run throws, gets a kFailed record with the reason, and the other
+// jobs run on.
+std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
+                                 const CableProperties& props, std::span<const CableJob> jobs,
+                                 const std::vector<int>& sub_segments, const Motion& motion, const RunOptions& options,
+                                 const std::vector<std::vector<Pose>>* link_poses = nullptr);
 
 }  // namespace cablepath

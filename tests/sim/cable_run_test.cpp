@@ -340,5 +340,77 @@ TEST(CableRun, SharedLinkPosesGiveTheRecordOfPerStepKinematics) {
                std::invalid_argument);
 }
 
+// RunCables: several cables of one build stepped together give, job by job, RunCable's record.
+// The jobs differ in their guides (B moved along and above the bench, turned), so their lanes
+// meet the bump at different times; one is too short, one has a guide on no link. With a stop
+// limit the lanes leave the batch at different steps; the six jobs that get past their start
+// states make a batch of four and one of two. Each record must be RunCable's, bit for bit.
+TEST(CableRun, RunCablesGivesEachJobTheRecordItsRunAloneGives) {
+  const Cell cell(true);
+  const Motion motion = CellMotion(301, -0.01, 0.06);
+  const auto poses = LinkPosesOverMotion(*cell.robot, motion);
+  const std::vector<int> subs{36};
+  std::vector<CableJob> jobs;
+  for (int v = 0; v < 8; ++v) {
+    std::vector<GuideFrame> g = Guides();
+    g[1].X_LG.p += Vec3(-0.004 * v, 0.0, 0.001 * (v % 3));
+    g[1].X_LG.q = Quat(Eigen::AngleAxisd(0.05 * v, Vec3::UnitY()));
+    jobs.push_back({g, nullptr});
+  }
+  jobs[2].guides[1].X_LG.p.x() = 0.3;  // too short: 180 mm of cable, 300 mm apart
+  jobs[4].guides[0].link = 7;          // no such link
+  auto alone = [&](const CableJob& job, const RunOptions& o, StartState* start, const std::vector<int>& s = {36}) {
+    try {
+      return RunCable(*cell.robot, cell.world, CableProperties{}, job.guides, s, motion, o, nullptr, &poses, start);
+    } catch (const std::exception& e) {
+      RunRecord r;
+      r.status = RunStatus::kFailed;
+      r.message = e.what();
+      return r;
+    }
+  };
+  RunOptions through = Options();
+  RunOptions stopping = Options();
+  const RunRecord first = alone(jobs[0], through, nullptr);
+  ASSERT_EQ(first.status, RunStatus::kOk) << first.message;
+  ASSERT_GT(first.max_impulse.value, 0.0);
+  stopping.stop_impulse = 0.5 * first.max_impulse.value;
+  for (const RunOptions* o : {&through, &stopping}) {
+    const std::vector<RunRecord> together = RunCables(*cell.robot, cell.world, CableProperties{}, jobs, subs, motion,
+                                                      *o, &poses);
+    ASSERT_EQ(together.size(), jobs.size());
+    std::set<int64_t> stopped_at;
+    for (size_t j = 0; j < jobs.size(); ++j) {
+      const RunRecord expected = alone(jobs[j], *o, nullptr);
+      ExpectSameRecord(together[j], expected, "job " + std::to_string(j));
+      if (expected.status == RunStatus::kOk && expected.stopped_early) stopped_at.insert(expected.steps);
+    }
+    EXPECT_EQ(together[2].status, RunStatus::kTooShort);
+    EXPECT_EQ(together[4].status, RunStatus::kFailed);
+    EXPECT_NE(together[4].message.find("has no link"), std::string::npos) << together[4].message;
+    // The stop limit ends lanes at different steps (else the test would not try it).
+    if (o == &stopping) {
+      EXPECT_GE(stopped_at.size(), 3u);
+    }
+  }
+  // Start states kept by the jobs, then reused: the same records again.
+  std::vector<StartState> starts(jobs.size());
+  for (size_t j = 0; j < jobs.size(); ++j) jobs[j].start = &starts[j];
+  const auto filled = RunCables(*cell.robot, cell.world, CableProperties{}, jobs, subs, motion, stopping, &poses);
+  const auto reused = RunCables(*cell.robot, cell.world, CableProperties{}, jobs, subs, motion, stopping, &poses);
+  EXPECT_TRUE(starts[0].valid);
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    const RunRecord expected = alone(jobs[j], stopping, nullptr);
+    ExpectSameRecord(filled[j], expected, "filled " + std::to_string(j));
+    ExpectSameRecord(reused[j], expected, "reused " + std::to_string(j));
+  }
+  // Inputs every job shares and RunCable refuses fail every job with RunCable's reason.
+  const auto bad = RunCables(*cell.robot, cell.world, CableProperties{}, jobs, {36, 10}, motion, through, &poses);
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    EXPECT_EQ(bad[j].status, RunStatus::kFailed);
+    EXPECT_EQ(bad[j].message, alone(jobs[j], through, nullptr, {36, 10}).message);
+    EXPECT_NE(bad[j].message.find("guides for 2 segments"), std::string::npos) << bad[j].message;
+  }
+}
 }  // namespace
 }  // namespace cablepath
