@@ -593,6 +593,10 @@ std::vector<const RunRecord*> RunSegmentPvs(const Scenario& sc, const CandidateR
   }
   const int subs = spec.sub_segments[segs[n].pvs[tasks.front().second].s_index];
   std::vector<RunRecord> records = runner.SimulateTogether(spec.name, indices, jobs, {subs});
+  if (tasks.size() > 1) {
+#pragma omp atomic
+    segs[n].grouped += static_cast<int>(tasks.size());
+  }
   std::vector<const RunRecord*> out;
   for (size_t i = 0; i < tasks.size(); ++i) {
     PvRecord& pv = segs[n].pvs[tasks[i].second];

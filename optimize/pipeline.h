@@ -36,6 +36,9 @@ struct SegmentResult {
   // How this invocation came by the records: read back from the checkpoint, or simulated here;
   // d0 - restored - simulated were decided without simulating (pruning, OptimizeMotion).
   int restored = 0, simulated = 0;
+  // Of `simulated`, the PVs run in a group of two or more of one build (OptimizeOptions::lanes).
+  // It depends on the threads' timing, never any record.
+  int grouped = 0;
   int Index(int i, int j, int k) const { return (i * num_a + j) * num_b + k; }
 };
 

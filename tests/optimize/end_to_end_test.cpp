@@ -117,6 +117,55 @@ TEST(EndToEnd, EveryRecordIdenticalForOneAndEightThreads) {
   EXPECT_EQ(ResultJson(m.sc, {one}), ResultJson(m.sc, {eight}));
 }
 
+// The PVs of one length a thread steps together (OptimizeOptions::lanes, RunCables): every record
+// is the one of PVs run one at a time, for segments and for whole cables, at one and two threads.
+TEST(EndToEnd, EveryRecordIdenticalWhicheverPvsAreSteppedTogether) {
+  Mini& m = Shared();
+  auto lanes = [](int n, int threads) {
+    OptimizeOptions o = Quiet(threads);
+    o.exhaustive = true;
+    o.lanes = n;
+    return o;
+  };
+  const MotionResult alone = OptimizeMotion(m.sc, m.motion, lanes(1, 1));
+  const MotionResult four = OptimizeMotion(m.sc, m.motion, lanes(kBatchLanes, 1));
+  const MotionResult four2 = OptimizeMotion(m.sc, m.motion, lanes(kBatchLanes, 2));
+  ExpectSameRecords(alone, four, "4 lanes");
+  ExpectSameRecords(alone, four2, "4 lanes, 2 threads");
+  EXPECT_EQ(PvsCsv(m.sc, alone), PvsCsv(m.sc, four));
+  EXPECT_EQ(ResultJson(m.sc, {alone}), ResultJson(m.sc, {four2}));
+  // Groups were formed (one thread: every length's PVs of a segment are queued together), and
+  // PVs of one length ran their motion side by side.
+  int grouped = 0, stepping_lengths = 0;
+  for (size_t n = 0; n < four.segments.size(); ++n) {
+    EXPECT_EQ(alone.segments[n].grouped, 0);
+    grouped += four.segments[n].grouped;
+    const SegmentResult& s = four.segments[n];
+    for (int i = 0; i < s.num_s; ++i) {
+      int stepped = 0;
+      for (int j = 0; j < s.num_a; ++j)
+        for (int k = 0; k < s.num_b; ++k) stepped += s.pvs[s.Index(i, j, k)].run.steps > 0;
+      stepping_lengths += stepped >= 2;
+    }
+  }
+  EXPECT_GT(grouped, 0);
+  EXPECT_GT(stepping_lengths, 0);
+  const MotionResult whole_alone = OptimizeWholeCable(m.sc, m.motion, lanes(1, 2));
+  const MotionResult whole_four = OptimizeWholeCable(m.sc, m.motion, lanes(kBatchLanes, 2));
+  ASSERT_EQ(whole_alone.whole_pvs.size(), whole_four.whole_pvs.size());
+  for (size_t i = 0; i < whole_alone.whole_pvs.size(); ++i)
+    ExpectSameRecord(whole_alone.whole_pvs[i].run, whole_four.whole_pvs[i].run, "whole cable " + std::to_string(i));
+  // Other lane counts are refused, naming the option and the value.
+  for (const int bad : {0, kBatchLanes + 1}) {
+    try {
+      OptimizeMotion(m.sc, m.motion, lanes(bad, 1));
+      ADD_FAILURE() << "lanes = " << bad << " accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("lanes = " + std::to_string(bad)), std::string::npos) << e.what();
+    }
+  }
+}
+
 std::vector<std::string> Lines(const fs::path& file) {
   std::ifstream in(file);
   std::vector<std::string> lines;
