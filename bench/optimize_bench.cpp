@@ -56,13 +56,16 @@ BENCHMARK(BM_Pv)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(12);
 
-// Four PVs of one length (one cable build) with four guide configurations per iteration:
-// range(2) = 1 runs each alone (RunCable), 4 runs them together (RunCables, their motions stepped
-// in the four lanes of StepBatch). The records are the same; ms_per_pv is one PV's share.
+// range(3) PVs of one length (one cable build) with as many guide configurations per iteration
+// (16: what the optimizer's pool takes at a time, OptimizeOptions::lanes):
+// range(2) = 1 runs each alone (RunCable), 4 runs them together (RunCables: the motions of those
+// that get past t = 0 stepped four at a time in the lanes of StepBatch). The records are the same;
+// ms_per_pv is one PV's share.
 void BM_PvTogether(benchmark::State& st) {
   Study& s = TheStudy();
   const int n = static_cast<int>(st.range(0));
   const bool together = st.range(2) > 1;
+  const int group = static_cast<int>(st.range(3));
   const SegmentSpec& seg = s.sc.segments[n];
   const GuideSpec& ga = s.sc.guides[seg.from];
   const GuideSpec& gb = s.sc.guides[seg.to];
@@ -77,8 +80,8 @@ void BM_PvTogether(benchmark::State& st) {
   for (auto _ : st) {
     const std::vector<int> subs{seg.sub_segments[k % static_cast<int>(seg.sub_segments.size())]};
     std::vector<CableJob> jobs;
-    for (int l = 0; l < kBatchLanes; ++l) {
-      const int p = kBatchLanes * k + l;
+    for (int l = 0; l < group; ++l) {
+      const int p = group * k + l;
       jobs.push_back({{{ga.name, ga.link_index, ga.candidates[(7 * p) % ga.candidates.size()].ToPose()},
                        {gb.name, gb.link_index, gb.candidates[(11 * p) % gb.candidates.size()].ToPose()}},
                       nullptr});
@@ -92,18 +95,18 @@ void BM_PvTogether(benchmark::State& st) {
         steps += RunCable(*s.sc.robot, s.world, s.sc.cable, j.guides, subs, s.motion, opt).steps;
     }
   }
-  const double pvs = static_cast<double>(st.iterations()) * kBatchLanes;
+  const double pvs = static_cast<double>(st.iterations()) * group;
   st.counters["steps_per_pv"] = static_cast<double>(steps) / pvs;
   st.counters["ms_per_pv"] = benchmark::Counter(pvs * 1e-3, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_PvTogether)
-    ->Args({0, 0, 1})
-    ->Args({0, 0, kBatchLanes})
-    ->Args({1, 0, 1})
-    ->Args({1, 0, kBatchLanes})
-    ->ArgNames({"segment", "stop", "lanes"})
+    ->Args({0, 0, 1, 4 * kBatchLanes})
+    ->Args({0, 0, kBatchLanes, 4 * kBatchLanes})
+    ->Args({1, 0, 1, 4 * kBatchLanes})
+    ->Args({1, 0, kBatchLanes, 4 * kBatchLanes})
+    ->ArgNames({"segment", "stop", "lanes", "group"})
     ->Unit(benchmark::kMillisecond)
-    ->Iterations(6);
+    ->Iterations(2);
 
 }  // namespace
 }  // namespace cablepath

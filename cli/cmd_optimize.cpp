@@ -46,9 +46,8 @@ int Optimize(const std::vector<std::string>& argv) {
                  "other (the motions' own optima are not computed)");
   app.add_option("--threads", threads_text, "worker threads (default 0: OpenMP's default)");
   app.add_option("--lanes", lanes_text,
-                 "PVs of one cable build each thread steps together, one per SIMD lane: 1 to " +
-                     std::to_string(kBatchLanes) + " (default " + std::to_string(kBatchLanes) +
-                     "); every result is the same at any value");
+                 "PVs of one cable build each thread steps together, one per SIMD lane: 1 (each alone) or " +
+                     std::to_string(kBatchLanes) + " (the default); every result is the same either way");
   app.add_option("--out", out, "the output folder (required)");
   app.add_flag("--whole-cable", whole_cable, "simulate whole cables instead of segments (Sec. 5.2)");
   app.add_flag("--exhaustive", exhaustive,
@@ -77,9 +76,8 @@ int Optimize(const std::vector<std::string>& argv) {
   OptimizeOptions opt;
   opt.threads = Threads(threads_text);
   const double lanes = NumberOr("--lanes", lanes_text, kBatchLanes);
-  if (lanes < 1 || lanes > kBatchLanes || lanes != static_cast<int>(lanes))
-    throw std::invalid_argument("option --lanes: expected a whole number from 1 to " + std::to_string(kBatchLanes) +
-                                ", got " + lanes_text);
+  if (lanes != 1 && lanes != kBatchLanes)
+    throw std::invalid_argument("option --lanes: expected 1 or " + std::to_string(kBatchLanes) + ", got " + lanes_text);
   opt.lanes = static_cast<int>(lanes);
   opt.progress = !quiet;
   opt.exhaustive = exhaustive;

@@ -370,8 +370,8 @@ class CandidateRunner {
         link_poses_(LinkPosesOverMotion(*sc.robot, motion)),
         run_opt_(PvRunOptions(sc)),
         journal_(sc, motion.name, whole_cable, opt.checkpoint_dir) {
-    if (opt.lanes < 1 || opt.lanes > kBatchLanes)
-      throw std::invalid_argument("optimize: lanes = " + std::to_string(opt.lanes) + ", expected 1 to " +
+    if (opt.lanes != 1 && opt.lanes != kBatchLanes)
+      throw std::invalid_argument("optimize: lanes = " + std::to_string(opt.lanes) + ", expected 1 or " +
                                   std::to_string(kBatchLanes));
   }
 
@@ -397,13 +397,16 @@ class CandidateRunner {
   // Candidates of one cable build (`subs`, the same sub-segments per segment), as Simulate runs
   // each, with their motions stepped together (RunCables): each record is the one Simulate gives.
   // A candidate named by an injected contact failure runs alone. Never throws.
+  // `watch` is told which jobs are worked on (RunWatch).
   std::vector<RunRecord> SimulateTogether(const std::string& part, std::span<const int64_t> indices,
-                                          std::span<const CableJob> jobs, const std::vector<int>& subs) const {
+                                          std::span<const CableJob> jobs, const std::vector<int>& subs,
+                                          const RunWatch& watch) const {
     if (jobs.size() == 1) return {Simulate(part, indices[0], jobs[0].guides, subs, jobs[0].start)};
     std::vector<RunRecord> out(jobs.size());
     std::vector<CableJob> together;
     std::vector<size_t> slot;
     for (size_t j = 0; j < jobs.size(); ++j) {
+      watch(std::span<const size_t>(&j, 1));
       if (InjectedFault("CABLEPATH_INJECT_CONTACT_FAILURE", motion_.name, part, indices[j])) {
         out[j] = Simulate(part, indices[j], jobs[j].guides, subs, jobs[j].start);
         continue;
@@ -415,9 +418,14 @@ class CandidateRunner {
       together.push_back(jobs[j]);
       slot.push_back(j);
     }
+    const RunWatch to_jobs = [&](std::span<const size_t> which) {
+      std::vector<size_t> j;
+      for (size_t w : which) j.push_back(slot[w]);
+      watch(j);
+    };
     try {
       std::vector<RunRecord> r = RunCables(*sc_.robot, world_, sc_.cable, together, subs, motion_, run_opt_,
-                                           &link_poses_);
+                                           &link_poses_, to_jobs);
       for (size_t i = 0; i < slot.size(); ++i) out[slot[i]] = std::move(r[i]);
     } catch (const std::exception& e) {  // RunCables does not throw; an allocation might
       for (size_t i : slot) {
@@ -429,9 +437,11 @@ class CandidateRunner {
   }
 
   // Runs `initial` and whatever `next` adds, in parallel, without barriers. A thread takes the
-  // task at the head of the queue and, if key(task) >= 0, up to opt.lanes - 1 more of the same key
-  // from the next kLookAhead queued (candidates of one cable build, stepped together);
-  // run(tasks) simulates them, stores their records and returns them, in order. After each task,
+  // task at the head of the queue and, with opt.lanes > 1 and key(task) >= 0, up to
+  // kPvsPerLane * opt.lanes - 1 more of the same key from the next kLookAhead queued (candidates
+  // of one cable build, stepped together, opt.lanes at a time, by those that get past t = 0);
+  // run(tasks, watch) simulates them, telling watch (a RunWatch, by position in `tasks`) what it
+  // works on, stores their records and returns them, in order. After each task,
   // next(task) (called serialised, so it may read every finished record) returns the tasks that
   // its completion makes ready. Each task writes only its own slot; which tasks run depends only
   // on the records `next` reads, never on the order they finish in nor on which were run
@@ -444,7 +454,10 @@ class CandidateRunner {
   void Pool(const std::vector<Task>& initial, Run&& run, Key&& key, Next&& next, Progress& progress,
             long long& finished) {
     constexpr size_t kLookAhead = 512;
-    const size_t lanes = static_cast<size_t>(opt_.lanes);
+    // Taken per lane: so many fail at t = 0 (unsettled, too short, or a condition already) that
+    // a group of four would step with lanes idle.
+    constexpr size_t kPvsPerLane = 4;
+    const size_t lanes = opt_.lanes > 1 ? kPvsPerLane * static_cast<size_t>(opt_.lanes) : 1;
     std::mutex mu;
     std::condition_variable cv;
     std::deque<Task> queue;
@@ -493,9 +506,12 @@ class CandidateRunner {
           stopped = journal_.failed();
         }
         if (!stopped) {
-          WatchPvBegin(journal_.on() ? journal_.Name(batch.front().first) : std::string(), batch.front().second,
-                       static_cast<int>(batch.size()));
-          const std::vector<const RunRecord*> recs = run(std::span<const Task>(batch));
+          const std::string watched = journal_.on() ? journal_.Name(batch.front().first) : std::string();
+          const RunWatch watch = [&](std::span<const size_t> which) {
+            WatchPvBegin(watched, batch[which.front()].second, static_cast<int>(which.size()));
+          };
+          WatchPvBegin(watched, batch.front().second, static_cast<int>(batch.size()));
+          const std::vector<const RunRecord*> recs = run(std::span<const Task>(batch), watch);
           WatchPvEnd();
 #pragma omp critical(cablepath_checkpoint)
           {
@@ -577,7 +593,7 @@ int64_t SegmentBuild(const Scenario& sc, const std::vector<SegmentResult>& segs,
 // guides) into their records in `segs`, stepped together; returns the records.
 std::vector<const RunRecord*> RunSegmentPvs(const Scenario& sc, const CandidateRunner& runner,
                                             const OptimizeOptions& opt, std::span<const Task> tasks,
-                                            std::vector<SegmentResult>& segs) {
+                                            std::vector<SegmentResult>& segs, const RunWatch& watch) {
   const int n = tasks.front().first;
   const SegmentSpec& spec = sc.segments[n];
   const GuideSpec& ga = sc.guides[spec.from];
@@ -592,7 +608,7 @@ std::vector<const RunRecord*> RunSegmentPvs(const Scenario& sc, const CandidateR
     indices.push_back(t.second);
   }
   const int subs = spec.sub_segments[segs[n].pvs[tasks.front().second].s_index];
-  std::vector<RunRecord> records = runner.SimulateTogether(spec.name, indices, jobs, {subs});
+  std::vector<RunRecord> records = runner.SimulateTogether(spec.name, indices, jobs, {subs}, watch);
   if (tasks.size() > 1) {
 #pragma omp atomic
     segs[n].grouped += static_cast<int>(tasks.size());
@@ -747,7 +763,10 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
     initial.insert(initial.end(), t.begin(), t.end());
   }
   runner.Pool(
-      initial, [&](std::span<const Task> tasks) { return RunSegmentPvs(sc, runner, opt, tasks, res.segments); },
+      initial,
+      [&](std::span<const Task> tasks, const RunWatch& watch) {
+        return RunSegmentPvs(sc, runner, opt, tasks, res.segments, watch);
+      },
       [&](const Task& t) { return SegmentBuild(sc, res.segments, t); },
       [&](const Task& t) {
         Column& c = column_of(t);
@@ -810,7 +829,10 @@ ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, co
   }
   auto run_batch = [&](int m, const std::vector<Task>& todo) {
     runners[m]->Pool(
-        todo, [&](std::span<const Task> tasks) { return RunSegmentPvs(sc, *runners[m], opt, tasks, segs[m]); },
+        todo,
+        [&](std::span<const Task> tasks, const RunWatch& watch) {
+          return RunSegmentPvs(sc, *runners[m], opt, tasks, segs[m], watch);
+        },
         [&](const Task& t) { return SegmentBuild(sc, segs[m], t); }, kNoSuccessors, progress, finished);
     for (const auto& [n, idx] : todo) {
       const PvRecord& pv = segs[m][n].pvs[idx];
@@ -994,7 +1016,7 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
   for (int g = 0; g < ng; ++g) configs *= radix[nseg + g];
   runner.Pool(
       todo,
-      [&](std::span<const Task> tasks) {
+      [&](std::span<const Task> tasks, const RunWatch& watch) {
         std::vector<CableJob> jobs;
         std::vector<int64_t> indices;
         std::vector<int> subs;
@@ -1009,7 +1031,7 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
           if (subs.empty())
             for (int n = 0; n < nseg; ++n) subs.push_back(sc.segments[n].sub_segments[dg[n]]);
         }
-        std::vector<RunRecord> recs = runner.SimulateTogether("whole", indices, jobs, subs);
+        std::vector<RunRecord> recs = runner.SimulateTogether("whole", indices, jobs, subs, watch);
         std::vector<const RunRecord*> out;
         for (size_t i = 0; i < tasks.size(); ++i) {
           records[tasks[i].second] = std::move(recs[i]);

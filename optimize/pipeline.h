@@ -91,7 +91,9 @@ struct OptimizeOptions {
   // worker (docs/RELIABILITY.md), so that a second crash names one PV. No effect on any result.
   std::set<std::pair<std::string, int64_t>> isolate;
   // Candidates of one cable build (a segment's PVs with the same sub-segments) a thread steps
-  // together (RunCables, one per SIMD lane): 1 to kBatchLanes. No effect on any result.
+  // together (RunCables, one per SIMD lane): 1 (each alone) or kBatchLanes. With kBatchLanes a
+  // thread takes up to 4 x kBatchLanes queued PVs of one build at a time, settles them one after
+  // another and steps those that get past t = 0 kBatchLanes at a time. No effect on any result.
   int lanes = kBatchLanes;
 };
 

@@ -461,7 +461,7 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
 std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
                                  const CableProperties& props, std::span<const CableJob> jobs,
                                  const std::vector<int>& sub_segments, const Motion& motion, const RunOptions& options,
-                                 const std::vector<std::vector<Pose>>* link_poses) {
+                                 const std::vector<std::vector<Pose>>* link_poses, const RunWatch& watch) {
   std::vector<RunRecord> out(jobs.size());
   // Each job's checks, as RunCable makes them: a job that fails them fails alone.
   std::vector<char> checked(jobs.size(), 0);
@@ -484,6 +484,7 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
   std::vector<size_t> stepping;
   for (size_t j = 0; j < jobs.size(); ++j) {
     if (!checked[j]) continue;
+    if (watch) watch(std::span<const size_t>(&j, 1));
     try {
       runs[j] = std::make_unique<Run>(robot, world, props, *cable, jobs[j].guides, sub_segments, motion, options,
                                       nullptr, link_poses, jobs[j].start);
@@ -503,7 +504,10 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
   std::vector<ContactSource*> sources;
   std::vector<StepResult*> results;
   try {
-    if (!stepping.empty()) work.emplace(cable->model());
+    if (!stepping.empty()) {
+      work.emplace(cable->model());
+      if (watch) watch(stepping);
+    }
     for (size_t k = 1; k < motion.q.size() && !stepping.empty(); ++k) {
       for (size_t j : stepping) runs[j]->PoseAt(k);
       for (size_t first = 0; first < stepping.size(); first += kBatchLanes) {

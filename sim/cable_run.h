@@ -133,15 +133,21 @@ struct CableJob {
   StartState* start = nullptr;
 };
 
+// What RunCables works on from now on, by job index: one job (its start state) or the jobs whose
+// motions are stepped together from here until their records are decided.
+using RunWatch = std::function<void(std::span<const size_t> jobs)>;
+
 // Runs one cable build (the same properties and sub-segments per segment) through each job's
-// guides over the motion, as RunCable runs each, with the motions of the jobs that get past their
-// start states stepped together (StepBatch, kBatchLanes at a time). Each record is bit for bit the
-// one RunCable gives for that job, whatever the other jobs are. Never throws: a job whose inputs
-// RunCable would refuse, or whose run throws, gets a kFailed record with the reason, and the other
-// jobs run on.
+// guides over the motion, as RunCable runs each: the start states one job after another, then the
+// motions of the jobs that get past t = 0 stepped together (StepBatch, kBatchLanes at a time; a
+// job leaves when its record is decided, and the next one still stepping takes its lane). Each
+// record is bit for bit the one RunCable gives for that job, whatever the other jobs are. Never
+// throws: a job whose inputs RunCable would refuse, or whose run throws, gets a kFailed record
+// with the reason, and the other jobs run on. `watch` (may be empty) is told before each phase.
 std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
                                  const CableProperties& props, std::span<const CableJob> jobs,
                                  const std::vector<int>& sub_segments, const Motion& motion, const RunOptions& options,
-                                 const std::vector<std::vector<Pose>>* link_poses = nullptr);
+                                 const std::vector<std::vector<Pose>>* link_poses = nullptr,
+                                 const RunWatch& watch = nullptr);
 
 }  // namespace cablepath

@@ -156,7 +156,7 @@ TEST(EndToEnd, EveryRecordIdenticalWhicheverPvsAreSteppedTogether) {
   for (size_t i = 0; i < whole_alone.whole_pvs.size(); ++i)
     ExpectSameRecord(whole_alone.whole_pvs[i].run, whole_four.whole_pvs[i].run, "whole cable " + std::to_string(i));
   // Other lane counts are refused, naming the option and the value.
-  for (const int bad : {0, kBatchLanes + 1}) {
+  for (const int bad : {0, 2, kBatchLanes + 1}) {
     try {
       OptimizeMotion(m.sc, m.motion, lanes(bad, 1));
       ADD_FAILURE() << "lanes = " << bad << " accepted";
