@@ -239,6 +239,10 @@ int RunSupervised(const std::function<int(const std::set<PvKey>& isolate)>& work
     if (end.hung && end.hung_count > 1) {
       // The watch names PVs stepped together: which of them hung is not known. As after a crash
       // with several in flight, they are simulated again one at a time, so a hang names one.
+      bool named = false;
+      for (const auto& f : in_flight)
+        named |= TextDigest(f.first->name) == end.hung_checkpoint && f.second == end.hung_index;
+      if (!named) continue;  // the group finished as it was stopped: its records stand
       for (const auto& [id, index] : in_flight) isolate.insert({id->name, index});
       std::cerr << "cablepath optimize: warning: " << end.hung_count << " PVs stepped together from PV "
                 << end.hung_index << " gave no result after " << end.hung_seconds

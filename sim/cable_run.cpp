@@ -484,8 +484,8 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
   std::vector<size_t> stepping;
   for (size_t j = 0; j < jobs.size(); ++j) {
     if (!checked[j]) continue;
-    if (watch) watch(std::span<const size_t>(&j, 1));
     try {
+      if (watch) watch(std::span<const size_t>(&j, 1));
       runs[j] = std::make_unique<Run>(robot, world, props, *cable, jobs[j].guides, sub_segments, motion, options,
                                       nullptr, link_poses, jobs[j].start);
       if (runs[j]->Start())
@@ -535,6 +535,7 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
     // run again alone, each failing (or not) as it would have alone. Their start states are
     // reused where a job keeps one.
     for (size_t j : stepping) try {
+        if (watch) watch(std::span<const size_t>(&j, 1));
         out[j] = RunCable(robot, world, props, jobs[j].guides, sub_segments, motion, options, nullptr, link_poses,
                           jobs[j].start);
       } catch (const std::exception& e) {

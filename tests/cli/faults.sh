@@ -2,8 +2,9 @@
 # faults.sh MODE CABLEPATH SCENARIO: the fault model of docs/RELIABILITY.md, end to end, on the
 # scenario's motion `nod` (one motion keeps each mode within the time limit under the sanitizers).
 #   crash      a PV that aborts its process (injected) is recorded as crashed; every other PV's
-#              row of pvs.csv equals an unfaulted run's, at 2 threads (the other PV in flight is
-#              simulated again, alone); resumed, the crashed record stays.
+#              row of pvs.csv equals an unfaulted run's, at 2 threads (the other PVs in flight, of
+#              the other thread and of the crashed PV's group, are simulated again, one at a time);
+#              resumed, the crashed record stays.
 #   kill       a PV whose process is killed by SIGKILL (as by the out-of-memory killer; injected)
 #              is recorded as crashed; every other PV's row equals an unfaulted run's.
 #   hang       a PV that never ends (injected) is stopped by --pv-timeout and recorded as crashed;

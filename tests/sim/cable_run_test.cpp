@@ -380,11 +380,14 @@ TEST(CableRun, RunCablesGivesEachJobTheRecordItsRunAloneGives) {
                                                       *o, &poses);
     ASSERT_EQ(together.size(), jobs.size());
     std::set<int64_t> stopped_at;
+    int stepped = 0;
     for (size_t j = 0; j < jobs.size(); ++j) {
       const RunRecord expected = alone(jobs[j], *o, nullptr);
       ExpectSameRecord(together[j], expected, "job " + std::to_string(j));
       if (expected.status == RunStatus::kOk && expected.stopped_early) stopped_at.insert(expected.steps);
+      stepped += expected.steps > 0;
     }
+    EXPECT_EQ(stepped, 6);  // a group of four lanes and one of two
     EXPECT_EQ(together[2].status, RunStatus::kTooShort);
     EXPECT_EQ(together[4].status, RunStatus::kFailed);
     EXPECT_NE(together[4].message.find("has no link"), std::string::npos) << together[4].message;
