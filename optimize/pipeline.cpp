@@ -378,14 +378,15 @@ class CandidateRunner {
   const PvJournal& journal() const { return journal_; }
 
   // One cable through `guides` over the motion, with the injected faults of docs/RELIABILITY.md:
-  // a crash (abort) inside the named PV, or every contact query of the named PV failing. Never
-  // throws.
+  // a crash (abort) inside the named PV, a hang, or every contact query of the named PV failing.
+  // Never throws.
   RunRecord Simulate(const std::string& part, int64_t index, const std::vector<GuideFrame>& guides,
                      const std::vector<int>& subs, StartState* start) const {
     RunOptions o = run_opt_;
     if (InjectedFault("CABLEPATH_INJECT_CRASH", motion_.name, part, index)) std::abort();
     if (InjectedFault("CABLEPATH_INJECT_KILL", motion_.name, part, index)) ::raise(SIGKILL);
-    if (InjectedFault("CABLEPATH_INJECT_HANG", motion_.name, part, index))
+    if (InjectedFault("CABLEPATH_INJECT_HANG", motion_.name, part, index) ||
+        InjectedFault("CABLEPATH_INJECT_HANG_MOTION", motion_.name, part, index))
       for (;;) ::pause();  // until a signal ends the process
     if (InjectedFault("CABLEPATH_INJECT_CONTACT_FAILURE", motion_.name, part, index)) {
       o.contact.inject_query_failures = true;
@@ -396,8 +397,9 @@ class CandidateRunner {
 
   // Candidates of one cable build (`subs`, the same sub-segments per segment), as Simulate runs
   // each, with their motions stepped together (RunCables): each record is the one Simulate gives.
-  // A candidate named by an injected contact failure runs alone. Never throws.
-  // `watch` is told which jobs are worked on (RunWatch).
+  // A candidate named by an injected contact failure runs alone; one named by an injected motion
+  // hang hangs once its motion is stepped (with the others). Never throws. `watch` is told which
+  // jobs are worked on (RunWatch).
   std::vector<RunRecord> SimulateTogether(const std::string& part, std::span<const int64_t> indices,
                                           std::span<const CableJob> jobs, const std::vector<int>& subs,
                                           const RunWatch& watch) const {
@@ -406,7 +408,7 @@ class CandidateRunner {
     std::vector<CableJob> together;
     std::vector<size_t> slot;
     for (size_t j = 0; j < jobs.size(); ++j) {
-      watch(std::span<const size_t>(&j, 1));
+      watch(RunPhase::kStartState, std::span<const size_t>(&j, 1));
       if (InjectedFault("CABLEPATH_INJECT_CONTACT_FAILURE", motion_.name, part, indices[j])) {
         out[j] = Simulate(part, indices[j], jobs[j].guides, subs, jobs[j].start);
         continue;
@@ -418,10 +420,14 @@ class CandidateRunner {
       together.push_back(jobs[j]);
       slot.push_back(j);
     }
-    const RunWatch to_jobs = [&](std::span<const size_t> which) {
+    const RunWatch to_jobs = [&](RunPhase phase, std::span<const size_t> which) {
       std::vector<size_t> j;
       for (size_t w : which) j.push_back(slot[w]);
-      watch(j);
+      watch(phase, j);
+      if (phase == RunPhase::kMotion)
+        for (size_t i : j)
+          if (InjectedFault("CABLEPATH_INJECT_HANG_MOTION", motion_.name, part, indices[i]))
+            for (;;) ::pause();
     };
     try {
       std::vector<RunRecord> r = RunCables(*sc_.robot, world_, sc_.cable, together, subs, motion_, run_opt_,
@@ -507,7 +513,7 @@ class CandidateRunner {
         }
         if (!stopped) {
           const std::string watched = journal_.on() ? journal_.Name(batch.front().first) : std::string();
-          const RunWatch watch = [&](std::span<const size_t> which) {
+          const RunWatch watch = [&](RunPhase, std::span<const size_t> which) {
             WatchPvBegin(watched, batch[which.front()].second, static_cast<int>(which.size()));
           };
           WatchPvBegin(watched, batch.front().second, static_cast<int>(batch.size()));
@@ -1032,6 +1038,10 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
             for (int n = 0; n < nseg; ++n) subs.push_back(sc.segments[n].sub_segments[dg[n]]);
         }
         std::vector<RunRecord> recs = runner.SimulateTogether("whole", indices, jobs, subs, watch);
+        if (tasks.size() > 1) {
+#pragma omp atomic
+          res.whole_grouped += static_cast<long long>(tasks.size());
+        }
         std::vector<const RunRecord*> out;
         for (size_t i = 0; i < tasks.size(); ++i) {
           records[tasks[i].second] = std::move(recs[i]);

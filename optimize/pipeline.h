@@ -64,6 +64,9 @@ struct MotionResult {
   // configuration per guide, and its record.
   bool whole_cable = false;
   long long whole_d0 = 0, whole_d1 = 0, whole_d2 = 0;
+  // Of the whole cables simulated, those run in a group of two or more of one build
+  // (OptimizeOptions::lanes; as SegmentResult::grouped, never a record).
+  long long whole_grouped = 0;
   struct WholePv {
     std::vector<int> digits;
     RunRecord run;

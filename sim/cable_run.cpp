@@ -485,7 +485,7 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
   for (size_t j = 0; j < jobs.size(); ++j) {
     if (!checked[j]) continue;
     try {
-      if (watch) watch(std::span<const size_t>(&j, 1));
+      if (watch) watch(RunPhase::kStartState, std::span<const size_t>(&j, 1));
       runs[j] = std::make_unique<Run>(robot, world, props, *cable, jobs[j].guides, sub_segments, motion, options,
                                       nullptr, link_poses, jobs[j].start);
       if (runs[j]->Start())
@@ -506,7 +506,7 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
   try {
     if (!stepping.empty()) {
       work.emplace(cable->model());
-      if (watch) watch(stepping);
+      if (watch) watch(RunPhase::kMotion, stepping);
     }
     for (size_t k = 1; k < motion.q.size() && !stepping.empty(); ++k) {
       for (size_t j : stepping) runs[j]->PoseAt(k);
@@ -535,7 +535,7 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
     // run again alone, each failing (or not) as it would have alone. Their start states are
     // reused where a job keeps one.
     for (size_t j : stepping) try {
-        if (watch) watch(std::span<const size_t>(&j, 1));
+        if (watch) watch(RunPhase::kMotion, std::span<const size_t>(&j, 1));
         out[j] = RunCable(robot, world, props, jobs[j].guides, sub_segments, motion, options, nullptr, link_poses,
                           jobs[j].start);
       } catch (const std::exception& e) {

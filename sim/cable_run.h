@@ -133,9 +133,10 @@ struct CableJob {
   StartState* start = nullptr;
 };
 
-// What RunCables works on from now on, by job index: one job (its start state) or the jobs whose
-// motions are stepped together from here until their records are decided.
-using RunWatch = std::function<void(std::span<const size_t> jobs)>;
+// What RunCables works on from now on, by job index: one job's start state (kStartState), or the
+// jobs whose motions are stepped together from here until their records are decided (kMotion).
+enum class RunPhase { kStartState, kMotion };
+using RunWatch = std::function<void(RunPhase phase, std::span<const size_t> jobs)>;
 
 // Runs one cable build (the same properties and sub-segments per segment) through each job's
 // guides over the motion, as RunCable runs each: the start states one job after another, then the

@@ -119,7 +119,7 @@ add_subdirectory(view)
 
 # The fault model (docs/RELIABILITY.md): a crashing, killed or hanging candidate, a full disk, two
 # runs on one folder, a stopped supervisor.
-foreach(mode crash kill hang disk_full lock stop)
+foreach(mode crash kill hang hang_group disk_full lock stop)
   add_test(NAME cli.fault_${mode}
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/faults.sh ${mode} $<TARGET_FILE:cablepath>
             ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)

@@ -9,6 +9,10 @@
 #              is recorded as crashed; every other PV's row equals an unfaulted run's.
 #   hang       a PV that never ends (injected) is stopped by --pv-timeout and recorded as crashed;
 #              every other PV's row equals an unfaulted run's.
+#   hang_group a PV whose motion never ends (injected) while stepped with others of its length:
+#              the group is stopped after its size times --pv-timeout and its PVs simulated again
+#              one at a time; then the PV alone is stopped and recorded as crashed; every other
+#              PV's row equals an unfaulted run's.
 #   disk_full  the file-size limit (RLIMIT_FSIZE, as a full disk) stops the run with an error
 #              naming the file and the reason, leaves no *.tmp, and the run resumed without the
 #              limit gives the unfaulted pvs.csv and result.json.
@@ -62,6 +66,15 @@ hang)
   faulted CABLEPATH_INJECT_HANG=nod:C3:5 \
     "PV 5 of nod.C3 hung (no result after [0-9.]* s (the PV time-out, --pv-timeout, is $timeout s)" \
     --pv-timeout "$timeout"
+  ;;
+hang_group)
+  reference --exhaustive
+  timeout=$((ref_s > 2 ? ref_s : 2))
+  faulted CABLEPATH_INJECT_HANG_MOTION=nod:C3:5 \
+    "PV 5 of nod.C3 hung (no result after [0-9.]* s (the PV time-out, --pv-timeout, is $timeout s)" \
+    --pv-timeout "$timeout"
+  grep -q "PVs stepped together from PV [0-9]* gave no result after" "$tmp/err" ||
+    fail "the group's hang was not reported: $(cat "$tmp/err")"
   ;;
 disk_full)
   reference

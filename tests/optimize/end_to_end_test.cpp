@@ -152,6 +152,8 @@ TEST(EndToEnd, EveryRecordIdenticalWhicheverPvsAreSteppedTogether) {
   EXPECT_GT(stepping_lengths, 0);
   const MotionResult whole_alone = OptimizeWholeCable(m.sc, m.motion, lanes(1, 2));
   const MotionResult whole_four = OptimizeWholeCable(m.sc, m.motion, lanes(kBatchLanes, 2));
+  EXPECT_EQ(whole_alone.whole_grouped, 0);
+  EXPECT_GT(whole_four.whole_grouped, 0);
   ASSERT_EQ(whole_alone.whole_pvs.size(), whole_four.whole_pvs.size());
   for (size_t i = 0; i < whole_alone.whole_pvs.size(); ++i)
     ExpectSameRecord(whole_alone.whole_pvs[i].run, whole_four.whole_pvs[i].run, "whole cable " + std::to_string(i));
