@@ -9,6 +9,7 @@
 
 #include "cli/commands.h"
 #include "cli/parse.h"
+#include "optimize/checkpoint.h"
 #include "optimize/pipeline.h"
 #include "optimize/report.h"
 #include "optimize/scenario.h"
@@ -29,7 +30,7 @@ int Study(const Scenario& sc, const StudyPlan& plan, const std::string& scenario
 int Optimize(const std::vector<std::string>& argv) {
   const std::string usage =
       "usage: cablepath optimize SCENARIO.yaml [--motion NAME | --program NAME] [--threads N] [--lanes N] "
-      "[--whole-cable] [--exhaustive] [--pv-timeout S] --out DIR";
+      "[--whole-cable] [--exhaustive] [--pv-timeout S] [--restart-stale] --out DIR";
   CLI::App app(
       "The shortest robust cable path (D0 -> D1 -> D2 -> D3 -> d*) for each motion of a scenario, and for "
       "each of its programs (one path for a set of motions). Writes DIR/result.json, DIR/pvs.csv, "
@@ -38,7 +39,8 @@ int Optimize(const std::vector<std::string>& argv) {
       "cablepath optimize");
   std::vector<std::string> positional;
   std::string motion_name, program_name, threads_text, lanes_text, out, pv_timeout_text;
-  bool whole_cable = false, quiet = false, no_view = false, no_supervisor = false, exhaustive = false;
+  bool whole_cable = false, quiet = false, no_view = false, no_supervisor = false, exhaustive = false,
+       restart_stale = false;
   app.add_option("scenario", positional, "the scenario (YAML)");
   app.add_option("--motion", motion_name, "only this motion (default: every motion, then every program)");
   app.add_option("--program", program_name,
@@ -57,6 +59,9 @@ int Optimize(const std::vector<std::string>& argv) {
   app.add_flag("--no-view", no_view, "write neither the .glb files nor report.html");
   app.add_option("--pv-timeout", pv_timeout_text,
                  "s one PV may run before it is taken as hung and recorded as crashed (default 600; 0: never)");
+  app.add_flag("--restart-stale", restart_stale,
+               "a checkpoint in DIR written for other inputs or another build is renamed "
+               "(checkpoint/NAME.ckpt.FINGERPRINT.stale) and its PVs simulated again (default: an error)");
   app.add_flag("--no-supervisor", no_supervisor,
                "run the study in this process (a crashing candidate then ends it; docs/RELIABILITY.md)");
   if (const int rc = Parse(app, argv, usage); rc >= 0) return rc;
@@ -90,6 +95,13 @@ int Optimize(const std::vector<std::string>& argv) {
   PrepareStudyFolder(sc, plan, out, "--out");
   const DirectoryLock lock(out);
   opt.checkpoint_dir = out + "/checkpoint";
+  if (restart_stale)
+    for (const MotionSpec* m : plan.Simulated(sc))
+      for (const CheckpointId& id : StudyCheckpoints(sc, m->name, whole_cable))
+        if (const std::string stale = Checkpoint::SetAsideStale(opt.checkpoint_dir, id.name, id.fingerprint);
+            !stale.empty())
+          std::cerr << "cablepath optimize: " << Checkpoint::PathOf(opt.checkpoint_dir, id.name)
+                    << " was written for other inputs or another build: set aside as " << stale << "\n";
   auto study = [&](const std::set<PvKey>& isolate) {
     OptimizeOptions o = opt;
     o.isolate = isolate;

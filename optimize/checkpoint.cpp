@@ -229,6 +229,19 @@ int64_t BeginIndex(uint64_t fingerprint, const std::string& line, int64_t num_pv
 
 }  // namespace
 
+std::string Checkpoint::SetAsideStale(const std::string& dir, const std::string& name, uint64_t fingerprint) {
+  const std::string path = PathOf(dir, name);
+  if (!fs::exists(path)) return "";
+  const std::vector<std::string> lines = ReadLines(path);
+  std::string header_fp;
+  if (lines.empty() || !HeaderFingerprint(lines[0], &header_fp) || header_fp == Hex64(fingerprint)) return "";
+  const std::string stale = path + "." + header_fp + ".stale";
+  std::error_code ec;
+  fs::rename(path, stale, ec);
+  if (ec) throw std::runtime_error("cannot set aside checkpoint '" + path + "' as '" + stale + "': " + ec.message());
+  return stale;
+}
+
 Checkpoint::Checkpoint(const std::string& dir, const std::string& name, uint64_t fingerprint, int64_t num_pvs)
     : path_(PathOf(dir, name)), fingerprint_(fingerprint) {
   std::error_code ec;

@@ -63,6 +63,11 @@ cablepath_test(scenario_markers_tests optimize/scenario_markers_test.cpp)
 target_link_libraries(scenario_markers_tests PRIVATE cablepath::optimize)
 
 # The command line: result.json byte-identical for 1 and 2 threads; errors name key and value.
+# A folder of another study's checkpoints: refused, or set aside with --restart-stale.
+add_test(NAME cli.optimize_restart_stale
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/optimize_restart_stale.sh $<TARGET_FILE:cablepath>
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml ${PROJECT_SOURCE_DIR})
+set_tests_properties(cli.optimize_restart_stale PROPERTIES TIMEOUT 300)
 add_test(NAME cli.optimize_threads_identical
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/optimize_threads.sh $<TARGET_FILE:cablepath>
           ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)
