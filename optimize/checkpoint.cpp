@@ -235,7 +235,15 @@ std::string Checkpoint::SetAsideStale(const std::string& dir, const std::string&
   const std::vector<std::string> lines = ReadLines(path);
   std::string header_fp;
   if (lines.empty() || !HeaderFingerprint(lines[0], &header_fp) || header_fp == Hex64(fingerprint)) return "";
-  const std::string stale = path + "." + header_fp + ".stale";
+  // Only an intact header (its checksum right for the fingerprint it names) is another study's;
+  // a damaged one is the constructor's to report, its records checked one by one.
+  uint64_t other = 0;
+  const bool hex = header_fp.size() == 16 && header_fp.find_first_not_of("0123456789abcdef") == std::string::npos;
+  if (hex) other = std::stoull(header_fp, nullptr, 16);
+  if (!hex || lines[0] != HeaderLine(other)) return "";
+  // Never over an earlier one (the same build's checkpoint set aside twice): numbered after it.
+  std::string stale = path + "." + header_fp + ".stale";
+  for (int n = 1; fs::exists(stale); ++n) stale = path + "." + header_fp + ".stale." + std::to_string(n);
   std::error_code ec;
   fs::rename(path, stale, ec);
   if (ec) throw std::runtime_error("cannot set aside checkpoint '" + path + "' as '" + stale + "': " + ec.message());

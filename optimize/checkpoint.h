@@ -47,10 +47,11 @@ class Checkpoint {
   };
   static Contents Inspect(const std::string& dir, const std::string& name, uint64_t fingerprint, int64_t num_pvs);
 
-  // A checkpoint written for other inputs or another build (its header's fingerprint is not
-  // `fingerprint`) renamed to `dir/<name>.ckpt.<its fingerprint>.stale`, so that a new study
-  // starts afresh without losing it: the new path, or "" if there is no such file. Throws
-  // std::runtime_error naming the file if it cannot be read or renamed.
+  // A checkpoint written for other inputs or another build (its intact header names another
+  // fingerprint than `fingerprint`) renamed to `dir/<name>.ckpt.<its fingerprint>.stale` (or
+  // `.stale.N` after an earlier one), so that a new study starts afresh without losing it: the
+  // new path, or "" if there is no such file (a damaged header is the constructor's to report).
+  // Throws std::runtime_error naming the file if it cannot be read or renamed.
   static std::string SetAsideStale(const std::string& dir, const std::string& name, uint64_t fingerprint);
 
   // The record line and its parse, for tests and the fuzzer: Parse returns false (with the

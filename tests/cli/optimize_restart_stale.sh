@@ -29,4 +29,15 @@ cmp "$tmp/fresh/result.json" "$tmp/study/result.json" || fail "result.json diffe
 # A folder of this study's own checkpoints resumes as before: nothing set aside.
 run --out "$tmp/study" --restart-stale >/dev/null 2>"$tmp/err2" || fail "resume: $(cat "$tmp/err2")"
 grep -q "set aside" "$tmp/err2" && fail "a current checkpoint was set aside: $(cat "$tmp/err2")"
+# The same build's checkpoint set aside a second time is numbered, never written over the first.
+cp "$scenario" "$copy"
+run --out "$tmp/study" --restart-stale >/dev/null 2>/dev/null || fail "back to the first scenario"
+echo "# edited after the first run" >>"$copy"
+run --out "$tmp/study" --restart-stale >/dev/null 2>/dev/null || fail "the edited scenario again"
+ls "$tmp"/study/checkpoint/nod.C3.ckpt.*.stale.1 >/dev/null || fail "the second set-aside overwrote the first"
+# Whole cables: their one checkpoint likewise.
+run --whole-cable --out "$tmp/whole" >/dev/null
+cp "$scenario" "$copy"
+run --whole-cable --out "$tmp/whole" --restart-stale >/dev/null 2>"$tmp/err3" || fail "whole: $(cat "$tmp/err3")"
+ls "$tmp"/whole/checkpoint/nod.whole.ckpt.*.stale >/dev/null || fail "whole-cable checkpoint not set aside"
 echo "ok"
