@@ -18,19 +18,30 @@ Study& TheStudy() {
   return s;
 }
 
-// range(0): segment (0 = C3, 1 = C4); range(1): 1 = stop at first violation.
+// One segment of the study and the run options: range(0) segment (0 = C3, 1 = C4); range(1): 1 =
+// stop at the first violation.
+struct Segment {
+  const SegmentSpec& seg;
+  const GuideSpec& ga;
+  const GuideSpec& gb;
+  RunOptions opt;
+  Segment(const Study& s, const benchmark::State& st)
+      : seg(s.sc.segments[st.range(0)]), ga(s.sc.guides[seg.from]), gb(s.sc.guides[seg.to]), opt(s.sc.run) {
+    if (st.range(1)) {
+      opt.stop_impulse = s.sc.thresholds.impulse;
+      opt.stop_stretch = s.sc.thresholds.stretch;
+      opt.stop_curvature = s.sc.thresholds.curvature;
+    }
+  }
+};
+
 void BM_Pv(benchmark::State& st) {
   Study& s = TheStudy();
-  const int n = static_cast<int>(st.range(0));
-  const SegmentSpec& seg = s.sc.segments[n];
-  const GuideSpec& ga = s.sc.guides[seg.from];
-  const GuideSpec& gb = s.sc.guides[seg.to];
-  RunOptions opt = s.sc.run;
-  if (st.range(1)) {
-    opt.stop_impulse = s.sc.thresholds.impulse;
-    opt.stop_stretch = s.sc.thresholds.stretch;
-    opt.stop_curvature = s.sc.thresholds.curvature;
-  }
+  const Segment g(s, st);
+  const SegmentSpec& seg = g.seg;
+  const GuideSpec& ga = g.ga;
+  const GuideSpec& gb = g.gb;
+  const RunOptions& opt = g.opt;
   int k = 0;
   int64_t steps = 0;
   for (auto _ : st) {
@@ -56,25 +67,20 @@ BENCHMARK(BM_Pv)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(12);
 
-// range(3) PVs of one length (one cable build) with as many guide configurations per iteration
+// range(0), range(1) as for BM_Pv; range(3) PVs of one length (one cable build) with as many guide configurations per iteration
 // (16: what the optimizer's pool takes at a time, OptimizeOptions::lanes):
 // range(2) = 1 runs each alone (RunCable), 4 runs them together (RunCables: the motions of those
 // that get past t = 0 stepped four at a time in the lanes of StepBatch). The records are the same;
 // ms_per_pv is one PV's share.
 void BM_PvTogether(benchmark::State& st) {
   Study& s = TheStudy();
-  const int n = static_cast<int>(st.range(0));
+  const Segment g(s, st);
+  const SegmentSpec& seg = g.seg;
+  const GuideSpec& ga = g.ga;
+  const GuideSpec& gb = g.gb;
+  const RunOptions& opt = g.opt;
   const bool together = st.range(2) > 1;
   const int group = static_cast<int>(st.range(3));
-  const SegmentSpec& seg = s.sc.segments[n];
-  const GuideSpec& ga = s.sc.guides[seg.from];
-  const GuideSpec& gb = s.sc.guides[seg.to];
-  RunOptions opt = s.sc.run;
-  if (st.range(1)) {
-    opt.stop_impulse = s.sc.thresholds.impulse;
-    opt.stop_stretch = s.sc.thresholds.stretch;
-    opt.stop_curvature = s.sc.thresholds.curvature;
-  }
   int k = 0;
   int64_t steps = 0;
   for (auto _ : st) {
