@@ -38,10 +38,7 @@ struct Segment {
 void BM_Pv(benchmark::State& st) {
   Study& s = TheStudy();
   const Segment g(s, st);
-  const SegmentSpec& seg = g.seg;
-  const GuideSpec& ga = g.ga;
-  const GuideSpec& gb = g.gb;
-  const RunOptions& opt = g.opt;
+  const auto& [seg, ga, gb, opt] = g;
   int k = 0;
   int64_t steps = 0;
   for (auto _ : st) {
@@ -75,10 +72,7 @@ BENCHMARK(BM_Pv)
 void BM_PvTogether(benchmark::State& st) {
   Study& s = TheStudy();
   const Segment g(s, st);
-  const SegmentSpec& seg = g.seg;
-  const GuideSpec& ga = g.ga;
-  const GuideSpec& gb = g.gb;
-  const RunOptions& opt = g.opt;
+  const auto& [seg, ga, gb, opt] = g;
   const bool together = st.range(2) > 1;
   const int group = static_cast<int>(st.range(3));
   int k = 0;
