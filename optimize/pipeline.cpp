@@ -203,6 +203,15 @@ bool InjectedFault(const char* var, const std::string& motion, const std::string
   return v != nullptr && std::string(v) == motion + ":" + part + ":" + std::to_string(index);
 }
 
+// The injected faults that end or stop the process in the named PV: a crash (abort), SIGKILL, a
+// hang (until a signal ends the process).
+void InjectedProcessFaults(const std::string& motion, const std::string& part, long long index) {
+  if (InjectedFault("CABLEPATH_INJECT_CRASH", motion, part, index)) std::abort();
+  if (InjectedFault("CABLEPATH_INJECT_KILL", motion, part, index)) ::raise(SIGKILL);
+  if (InjectedFault("CABLEPATH_INJECT_HANG", motion, part, index))
+    for (;;) ::pause();
+}
+
 // The checkpoints of one motion's PVs: Begin before a PV is simulated, Finish after. The first
 // write that fails stops the study (no PV is started after it) and is thrown by Rethrow, naming
 // the file and errno. Calls are serialised by the caller.
@@ -383,11 +392,9 @@ class CandidateRunner {
   RunRecord Simulate(const std::string& part, int64_t index, const std::vector<GuideFrame>& guides,
                      const std::vector<int>& subs, StartState* start) const {
     RunOptions o = run_opt_;
-    if (InjectedFault("CABLEPATH_INJECT_CRASH", motion_.name, part, index)) std::abort();
-    if (InjectedFault("CABLEPATH_INJECT_KILL", motion_.name, part, index)) ::raise(SIGKILL);
-    if (InjectedFault("CABLEPATH_INJECT_HANG", motion_.name, part, index) ||
-        InjectedFault("CABLEPATH_INJECT_HANG_MOTION", motion_.name, part, index))
-      for (;;) ::pause();  // until a signal ends the process
+    InjectedProcessFaults(motion_.name, part, index);
+    if (InjectedFault("CABLEPATH_INJECT_HANG_MOTION", motion_.name, part, index))
+      for (;;) ::pause();  // alone: before its start state
     if (InjectedFault("CABLEPATH_INJECT_CONTACT_FAILURE", motion_.name, part, index)) {
       o.contact.inject_query_failures = true;
       start = nullptr;  // a shared start state would hide the failing queries of settling
@@ -413,10 +420,7 @@ class CandidateRunner {
         out[j] = Simulate(part, indices[j], jobs[j].guides, subs, jobs[j].start);
         continue;
       }
-      if (InjectedFault("CABLEPATH_INJECT_CRASH", motion_.name, part, indices[j])) std::abort();
-      if (InjectedFault("CABLEPATH_INJECT_KILL", motion_.name, part, indices[j])) ::raise(SIGKILL);
-      if (InjectedFault("CABLEPATH_INJECT_HANG", motion_.name, part, indices[j]))
-        for (;;) ::pause();
+      InjectedProcessFaults(motion_.name, part, indices[j]);
       together.push_back(jobs[j]);
       slot.push_back(j);
     }

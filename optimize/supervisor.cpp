@@ -236,25 +236,22 @@ int RunSupervised(const std::function<int(const std::set<PvKey>& isolate)>& work
                 << " restarts already, giving up\n";
       return 3;
     }
-    if (end.hung && end.hung_count > 1) {
-      // The watch names PVs stepped together: which of them hung is not known. As after a crash
-      // with several in flight, they are simulated again one at a time, so a hang names one.
-      bool named = false;
-      for (const auto& f : in_flight)
-        named |= TextDigest(f.first->name) == end.hung_checkpoint && f.second == end.hung_index;
-      if (!named) continue;  // the group finished as it was stopped: its records stand
-      for (const auto& [id, index] : in_flight) isolate.insert({id->name, index});
-      std::cerr << "cablepath optimize: warning: " << end.hung_count << " PVs stepped together from PV "
-                << end.hung_index << " gave no result after " << end.hung_seconds
-                << " s; the PVs in flight are simulated again one at a time\n";
-      continue;
-    }
     if (end.hung) {
-      // The watch names the PV: it alone fails; the others in flight are simulated again.
+      // The PV the watch names (the first of a group stepped together), if still in flight.
       const std::pair<const CheckpointId*, int64_t>* hung = nullptr;
       for (const auto& f : in_flight)
         if (TextDigest(f.first->name) == end.hung_checkpoint && f.second == end.hung_index) hung = &f;
       if (hung == nullptr) continue;  // it finished as it was stopped: its record stands
+      if (end.hung_count > 1) {
+        // PVs stepped together: which of them hung is not known. As after a crash with several in
+        // flight, they are simulated again one at a time, so that a hang names one.
+        for (const auto& [id, index] : in_flight) isolate.insert({id->name, index});
+        std::cerr << "cablepath optimize: warning: " << end.hung_count << " PVs stepped together from PV "
+                  << end.hung_index << " gave no result after " << end.hung_seconds
+                  << " s; the PVs in flight are simulated again one at a time\n";
+        continue;
+      }
+      // One PV: it alone fails; the others in flight are simulated again.
       std::ostringstream why;
       why << "no result after " << end.hung_seconds << " s (the PV time-out, --pv-timeout, is " << options.pv_timeout
           << " s): the worker was stopped";
