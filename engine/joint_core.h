@@ -7,8 +7,9 @@
 // al. 2018): (J W J^T + alpha~') dlambda = rhs, block tridiagonal along the chain (6x6 blocks),
 // factorised by block Cholesky in one forward sweep and solved back (engine/solver.cpp has the
 // Eigen form of the same blocks for the static solve). Its parts:
-//   Tension, Bodies   per body, the joints' tension h^2 K from the poses at the substep's start,
-//                     the rotation, (I_w + h^2 K)^-1 and the motion this substep;
+//   Tension, Bodies   per body, the joints' tension h^2 K from the poses at the substep's start
+//                     (formed by the substep's first solve, reused by the others), the rotation,
+//                     (I_w + h^2 K)^-1 and the motion this substep;
 //   Rows              per joint, C(x) and the Jacobian blocks;
 //   AssembleJoint     D_j, r_j and the coupling E_j of joint j from its Jacobian blocks
 //                     (J_a = [[-rt, ba], [0, -g]], J_b = [[rt, bb], [0, g]], W = diag(w I, I_w^-1)):
@@ -16,7 +17,8 @@
 //                       BR = g (Ia + Ib) g^T,  E_j = J_{j,b} W_{j+1} J_{j+1,a}^T;
 //   FactorJoint       L_j L_j^T = D_j - Y_{j-1}^T Y_{j-1}, z_j = L_j^-1 (r_j - Y_{j-1}^T z_{j-1}),
 //                     Y_j = L_j^-1 E_j;
-//   BackSubstitute    dlambda_j = L_j^-T (z_j - Y_j dlambda_{j+1}), from the last joint back;
+//   BackSubstitute    dlambda_j = L_j^-T (z_j - Y_j dlambda_{j+1}), from the last joint back,
+//                     and lambda_j += dlambda_j;
 //   Corrections       dx_i = W_i (J_{i-1,b}^T dl_{i-1} + J_{i,a}^T dl_i) on every free body.
 // Inputs and outputs are flat arrays of V (CoreArrays), filled and read lane by lane by the step.
 // Not installed: not part of the API.
@@ -60,6 +62,8 @@ struct CoreArrays {
         p_prev(nb),
         q(nb),
         q_prev(nb),
+        v(nb),
+        w(nb),
         tension(nb),
         rot(nb),
         inv_inertia(nb),
@@ -81,12 +85,20 @@ struct CoreArrays {
   // tension h^2 K (kg m^2, world; zero where none), from the poses at the substep's start.
   Array<std::array<V, 3>> p, p_prev;
   Array<std::array<V, 4>> q, q_prev;
+  // Per body, the step's (engine/body_stages.h; the core neither reads nor writes them):
+  // velocity, angular velocity (world).
+  Array<std::array<V, 3>> v, w;
   Array<Blk3<V>> tension;
+  // Whether `tension` is that of p_prev, q_prev as they are: the step clears it at each substep's
+  // start, and the solves that follow in the substep (while a contact pushes) reuse the tension
+  // the first formed, the poses at the substep's start being the same.
+  bool tension_ready = false;
   // Per body: rotation matrix, rotational inverse inertia (I_w + h^2 K)^-1 (world; zero for
   // kinematic bodies), motion this substep (dp, rotation vector); out: the pose moved by dx.
   Array<Blk3<V>> rot, inv_inertia;
   Array<Col6<V>> delta, dx;
-  // Per joint: Jacobian blocks and C(x); in: the multipliers so far this substep.
+  // Per joint: Jacobian blocks and C(x); in: the multipliers so far this substep, out: with dlambda
+  // added.
   Array<RowsOf<V>> rows;
   Array<Col6<V>> constraint, lambda;
   // The factorisation, per joint: Y_j row-major, L_j packed by rows (i (i + 1) / 2 + k), 1 / L_ii,
@@ -199,16 +211,20 @@ CABLEPATH_LANE_INLINE void AddTension(const ChainModel& m, CoreArrays<V>& ca, in
     }
 }
 
+// Each body's rotation at the substep's start is formed once, into `rot` (which Bodies then
+// fills with the rotations now).
 template <class V>
 CABLEPATH_LANE_INLINE void Tension(const ChainModel& m, CoreArrays<V>& ca, double h2) {
   const int nb = m.num_bodies();
-  for (int i = 0; i < nb; ++i) ca.tension[i].fill(V{});
+  for (int i = 0; i < nb; ++i) {
+    ca.tension[i].fill(V{});
+    RotationOf(ca.q_prev[i], ca.rot[i]);
+  }
   for (int j = 0; j < m.num_joints(); ++j) {
     if (!m.isotropic_translation(j)) continue;
     const int a = j, b = j + 1;
-    Blk3<V> ra, rb;
-    RotationOf(ca.q_prev[a], ra);
-    RotationOf(ca.q_prev[b], rb);
+    const Blk3<V>& ra = ca.rot[a];
+    const Blk3<V>& rb = ca.rot[b];
     const Vec3& an_a = m.anchor_a(j);
     const Vec3& an_b = m.anchor_b(j);
     const double inv_alpha = 1.0 / m.compliance(j)[0];
@@ -507,7 +523,10 @@ CABLEPATH_LANE_INLINE void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca
       _Pragma("GCC unroll 6") for (int k = i + 1; k < 6; ++k) t = t - l[Tri(k, i)] * x[k];
       x[i] = t * ca.inv_diag[j][i];
     }
-    _Pragma("GCC unroll 6") for (int k = 0; k < 6; ++k) ca.dlambda[j][k] = x[k];
+    _Pragma("GCC unroll 6") for (int k = 0; k < 6; ++k) {
+      ca.dlambda[j][k] = x[k];
+      ca.lambda[j][k] = ca.lambda[j][k] + x[k];
+    }
   }
   for (int i = 0; i < nb; ++i) {
     if (m.kinematic(i)) continue;
@@ -556,7 +575,8 @@ CABLEPATH_LANE_INLINE void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca
 template <class V>
 CABLEPATH_LANE_INLINE void SolveCore(const ChainModel& m, CoreArrays<V>& ca, double h, bool damped, int* failed_joint) {
   const int nj = m.num_joints();
-  Tension(m, ca, h * h);
+  if (!ca.tension_ready) Tension(m, ca, h * h);
+  ca.tension_ready = true;
   Bodies(m, ca);
   Rows(m, ca);
   for (int j = 0; j < nj; ++j) {

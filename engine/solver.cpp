@@ -1,6 +1,7 @@
 #include "engine/solver.h"
 
 #include "engine/stages.h"
+#include "engine/body_stages.h"
 
 #include <cmath>
 #include <sstream>
@@ -15,6 +16,7 @@ using internal::JointRows;
 using internal::RowsOf;
 using internal::Scratch;
 namespace core = internal::core;
+namespace bodies = internal::bodies;
 
 void StepOptions::Validate() const {
   auto fail = [](const char* name, double v) {
@@ -508,20 +510,41 @@ void ApplyLane(const ChainModel& m, ChainState& s, Scratch& ws, const CoreArrays
     for (int k = 0; k < 4; ++k) s.q[i].coeffs()[k] = Get(ca.q[i][k], l);
   }
   for (int j = 0; j < m.num_joints(); ++j)
-    for (int k = 0; k < 6; ++k) ws.lambda[j][k] += Get(ca.dlambda[j][k], l);
+    for (int k = 0; k < 6; ++k) ws.lambda[j][k] = Get(ca.lambda[j][k], l);
   if (ws.contacts.empty()) return;
   for (int i = 0; i < nb; ++i)
     for (int r = 0; r < 3; ++r)
       for (int c = 0; c < 3; ++c) ws.inv_inertia_world[i](r, c) = Get(ca.inv_inertia[i][3 * r + c], l);
 }
 
-#if defined(__GNUC__)
-__attribute__((flatten))
-#endif
-static void
-SolveCoreOne(const ChainModel& m, CoreArrays<double>& ca, double h, bool damped, int* failed_joint) {
-  core::SolveCore(m, ca, h, damped, failed_joint);
-}
+// The step's kernels on the arrays: the joint solve's core (engine/joint_core.h) and the per-body
+// stages (engine/body_stages.h). Built once for one chain (V = double) and twice for four lanes
+// (the x86-64 baseline, SSE2, and AVX2, chosen once by the CPU: the same operations, so the same
+// bits; tests/engine/solver_test.cpp compares them), each a function that inlines all it calls.
+template <class V>
+struct Kernels {
+  void (*core)(const ChainModel& m, CoreArrays<V>& ca, double h, bool damped, int* failed_joint);
+  void (*predict)(const ChainModel& m, CoreArrays<V>& ca, double h);
+  void (*velocities)(const ChainModel& m, CoreArrays<V>& ca, double h);
+  // unchecked[l]: lane l's state is for CheckState to look at (bodies::Unchecked).
+  void (*unchecked)(const ChainModel& m, const CoreArrays<V>& ca, double max_speed, double max_distance,
+                    bool* unchecked);
+};
+
+#define CABLEPATH_STEP_KERNELS(NAME, V, ATTRIBUTES)                                                                    \
+  ATTRIBUTES void NAME##Core(const ChainModel& m, CoreArrays<V>& ca, double h, bool damped, int* failed) {             \
+    core::SolveCore(m, ca, h, damped, failed);                                                                         \
+  }                                                                                                                    \
+  ATTRIBUTES void NAME##Predict(const ChainModel& m, CoreArrays<V>& ca, double h) { bodies::Predict(m, ca, h); }       \
+  ATTRIBUTES void NAME##Velocities(const ChainModel& m, CoreArrays<V>& ca, double h) { bodies::Velocities(m, ca, h); } \
+  ATTRIBUTES void NAME##Unchecked(const ChainModel& m, const CoreArrays<V>& ca, double max_speed, double max_distance, \
+                                  bool* unchecked) {                                                                   \
+    const auto mask = bodies::Unchecked(m, ca, max_speed, max_distance);                                               \
+    for (int l = 0; l < lanes::kWidthOf<V>; ++l) unchecked[l] = lanes::Holds(mask, l);                                 \
+  }                                                                                                                    \
+  constexpr Kernels<V> NAME{NAME##Core, NAME##Predict, NAME##Velocities, NAME##Unchecked};
+
+CABLEPATH_STEP_KERNELS(kOneChain, double, __attribute__((flatten)) static)
 
 void SolveJoints(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool damped, const StaticTerms* statics) {
   if (statics != nullptr) {
@@ -529,8 +552,9 @@ void SolveJoints(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool
     return;
   }
   FillLane(m, s, ws, ws.core, 0);
+  ws.core.tension_ready = false;
   int failed = -1;
-  SolveCoreOne(m, ws.core, h, damped, &failed);
+  kOneChain.core(m, ws.core, h, damped, &failed);
   ApplyLane(m, s, ws, ws.core, 0);
   ws.factor_failed = failed;
 }
@@ -635,15 +659,19 @@ void CheckContacts(const ChainModel& m, const std::vector<ContactPlane>& contact
   }
 }
 
-// Lane `to` of the core's inputs made a copy of lane `from` (poses, multipliers).
+// Lane `to` of the arrays made a copy of lane `from`: the core's inputs (poses now and at the
+// substep's start, multipliers), and with `velocities` the step's velocities too.
 template <class V>
-void CopyLaneInputs(const ChainModel& m, CoreArrays<V>& ca, int from, int to) {
+void CopyLane(const ChainModel& m, CoreArrays<V>& ca, int from, int to, bool velocities) {
   using lanes::Get;
   using lanes::Put;
   for (int i = 0; i < m.num_bodies(); ++i) {
     for (int k = 0; k < 3; ++k) {
       Put(ca.p[i][k], to, Get(ca.p[i][k], from));
       Put(ca.p_prev[i][k], to, Get(ca.p_prev[i][k], from));
+      if (!velocities) continue;
+      Put(ca.v[i][k], to, Get(ca.v[i][k], from));
+      Put(ca.w[i][k], to, Get(ca.w[i][k], from));
     }
     for (int k = 0; k < 4; ++k) {
       Put(ca.q[i][k], to, Get(ca.q[i][k], from));
@@ -652,6 +680,52 @@ void CopyLaneInputs(const ChainModel& m, CoreArrays<V>& ca, int from, int to) {
   }
   for (int j = 0; j < m.num_joints(); ++j)
     for (int k = 0; k < 6; ++k) Put(ca.lambda[j][k], to, Get(ca.lambda[j][k], from));
+}
+
+// A chain's state and lane l of the arrays, one into the other: every body's pose (p, q), with
+// `velocities` its velocities (v, w) too.
+template <class V>
+void PutState(const ChainModel& m, const ChainState& s, CoreArrays<V>& ca, int l, bool velocities) {
+  using lanes::Put;
+  for (int i = 0; i < m.num_bodies(); ++i) {
+    for (int k = 0; k < 3; ++k) Put(ca.p[i][k], l, s.p[i][k]);
+    for (int k = 0; k < 4; ++k) Put(ca.q[i][k], l, s.q[i].coeffs()[k]);
+    if (!velocities) continue;
+    for (int k = 0; k < 3; ++k) {
+      Put(ca.v[i][k], l, s.v[i][k]);
+      Put(ca.w[i][k], l, s.w[i][k]);
+    }
+  }
+}
+template <class V>
+void GetState(const ChainModel& m, ChainState& s, const CoreArrays<V>& ca, int l, bool velocities) {
+  using lanes::Get;
+  for (int i = 0; i < m.num_bodies(); ++i) {
+    for (int k = 0; k < 3; ++k) s.p[i][k] = Get(ca.p[i][k], l);
+    for (int k = 0; k < 4; ++k) s.q[i].coeffs()[k] = Get(ca.q[i][k], l);
+    if (!velocities) continue;
+    for (int k = 0; k < 3; ++k) {
+      s.v[i][k] = Get(ca.v[i][k], l);
+      s.w[i][k] = Get(ca.w[i][k], l);
+    }
+  }
+}
+// The poses at the substep's start and the multipliers, lane l of the arrays into the scratch
+// (`into`) or back.
+template <class V>
+void MovePrevAndLambda(const ChainModel& m, Scratch& ws, CoreArrays<V>& ca, int l, bool into) {
+  using lanes::Get;
+  using lanes::Put;
+  for (int i = 0; i < m.num_bodies(); ++i) {
+    for (int k = 0; k < 3; ++k)
+      into ? void(ws.p_prev[i][k] = Get(ca.p_prev[i][k], l)) : Put(ca.p_prev[i][k], l, ws.p_prev[i][k]);
+    for (int k = 0; k < 4; ++k)
+      into ? void(ws.q_prev[i].coeffs()[k] = Get(ca.q_prev[i][k], l))
+           : Put(ca.q_prev[i][k], l, ws.q_prev[i].coeffs()[k]);
+  }
+  for (int j = 0; j < m.num_joints(); ++j)
+    for (int k = 0; k < 6; ++k)
+      into ? void(ws.lambda[j][k] = Get(ca.lambda[j][k], l)) : Put(ca.lambda[j][k], l, ws.lambda[j][k]);
 }
 
 // One chain's progress through a step: StepLanes runs the stages for each lane as the step of
@@ -663,22 +737,31 @@ struct Lane {
   StepResult* out = nullptr;
   bool running = false;  // status ok and not ended by a singular joint system
   // This substep: contact planes; a contact pushed; iterations allowed; joint solves done; the
-  // first joint with a failed pivot; kSolve / kLastSolve / kSolved.
-  bool planes = false, pushed = false;
+  // first joint with a failed pivot; kSolve / kLastSolve / kSolved; the lane's arrays kept in
+  // its state and scratch while other lanes solve.
+  bool planes = false, pushed = false, kept = false;
   int iterations = 1, it = 0, singular = -1;
   enum { kSolve, kLastSolve, kSolved } phase = kSolved;
 };
 
 // The step of `n` chains of model m (n = 1 for V = double), each chain's stages in the fixed order
-// of engine/solver.h; `solve_core` runs the joint solve's core on the lanes' arrays `ca`. Every
-// lane's substep alternates joint solves with its contacts exactly as it would alone (while a
-// contact pushes, `contact_iterations` passes and a last joint solve); a lane whose solves are done
-// waits while the others go on, its arrays' lane ignored.
-template <class V, class CoreFn>
-void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, CoreArrays<V>& ca, CoreFn solve_core) {
+// of engine/solver.h. Through the step each running chain's state is lane l of the arrays `ca`
+// (from its ChainState at the start, into it at the end); the per-body stages and the joint
+// solve's core (`kernels`) run on all lanes at once. A chain's state goes to its ChainState
+// only where a stage of its own reads it there: contact detection and the contact passes, a
+// constant load's torque, a stop. Every lane's substep alternates joint solves with its contacts
+// exactly as it would alone (while a contact pushes, `contact_iterations` passes and a last joint
+// solve); a lane whose solves are done keeps its arrays in its state and scratch while the
+// others go on. Lanes without a running chain compute on a copy of a running one's, never on a
+// stopped chain's (perhaps non-finite) values.
+template <class V>
+void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, CoreArrays<V>& ca,
+               const Kernels<V>& kernels) {
+  constexpr int kWidth = lanes::kWidthOf<V>;
   const int nb = m.num_bodies();
   const int nj = m.num_joints();
   const double h = o.dt / o.substeps;
+  int first = -1;  // a running lane, the source of the others' copies
   for (int l = 0; l < n; ++l) {
     Lane& ln = chains[l];
     if (ln.out != nullptr) {
@@ -691,62 +774,109 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
     if (!ln.running) continue;
     for (int i = 0; i < nb; ++i) ln.ws->kin_start[i] = Pose{ln.s->p[i], ln.s->q[i]};
     ln.ws->substep_h = h;
+    PutState(m, *ln.s, ca, l, true);
+    if (first < 0) first = l;
   }
-  // The joint solve's core forms the joints' tension itself (engine/joint_core.h); Predict needs
-  // it only for bodies under a constant load's torque.
+  auto copy_to_idle = [&](bool velocities) {
+    for (int l = 0; l < kWidth; ++l)
+      if (l != first && (l >= n || !chains[l].running)) CopyLane(m, ca, first, l, velocities);
+  };
+  if (first >= 0) copy_to_idle(true);
+  // A constant load's torque needs the joints' tension of the chain's own state (Predict's):
+  // such chains are predicted by the stage on their ChainState.
   bool load_torque = false;
   for (int i = 0; i < nb && !load_torque; ++i) load_torque = LoadTorque(m, i);
-  for (int sub = 0; sub < o.substeps; ++sub) {
+  for (int sub = 0; sub < o.substeps && first >= 0; ++sub) {
+    const double frac = static_cast<double>(sub + 1) / o.substeps;
+    if (!load_torque) kernels.predict(m, ca, h);
     for (int l = 0; l < n; ++l) {
       Lane& ln = chains[l];
       if (!ln.running) continue;
       ChainState& s = *ln.s;
       Scratch& ws = *ln.ws;
-      if (load_torque) TensionStiffness(m, s, ws);
-      Predict(m, s, ws, h, static_cast<double>(sub + 1) / o.substeps);
+      if (load_torque) {
+        GetState(m, s, ca, l, true);
+        TensionStiffness(m, s, ws);
+        Predict(m, s, ws, h, frac);
+        PutState(m, s, ca, l, true);
+        MovePrevAndLambda(m, ws, ca, l, false);
+      } else {
+        // Prescribed poses: linear in position, slerp in orientation over the step (Predict's).
+        for (int i = 0; i < nb; ++i) {
+          if (!m.kinematic(i)) continue;
+          const Pose& a = ws.kin_start[i];
+          const Pose& b = s.kinematic_target[i];
+          const Vec3 pk = a.p + frac * (b.p - a.p);
+          const Quat qk = a.q.slerp(frac, b.q).normalized();
+          for (int k = 0; k < 3; ++k) lanes::Put(ca.p[i][k], l, pk[k]);
+          for (int k = 0; k < 4; ++k) lanes::Put(ca.q[i][k], l, qk.coeffs()[k]);
+        }
+      }
       ws.contacts.clear();
       if (ln.source != nullptr) {
+        GetState(m, s, ca, l, false);
         ln.source->Detect(m, s, ws.contacts);
         CheckContacts(m, ws.contacts);
       }
       ws.contact_lambda.assign(ws.contacts.size(), ContactLambda{});
-      for (int j = 0; j < nj; ++j) ws.lambda[j].setZero();
       // Planes that no body reaches (speculative ones, within the margin) leave the substep a free one.
       ln.planes = !ws.contacts.empty();
+      if (ln.planes) MovePrevAndLambda(m, ws, ca, l, true);  // the friction's slip reads the poses before
       ln.iterations = ln.planes ? o.contact_iterations : o.iterations;
       ln.it = 0;
       ln.pushed = false;
+      ln.kept = false;
       ln.singular = -1;
       ln.phase = Lane::kSolve;
     }
-    // Joint solves, all lanes that need one at once, until every lane's are done.
+    for (int j = 0; j < nj; ++j) ca.lambda[j].fill(V{});
+    // Joint solves, all lanes that need one at once, until every lane's are done. The first forms
+    // the joints' tension from the poses at the substep's start; the others reuse it
+    // (CoreArrays::tension_ready): a lane's inputs at the substep's start are the same in each.
+    ca.tension_ready = false;
     for (;;) {
-      int first = -1;  // the first lane that solves this round
+      int solver = -1;  // the first lane that solves this round
       bool solving[lanes::kLanes] = {};
       for (int l = 0; l < n; ++l) {
-        Lane& ln = chains[l];
+        const Lane& ln = chains[l];
         if (!ln.running || ln.phase == Lane::kSolved) continue;
-        FillLane(m, *ln.s, *ln.ws, ca, l);
         solving[l] = true;
-        if (first < 0) first = l;
+        if (solver < 0) solver = l;
       }
-      if (first < 0) break;
-      // The other lanes compute on a copy of the first's inputs, never on a stopped chain's
-      // (perhaps non-finite) ones: no floating-point exception is raised for a result unused.
-      for (int l = 0; l < lanes::kWidthOf<V>; ++l)
-        if (!solving[l]) CopyLaneInputs(m, ca, first, l);
+      if (solver < 0) break;
+      // A lane done with its solves keeps its arrays aside; it and every lane without a running
+      // chain then compute on a copy of the first solving lane's inputs.
+      for (int l = 0; l < kWidth; ++l) {
+        if (solving[l]) continue;
+        if (l < n && chains[l].running && !chains[l].kept) {
+          GetState(m, *chains[l].s, ca, l, false);
+          MovePrevAndLambda(m, *chains[l].ws, ca, l, true);
+          chains[l].kept = true;
+        }
+        CopyLane(m, ca, solver, l, false);
+      }
       int failed[lanes::kLanes] = {-1, -1, -1, -1};
-      solve_core(m, ca, h, true, failed);
+      kernels.core(m, ca, h, true, failed);
       for (int l = 0; l < n; ++l) {
         Lane& ln = chains[l];
-        if (!ln.running || ln.phase == Lane::kSolved) continue;
-        ApplyLane(m, *ln.s, *ln.ws, ca, l);
+        if (!solving[l]) continue;
         if (ln.singular < 0) ln.singular = failed[l];
         if (ln.phase == Lane::kLastSolve) {
           ln.phase = Lane::kSolved;
           continue;
         }
-        if (ln.planes) ln.pushed = SolveContacts(m, *ln.s, *ln.ws, h, o.max_depenetration_speed * h) || ln.pushed;
+        if (ln.planes) {
+          // The contact pass on the chain's state, with the joint solve's rotational inverse
+          // inertias (with the joints' tension).
+          ChainState& s = *ln.s;
+          Scratch& ws = *ln.ws;
+          GetState(m, s, ca, l, false);
+          for (int i = 0; i < nb; ++i)
+            for (int r = 0; r < 3; ++r)
+              for (int c = 0; c < 3; ++c) ws.inv_inertia_world[i](r, c) = lanes::Get(ca.inv_inertia[i][3 * r + c], l);
+          ln.pushed = SolveContacts(m, s, ws, h, o.max_depenetration_speed * h) || ln.pushed;
+          PutState(m, s, ca, l, false);
+        }
         const bool done = (!ln.pushed && ln.it + 1 >= o.iterations) || ln.it + 1 >= ln.iterations;
         ++ln.it;
         if (done) ln.phase = ln.pushed ? Lane::kLastSolve : Lane::kSolved;
@@ -754,39 +884,60 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
     }
     for (int l = 0; l < n; ++l) {
       Lane& ln = chains[l];
-      if (!ln.running) continue;
+      if (!ln.running || !ln.kept) continue;
+      PutState(m, *ln.s, ca, l, false);
+      MovePrevAndLambda(m, *ln.ws, ca, l, false);
+      ln.kept = false;
+    }
+    // A singular joint system stops its chain, its velocities those of the prediction.
+    bool stopped = false;
+    for (int l = 0; l < n; ++l) {
+      Lane& ln = chains[l];
+      if (!ln.running || ln.singular < 0) continue;
       ChainState& s = *ln.s;
-      Scratch& ws = *ln.ws;
-      if (ln.singular >= 0) {
-        ln.running = false;
-        CheckState(m, s, o);  // a non-finite state (the usual cause) is reported as such
-        if (!s.status.ok()) continue;
-        s.status = {SimCode::kSingular, s.step, ln.singular,
-                    "singular joint system at step " + std::to_string(s.step) + ", joint " +
-                        std::to_string(ln.singular)};
-        continue;
-      }
-      UpdateVelocities(m, s, ws, h);
-      if (ln.out != nullptr) {
-        StepResult& out = *ln.out;
-        // Joint reactions (Eq. 1's force and torque) from the multipliers: f = lambda / h^2.
-        const double inv_h2 = 1.0 / (h * h);
-        for (int j = 0; j < nj; ++j) out.joint_force[j] = ws.lambda[j] * inv_h2;
-        for (size_t k = 0; k < ws.contacts.size(); ++k) out.impulse[ws.contacts[k].body] += ws.contact_lambda[k].n / h;
-        if (sub + 1 == o.substeps) {
-          out.contacts.assign(ws.contacts.begin(), ws.contacts.end());
-          out.contact_impulse.resize(ws.contacts.size());
-          for (size_t k = 0; k < ws.contacts.size(); ++k)
-            out.contact_impulse[k] = ContactImpulse{ws.contact_lambda[k].n / h, ws.contact_lambda[k].t / h};
-        }
+      GetState(m, s, ca, l, true);
+      ln.running = false;
+      stopped = true;
+      CheckState(m, s, o);  // a non-finite state (the usual cause) is reported as such
+      if (!s.status.ok()) continue;
+      s.status = {SimCode::kSingular, s.step, ln.singular,
+                  "singular joint system at step " + std::to_string(s.step) + ", joint " + std::to_string(ln.singular)};
+    }
+    if (stopped) {
+      first = -1;
+      for (int l = 0; l < n && first < 0; ++l)
+        if (chains[l].running) first = l;
+      if (first < 0) break;
+      copy_to_idle(true);
+    }
+    kernels.velocities(m, ca, h);
+    // Joint reactions (Eq. 1's force and torque) from the multipliers: f = lambda / h^2.
+    const double inv_h2 = 1.0 / (h * h);
+    for (int l = 0; l < n; ++l) {
+      Lane& ln = chains[l];
+      if (!ln.running || ln.out == nullptr) continue;
+      StepResult& out = *ln.out;
+      const Scratch& ws = *ln.ws;
+      for (int j = 0; j < nj; ++j)
+        for (int k = 0; k < 6; ++k) out.joint_force[j][k] = lanes::Get(ca.lambda[j][k], l) * inv_h2;
+      for (size_t k = 0; k < ws.contacts.size(); ++k) out.impulse[ws.contacts[k].body] += ws.contact_lambda[k].n / h;
+      if (sub + 1 == o.substeps) {
+        out.contacts.assign(ws.contacts.begin(), ws.contacts.end());
+        out.contact_impulse.resize(ws.contacts.size());
+        for (size_t k = 0; k < ws.contacts.size(); ++k)
+          out.contact_impulse[k] = ContactImpulse{ws.contact_lambda[k].n / h, ws.contact_lambda[k].t / h};
       }
     }
   }
+  // Stage 6: the state back in each chain, checked where the arrays show a lane near a bound.
+  bool unchecked[lanes::kLanes] = {};
+  kernels.unchecked(m, ca, o.max_speed, o.max_distance, unchecked);
   for (int l = 0; l < n; ++l) {
     Lane& ln = chains[l];
     if (ln.running) {
+      GetState(m, *ln.s, ca, l, true);
       ln.s->time += o.dt;
-      CheckState(m, *ln.s, o);
+      if (unchecked[l]) CheckState(m, *ln.s, o);
       ++ln.s->step;
     }
     if (ln.out != nullptr) ln.out->status = ln.s->status;
@@ -804,25 +955,16 @@ const SimStatus& StepImpl(const ChainModel& m, ChainState& s, const StepOptions&
   lane.ws = &ws;
   lane.source = source;
   lane.out = out;
-  StepLanes<double>(m, o, &lane, 1, ws.core, SolveCoreOne);
+  StepLanes<double>(m, o, &lane, 1, ws.core, kOneChain);
   return s.status;
 }
 
-// The core on four lanes, built twice: for the x86-64 baseline (SSE2) and for AVX2, chosen once by
-// the CPU (the same operations, so the same bits; tests/engine/solver_test.cpp compares them).
-using PackCore = void (*)(const ChainModel&, CoreArrays<lanes::Pack>&, double, bool, int*);
-#if defined(__GNUC__)
-__attribute__((flatten))
-#endif
-void SolveCoreBaseline(const ChainModel& m, CoreArrays<lanes::Pack>& ca, double h, bool damped, int* failed) {
-  core::SolveCore(m, ca, h, damped, failed);
-}
+// The kernels on four lanes (Kernels above).
+CABLEPATH_STEP_KERNELS(kPackBaseline, lanes::Pack, __attribute__((flatten)))
 #if defined(__GNUC__) && defined(__x86_64__)
-__attribute__((flatten, target("avx2"))) void SolveCoreAvx2(const ChainModel& m, CoreArrays<lanes::Pack>& ca, double h,
-                                                            bool damped, int* failed) {
-  core::SolveCore(m, ca, h, damped, failed);
-}
+CABLEPATH_STEP_KERNELS(kPackAvx2, lanes::Pack, __attribute__((flatten, target("avx2"))))
 #endif
+#undef CABLEPATH_STEP_KERNELS
 
 }  // namespace
 
@@ -851,13 +993,13 @@ int forced_core = -1;  // tests only: -1 by the CPU, 0 baseline, 1 AVX2
 }
 void ForceBatchCore(int which) { forced_core = which; }
 
-static PackCore ChooseCore() {
+static const Kernels<lanes::Pack>& ChooseKernels() {
 #if defined(__GNUC__) && defined(__x86_64__)
   static const bool cpu_avx2 = BatchCoreAvx2Available();  // asked once
   const bool avx2 = forced_core < 0 ? cpu_avx2 : forced_core == 1;
-  if (avx2) return SolveCoreAvx2;
+  if (avx2) return kPackAvx2;
 #endif
-  return SolveCoreBaseline;
+  return kPackBaseline;
 }
 
 }  // namespace internal
@@ -907,7 +1049,7 @@ void StepBatch(const ChainModel& m, std::span<ChainState* const> states, const S
     chains[l].source = sources.empty() ? nullptr : sources[l];
     chains[l].out = results.empty() ? nullptr : results[l];
   }
-  StepLanes<lanes::Pack>(m, o, chains, n, bs.arrays, internal::ChooseCore());
+  StepLanes<lanes::Pack>(m, o, chains, n, bs.arrays, internal::ChooseKernels());
 }
 
 }  // namespace cablepath

@@ -1,5 +1,8 @@
-// cablepath engine (internal): the named stages of the step (engine/solver.h), shared by Step and
-// by the static equilibrium solve (engine/equilibrium.h). Not installed: not part of the API.
+// cablepath engine (internal): the named stages of the step (engine/solver.h), on one ChainState:
+// shared by the step and by the static equilibrium solve (engine/equilibrium.h). The step runs
+// stages 1, 5 and 6 on its arrays (engine/body_stages.h: the same bits), and these forms where a
+// stage needs the chain's own state (a constant load's torque, a stop). Not installed: not part
+// of the API.
 #pragma once
 
 #include "engine/scratch.h"
@@ -44,7 +47,8 @@ void SolveJoints(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool
 // depenetration per substep beyond the obstacle's own approach.
 // Returns whether any contact pushes (a normal multiplier > 0) after the pass.
 bool SolveContacts(const ChainModel& m, ChainState& s, Scratch& ws, double h, double max_push);
-// Stage 5. v = (x - x_prev) / h.
+// Stage 5. v = (x - x_prev) / h (the step's is engine/body_stages.h's Velocities; this form is
+// the one that is tested against).
 void UpdateVelocities(const ChainModel& m, ChainState& s, const Scratch& ws, double h);
 // Stage 6. Finite and bounded, else s.status names the step and body.
 void CheckState(const ChainModel& m, ChainState& s, const StepOptions& o);

@@ -1,0 +1,253 @@
+// The step's per-body stages on the arrays (engine/body_stages.h) against the stages they stand
+// for: engine/math.h's quaternion helpers and engine/solver.cpp's Predict, UpdateVelocities and
+// CheckState on a ChainState. The reference is the Eigen form; the arrays' form must give its bits
+// exactly (memcmp), for one chain (double) and for four lanes (Pack), each lane its own input.
+#include "engine/body_stages.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "engine/chain.h"
+#include "engine/math.h"
+#include "engine/scratch.h"
+#include "engine/stages.h"
+
+#pragma GCC diagnostic ignored "-Wpsabi"  // Packs by value in the test's own helpers
+
+namespace cablepath {
+namespace {
+
+using internal::CoreArrays;
+using lanes::Pack;
+
+bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+// Random unit quaternions, rotation vectors over many scales, positions and velocities.
+struct Sampler {
+  std::mt19937_64 rng{20261215};
+  std::uniform_real_distribution<double> u{-1.0, 1.0};
+  Quat Rotation() {
+    Quat q(u(rng), u(rng), u(rng), u(rng));
+    q.normalize();
+    return q;
+  }
+  Vec3 Vector(double scale) { return scale * Vec3(u(rng), u(rng), u(rng)); }
+  double Scale() { return std::pow(10.0, -6.0 + 6.0 * (0.5 + 0.5 * u(rng))); }  // 1e-6 .. 1
+};
+
+std::array<double, 4> Coeffs(const Quat& q) { return {q.x(), q.y(), q.z(), q.w()}; }
+
+TEST(BodyStages, QuaternionProductRotationAndDeltaGiveEigensBits) {
+  Sampler s;
+  for (int trial = 0; trial < 2000; ++trial) {
+    // Four inputs, one per lane; the double form on lane 0's.
+    Quat a[4], b[4];
+    Vec3 dtheta[4];
+    std::array<Pack, 4> pa, pb, pq;
+    Pack pd[3];
+    for (int l = 0; l < 4; ++l) {
+      a[l] = s.Rotation();
+      b[l] = s.Rotation();
+      dtheta[l] = s.Vector(s.Scale());
+      for (int k = 0; k < 4; ++k) {
+        pa[k][l] = Coeffs(a[l])[k];
+        pb[k][l] = Coeffs(b[l])[k];
+      }
+      for (int k = 0; k < 3; ++k) pd[k][l] = dtheta[l][k];
+    }
+    const std::array<Pack, 4> prod = internal::bodies::EigenQuatMul(pa, pb);
+    pq = pb;
+    internal::bodies::ApplyRotation(pq, pd);
+    // RotationDelta(a, b): 2 vec(a b^*) the short way.
+    const std::array<Pack, 4> delta =
+        internal::core::ShortWay(internal::bodies::EigenQuatMul(pa, internal::core::Conj(pb)));
+    for (int l = 0; l < 4; ++l) {
+      const std::string what = "trial " + std::to_string(trial) + ", lane " + std::to_string(l);
+      const Quat ref_prod = a[l] * b[l];
+      Quat ref_rot = b[l];
+      ApplyRotation(ref_rot, dtheta[l]);
+      const Vec3 ref_delta = RotationDelta(a[l], b[l]);
+      for (int k = 0; k < 4; ++k) {
+        ASSERT_TRUE(SameBits(prod[k][l], Coeffs(ref_prod)[k])) << what << ", product " << k;
+        ASSERT_TRUE(SameBits(pq[k][l], Coeffs(ref_rot)[k])) << what << ", rotated " << k;
+      }
+      for (int k = 0; k < 3; ++k) ASSERT_TRUE(SameBits(2.0 * delta[k][l], ref_delta[k])) << what << ", delta " << k;
+    }
+    // One chain: the same helpers over double.
+    std::array<double, 4> q1 = Coeffs(b[0]);
+    const double d1[3] = {dtheta[0][0], dtheta[0][1], dtheta[0][2]};
+    internal::bodies::ApplyRotation(q1, d1);
+    Quat ref = b[0];
+    ApplyRotation(ref, dtheta[0]);
+    for (int k = 0; k < 4; ++k) ASSERT_TRUE(SameBits(q1[k], Coeffs(ref)[k])) << "trial " << trial << ", double " << k;
+  }
+}
+
+// A hanging rope: a clamp (kinematic), free bodies with a tip force (no torque: on its centre).
+ChainModel Rope(int n) {
+  std::vector<BodySpec> bodies(n + 1);
+  bodies[0].kinematic = true;
+  for (int i = 1; i <= n; ++i) {
+    bodies[i].mass = 4e-4 * (1.0 + 0.01 * i);
+    bodies[i].inertia = Vec3(3e-9, 1e-8, 1e-8);
+  }
+  bodies[n].force = Vec3(0.001, -0.002, -0.01);
+  std::vector<JointSpec> joints(n);
+  for (auto& j : joints) {
+    j.anchor_a = Vec3(0.0025, 0, 0);
+    j.anchor_b = Vec3(-0.0025, 0, 0);
+    j.stiffness << 1e7, 1e7, 1e7, 1.5, 7.1e-2, 7.1e-2;
+    j.damping << 5e2, 5e2, 5e2, 5e-2, 5e-2, 5e-2;
+  }
+  joints[0].anchor_a = Vec3::Zero();
+  return ChainModel(bodies, joints, Vec3(0, 0, -9.8));
+}
+
+ChainState RandomState(int nb, Sampler& s) {
+  ChainState st = ChainState::AtRest(std::vector<Pose>(nb));
+  for (int i = 0; i < nb; ++i) {
+    st.p[i] = s.Vector(0.5);
+    st.q[i] = s.Rotation();
+    st.v[i] = s.Vector(s.Scale());
+    st.w[i] = s.Vector(10.0 * s.Scale());
+  }
+  return st;
+}
+
+template <class V>
+void Load(const ChainState& s, CoreArrays<V>& ca, int l) {
+  for (size_t i = 0; i < s.p.size(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      lanes::Put(ca.p[i][k], l, s.p[i][k]);
+      lanes::Put(ca.v[i][k], l, s.v[i][k]);
+      lanes::Put(ca.w[i][k], l, s.w[i][k]);
+    }
+    for (int k = 0; k < 4; ++k) lanes::Put(ca.q[i][k], l, s.q[i].coeffs()[k]);
+  }
+}
+
+// Lane l of the arrays is the state `s` (p, q, v, w) and the poses before (p_prev, q_prev).
+template <class V>
+void ExpectLaneIs(const ChainModel& m, const CoreArrays<V>& ca, int l, const ChainState& s,
+                  const internal::Scratch& ws, const std::string& what) {
+  for (int i = 0; i < m.num_bodies(); ++i) {
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_TRUE(SameBits(lanes::Get(ca.p[i][k], l), s.p[i][k])) << what << ", p body " << i;
+      EXPECT_TRUE(SameBits(lanes::Get(ca.v[i][k], l), s.v[i][k])) << what << ", v body " << i;
+      EXPECT_TRUE(SameBits(lanes::Get(ca.w[i][k], l), s.w[i][k])) << what << ", w body " << i;
+      EXPECT_TRUE(SameBits(lanes::Get(ca.p_prev[i][k], l), ws.p_prev[i][k])) << what << ", p_prev body " << i;
+    }
+    for (int k = 0; k < 4; ++k) {
+      EXPECT_TRUE(SameBits(lanes::Get(ca.q[i][k], l), s.q[i].coeffs()[k])) << what << ", q body " << i;
+      EXPECT_TRUE(SameBits(lanes::Get(ca.q_prev[i][k], l), ws.q_prev[i].coeffs()[k])) << what << ", q_prev " << i;
+    }
+  }
+}
+
+// Predict then (the poses moved as a joint solve would) Velocities, on four lanes and on one
+// chain, against the stages on each ChainState. The kinematic clamp keeps its pose in the arrays
+// (the step writes its prescribed one); the reference's is set to the same.
+TEST(BodyStages, PredictAndVelocitiesGiveTheStagesBits) {
+  const ChainModel m = Rope(24);
+  const int nb = m.num_bodies();
+  const double h = 1e-3;
+  Sampler s;
+  CoreArrays<Pack> ca(nb, m.num_joints());
+  CoreArrays<double> one(nb, m.num_joints());
+  for (int trial = 0; trial < 20; ++trial) {
+    std::vector<ChainState> ref;
+    std::vector<internal::Scratch> ws;
+    for (int l = 0; l < 4; ++l) {
+      ref.push_back(RandomState(nb, s));
+      ws.emplace_back(m);
+      Load(ref[l], ca, l);
+      for (int i = 0; i < nb; ++i) ws[l].kin_start[i] = Pose{ref[l].p[i], ref[l].q[i]};
+      ref[l].kinematic_target = std::vector<Pose>(ws[l].kin_start.begin(), ws[l].kin_start.end());
+    }
+    Load(ref[0], one, 0);
+    internal::bodies::Predict(m, ca, h);
+    internal::bodies::Predict(m, one, h);
+    for (int l = 0; l < 4; ++l) {
+      stages::Predict(m, ref[l], ws[l], h, 1.0);
+      ref[l].p[0] = ws[l].kin_start[0].p;
+      ref[l].q[0] = ws[l].kin_start[0].q;
+    }
+    for (int l = 0; l < 4; ++l) ExpectLaneIs(m, ca, l, ref[l], ws[l], "predict, lane " + std::to_string(l));
+    ExpectLaneIs(m, one, 0, ref[0], ws[0], "predict, one chain");
+    // The poses moved (as by the joint solve), then the velocities.
+    for (int l = 0; l < 4; ++l)
+      for (int i = 1; i < nb; ++i) {
+        ref[l].p[i] += s.Vector(1e-4);
+        ApplyRotation(ref[l].q[i], s.Vector(1e-2));
+      }
+    for (int l = 0; l < 4; ++l) Load(ref[l], ca, l);
+    Load(ref[0], one, 0);
+    internal::bodies::Velocities(m, ca, h);
+    internal::bodies::Velocities(m, one, h);
+    for (int l = 0; l < 4; ++l) stages::UpdateVelocities(m, ref[l], ws[l], h);
+    for (int l = 0; l < 4; ++l) ExpectLaneIs(m, ca, l, ref[l], ws[l], "velocities, lane " + std::to_string(l));
+    ExpectLaneIs(m, one, 0, ref[0], ws[0], "velocities, one chain");
+    if (HasFailure()) return;
+  }
+}
+
+// Every lane CheckState would stop is marked (a NaN, an infinity, a speed or a distance just past
+// its bound), and a lane clearly inside its bounds is not.
+TEST(BodyStages, UncheckedMarksEveryLaneTheCheckWouldStop) {
+  const ChainModel m = Rope(8);
+  const int nb = m.num_bodies();
+  StepOptions o;
+  o.max_speed = 50.0;
+  o.max_distance = 20.0;
+  const double nan = std::numeric_limits<double>::quiet_NaN(), inf = std::numeric_limits<double>::infinity();
+  Sampler s;
+  // Cases: lane 0 inside its bounds; then one value made bad in one body.
+  auto variant = [&](int c, ChainState& st) {
+    const int i = 1 + c % (nb - 1);
+    const double over = 1.0 + 1e-12;
+    switch (c % 6) {
+      case 0: st.v[i] = Vec3(o.max_speed * over, 0, 0); break;
+      case 1: st.p[i] = Vec3(0, 0, -o.max_distance * over); break;
+      case 2: st.q[i].coeffs()[c % 4] = nan; break;
+      case 3: st.w[i][c % 3] = inf; break;
+      case 4: st.v[i] = Vec3(0, o.max_speed * (1.0 - 1e-6), 0); break;  // inside
+      default: st.p[i][c % 3] = -inf; break;
+    }
+  };
+  for (int c = 0; c < 24; ++c) {
+    CoreArrays<Pack> ca(nb, m.num_joints());
+    std::vector<ChainState> st;
+    for (int l = 0; l < 4; ++l) {
+      ChainState x = ChainState::AtRest(std::vector<Pose>(nb));
+      for (int i = 0; i < nb; ++i) x.p[i] = s.Vector(1.0), x.v[i] = s.Vector(1.0), x.w[i] = s.Vector(1.0);
+      if (l == c % 4) variant(c, x);
+      st.push_back(x);
+      Load(x, ca, l);
+    }
+    const lanes::PackMask marked = internal::bodies::Unchecked(m, ca, o.max_speed, o.max_distance);
+    for (int l = 0; l < 4; ++l) {
+      ChainState checked = st[l];
+      stages::CheckState(m, checked, o);
+      const std::string what = "case " + std::to_string(c) + ", lane " + std::to_string(l);
+      if (!checked.status.ok()) {
+        EXPECT_TRUE(lanes::Holds(marked, l)) << what << ": " << checked.status.message;
+      }
+      if (l == c % 4 && c % 6 != 4) {
+        EXPECT_FALSE(checked.status.ok()) << what;  // the case is a bad one
+      }
+      if (l != c % 4 || c % 6 == 4) {
+        EXPECT_TRUE(checked.status.ok()) << what << ": " << checked.status.message;
+        EXPECT_FALSE(lanes::Holds(marked, l)) << what;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace cablepath
