@@ -6,6 +6,7 @@
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 namespace cablepath {
 
@@ -545,6 +546,52 @@ struct Kernels {
   constexpr Kernels<V> NAME{NAME##Core, NAME##Predict, NAME##Velocities, NAME##Unchecked};
 
 CABLEPATH_STEP_KERNELS(kOneChain, double, __attribute__((flatten)) static)
+CABLEPATH_STEP_KERNELS(kPackBaseline, lanes::Pack, __attribute__((flatten)) static)
+#if defined(__GNUC__) && defined(__x86_64__)
+CABLEPATH_STEP_KERNELS(kOneChainAvx2, double, __attribute__((flatten, target("avx2"))) static)
+CABLEPATH_STEP_KERNELS(kPackAvx2, lanes::Pack, __attribute__((flatten, target("avx2"))) static)
+#endif
+#undef CABLEPATH_STEP_KERNELS
+
+}  // namespace stages
+
+namespace internal {
+
+bool Avx2KernelsAvailable() {
+#if defined(__GNUC__) && defined(__x86_64__)
+  return __builtin_cpu_supports("avx2");
+#else
+  return false;
+#endif
+}
+
+namespace {
+int forced_build = -1;  // tests only: -1 by the CPU, 0 baseline, 1 AVX2
+}
+void ForceKernelBuild(int which) { forced_build = which; }
+
+// The build of the kernels this CPU runs, for one chain or for four lanes.
+template <class V>
+const stages::Kernels<V>& ChooseKernels() {
+#if defined(__GNUC__) && defined(__x86_64__)
+  static const bool cpu_avx2 = Avx2KernelsAvailable();  // asked once
+  const bool avx2 = forced_build < 0 ? cpu_avx2 : forced_build == 1;
+  if constexpr (std::is_same_v<V, double>) {
+    if (avx2) return stages::kOneChainAvx2;
+    return stages::kOneChain;
+  } else {
+    if (avx2) return stages::kPackAvx2;
+    return stages::kPackBaseline;
+  }
+#else
+  if constexpr (std::is_same_v<V, double>) return stages::kOneChain;
+  return stages::kPackBaseline;
+#endif
+}
+
+}  // namespace internal
+
+namespace stages {
 
 void SolveJoints(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool damped, const StaticTerms* statics) {
   if (statics != nullptr) {
@@ -955,16 +1002,9 @@ const SimStatus& StepImpl(const ChainModel& m, ChainState& s, const StepOptions&
   lane.ws = &ws;
   lane.source = source;
   lane.out = out;
-  StepLanes<double>(m, o, &lane, 1, ws.core, kOneChain);
+  StepLanes<double>(m, o, &lane, 1, ws.core, internal::ChooseKernels<double>());
   return s.status;
 }
-
-// The kernels on four lanes (Kernels above).
-CABLEPATH_STEP_KERNELS(kPackBaseline, lanes::Pack, __attribute__((flatten)))
-#if defined(__GNUC__) && defined(__x86_64__)
-CABLEPATH_STEP_KERNELS(kPackAvx2, lanes::Pack, __attribute__((flatten, target("avx2"))))
-#endif
-#undef CABLEPATH_STEP_KERNELS
 
 }  // namespace
 
@@ -979,28 +1019,6 @@ struct BatchScratch {
   std::vector<Scratch> scratch;  // one per lane
   CoreArrays<lanes::Pack> arrays;
 };
-
-bool BatchCoreAvx2Available() {
-#if defined(__GNUC__) && defined(__x86_64__)
-  return __builtin_cpu_supports("avx2");
-#else
-  return false;
-#endif
-}
-
-namespace {
-int forced_core = -1;  // tests only: -1 by the CPU, 0 baseline, 1 AVX2
-}
-void ForceBatchCore(int which) { forced_core = which; }
-
-static const Kernels<lanes::Pack>& ChooseKernels() {
-#if defined(__GNUC__) && defined(__x86_64__)
-  static const bool cpu_avx2 = BatchCoreAvx2Available();  // asked once
-  const bool avx2 = forced_core < 0 ? cpu_avx2 : forced_core == 1;
-  if (avx2) return kPackAvx2;
-#endif
-  return kPackBaseline;
-}
 
 }  // namespace internal
 
@@ -1049,7 +1067,7 @@ void StepBatch(const ChainModel& m, std::span<ChainState* const> states, const S
     chains[l].source = sources.empty() ? nullptr : sources[l];
     chains[l].out = results.empty() ? nullptr : results[l];
   }
-  StepLanes<lanes::Pack>(m, o, chains, n, bs.arrays, internal::ChooseKernels());
+  StepLanes<lanes::Pack>(m, o, chains, n, bs.arrays, internal::ChooseKernels<lanes::Pack>());
 }
 
 }  // namespace cablepath

@@ -56,9 +56,10 @@ void CheckState(const ChainModel& m, ChainState& s, const StepOptions& o);
 }  // namespace cablepath::stages
 
 namespace cablepath::internal {
-// The batch's joint-solve core (engine/solver.cpp): whether the CPU runs the AVX2 build of it, and,
-// for tests, which build StepBatch uses (-1: by the CPU, 0: the SSE2 baseline, 1: AVX2; not
-// thread-safe: set it before stepping).
-bool BatchCoreAvx2Available();
-void ForceBatchCore(int which);
+// The step's kernels (engine/solver.cpp: the joint solve's core and the per-body stages, for one
+// chain and for four lanes): whether the CPU runs their AVX2 build, and, for tests, which build
+// Step and StepBatch use (-1: by the CPU, 0: the x86-64 baseline, 1: AVX2; not thread-safe: set
+// it before stepping).
+bool Avx2KernelsAvailable();
+void ForceKernelBuild(int which);
 }  // namespace cablepath::internal

@@ -65,8 +65,8 @@ TEST(BodyStages, QuaternionProductRotationAndDeltaGiveEigensBits) {
     pq = pb;
     internal::bodies::ApplyRotation(pq, pd);
     // RotationDelta(a, b): 2 vec(a b^*) the short way.
-    const std::array<Pack, 4> delta =
-        internal::core::ShortWay(internal::bodies::EigenQuatMul(pa, internal::core::Conj(pb)));
+    const std::array<Pack, 4> delta = internal::core::ShortWay(
+        internal::bodies::EigenQuatMul(pa, internal::core::Conj(pb)));
     for (int l = 0; l < 4; ++l) {
       const std::string what = "trial " + std::to_string(trial) + ", lane " + std::to_string(l);
       const Quat ref_prod = a[l] * b[l];
@@ -134,8 +134,8 @@ void Load(const ChainState& s, CoreArrays<V>& ca, int l) {
 
 // Lane l of the arrays is the state `s` (p, q, v, w) and the poses before (p_prev, q_prev).
 template <class V>
-void ExpectLaneIs(const ChainModel& m, const CoreArrays<V>& ca, int l, const ChainState& s,
-                  const internal::Scratch& ws, const std::string& what) {
+void ExpectLaneIs(const ChainModel& m, const CoreArrays<V>& ca, int l, const ChainState& s, const internal::Scratch& ws,
+                  const std::string& what) {
   for (int i = 0; i < m.num_bodies(); ++i) {
     for (int k = 0; k < 3; ++k) {
       EXPECT_TRUE(SameBits(lanes::Get(ca.p[i][k], l), s.p[i][k])) << what << ", p body " << i;
@@ -212,12 +212,24 @@ TEST(BodyStages, UncheckedMarksEveryLaneTheCheckWouldStop) {
     const int i = 1 + c % (nb - 1);
     const double over = 1.0 + 1e-12;
     switch (c % 6) {
-      case 0: st.v[i] = Vec3(o.max_speed * over, 0, 0); break;
-      case 1: st.p[i] = Vec3(0, 0, -o.max_distance * over); break;
-      case 2: st.q[i].coeffs()[c % 4] = nan; break;
-      case 3: st.w[i][c % 3] = inf; break;
-      case 4: st.v[i] = Vec3(0, o.max_speed * (1.0 - 1e-6), 0); break;  // inside
-      default: st.p[i][c % 3] = -inf; break;
+      case 0:
+        st.v[i] = Vec3(o.max_speed * over, 0, 0);
+        break;
+      case 1:
+        st.p[i] = Vec3(0, 0, -o.max_distance * over);
+        break;
+      case 2:
+        st.q[i].coeffs()[c % 4] = nan;
+        break;
+      case 3:
+        st.w[i][c % 3] = inf;
+        break;
+      case 4:
+        st.v[i] = Vec3(0, o.max_speed * (1.0 - 1e-6), 0);
+        break;  // inside
+      default:
+        st.p[i][c % 3] = -inf;
+        break;
     }
   };
   for (int c = 0; c < 24; ++c) {

@@ -847,8 +847,9 @@ void ExpectSameBits(const ChainState& a, const ChainState& b, const std::string&
 // Four different motions of one model: at rest, dropped onto an inclined plane with friction
 // (contact iterations in some substeps, not in others), the clamp (or far clamp) moving, and
 // started with a twist. Each stepped alone with Step, then all four together with StepBatch on
-// each build of the batch core this CPU runs (SSE2; AVX2 where it has it): every lane must be bit
-// for bit its chain alone, with the same step outputs, every 50 steps.
+// each build of the step's kernels this CPU runs (SSE2; AVX2 where it has it): every lane must be
+// bit for bit its chain alone, with the same step outputs, every 50 steps; and one chain stepped
+// alone on each build must be bit for bit the same too.
 void RunBatchAgainstSingles(const ChainModel& model, int n, bool far_clamp, const StepOptions& opt) {
   const int nb = model.num_bodies();
   const Vec3 plane_n = Vec3(0.2, 0, 1).normalized();
@@ -901,9 +902,19 @@ void RunBatchAgainstSingles(const ChainModel& model, int n, bool far_clamp, cons
   }
   EXPECT_GT(touching, 100);  // the contacts ran
   std::vector<int> cores = {0};
-  if (internal::BatchCoreAvx2Available()) cores.push_back(1);
+  if (internal::Avx2KernelsAvailable()) cores.push_back(1);
   for (int core : cores) {
-    internal::ForceBatchCore(core);
+    internal::ForceKernelBuild(core);
+    // One chain alone on this build of the kernels: the same bits as on the CPU's own.
+    {
+      ChainState s = start(2);
+      ChainWorkspace ws(model);
+      for (int k = 1; k <= 100; ++k) {
+        move(2, k, s);
+        Step(model, s, opt, ws);
+      }
+      ExpectSameBits(alone[2][1], s, "core " + std::to_string(core) + ", chain 2 alone, step 100");
+    }
     std::vector<ChainState> s;
     for (int l = 0; l < kBatchLanes; ++l) s.push_back(start(l));
     std::vector<PlaneContacts> planes(kBatchLanes, PlaneContacts(plane_n, 0.3, 0.002));
@@ -934,7 +945,7 @@ void RunBatchAgainstSingles(const ChainModel& model, int n, bool far_clamp, cons
       }
     }
   }
-  internal::ForceBatchCore(-1);
+  internal::ForceKernelBuild(-1);
 }
 
 TEST(Batch, EachLaneIsBitForBitItsChainSteppedAlone) {
