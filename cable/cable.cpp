@@ -1,6 +1,7 @@
 #include "cable/cable.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
@@ -40,31 +41,67 @@ void CheckCount(int s) {
 
 // Cubic Hermite curve from p0 (tangent t0) to p1 (tangent t1), tangents scaled by k, plus a bulge
 // 64 b u^3 (1 - u)^3 along n (zero slope and curvature at both ends, so the curve still leaves
-// along t0 and t1 without a kink at the guides).
+// along t0 and t1 without a kink at the guides):
+//   x(u) = (2u^3 - 3u^2 + 1) p0 + (u^3 - 2u^2 + u) k t0 + (-2u^3 + 3u^2) p1 + (u^3 - u^2) k t1
+//          + 64 b w^3 n,  w = u (1 - u),
+// evaluated only at the samples u = i / kCurveSamples (AtSample).
 struct Hermite {
   Vec3 p0, p1, t0, t1;
   double k;
   Vec3 n = Vec3::Zero();
   double b = 0.0;
-  Vec3 At(double u) const {
-    const double u2 = u * u, u3 = u2 * u;
-    const double w = u * (1 - u);
-    return (2 * u3 - 3 * u2 + 1) * p0 + (u3 - 2 * u2 + u) * k * t0 + (-2 * u3 + 3 * u2) * p1 + (u3 - u2) * k * t1 +
-           64.0 * b * w * w * w * n;
-  }
 };
 
 constexpr int kCurveSamples = 512;
 
+// The curve's coefficients of u at each sample, formed once: the bisections below evaluate the
+// curve at the same samples some 60 times per segment.
+struct Samples {
+  struct Coefficients {
+    double c0, c1, c2, c3, w;
+  };
+  std::array<Coefficients, kCurveSamples + 1> at;
+  Samples() {
+    for (int i = 0; i <= kCurveSamples; ++i) {
+      const double u = static_cast<double>(i) / kCurveSamples;
+      const double u2 = u * u, u3 = u2 * u;
+      at[i] = {2 * u3 - 3 * u2 + 1, u3 - 2 * u2 + u, -2 * u3 + 3 * u2, u3 - u2, u * (1 - u)};
+    }
+  }
+};
+const Samples& CurveSamples() {
+  static const Samples samples;
+  return samples;
+}
+
+Vec3 AtSample(const Hermite& h, const Samples::Coefficients& a) {
+  return a.c0 * h.p0 + a.c1 * h.k * h.t0 + a.c2 * h.p1 + a.c3 * h.k * h.t1 + 64.0 * h.b * a.w * a.w * a.w * h.n;
+}
+
 double ArcLength(const Hermite& h) {
+  const Samples& samples = CurveSamples();
   double len = 0.0;
-  Vec3 prev = h.At(0.0);
+  Vec3 prev = AtSample(h, samples.at[0]);
   for (int i = 1; i <= kCurveSamples; ++i) {
-    const Vec3 x = h.At(static_cast<double>(i) / kCurveSamples);
+    const Vec3 x = AtSample(h, samples.at[i]);
     len += (x - prev).norm();
     prev = x;
   }
   return len;
+}
+
+// 60 bisection steps on [lo, hi]: the midpoint replaces lo where `below` holds there, else hi;
+// the result is the last interval's midpoint. Once the midpoint is lo or hi itself (the two are
+// neighbouring doubles) every later step leaves it so, whatever `below` says, and the result is
+// that midpoint: the steps stop there, with the same result.
+template <class Below>
+double Bisect(double lo, double hi, Below below) {
+  for (int it = 0; it < 60; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    if (mid == lo || mid == hi) return mid;
+    (below(mid) ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
 }
 
 // Minimal rotation taking unit vector a to unit vector b.
@@ -164,7 +201,8 @@ std::vector<Pose> Cable::StraightPoses(const Pose& X_WC) const {
   return poses;
 }
 
-std::vector<Pose> Cable::InitialPoses(const std::vector<Pose>& X_WG, const std::vector<double>& bulge_roll) const {
+std::vector<Pose> Cable::InitialPoses(const std::vector<Pose>& X_WG, const std::vector<double>& bulge_roll,
+                                      bool* bulged) const {
   if (static_cast<int>(X_WG.size()) != num_guides())
     throw std::invalid_argument("invalid guide poses: " + std::to_string(X_WG.size()) + " given, cable has " +
                                 std::to_string(num_guides()) + " guides");
@@ -173,13 +211,16 @@ std::vector<Pose> Cable::InitialPoses(const std::vector<Pose>& X_WG, const std::
   if (!bulge_roll.empty() && static_cast<int>(bulge_roll.size()) != num_segments())
     throw std::invalid_argument("invalid bulge_roll: " + std::to_string(bulge_roll.size()) + " given, cable has " +
                                 std::to_string(num_segments()) + " segments");
+  bool any = false;
   for (int m = 0; m < num_segments(); ++m)
-    LaySegment(X_WG[m], X_WG[m + 1], segment_sizes_[m], bulge_roll.empty() ? 0.0 : bulge_roll[m],
-               &poses[guide_body_[m] + 1]);
+    any = LaySegment(X_WG[m], X_WG[m + 1], segment_sizes_[m], bulge_roll.empty() ? 0.0 : bulge_roll[m],
+                     &poses[guide_body_[m] + 1]) ||
+          any;
+  if (bulged != nullptr) *bulged = any;
   return poses;
 }
 
-void Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_roll, Pose* out) const {
+bool Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_roll, Pose* out) const {
   const double h = props_.pitch;
   const double length = s * h;
   const Vec3 t0 = X_WA.q * Vec3::UnitX();
@@ -187,6 +228,7 @@ void Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_r
   const double chord = (X_WB.p - X_WA.p).norm();
   std::vector<Vec3> centres(s);
   std::vector<Vec3> tangents(s);
+  bool bulged = false;
   if (chord >= length * (1.0 - 1e-9)) {
     // Too short to reach: straight and stretched between the guides.
     const Vec3 dir = chord > 0 ? Vec3((X_WB.p - X_WA.p) / chord) : t0;
@@ -205,26 +247,24 @@ void Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_r
     if (n.norm() < 1e-6) n = chord_dir.unitOrthogonal();
     c.n = Eigen::AngleAxisd(bulge_roll, chord_dir) * n.normalized();
     if (ArcLength(c) >= length) {
-      double lo = 0.0, hi = chord;
-      for (int it = 0; it < 60; ++it) {
-        c.k = 0.5 * (lo + hi);
-        (ArcLength(c) < length ? lo : hi) = c.k;
-      }
-      c.k = 0.5 * (lo + hi);
+      c.k = Bisect(0.0, chord, [&](double k) {
+        c.k = k;
+        return ArcLength(c) < length;
+      });
     } else {
-      double lo = 0.0, hi = length;
-      for (int it = 0; it < 60; ++it) {
-        c.b = 0.5 * (lo + hi);
-        (ArcLength(c) < length ? lo : hi) = c.b;
-      }
-      c.b = 0.5 * (lo + hi);
+      bulged = true;
+      c.b = Bisect(0.0, length, [&](double b) {
+        c.b = b;
+        return ArcLength(c) < length;
+      });
     }
     // Cumulative arc length table, then sub-segment centres at arc length (k + 1/2) h.
     std::vector<double> s_tab(kCurveSamples + 1, 0.0);
     std::vector<Vec3> x_tab(kCurveSamples + 1);
-    x_tab[0] = c.At(0.0);
+    const Samples& samples = CurveSamples();
+    x_tab[0] = AtSample(c, samples.at[0]);
     for (int i = 1; i <= kCurveSamples; ++i) {
-      x_tab[i] = c.At(static_cast<double>(i) / kCurveSamples);
+      x_tab[i] = AtSample(c, samples.at[i]);
       s_tab[i] = s_tab[i - 1] + (x_tab[i] - x_tab[i - 1]).norm();
     }
     const double scale = s_tab.back() / length;
@@ -259,6 +299,7 @@ void Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_r
     const double frac = (k + 0.5) / s;
     out[k] = Pose{centres[k], (frames[k] * Quat(Eigen::AngleAxisd(frac * roll, Vec3::UnitX()))).normalized()};
   }
+  return bulged;
 }
 
 double JointStretch(const Cable& seg, const ChainState& s, int j) {

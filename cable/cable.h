@@ -52,8 +52,11 @@ class Cable {
   // evenly. A segment whose guides are farther apart than its length is laid straight and
   // stretched (the stretch metric then reports it).
   // `bulge_roll` (rad, one per segment, or empty = 0): the bulge's direction turned by this angle
-  // about the chord (to lay a segment around an obstacle instead of through it).
-  std::vector<Pose> InitialPoses(const std::vector<Pose>& X_WG, const std::vector<double>& bulge_roll = {}) const;
+  // about the chord (to lay a segment around an obstacle instead of through it). Only a segment
+  // long enough to need a bulge has one: `bulged` (may be null) is set to whether any segment
+  // does, i.e. whether another bulge_roll could lay the cable differently.
+  std::vector<Pose> InitialPoses(const std::vector<Pose>& X_WG, const std::vector<double>& bulge_roll = {},
+                                 bool* bulged = nullptr) const;
   std::vector<Pose> InitialPoses(const Pose& X_WA, const Pose& X_WB) const {
     return InitialPoses(std::vector<Pose>{X_WA, X_WB});
   }
@@ -64,7 +67,8 @@ class Cable {
   Cable(const CableProperties& props, std::vector<int> sizes, ChainModel model, std::vector<double> rest,
         std::vector<double> lumped, std::vector<int> sub_body, std::vector<int> guide_body);
   // Poses of one segment's sub-segments between two guide poses.
-  void LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_roll, Pose* out) const;
+  // Returns whether the curve has a bulge (so depends on bulge_roll).
+  bool LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_roll, Pose* out) const;
   CableProperties props_;
   std::vector<int> segment_sizes_;
   ChainModel model_;

@@ -109,10 +109,12 @@ SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB,
   std::vector<ContactPlane> planes;
   // The initial curve: of the bulge turned about the chord in steps of 45 deg, the first that
   // penetrates the obstacles least (summed depth), so that the cable is laid around the arm
-  // rather than through it, where the equilibrium solve could not free it.
+  // rather than through it, where the equilibrium solve could not free it. A curve without a
+  // bulge (straight, or short enough to need none) is the same at every turn: laid once.
   double best_depth = INFINITY;
-  for (int k = 0; k < 8 && best_depth > 0.0; ++k) {
-    ChainState trial = ChainState::AtRest(cable.InitialPoses({X_WA, X_WB}, {k * M_PI / 4}));
+  bool bulged = true;
+  for (int k = 0; k < 8 && best_depth > 0.0 && bulged; ++k) {
+    ChainState trial = ChainState::AtRest(cable.InitialPoses({X_WA, X_WB}, {k * M_PI / 4}, &bulged));
     planes.clear();
     contacts.Detect(cable.model(), trial, planes);
     double depth = 0.0;

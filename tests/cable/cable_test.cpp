@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "cable/cable.h"
 #include "engine/settle.h"
@@ -85,6 +86,45 @@ TEST(InitialGeometry, CurveHasTheCableLengthAndLeavesAlongGuideAxes) {
   // Leaves A along x_A and arrives at B along x_B.
   EXPECT_GT((poses[1].q * Vec3::UnitX()).dot(A.q * Vec3::UnitX()), 0.99);
   EXPECT_GT((poses[n].q * Vec3::UnitX()).dot(B.q * Vec3::UnitX()), 0.99);
+}
+
+// The bulge is used only by a segment too long for a plain Hermite curve between its guides; such
+// a segment is laid differently at each bulge_roll, and every other is laid the same to the bit
+// at every roll (the start state lays it once, sim/cable_run.cpp). Each curve has its length.
+TEST(InitialGeometry, OnlyABulgedCurveDependsOnTheBulgeRoll) {
+  CableProperties p;
+  const int n = 30;  // 150 mm
+  const Cable seg = Cable::BetweenGuides(p, n, Vec3::Zero());
+  const Pose A{Vec3(0, 0, 0), Quat::Identity()};
+  const Quat qb(Eigen::AngleAxisd(2.0, Vec3::UnitZ()));  // arriving turned: the curve bows
+  struct Case {
+    const char* what;
+    Vec3 b;
+    bool bulged;
+  };
+  // 160 mm apart: straight and stretched; 140 mm: a Hermite curve with shorter tangents; 60 mm:
+  // bulged.
+  for (const Case& c : {Case{"straight", Vec3(0.16, 0, 0), false}, Case{"short", Vec3(0.14, 0.01, 0), false},
+                        Case{"long", Vec3(0.05, 0.03, 0.01), true}}) {
+    const Pose B{c.b, qb};
+    bool bulged = !c.bulged;
+    const auto at0 = seg.InitialPoses({A, B}, {0.0}, &bulged);
+    EXPECT_EQ(bulged, c.bulged) << c.what;
+    bool bulged2 = !c.bulged;
+    const auto at90 = seg.InitialPoses({A, B}, {M_PI / 2}, &bulged2);
+    EXPECT_EQ(bulged2, c.bulged) << c.what;
+    bool same = true;
+    for (int i = 0; i <= n + 1; ++i)
+      same = same && std::memcmp(at0[i].p.data(), at90[i].p.data(), 3 * sizeof(double)) == 0 &&
+             std::memcmp(at0[i].q.coeffs().data(), at90[i].q.coeffs().data(), 4 * sizeof(double)) == 0;
+    EXPECT_EQ(same, !c.bulged) << c.what;
+    if (c.b.norm() > n * p.pitch) continue;
+    for (const auto* poses : {&at0, &at90}) {
+      double length = (poses->at(1).p - A.p).norm() + (B.p - poses->at(n).p).norm();
+      for (int k = 1; k < n; ++k) length += (poses->at(k + 1).p - poses->at(k).p).norm();
+      EXPECT_NEAR(length, n * p.pitch, 0.01 * n * p.pitch) << c.what;
+    }
+  }
 }
 
 TEST(Metrics, CurvatureRadiusOfACircularArc) {
