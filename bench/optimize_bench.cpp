@@ -35,6 +35,15 @@ struct Segment {
   }
 };
 
+// ms_per_motion: one PV's whole motion at the run's cost per motion step, its start states
+// included (so an upper bound where many PVs end at t = 0).
+void WholeMotionCounter(benchmark::State& st, const Study& s, int64_t steps) {
+  const double motion_steps = static_cast<double>(s.motion.q.size() - 1);
+  if (steps > 0)
+    st.counters["ms_per_motion"] = benchmark::Counter(static_cast<double>(steps) / motion_steps * 1e-3,
+                                                      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
 void BM_Pv(benchmark::State& st) {
   Study& s = TheStudy();
   const Segment g(s, st);
@@ -54,6 +63,7 @@ void BM_Pv(benchmark::State& st) {
   }
   st.counters["steps_per_pv"] = static_cast<double>(steps) / st.iterations();
   st.counters["pv_per_s"] = benchmark::Counter(static_cast<double>(st.iterations()), benchmark::Counter::kIsRate);
+  WholeMotionCounter(st, s, steps);
 }
 BENCHMARK(BM_Pv)
     ->Args({0, 1})
@@ -98,6 +108,7 @@ void BM_PvTogether(benchmark::State& st) {
   const double pvs = static_cast<double>(st.iterations()) * group;
   st.counters["steps_per_pv"] = static_cast<double>(steps) / pvs;
   st.counters["ms_per_pv"] = benchmark::Counter(pvs * 1e-3, benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  WholeMotionCounter(st, s, steps);
 }
 BENCHMARK(BM_PvTogether)
     ->Args({0, 0, 1, 4 * kBatchLanes})
