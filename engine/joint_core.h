@@ -90,8 +90,8 @@ struct CoreArrays {
   Array<std::array<V, 3>> v, w;
   Array<Blk3<V>> tension;
   // Whether `tension` is that of p_prev, q_prev as they are: the step clears it at each substep's
-  // start, and the solves that follow in the substep (while a contact pushes) reuse the tension
-  // the first formed, the poses at the substep's start being the same.
+  // start, and the solves that follow in the substep (iterations, or while a contact pushes)
+  // reuse the tension the first formed, the poses at the substep's start being the same.
   bool tension_ready = false;
   // Per body: rotation matrix, rotational inverse inertia (I_w + h^2 K)^-1 (world; zero for
   // kinematic bodies), motion this substep (dp, rotation vector); out: the pose moved by dx.

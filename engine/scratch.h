@@ -26,7 +26,9 @@ struct ContactLambda {
 struct Scratch {
   explicit Scratch(const ChainModel& model);
 
-  // Per body.
+  // Per body: the poses at the substep's start (the dynamic step keeps them in its arrays, and
+  // here only for a lane's contact passes or while it waits for the other lanes' solves; the
+  // static solve and the Eigen Predict here).
   std::vector<Vec3> p_prev;
   std::vector<Quat> q_prev;
   std::vector<Pose> kin_start;  // kinematic body pose at the start of the step
@@ -40,7 +42,9 @@ struct Scratch {
   std::vector<char> tensioned;
   double substep_h = 0.0;  // s, the dynamic step's substep (the static solve's pseudo-step there)
   // Per joint.
-  std::vector<Vec6> lambda;  // accumulated multipliers this substep
+  // Accumulated multipliers this substep: the static solve's; the dynamic step's are in its arrays
+  // (here only while a lane waits for the other lanes' solves).
+  std::vector<Vec6> lambda;
   // The static solve's joint solve (Eigen blocks; engine/solver.cpp):
   std::vector<Vec6> constraint;   // C(x)
   std::vector<JointRows> rows;    // Jacobian blocks

@@ -519,7 +519,7 @@ void ApplyLane(const ChainModel& m, ChainState& s, Scratch& ws, const CoreArrays
 }
 
 // The step's kernels on the arrays: the joint solve's core (engine/joint_core.h) and the per-body
-// stages (engine/body_stages.h). Built once for one chain (V = double) and twice for four lanes
+// stages (engine/body_stages.h). Built for one chain (V = double) and for four lanes, each twice
 // (the x86-64 baseline, SSE2, and AVX2, chosen once by the CPU: the same operations, so the same
 // bits; tests/engine/solver_test.cpp compares them), each a function that inlines all it calls.
 template <class V>
@@ -757,10 +757,10 @@ void GetState(const ChainModel& m, ChainState& s, const CoreArrays<V>& ca, int l
     }
   }
 }
-// The poses at the substep's start and the multipliers, lane l of the arrays into the scratch
-// (`into`) or back.
+// The poses at the substep's start and, with `lambda`, the multipliers: lane l of the arrays into
+// the scratch (`into`) or back.
 template <class V>
-void MovePrevAndLambda(const ChainModel& m, Scratch& ws, CoreArrays<V>& ca, int l, bool into) {
+void MovePrev(const ChainModel& m, Scratch& ws, CoreArrays<V>& ca, int l, bool into, bool lambda) {
   using lanes::Get;
   using lanes::Put;
   for (int i = 0; i < m.num_bodies(); ++i) {
@@ -770,6 +770,7 @@ void MovePrevAndLambda(const ChainModel& m, Scratch& ws, CoreArrays<V>& ca, int 
       into ? void(ws.q_prev[i].coeffs()[k] = Get(ca.q_prev[i][k], l))
            : Put(ca.q_prev[i][k], l, ws.q_prev[i].coeffs()[k]);
   }
+  if (!lambda) return;
   for (int j = 0; j < m.num_joints(); ++j)
     for (int k = 0; k < 6; ++k)
       into ? void(ws.lambda[j][k] = Get(ca.lambda[j][k], l)) : Put(ca.lambda[j][k], l, ws.lambda[j][k]);
@@ -846,7 +847,7 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
         TensionStiffness(m, s, ws);
         Predict(m, s, ws, h, frac);
         PutState(m, s, ca, l, true);
-        MovePrevAndLambda(m, ws, ca, l, false);
+        MovePrev(m, ws, ca, l, false, false);
       } else {
         // Prescribed poses: linear in position, slerp in orientation over the step (Predict's).
         for (int i = 0; i < nb; ++i) {
@@ -861,14 +862,14 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
       }
       ws.contacts.clear();
       if (ln.source != nullptr) {
-        GetState(m, s, ca, l, false);
+        GetState(m, s, ca, l, true);  // the predicted state, velocities too (engine/contact.h)
         ln.source->Detect(m, s, ws.contacts);
         CheckContacts(m, ws.contacts);
       }
       ws.contact_lambda.assign(ws.contacts.size(), ContactLambda{});
       // Planes that no body reaches (speculative ones, within the margin) leave the substep a free one.
       ln.planes = !ws.contacts.empty();
-      if (ln.planes) MovePrevAndLambda(m, ws, ca, l, true);  // the friction's slip reads the poses before
+      if (ln.planes) MovePrev(m, ws, ca, l, true, false);  // the friction's slip reads the poses before
       ln.iterations = ln.planes ? o.contact_iterations : o.iterations;
       ln.it = 0;
       ln.pushed = false;
@@ -897,7 +898,7 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
         if (solving[l]) continue;
         if (l < n && chains[l].running && !chains[l].kept) {
           GetState(m, *chains[l].s, ca, l, false);
-          MovePrevAndLambda(m, *chains[l].ws, ca, l, true);
+          MovePrev(m, *chains[l].ws, ca, l, true, true);
           chains[l].kept = true;
         }
         CopyLane(m, ca, solver, l, false);
@@ -933,7 +934,7 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
       Lane& ln = chains[l];
       if (!ln.running || !ln.kept) continue;
       PutState(m, *ln.s, ca, l, false);
-      MovePrevAndLambda(m, *ln.ws, ca, l, false);
+      MovePrev(m, *ln.ws, ca, l, false, true);
       ln.kept = false;
     }
     // A singular joint system stops its chain, its velocities those of the prediction.
@@ -978,7 +979,7 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
   }
   // Stage 6: the state back in each chain, checked where the arrays show a lane near a bound.
   bool unchecked[lanes::kLanes] = {};
-  kernels.unchecked(m, ca, o.max_speed, o.max_distance, unchecked);
+  if (first >= 0) kernels.unchecked(m, ca, o.max_speed, o.max_distance, unchecked);  // else no lane runs
   for (int l = 0; l < n; ++l) {
     Lane& ln = chains[l];
     if (ln.running) {

@@ -243,6 +243,10 @@ TEST(BodyStages, UncheckedMarksEveryLaneTheCheckWouldStop) {
       Load(x, ca, l);
     }
     const lanes::PackMask marked = internal::bodies::Unchecked(m, ca, o.max_speed, o.max_distance);
+    // One chain: the case's state alone.
+    CoreArrays<double> one(nb, m.num_joints());
+    Load(st[c % 4], one, 0);
+    EXPECT_EQ(internal::bodies::Unchecked(m, one, o.max_speed, o.max_distance), c % 6 != 4) << "case " << c;
     for (int l = 0; l < 4; ++l) {
       ChainState checked = st[l];
       stages::CheckState(m, checked, o);

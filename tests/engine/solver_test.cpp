@@ -15,6 +15,7 @@
 
 #include "engine/chain.h"
 #include "engine/solver.h"
+#include "engine/scratch.h"
 #include "engine/stages.h"
 
 namespace cablepath {
@@ -905,15 +906,17 @@ void RunBatchAgainstSingles(const ChainModel& model, int n, bool far_clamp, cons
   if (internal::Avx2KernelsAvailable()) cores.push_back(1);
   for (int core : cores) {
     internal::ForceKernelBuild(core);
-    // One chain alone on this build of the kernels: the same bits as on the CPU's own.
-    {
-      ChainState s = start(2);
+    // Each chain alone on this build of the kernels (with its contacts): the same bits as on the
+    // CPU's own.
+    for (int l = 0; l < kBatchLanes; ++l) {
+      ChainState s = start(l);
       ChainWorkspace ws(model);
+      PlaneContacts plane(plane_n, 0.3, 0.002);
       for (int k = 1; k <= 100; ++k) {
-        move(2, k, s);
-        Step(model, s, opt, ws);
+        move(l, k, s);
+        Step(model, s, opt, ws, touches(l) ? &plane : nullptr);
       }
-      ExpectSameBits(alone[2][1], s, "core " + std::to_string(core) + ", chain 2 alone, step 100");
+      ExpectSameBits(alone[l][1], s, "core " + std::to_string(core) + ", chain " + std::to_string(l) + " alone");
     }
     std::vector<ChainState> s;
     for (int l = 0; l < kBatchLanes; ++l) s.push_back(start(l));
@@ -982,6 +985,51 @@ TEST(Batch, EachLaneIsBitForBitItsChainSteppedAloneWithSubstepsAndIterations) {
     joints[j].damping << 5e2, 5e2, 5e2, 5e-2, 5e-2, 5e-2;
   }
   RunBatchAgainstSingles(ChainModel(bodies, joints, Vec3(0, 0, -9.8)), 30, false, opt);
+}
+
+// A contact source is called with the predicted state (engine/contact.h), poses and velocities,
+// alone and in a batch: the stage's own prediction of each chain (engine/stages.h's Predict) to the
+// bit. The chains spin and move; the tip has a load.
+struct RecordingSource : ContactSource {
+  std::vector<ChainState> seen;
+  void Detect(const ChainModel&, const ChainState& s, std::vector<ContactPlane>&) override { seen.push_back(s); }
+};
+TEST(Batch, ContactSourcesSeeThePredictedState) {
+  const ChainModel model = Rope(20, Vec3(0, 0.002, -0.01));
+  auto start = [](int l) {
+    ChainState s = Straight(20);
+    for (int i = 1; i <= 20; ++i) {
+      s.v[i] = Vec3(0.01 * l, -0.02 * i, 0.03);
+      s.w[i] = Vec3(0.5 * std::sin(i + l), 2.0, -1.0 * l);
+    }
+    return s;
+  };
+  std::vector<ChainState> predicted;
+  for (int l = 0; l < kBatchLanes; ++l) {
+    ChainState s = start(l);
+    internal::Scratch ws(model);
+    for (int i = 0; i <= 20; ++i) ws.kin_start[i] = Pose{s.p[i], s.q[i]};
+    stages::Predict(model, s, ws, StepOptions{}.dt, 1.0);
+    predicted.push_back(s);
+  }
+  RecordingSource alone;
+  ChainState a = start(0);
+  ChainWorkspace wa(model);
+  Step(model, a, StepOptions{}, wa, &alone);
+  ASSERT_EQ(alone.seen.size(), 1u);
+  ExpectSameBits(predicted[0], alone.seen[0], "alone");
+  std::vector<ChainState> s;
+  std::vector<RecordingSource> src(kBatchLanes);
+  for (int l = 0; l < kBatchLanes; ++l) s.push_back(start(l));
+  std::vector<ChainState*> sp;
+  std::vector<ContactSource*> cs;
+  for (int l = 0; l < kBatchLanes; ++l) sp.push_back(&s[l]), cs.push_back(&src[l]);
+  BatchWorkspace wb(model);
+  StepBatch(model, sp, StepOptions{}, wb, cs);
+  for (int l = 0; l < kBatchLanes; ++l) {
+    ASSERT_EQ(src[l].seen.size(), 1u);
+    ExpectSameBits(predicted[l], src[l].seen[0], "lane " + std::to_string(l));
+  }
 }
 
 TEST(Batch, FewerChainsThanLanesAndAStoppedChainAreAsAlone) {
