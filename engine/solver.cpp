@@ -479,43 +479,83 @@ SolveJointsStatic(const ChainModel& m, ChainState& s, Scratch& ws, double h, con
   for (int j = 0; j < nj; ++j) ws.lambda[j] += ws.dlambda[j];
 }
 
-// The dynamic joint solve's inputs, lane l of the core's arrays (engine/joint_core.h): each body's
-// pose now and at the substep's start, each joint's multipliers.
+// Lane `to` of the arrays made a copy of lane `from`: the core's inputs (poses now and at the
+// substep's start, multipliers), and with `velocities` the step's velocities too.
 template <class V>
-void FillLane(const ChainModel& m, const ChainState& s, const Scratch& ws, CoreArrays<V>& ca, int l) {
+void CopyLane(const ChainModel& m, CoreArrays<V>& ca, int from, int to, bool velocities) {
+  using lanes::Get;
   using lanes::Put;
-  const int nb = m.num_bodies();
-  for (int i = 0; i < nb; ++i) {
+  for (int i = 0; i < m.num_bodies(); ++i) {
     for (int k = 0; k < 3; ++k) {
-      Put(ca.p[i][k], l, s.p[i][k]);
-      Put(ca.p_prev[i][k], l, ws.p_prev[i][k]);
+      Put(ca.p[i][k], to, Get(ca.p[i][k], from));
+      Put(ca.p_prev[i][k], to, Get(ca.p_prev[i][k], from));
+      if (!velocities) continue;
+      Put(ca.v[i][k], to, Get(ca.v[i][k], from));
+      Put(ca.w[i][k], to, Get(ca.w[i][k], from));
     }
     for (int k = 0; k < 4; ++k) {
-      Put(ca.q[i][k], l, s.q[i].coeffs()[k]);
-      Put(ca.q_prev[i][k], l, ws.q_prev[i].coeffs()[k]);
+      Put(ca.q[i][k], to, Get(ca.q[i][k], from));
+      Put(ca.q_prev[i][k], to, Get(ca.q_prev[i][k], from));
     }
   }
   for (int j = 0; j < m.num_joints(); ++j)
-    for (int k = 0; k < 6; ++k) Put(ca.lambda[j][k], l, ws.lambda[j][k]);
+    for (int k = 0; k < 6; ++k) Put(ca.lambda[j][k], to, Get(ca.lambda[j][k], from));
 }
 
-// The core's outputs, lane l: each free body's pose, each joint's multipliers, and (where the lane
-// has contacts, whose solve uses them) the rotational inverse inertias.
+// A chain's state and lane l of the arrays, one into the other: every body's pose (p, q), with
+// `velocities` its velocities (v, w) too.
 template <class V>
-void ApplyLane(const ChainModel& m, ChainState& s, Scratch& ws, const CoreArrays<V>& ca, int l) {
+void PutState(const ChainModel& m, const ChainState& s, CoreArrays<V>& ca, int l, bool velocities) {
+  using lanes::Put;
+  for (int i = 0; i < m.num_bodies(); ++i) {
+    for (int k = 0; k < 3; ++k) Put(ca.p[i][k], l, s.p[i][k]);
+    for (int k = 0; k < 4; ++k) Put(ca.q[i][k], l, s.q[i].coeffs()[k]);
+    if (!velocities) continue;
+    for (int k = 0; k < 3; ++k) {
+      Put(ca.v[i][k], l, s.v[i][k]);
+      Put(ca.w[i][k], l, s.w[i][k]);
+    }
+  }
+}
+template <class V>
+void GetState(const ChainModel& m, ChainState& s, const CoreArrays<V>& ca, int l, bool velocities) {
   using lanes::Get;
-  const int nb = m.num_bodies();
-  for (int i = 0; i < nb; ++i) {
-    if (m.kinematic(i)) continue;
+  for (int i = 0; i < m.num_bodies(); ++i) {
     for (int k = 0; k < 3; ++k) s.p[i][k] = Get(ca.p[i][k], l);
     for (int k = 0; k < 4; ++k) s.q[i].coeffs()[k] = Get(ca.q[i][k], l);
+    if (!velocities) continue;
+    for (int k = 0; k < 3; ++k) {
+      s.v[i][k] = Get(ca.v[i][k], l);
+      s.w[i][k] = Get(ca.w[i][k], l);
+    }
   }
+}
+// The poses at the substep's start and, with `lambda`, the multipliers: lane l of the arrays into
+// the scratch (`into`) or back.
+template <class V>
+void MovePrev(const ChainModel& m, Scratch& ws, CoreArrays<V>& ca, int l, bool into, bool lambda) {
+  using lanes::Get;
+  using lanes::Put;
+  for (int i = 0; i < m.num_bodies(); ++i) {
+    for (int k = 0; k < 3; ++k)
+      into ? void(ws.p_prev[i][k] = Get(ca.p_prev[i][k], l)) : Put(ca.p_prev[i][k], l, ws.p_prev[i][k]);
+    for (int k = 0; k < 4; ++k)
+      into ? void(ws.q_prev[i].coeffs()[k] = Get(ca.q_prev[i][k], l))
+           : Put(ca.q_prev[i][k], l, ws.q_prev[i].coeffs()[k]);
+  }
+  if (!lambda) return;
   for (int j = 0; j < m.num_joints(); ++j)
-    for (int k = 0; k < 6; ++k) ws.lambda[j][k] = Get(ca.lambda[j][k], l);
-  if (ws.contacts.empty()) return;
-  for (int i = 0; i < nb; ++i)
+    for (int k = 0; k < 6; ++k)
+      into ? void(ws.lambda[j][k] = Get(ca.lambda[j][k], l)) : Put(ca.lambda[j][k], l, ws.lambda[j][k]);
+}
+
+// Lane l's rotational inverse inertias (with the joints' tension) from the joint solve, into the
+// scratch, for its contact pass.
+template <class V>
+void GetInvInertia(const ChainModel& m, Scratch& ws, const CoreArrays<V>& ca, int l) {
+  for (int i = 0; i < m.num_bodies(); ++i)
     for (int r = 0; r < 3; ++r)
-      for (int c = 0; c < 3; ++c) ws.inv_inertia_world[i](r, c) = Get(ca.inv_inertia[i][3 * r + c], l);
+      for (int c = 0; c < 3; ++c) ws.inv_inertia_world[i](r, c) = lanes::Get(ca.inv_inertia[i][3 * r + c], l);
 }
 
 // The step's kernels on the arrays: the joint solve's core (engine/joint_core.h) and the per-body
@@ -598,11 +638,14 @@ void SolveJoints(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool
     SolveJointsStatic(m, s, ws, h, StaticInputs{statics->external_move, statics->inv_mass, statics->dense});
     return;
   }
-  FillLane(m, s, ws, ws.core, 0);
+  PutState(m, s, ws.core, 0, false);
+  MovePrev(m, ws, ws.core, 0, false, true);
   ws.core.tension_ready = false;
   int failed = -1;
   kOneChain.core(m, ws.core, h, damped, &failed);
-  ApplyLane(m, s, ws, ws.core, 0);
+  GetState(m, s, ws.core, 0, false);
+  MovePrev(m, ws, ws.core, 0, true, true);
+  if (!ws.contacts.empty()) GetInvInertia(m, ws, ws.core, 0);
   ws.factor_failed = failed;
 }
 
@@ -704,76 +747,6 @@ void CheckContacts(const ChainModel& m, const std::vector<ContactPlane>& contact
       throw std::invalid_argument(os.str());
     }
   }
-}
-
-// Lane `to` of the arrays made a copy of lane `from`: the core's inputs (poses now and at the
-// substep's start, multipliers), and with `velocities` the step's velocities too.
-template <class V>
-void CopyLane(const ChainModel& m, CoreArrays<V>& ca, int from, int to, bool velocities) {
-  using lanes::Get;
-  using lanes::Put;
-  for (int i = 0; i < m.num_bodies(); ++i) {
-    for (int k = 0; k < 3; ++k) {
-      Put(ca.p[i][k], to, Get(ca.p[i][k], from));
-      Put(ca.p_prev[i][k], to, Get(ca.p_prev[i][k], from));
-      if (!velocities) continue;
-      Put(ca.v[i][k], to, Get(ca.v[i][k], from));
-      Put(ca.w[i][k], to, Get(ca.w[i][k], from));
-    }
-    for (int k = 0; k < 4; ++k) {
-      Put(ca.q[i][k], to, Get(ca.q[i][k], from));
-      Put(ca.q_prev[i][k], to, Get(ca.q_prev[i][k], from));
-    }
-  }
-  for (int j = 0; j < m.num_joints(); ++j)
-    for (int k = 0; k < 6; ++k) Put(ca.lambda[j][k], to, Get(ca.lambda[j][k], from));
-}
-
-// A chain's state and lane l of the arrays, one into the other: every body's pose (p, q), with
-// `velocities` its velocities (v, w) too.
-template <class V>
-void PutState(const ChainModel& m, const ChainState& s, CoreArrays<V>& ca, int l, bool velocities) {
-  using lanes::Put;
-  for (int i = 0; i < m.num_bodies(); ++i) {
-    for (int k = 0; k < 3; ++k) Put(ca.p[i][k], l, s.p[i][k]);
-    for (int k = 0; k < 4; ++k) Put(ca.q[i][k], l, s.q[i].coeffs()[k]);
-    if (!velocities) continue;
-    for (int k = 0; k < 3; ++k) {
-      Put(ca.v[i][k], l, s.v[i][k]);
-      Put(ca.w[i][k], l, s.w[i][k]);
-    }
-  }
-}
-template <class V>
-void GetState(const ChainModel& m, ChainState& s, const CoreArrays<V>& ca, int l, bool velocities) {
-  using lanes::Get;
-  for (int i = 0; i < m.num_bodies(); ++i) {
-    for (int k = 0; k < 3; ++k) s.p[i][k] = Get(ca.p[i][k], l);
-    for (int k = 0; k < 4; ++k) s.q[i].coeffs()[k] = Get(ca.q[i][k], l);
-    if (!velocities) continue;
-    for (int k = 0; k < 3; ++k) {
-      s.v[i][k] = Get(ca.v[i][k], l);
-      s.w[i][k] = Get(ca.w[i][k], l);
-    }
-  }
-}
-// The poses at the substep's start and, with `lambda`, the multipliers: lane l of the arrays into
-// the scratch (`into`) or back.
-template <class V>
-void MovePrev(const ChainModel& m, Scratch& ws, CoreArrays<V>& ca, int l, bool into, bool lambda) {
-  using lanes::Get;
-  using lanes::Put;
-  for (int i = 0; i < m.num_bodies(); ++i) {
-    for (int k = 0; k < 3; ++k)
-      into ? void(ws.p_prev[i][k] = Get(ca.p_prev[i][k], l)) : Put(ca.p_prev[i][k], l, ws.p_prev[i][k]);
-    for (int k = 0; k < 4; ++k)
-      into ? void(ws.q_prev[i].coeffs()[k] = Get(ca.q_prev[i][k], l))
-           : Put(ca.q_prev[i][k], l, ws.q_prev[i].coeffs()[k]);
-  }
-  if (!lambda) return;
-  for (int j = 0; j < m.num_joints(); ++j)
-    for (int k = 0; k < 6; ++k)
-      into ? void(ws.lambda[j][k] = Get(ca.lambda[j][k], l)) : Put(ca.lambda[j][k], l, ws.lambda[j][k]);
 }
 
 // One chain's progress through a step: StepLanes runs the stages for each lane as the step of
@@ -919,9 +892,7 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
           ChainState& s = *ln.s;
           Scratch& ws = *ln.ws;
           GetState(m, s, ca, l, false);
-          for (int i = 0; i < nb; ++i)
-            for (int r = 0; r < 3; ++r)
-              for (int c = 0; c < 3; ++c) ws.inv_inertia_world[i](r, c) = lanes::Get(ca.inv_inertia[i][3 * r + c], l);
+          GetInvInertia(m, ws, ca, l);
           ln.pushed = SolveContacts(m, s, ws, h, o.max_depenetration_speed * h) || ln.pushed;
           PutState(m, s, ca, l, false);
         }
