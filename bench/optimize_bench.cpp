@@ -1,5 +1,6 @@
 // Time per PV of the default study (motion yaw0): a handful of C3 and C4 candidates simulated as
-// the optimizer does (settle, motion, stop at the first violation), and the same without stopping.
+// the optimizer does (settle, motion, stop at the first violation; the links' poses formed once
+// per motion), and the same without stopping.
 #include <benchmark/benchmark.h>
 
 #include "optimize/pipeline.h"
@@ -11,6 +12,8 @@ struct Study {
   Scenario sc = LoadScenario(std::string(CABLEPATH_SOURCE_DIR) + "/data/scenarios/viper850-pick-place.yaml");
   Motion motion = sc.BuildMotion(sc.motions[sc.MotionIndex("yaw0")]);
   std::shared_ptr<const CollisionWorld> world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
+  // The links' poses at every motion step, formed once per motion as the optimizer does.
+  std::vector<std::vector<Pose>> link_poses = LinkPosesOverMotion(*sc.robot, motion);
 };
 
 Study& TheStudy() {
@@ -58,7 +61,8 @@ void BM_Pv(benchmark::State& st) {
     ++k;
     const std::vector<GuideFrame> guides{{ga.name, ga.link_index, ga.candidates[j].ToPose()},
                                          {gb.name, gb.link_index, gb.candidates[c].ToPose()}};
-    const RunRecord r = RunCable(*s.sc.robot, s.world, s.sc.cable, guides, {seg.sub_segments[i]}, s.motion, opt);
+    const RunRecord r = RunCable(*s.sc.robot, s.world, s.sc.cable, guides, {seg.sub_segments[i]}, s.motion, opt,
+                                 StepObserver{}, &s.link_poses);
     steps += r.steps;
   }
   st.counters["steps_per_pv"] = static_cast<double>(steps) / st.iterations();
@@ -98,11 +102,13 @@ void BM_PvTogether(benchmark::State& st) {
     }
     ++k;
     if (together) {
-      for (const RunRecord& r : RunCables(*s.sc.robot, s.world, s.sc.cable, jobs, subs, s.motion, opt))
+      for (const RunRecord& r : RunCables(*s.sc.robot, s.world, s.sc.cable, jobs, subs, s.motion, opt, &s.link_poses))
         steps += r.steps;
     } else {
       for (const CableJob& j : jobs)
-        steps += RunCable(*s.sc.robot, s.world, s.sc.cable, j.guides, subs, s.motion, opt).steps;
+        steps += RunCable(*s.sc.robot, s.world, s.sc.cable, j.guides, subs, s.motion, opt, StepObserver{},
+                          &s.link_poses)
+                     .steps;
     }
   }
   const double pvs = static_cast<double>(st.iterations()) * group;

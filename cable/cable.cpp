@@ -314,9 +314,61 @@ double JointCurvatureRadius(const Cable& seg, const ChainState& s, int j) {
   return seg.joint_lumped_length(j) / angle;
 }
 
+namespace {
+
+// The tightest bend into m: JointCurvatureRadius's least value and the first joint holding it
+// (joint 0 where every joint is straight), with the angle's atan2 taken only at the joints that
+// can hold it. At a joint with cos = ta . tb > 0 and sin = |ta x tb| the angle is at most
+// tan = sin / cos, so the radius is at least L cos / sin. A joint whose bound is above the radius
+// of some joint k by more than 1e-12 (far above the roundings of the bound, the atan2 and the
+// division) has a radius above k's: it is neither the least nor the first at the least, and is
+// skipped. k is the joint of least bound, the likeliest to hold the least radius. Joint 0 is
+// never skipped, so that the comparisons run as in a plain loop over all joints (a NaN at joint 0
+// stays, as there). Each body's x-axis is formed once.
+void LeastCurvature(const Cable& seg, const ChainState& s, CableMetrics& m) {
+  m.min_curvature_radius = std::numeric_limits<double>::infinity();
+  const int nj = seg.model().num_joints();
+  if (nj == 0) return;
+  thread_local std::vector<double> sin_cos;
+  sin_cos.resize(2 * static_cast<size_t>(nj));
+  Vec3 ta = s.q[0] * Vec3::UnitX();
+  int k = 0;
+  double k_bound = std::numeric_limits<double>::infinity();
+  for (int j = 0; j < nj; ++j) {
+    const Vec3 tb = s.q[j + 1] * Vec3::UnitX();
+    const double sn = ta.cross(tb).norm(), cs = ta.dot(tb);
+    sin_cos[2 * j] = sn;
+    sin_cos[2 * j + 1] = cs;
+    const double bound = cs > 0.0 ? seg.joint_lumped_length(j) * cs / sn : 0.0;
+    if (bound < k_bound) {
+      k_bound = bound;
+      k = j;
+    }
+    ta = tb;
+  }
+  // JointCurvatureRadius from the same sine and cosine.
+  auto radius = [&](int j) {
+    const double angle = std::atan2(sin_cos[2 * j], sin_cos[2 * j + 1]);
+    if (angle <= 0.0) return std::numeric_limits<double>::infinity();
+    return seg.joint_lumped_length(j) / angle;
+  };
+  const double r_k = radius(k);
+  const double cut = r_k * (1.0 + 1e-12);  // infinite or NaN: nothing is skipped
+  for (int j = 0; j < nj; ++j) {
+    const double sn = sin_cos[2 * j], cs = sin_cos[2 * j + 1];
+    if (j != 0 && j != k && cs > 0.0 && seg.joint_lumped_length(j) * cs > cut * sn) continue;
+    const double r = j == k ? r_k : radius(j);
+    if (r < m.min_curvature_radius || m.min_curvature_joint < 0) {
+      m.min_curvature_radius = r;
+      m.min_curvature_joint = j;
+    }
+  }
+}
+
+}  // namespace
+
 CableMetrics MeasureCable(const Cable& seg, const ChainState& s, const StepResult& last_step) {
   CableMetrics m;
-  m.min_curvature_radius = std::numeric_limits<double>::infinity();
   const int nj = seg.model().num_joints();
   for (int j = 0; j < nj; ++j) {
     const double st = JointStretch(seg, s, j);
@@ -324,12 +376,8 @@ CableMetrics MeasureCable(const Cable& seg, const ChainState& s, const StepResul
       m.max_stretch = st;
       m.max_stretch_joint = j;
     }
-    const double r = JointCurvatureRadius(seg, s, j);
-    if (r < m.min_curvature_radius || m.min_curvature_joint < 0) {
-      m.min_curvature_radius = r;
-      m.min_curvature_joint = j;
-    }
   }
+  LeastCurvature(seg, s, m);
   const int nb = seg.model().num_bodies();
   const int given = static_cast<int>(last_step.impulse.size());
   if (given != 0 && given != nb)

@@ -145,6 +145,67 @@ TEST(Metrics, CurvatureRadiusOfACircularArc) {
   EXPECT_NEAR(JointCurvatureRadius(seg, s, 0), radius, 1e-9);
 }
 
+// MeasureCable takes the atan2 only at the joints that can hold the least radius: its value and
+// joint must be a plain loop's over JointCurvatureRadius (the first joint at the least; joint 0
+// when every joint is straight; a NaN at joint 0 kept), bit for bit, on random shapes, shapes
+// with many joints at the same bend (ties), bends past 90 degrees, straight runs, NaNs, and
+// shapes whose least radius is not at the least bound L cos / sin (the last joint lumps half a
+// pitch: bent a little more than half as much as the others, its radius is the least and its
+// bound is not; a cut below the radius of the joint of least bound would skip it).
+TEST(Metrics, LeastCurvatureIsThePlainLoopsBitForBit) {
+  CableProperties p;
+  const int n = 40;
+  const Cable seg = Cable::BetweenGuides(p, n, Vec3::Zero());
+  const int nj = seg.model().num_joints();
+  uint64_t x = 12345;
+  auto uniform = [&x] {
+    x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(x >> 11) * 0x1.0p-53;
+  };
+  int tied = 0;  // cases with two or more joints at the least radius
+  for (int c = 0; c < 700; ++c) {
+    ChainState s = ChainState::AtRest(seg.StraightPoses(Pose{}));
+    const int kind = c % 7;
+    // 0: random small bends; 1: one shared bend at every joint (ties); 2: random large bends,
+    // some past 90 degrees; 3: straight but for one joint; 4: straight; 5: a NaN at some body;
+    // 6: the least radius at the last joint, not at its least bound.
+    const double shared = 0.3 * uniform();
+    const double even = 0.1 + 0.3 * uniform();
+    const int bent = static_cast<int>(uniform() * (n + 2));
+    Quat q = Quat::Identity();
+    for (int b = 0; b < seg.model().num_bodies(); ++b) {
+      double angle = 0.0;
+      if (kind == 0) angle = 0.2 * uniform();
+      if (kind == 1) angle = shared;
+      if (kind == 2) angle = 2.5 * uniform();
+      if (kind == 3 && b == bent) angle = 0.1 + uniform();
+      if (kind == 6) angle = b == 0 ? 0.0 : b == 1 ? 0.25 * even : b == n + 1 ? 0.501 * even : even;
+      const Vec3 axis = Vec3(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5).normalized();
+      q = (q * Quat(Eigen::AngleAxisd(angle, kind == 1 || kind == 6 ? Vec3::UnitY() : axis))).normalized();
+      s.q[b] = q;
+    }
+    if (kind == 5) s.q[bent % seg.model().num_bodies()].coeffs()[c % 4] = std::nan("");
+    double least = 0.0;
+    int joint = -1;
+    for (int j = 0; j < nj; ++j) {
+      const double r = JointCurvatureRadius(seg, s, j);
+      if (r < least || joint < 0) {
+        least = r;
+        joint = j;
+      }
+    }
+    const CableMetrics m = MeasureCable(seg, s, StepResult{});
+    ASSERT_EQ(m.min_curvature_joint, joint) << "case " << c;
+    ASSERT_EQ(std::memcmp(&m.min_curvature_radius, &least, sizeof least), 0)
+        << "case " << c << ": " << m.min_curvature_radius << " vs " << least;
+    int at_least = 0;
+    for (int j = 0; j < nj; ++j) at_least += JointCurvatureRadius(seg, s, j) == least;
+    tied += at_least > 1;
+    if (kind == 6) EXPECT_EQ(joint, nj - 1) << "case " << c;
+  }
+  EXPECT_GT(tied, 10);
+}
+
 TEST(Metrics, StretchRateOfUniformlyScaledChain) {
   CableProperties p;
   const Cable seg = Cable::Cantilever(p, 8, Vec3::Zero());
