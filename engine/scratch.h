@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "engine/cholesky6.h"
+#include "engine/contact_pass.h"
 #include "engine/joint_core.h"
 #include "engine/solver.h"
 
@@ -14,13 +15,6 @@ namespace cablepath::internal {
 // constraint's translation then rotation; columns: dp then dtheta, world frame).
 struct JointRows {
   Mat3 rt, ba, bb, g;
-};
-
-// Accumulated multipliers of one contact this substep (kg m): normal, and friction
-// (<= mu lambda_n).
-struct ContactLambda {
-  double n = 0.0;
-  double t = 0.0;
 };
 
 struct Scratch {
@@ -54,9 +48,12 @@ struct Scratch {
   int factor_failed = -1;        // first joint whose S_j had a non-positive pivot, or -1
   // The dynamic joint solve's arrays (engine/joint_core.h), one chain.
   CoreArrays<double> core;
-  // Contacts of this substep (from the ContactSource) and their multipliers.
+  // Contacts of this substep (from the ContactSource), their multipliers, and the contact pass's
+  // groups of them (engine/contact_pass.h; `contact_last` its scratch).
   std::vector<ContactPlane> contacts;
   std::vector<ContactLambda> contact_lambda;
+  std::vector<contacts::Group> contact_groups;
+  std::vector<int> contact_last;
 };
 
 }  // namespace cablepath::internal

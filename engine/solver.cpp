@@ -2,6 +2,7 @@
 
 #include "engine/stages.h"
 #include "engine/body_stages.h"
+#include "engine/contact_pass.h"
 
 #include <cmath>
 #include <sstream>
@@ -18,6 +19,7 @@ using internal::RowsOf;
 using internal::Scratch;
 namespace core = internal::core;
 namespace bodies = internal::bodies;
+namespace contacts = internal::contacts;
 
 void StepOptions::Validate() const {
   auto fail = [](const char* name, double v) {
@@ -570,6 +572,9 @@ struct Kernels {
   // unchecked[l]: lane l's state is for CheckState to look at (bodies::Unchecked).
   void (*unchecked)(const ChainModel& m, const CoreArrays<V>& ca, double max_speed, double max_distance,
                     bool* unchecked);
+  // Stage 4 on lane `lane` (engine/contact_pass.h, ws.contact_groups scheduled): whether a contact
+  // pushes.
+  bool (*contacts)(const ChainModel& m, CoreArrays<V>& ca, int lane, Scratch& ws, double h, double max_push);
 };
 
 #define CABLEPATH_STEP_KERNELS(NAME, V, ATTRIBUTES)                                                                    \
@@ -583,7 +588,11 @@ struct Kernels {
     const auto mask = bodies::Unchecked(m, ca, max_speed, max_distance);                                               \
     for (int l = 0; l < lanes::kWidthOf<V>; ++l) unchecked[l] = lanes::Holds(mask, l);                                 \
   }                                                                                                                    \
-  constexpr Kernels<V> NAME{NAME##Core, NAME##Predict, NAME##Velocities, NAME##Unchecked};
+  ATTRIBUTES bool NAME##Contacts(const ChainModel& m, CoreArrays<V>& ca, int lane, Scratch& ws, double h,              \
+                                 double max_push) {                                                                    \
+    return contacts::Pass(m, ca, lane, ws.contacts, ws.contact_lambda, ws.contact_groups, h, max_push);                \
+  }                                                                                                                    \
+  constexpr Kernels<V> NAME{NAME##Core, NAME##Predict, NAME##Velocities, NAME##Unchecked, NAME##Contacts};
 
 CABLEPATH_STEP_KERNELS(kOneChain, double, __attribute__((flatten)) static)
 CABLEPATH_STEP_KERNELS(kPackBaseline, lanes::Pack, __attribute__((flatten)) static)
@@ -842,7 +851,7 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
       ws.contact_lambda.assign(ws.contacts.size(), ContactLambda{});
       // Planes that no body reaches (speculative ones, within the margin) leave the substep a free one.
       ln.planes = !ws.contacts.empty();
-      if (ln.planes) MovePrev(m, ws, ca, l, true, false);  // the friction's slip reads the poses before
+      if (ln.planes) contacts::Schedule(ws.contacts, nb, ws.contact_groups, ws.contact_last);
       ln.iterations = ln.planes ? o.contact_iterations : o.iterations;
       ln.it = 0;
       ln.pushed = false;
@@ -886,16 +895,9 @@ void StepLanes(const ChainModel& m, const StepOptions& o, Lane* chains, int n, C
           ln.phase = Lane::kSolved;
           continue;
         }
-        if (ln.planes) {
-          // The contact pass on the chain's state, with the joint solve's rotational inverse
-          // inertias (with the joints' tension).
-          ChainState& s = *ln.s;
-          Scratch& ws = *ln.ws;
-          GetState(m, s, ca, l, false);
-          GetInvInertia(m, ws, ca, l);
-          ln.pushed = SolveContacts(m, s, ws, h, o.max_depenetration_speed * h) || ln.pushed;
-          PutState(m, s, ca, l, false);
-        }
+        // The contact pass on the lane's arrays, with the joint solve's rotational inverse
+        // inertias (with the joints' tension).
+        if (ln.planes) ln.pushed = kernels.contacts(m, ca, l, *ln.ws, h, o.max_depenetration_speed * h) || ln.pushed;
         const bool done = (!ln.pushed && ln.it + 1 >= o.iterations) || ln.it + 1 >= ln.iterations;
         ++ln.it;
         if (done) ln.phase = ln.pushed ? Lane::kLastSolve : Lane::kSolved;

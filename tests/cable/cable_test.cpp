@@ -201,7 +201,9 @@ TEST(Metrics, LeastCurvatureIsThePlainLoopsBitForBit) {
     int at_least = 0;
     for (int j = 0; j < nj; ++j) at_least += JointCurvatureRadius(seg, s, j) == least;
     tied += at_least > 1;
-    if (kind == 6) EXPECT_EQ(joint, nj - 1) << "case " << c;
+    if (kind == 6) {
+      EXPECT_EQ(joint, nj - 1) << "case " << c;
+    }
   }
   EXPECT_GT(tied, 10);
 }

@@ -1,8 +1,9 @@
-// The step's per-body stages on the arrays (engine/body_stages.h) against the stages they stand
-// for: engine/math.h's quaternion helpers and engine/solver.cpp's Predict, UpdateVelocities and
-// CheckState on a ChainState. The reference is the Eigen form; the arrays' form must give its bits
+// The step's per-body stages on the arrays (engine/body_stages.h, engine/contact_pass.h) against
+// the stages they stand for: engine/math.h's quaternion helpers and engine/solver.cpp's Predict,
+// UpdateVelocities, CheckState and SolveContacts on a ChainState. The reference is the Eigen form; the arrays' form must give its bits
 // exactly (memcmp), for one chain (double) and for four lanes (Pack), each lane its own input.
 #include "engine/body_stages.h"
+#include "engine/contact_pass.h"
 
 #include <gtest/gtest.h>
 
@@ -23,6 +24,7 @@
 namespace cablepath {
 namespace {
 
+using internal::ContactLambda;
 using internal::CoreArrays;
 using lanes::Pack;
 
@@ -260,6 +262,129 @@ TEST(BodyStages, UncheckedMarksEveryLaneTheCheckWouldStop) {
       if (l != c % 4 || c % 6 == 4) {
         EXPECT_TRUE(checked.status.ok()) << what << ": " << checked.status.message;
         EXPECT_FALSE(lanes::Holds(marked, l)) << what;
+      }
+    }
+  }
+}
+
+// The contact pass on the arrays (engine/contact_pass.h: four contacts on four bodies at once)
+// against SolveContacts on the ChainState, over three passes in a row (the multipliers carried),
+// for one chain (double) and for lane `l` of four (the other lanes other chains'). Contacts: up to
+// 40, several on one body, penetrating or within a margin, with and without friction, the
+// multipliers zero or left from earlier iterations, moving obstacles, and the push limit reached.
+TEST(BodyStages, ContactPassGivesSolveContactsBits) {
+  const ChainModel m = Rope(12);
+  const int nb = m.num_bodies();
+  const double h = 1e-3, max_push = 2e-5;
+  Sampler s;
+  std::uniform_int_distribution<int> body(1, nb - 1), count(0, 40), coin(0, 3);
+  int pushed = 0, grouped = 0;
+  for (int trial = 0; trial < 300; ++trial) {
+    const int l = trial % 4;
+    ChainState ref = RandomState(nb, s);
+    internal::Scratch ws(m);
+    CoreArrays<Pack> ca(nb, m.num_joints());
+    CoreArrays<double> one(nb, m.num_joints());
+    for (int other = 0; other < 4; ++other) Load(RandomState(nb, s), ca, other);
+    for (int i = 0; i < nb; ++i) {
+      ws.p_prev[i] = ref.p[i] - s.Vector(1e-4);
+      ws.q_prev[i] = ref.q[i];
+      ApplyRotation(ws.q_prev[i], s.Vector(1e-2));
+      // A symmetric positive definite inverse inertia, as the joint solve forms it.
+      Mat3 a = Mat3::Zero();
+      for (int r = 0; r < 3; ++r)
+        for (int c = 0; c <= r; ++c) a(r, c) = a(c, r) = (r == c ? 2e8 : 0.0) + 5e7 * s.u(s.rng);
+      ws.inv_inertia_world[i] = a;
+    }
+    Load(ref, ca, l);
+    Load(ref, one, 0);
+    for (int i = 0; i < nb; ++i) {
+      for (int k = 0; k < 3; ++k) {
+        lanes::Put(ca.p_prev[i][k], l, ws.p_prev[i][k]);
+        lanes::Put(one.p_prev[i][k], 0, ws.p_prev[i][k]);
+      }
+      for (int k = 0; k < 4; ++k) {
+        lanes::Put(ca.q_prev[i][k], l, ws.q_prev[i].coeffs()[k]);
+        lanes::Put(one.q_prev[i][k], 0, ws.q_prev[i].coeffs()[k]);
+      }
+      for (int k = 0; k < 9; ++k) {
+        lanes::Put(ca.inv_inertia[i][k], l, ws.inv_inertia_world[i](k / 3, k % 3));
+        lanes::Put(one.inv_inertia[i][k], 0, ws.inv_inertia_world[i](k / 3, k % 3));
+      }
+    }
+    const int n = count(s.rng);
+    ws.contacts.clear();
+    ws.contact_lambda.clear();
+    for (int k = 0; k < n; ++k) {
+      ContactPlane c;
+      c.body = coin(s.rng) == 0 && k > 0 ? ws.contacts[k - 1].body : body(s.rng);
+      c.r_local = Vec3((coin(s.rng) % 2 ? 0.0025 : -0.0025), 0.001 * s.u(s.rng), 0.001 * s.u(s.rng));
+      c.normal = s.Vector(1.0).normalized();
+      const Vec3 x = ref.p[c.body] + ref.q[c.body] * c.r_local;
+      c.point = x - (1e-4 * s.u(s.rng)) * c.normal;  // depth -1e-4 .. 1e-4
+      if (coin(s.rng) == 0) c.obstacle_velocity = s.Vector(0.05);
+      c.friction = coin(s.rng) == 0 ? 0.0 : 0.3;
+      ws.contacts.push_back(c);
+      ContactLambda lam;
+      if (coin(s.rng) == 0) lam = {1e-9 * (1.0 + s.u(s.rng)), 1e-10 * (1.0 + s.u(s.rng))};
+      ws.contact_lambda.push_back(lam);
+    }
+    std::vector<ContactLambda> lam_pack = ws.contact_lambda, lam_one = ws.contact_lambda;
+    std::vector<internal::contacts::Group> groups;
+    std::vector<int> last;
+    internal::contacts::Schedule(ws.contacts, nb, groups, last);
+    grouped += static_cast<int>(groups.size()) < n;
+    for (int pass = 0; pass < 3; ++pass) {
+      const bool want = stages::SolveContacts(m, ref, ws, h, max_push);
+      const bool got_pack = internal::contacts::Pass(m, ca, l, ws.contacts, lam_pack, groups, h, max_push);
+      const bool got_one = internal::contacts::Pass(m, one, 0, ws.contacts, lam_one, groups, h, max_push);
+      pushed += want;
+      const std::string what = "trial " + std::to_string(trial) + ", pass " + std::to_string(pass);
+      EXPECT_EQ(got_pack, want) << what;
+      EXPECT_EQ(got_one, want) << what;
+      ExpectLaneIs(m, ca, l, ref, ws, what + ", lane " + std::to_string(l));
+      ExpectLaneIs(m, one, 0, ref, ws, what + ", one chain");
+      for (int k = 0; k < n; ++k) {
+        EXPECT_TRUE(SameBits(lam_pack[k].n, ws.contact_lambda[k].n) && SameBits(lam_pack[k].t, ws.contact_lambda[k].t))
+            << what << ", contact " << k;
+        EXPECT_TRUE(SameBits(lam_one[k].n, ws.contact_lambda[k].n) && SameBits(lam_one[k].t, ws.contact_lambda[k].t))
+            << what << ", contact " << k << ", one chain";
+      }
+      if (HasFailure()) return;
+    }
+  }
+  EXPECT_GT(pushed, 300);
+  EXPECT_GT(grouped, 200);
+}
+
+// Schedule: every contact once, at most four per group on four different bodies, and each body's
+// contacts in their order in later and later groups.
+TEST(BodyStages, ContactScheduleKeepsEachBodysOrder) {
+  std::mt19937_64 rng(7);
+  for (int trial = 0; trial < 200; ++trial) {
+    const int nb = 1 + static_cast<int>(rng() % 30);
+    std::vector<ContactPlane> planes(rng() % 120);
+    for (ContactPlane& c : planes) c.body = static_cast<int>(rng() % nb);
+    std::vector<internal::contacts::Group> groups;
+    std::vector<int> last;
+    internal::contacts::Schedule(planes, nb, groups, last);
+    std::vector<int> group_of(planes.size(), -1);
+    for (size_t g = 0; g < groups.size(); ++g) {
+      std::vector<int> bodies;
+      for (int k : groups[g]) {
+        if (k < 0) continue;
+        ASSERT_EQ(group_of[k], -1) << "contact " << k << " twice";
+        group_of[k] = static_cast<int>(g);
+        for (int b : bodies) ASSERT_NE(b, planes[k].body) << "group " << g;
+        bodies.push_back(planes[k].body);
+      }
+      ASSERT_FALSE(bodies.empty()) << "empty group " << g;
+    }
+    for (size_t k = 0; k < planes.size(); ++k) {
+      ASSERT_GE(group_of[k], 0) << "contact " << k << " left out";
+      for (size_t e = 0; e < k; ++e) {
+        if (planes[e].body != planes[k].body) continue;
+        ASSERT_LT(group_of[e], group_of[k]) << k << " after " << e;
       }
     }
   }
