@@ -21,13 +21,14 @@ struct Scratch {
   explicit Scratch(const ChainModel& model);
 
   // Per body: the poses at the substep's start (the dynamic step keeps them in its arrays, and
-  // here only for a lane's contact passes or while it waits for the other lanes' solves; the
-  // static solve and the Eigen Predict here).
+  // here only while a lane waits for the other lanes' solves; the static solve, the Eigen
+  // Predict and the stage form of SolveContacts here).
   std::vector<Vec3> p_prev;
   std::vector<Quat> q_prev;
   std::vector<Pose> kin_start;  // kinematic body pose at the start of the step
-  // 1/(kg m^2), world, with the joints' tension: from each dynamic joint solve where the chain has
-  // contacts (SolveContacts reads it).
+  // 1/(kg m^2), world, with the joints' tension: from the stage form of the dynamic joint solve
+  // (stages::SolveJoints) where the chain has contacts, for the stage form of SolveContacts (the
+  // step's contact pass reads the arrays' own, engine/contact_pass.h).
   std::vector<Mat3> inv_inertia_world;
   // The joints' tension about each body's centre (N m/rad, world; engine/stages.h), set by
   // TensionStiffness: at a substep's start where a constant load has a torque (Predict), and at
