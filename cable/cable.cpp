@@ -55,17 +55,24 @@ struct Hermite {
 constexpr int kCurveSamples = 512;
 
 // The curve's coefficients of u at each sample, formed once: the bisections below evaluate the
-// curve at the same samples some 60 times per segment.
+// curve at the same samples some 60 times per segment. Stored by coefficient (each an array over
+// the samples) for ArcLength's loops over the samples.
 struct Samples {
   struct Coefficients {
     double c0, c1, c2, c3, w;
   };
   std::array<Coefficients, kCurveSamples + 1> at;
+  std::array<double, kCurveSamples + 1> c0, c1, c2, c3, w;
   Samples() {
     for (int i = 0; i <= kCurveSamples; ++i) {
       const double u = static_cast<double>(i) / kCurveSamples;
       const double u2 = u * u, u3 = u2 * u;
       at[i] = {2 * u3 - 3 * u2 + 1, u3 - 2 * u2 + u, -2 * u3 + 3 * u2, u3 - u2, u * (1 - u)};
+      c0[i] = at[i].c0;
+      c1[i] = at[i].c1;
+      c2[i] = at[i].c2;
+      c3[i] = at[i].c3;
+      w[i] = at[i].w;
     }
   }
 };
@@ -78,15 +85,30 @@ Vec3 AtSample(const Hermite& h, const Samples::Coefficients& a) {
   return a.c0 * h.p0 + a.c1 * h.k * h.t0 + a.c2 * h.p1 + a.c3 * h.k * h.t1 + 64.0 * h.b * a.w * a.w * a.w * h.n;
 }
 
+// The polyline's length through the samples: AtSample at every sample and |x_i - x_{i-1}| summed
+// in order, with the operations of Eigen's AtSample and norm (each coordinate's terms left to
+// right; (dx^2 + dy^2) + dz^2), so the same bits as those summed one by one. The points and the
+// pieces' lengths are formed in loops over the samples (which the compiler runs two or four
+// samples at a time); only the sum runs one piece after another.
 double ArcLength(const Hermite& h) {
-  const Samples& samples = CurveSamples();
-  double len = 0.0;
-  Vec3 prev = AtSample(h, samples.at[0]);
-  for (int i = 1; i <= kCurveSamples; ++i) {
-    const Vec3 x = AtSample(h, samples.at[i]);
-    len += (x - prev).norm();
-    prev = x;
+  const Samples& s = CurveSamples();
+  constexpr int n = kCurveSamples + 1;
+  alignas(32) double x[3][n];
+  alignas(32) double piece[kCurveSamples];
+  const double b64 = 64.0 * h.b;
+  for (int d = 0; d < 3; ++d) {
+    const double p0 = h.p0[d], t0 = h.t0[d], p1 = h.p1[d], t1 = h.t1[d], nd = h.n[d];
+    for (int i = 0; i < n; ++i) {
+      const double bulge = b64 * s.w[i] * s.w[i] * s.w[i];
+      x[d][i] = (((s.c0[i] * p0 + s.c1[i] * h.k * t0) + s.c2[i] * p1) + s.c3[i] * h.k * t1) + bulge * nd;
+    }
   }
+  for (int i = 0; i < kCurveSamples; ++i) {
+    const double dx = x[0][i + 1] - x[0][i], dy = x[1][i + 1] - x[1][i], dz = x[2][i + 1] - x[2][i];
+    piece[i] = std::sqrt((dx * dx + dy * dy) + dz * dz);
+  }
+  double len = 0.0;
+  for (int i = 0; i < kCurveSamples; ++i) len += piece[i];
   return len;
 }
 
