@@ -353,17 +353,24 @@ CABLEPATH_LANE_INLINE void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca,
   const RowsOf<V>& r = ca.rows[j];
   const bool dyn_a = !m.kinematic(a), dyn_b = !m.kinematic(b);
   const bool world_rows = m.isotropic_translation(j);
-  Blk3<V> xa{}, xb{}, inv_i{};  // ba Ia, bb Ib, Ia + Ib (zero for a kinematic body)
-  double w = 0.0;               // wa + wb
+  // ba Ia, bb Ib, 0 + Ia + Ib (zero for a kinematic body). Zeroed only where a body is kinematic
+  // (a chain's end joints): a whole block zeroed per joint took a string store each.
+  Blk3<V> xa, xb, inv_i;
+  double w = 0.0;  // wa + wb
   if (dyn_a) {
     world_rows ? Mul<true>(r.ba, ca.inv_inertia[a], xa) : Mul(r.ba, ca.inv_inertia[a], xa);
-    for (int k = 0; k < 9; ++k) inv_i[k] = inv_i[k] + ca.inv_inertia[a][k];
+    for (int k = 0; k < 9; ++k) inv_i[k] = V{} + ca.inv_inertia[a][k];
     w += m.inv_mass(a);
+  } else {
+    xa.fill(V{});
+    inv_i.fill(V{});
   }
   if (dyn_b) {
     world_rows ? Mul<true>(r.bb, ca.inv_inertia[b], xb) : Mul(r.bb, ca.inv_inertia[b], xb);
     for (int k = 0; k < 9; ++k) inv_i[k] = inv_i[k] + ca.inv_inertia[b][k];
     w += m.inv_mass(b);
+  } else {
+    xb.fill(V{});
   }
   // TL = (wa + wb) I + ba Ia ba^T + bb Ib bb^T (rt (wa + wb) rt^T = (wa + wb) I: rt is a rotation).
   for (int c = 0; c < 3; ++c)
