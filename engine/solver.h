@@ -147,7 +147,8 @@ class BatchWorkspace {
 // (before any state changes) for 0 or more than kBatchLanes states, spans of other lengths, a null
 // or repeated state, a state of another size or a workspace of another model; a contact source's
 // plane on a body that is not a dynamic body throws as in Step (the batch's states are then
-// part-way through the step).
+// part-way through the step). A batch with one chain to step (the others stopped, or none given)
+// steps it with Step's one-chain kernels: the same bits, in less time than four lanes with one busy.
 void StepBatch(const ChainModel& model, std::span<ChainState* const> states, const StepOptions& options,
                BatchWorkspace& work, std::span<ContactSource* const> sources = {},
                std::span<StepResult* const> results = {});

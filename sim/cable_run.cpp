@@ -103,72 +103,147 @@ struct SettleResult {
 // where that still does not converge, the damped dynamics for at most settle_s, until no point
 // moves more than the move tolerance in a step. Leaves the state at rest with time and step 0.
 // `last_step` (may be null) receives the outputs of the dynamics' last step.
-SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB, ChainState& state, ChainWorkspace& ws,
-                         CableContacts& contacts, const RunOptions& options, StepResult* last_step) {
-  SettleResult r;
-  std::vector<ContactPlane> planes;
+//
+// In stages, so that the damped dynamics of several cables of one build can be stepped together
+// (RunCables): Advance() runs the static stages up to the next damped dynamics and returns true,
+// or to the end and returns false; the caller then steps dynamics() (a SettleLoop, with
+// dynamics_step() and the cable's contacts, each step as Step alone would) until it is done, and
+// calls Advance() again. SettleStart below runs it alone.
+class StartSettle {
+ public:
+  StartSettle(const Cable& cable, const Pose& X_WA, const Pose& X_WB, ChainState& state, ChainWorkspace& ws,
+              CableContacts& contacts, const RunOptions& options)
+      : cable_(cable), X_WA_(X_WA), X_WB_(X_WB), state_(state), ws_(ws), contacts_(contacts), options_(options) {
+    dynamics_step_ = options.step;
+    dynamics_step_.dt = options.equilibrium.first_step;
+  }
+
+  bool Advance() {
+    switch (stage_) {
+      case Stage::kStart:
+        Lay();
+        // 1. The static solve from the initial curve.
+        eq_ = Equilibrate(cable_.model(), state_, options_.equilibrium, ws_, &contacts_);
+        r_.iterations = eq_.iterations;
+        // 2. Far from equilibrium (a long cable's initial curve turned and twisted between its
+        // guides, or laid against the arm) the static solve's linearisation holds only for short
+        // steps: the damped dynamics first take out the large motion, for a tenth of settle_s,
+        // and the static solve then finishes from there.
+        if (!eq_.converged && state_.status.ok()) {
+          loop_.emplace(cable_.model(), state_, 0.1 * options_.settle_time, 0.0, 1, options_.equilibrium.spin_radius);
+          stage_ = Stage::kFirstDynamics;
+          return true;
+        }
+        return AfterStatic();
+      case Stage::kFirstDynamics:
+        r_.iterations += static_cast<int>(state_.step);
+        state_.step = 0;
+        if (state_.status.ok()) {
+          eq_ = Equilibrate(cable_.model(), state_, options_.equilibrium, ws_, &contacts_);
+          r_.iterations += eq_.iterations;
+        }
+        return AfterStatic();
+      case Stage::kLastDynamics:
+        r_.settled = loop_->settled();
+        r_.iterations += static_cast<int>(state_.step);
+        Finish();
+        return false;
+      case Stage::kDone:
+        break;
+    }
+    return false;
+  }
+  // Whether Advance's last call left damped dynamics to step (dynamics()).
+  bool pending() const { return stage_ == Stage::kFirstDynamics || stage_ == Stage::kLastDynamics; }
+  SettleLoop& dynamics() { return *loop_; }
+  const StepOptions& dynamics_step() const { return dynamics_step_; }
+  const SettleResult& result() const { return r_; }
+
+ private:
+  enum class Stage { kStart, kFirstDynamics, kLastDynamics, kDone };
+
   // The initial curve: of the bulge turned about the chord in steps of 45 deg, the first that
   // penetrates the obstacles least (summed depth), so that the cable is laid around the arm
   // rather than through it, where the equilibrium solve could not free it. A curve without a
   // bulge (straight, or short enough to need none) is the same at every turn: laid once.
-  double best_depth = INFINITY;
-  bool bulged = true;
-  for (int k = 0; k < 8 && best_depth > 0.0 && bulged; ++k) {
-    ChainState trial = ChainState::AtRest(cable.InitialPoses({X_WA, X_WB}, {k * M_PI / 4}, &bulged));
-    planes.clear();
-    contacts.Detect(cable.model(), trial, planes);
-    double depth = 0.0;
-    for (const ContactPlane& c : planes) depth += std::max(0.0, -ContactDepth(trial, c));
-    if (depth < best_depth) {
-      best_depth = depth;
-      state = std::move(trial);
+  void Lay() {
+    double best_depth = INFINITY;
+    bool bulged = true;
+    for (int k = 0; k < 8 && best_depth > 0.0 && bulged; ++k) {
+      ChainState trial = ChainState::AtRest(cable_.InitialPoses({X_WA_, X_WB_}, {k * M_PI / 4}, &bulged));
+      planes_.clear();
+      contacts_.Detect(cable_.model(), trial, planes_);
+      double depth = 0.0;
+      for (const ContactPlane& c : planes_) depth += std::max(0.0, -ContactDepth(trial, c));
+      if (depth < best_depth) {
+        best_depth = depth;
+        state_ = std::move(trial);
+      }
     }
   }
-  // 1. The static solve from the initial curve.
-  EquilibriumReport eq = Equilibrate(cable.model(), state, options.equilibrium, ws, &contacts);
-  r.iterations = eq.iterations;
-  StepOptions settle_step = options.step;
-  settle_step.dt = options.equilibrium.first_step;
-  // 2. Far from equilibrium (a long cable's initial curve turned and twisted between its guides,
-  // or laid against the arm) the static solve's linearisation holds only for short steps: the
-  // damped dynamics first take out the large motion, for a tenth of settle_s, and the static
-  // solve then finishes from there.
-  if (!eq.converged && state.status.ok()) {
-    Settle(cable.model(), state, settle_step, ws, 0.1 * options.settle_time, 0.0, 1, &contacts,
-           options.equilibrium.spin_radius, last_step);
-    r.iterations += static_cast<int>(state.step);
-    state.step = 0;
-    if (state.status.ok()) {
-      eq = Equilibrate(cable.model(), state, options.equilibrium, ws, &contacts);
-      r.iterations += eq.iterations;
+  bool AfterStatic() {
+    r_.residual = eq_.residual_force;
+    r_.last_move = eq_.last_move;
+    r_.settled = eq_.converged;
+    // 3. Still not converged: the damped dynamics until no point moves more than the move
+    // tolerance in a step, for at most settle_s.
+    if (!r_.settled && state_.status.ok()) {
+      loop_.emplace(cable_.model(), state_, options_.settle_time,
+                    options_.equilibrium.move_tolerance / dynamics_step_.dt, 20, options_.equilibrium.spin_radius);
+      stage_ = Stage::kLastDynamics;
+      return true;
+    }
+    Finish();
+    return false;
+  }
+  void Finish() {
+    stage_ = Stage::kDone;
+    if (!r_.settled) {
+      planes_.clear();
+      contacts_.Detect(cable_.model(), state_, planes_);
+      std::vector<char> touches(cable_.model().num_bodies(), 0);
+      for (const ContactPlane& c : planes_)
+        if (ContactDepth(state_, c) <= 0.0) touches[c.body] = 1;
+      for (char t : touches) r_.touching += t;
+    }
+    for (int i = 0; i < cable_.model().num_bodies(); ++i) {
+      state_.v[i].setZero();
+      state_.w[i].setZero();
+    }
+    state_.time = 0.0;
+    state_.step = 0;
+  }
+
+  const Cable& cable_;
+  const Pose X_WA_, X_WB_;
+  ChainState& state_;
+  ChainWorkspace& ws_;
+  CableContacts& contacts_;
+  const RunOptions& options_;
+  StepOptions dynamics_step_;
+  Stage stage_ = Stage::kStart;
+  EquilibriumReport eq_;
+  std::optional<SettleLoop> loop_;
+  std::vector<ContactPlane> planes_;
+  SettleResult r_;
+};
+
+// StartSettle alone: its damped dynamics stepped by Step.
+SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB, ChainState& state, ChainWorkspace& ws,
+                         CableContacts& contacts, const RunOptions& options, StepResult* last_step) {
+  StartSettle settle(cable, X_WA, X_WB, state, ws, contacts, options);
+  while (settle.Advance()) {
+    SettleLoop& loop = settle.dynamics();
+    while (!loop.Done()) {
+      loop.Hold();
+      if (last_step != nullptr)
+        Step(cable.model(), state, settle.dynamics_step(), ws, *last_step, &contacts);
+      else
+        Step(cable.model(), state, settle.dynamics_step(), ws, &contacts);
+      loop.Stepped();
     }
   }
-  r.residual = eq.residual_force;
-  r.last_move = eq.last_move;
-  r.settled = eq.converged;
-  // 3. Still not converged: the damped dynamics until no point moves more than the move
-  // tolerance in a step, for at most settle_s.
-  if (!r.settled && state.status.ok()) {
-    r.settled = Settle(cable.model(), state, settle_step, ws, options.settle_time,
-                       options.equilibrium.move_tolerance / settle_step.dt, 20, &contacts,
-                       options.equilibrium.spin_radius, last_step);
-    r.iterations += static_cast<int>(state.step);
-  }
-  if (!r.settled) {
-    planes.clear();
-    contacts.Detect(cable.model(), state, planes);
-    std::vector<char> touches(cable.model().num_bodies(), 0);
-    for (const ContactPlane& c : planes)
-      if (ContactDepth(state, c) <= 0.0) touches[c.body] = 1;
-    for (char t : touches) r.touching += t;
-  }
-  for (int i = 0; i < cable.model().num_bodies(); ++i) {
-    state.v[i].setZero();
-    state.w[i].setZero();
-  }
-  state.time = 0.0;
-  state.step = 0;
-  return r;
+  return settle.result();
 }
 
 }  // namespace
@@ -240,6 +315,12 @@ class Run {
 
   // The start state and the conditions at t = 0: true if the motion is to be stepped.
   bool Start();
+  // Start in parts, for a caller that settles several runs together: StartBegin (false: the
+  // record is decided); then, where settling() is not null, its stages run to their end (its
+  // damped dynamics stepped as Start steps them); then StartEnd, Start's value.
+  bool StartBegin();
+  StartSettle* settling() { return settling_ ? &*settling_ : nullptr; }
+  bool StartEnd();
   // Before the motion's step k (1 ..): the guides and the obstacles at Theta(t_k).
   void PoseAt(size_t k) {
     if (!link_poses_) X_WL_ = robot_.ForwardKinematics(motion_.q[k]);
@@ -319,9 +400,29 @@ class Run {
   // Queries FCL could not answer in the start states of the segments settled on their own.
   int64_t settle_failed_queries_ = 0;
   bool over_ = false;  // the record's steps are final
+  // The start state: reused from `start_`; its settling in stages (a one-segment cable not
+  // reused), and what settling gave.
+  bool reuse_ = false;
+  std::optional<StartSettle> settling_;
+  SettleResult settle_;
 };
 
 bool Run::Start() {
+  if (!StartBegin()) return false;
+  if (settling_) {
+    while (settling_->Advance()) {
+      SettleLoop& loop = settling_->dynamics();
+      while (!loop.Done()) {
+        loop.Hold();
+        Step(cable_.model(), state_, settling_->dynamics_step(), ws_, step_, &contacts_);
+        loop.Stepped();
+      }
+    }
+  }
+  return StartEnd();
+}
+
+bool Run::StartBegin() {
   const double dt = options_.step.dt;
   X_WL_ = link_poses_ ? link_poses_->front() : robot_.ForwardKinematics(motion_.q.front());
   {
@@ -347,10 +448,10 @@ bool Run::Start() {
   // kinematic, so segments do not act on each other: each is settled on its own, and a cable of
   // several segments (Sec. 5.2's whole cable) starts from exactly its segments' start states.
   StartState* start = start_;
-  const bool reuse = start != nullptr && start->valid && start->q0.size() == motion_.q.front().size() &&
-                     start->q0 == motion_.q.front() &&
-                     static_cast<int>(start->poses.size()) == cable_.model().num_bodies();
-  SettleResult settle;
+  reuse_ = start != nullptr && start->valid && start->q0.size() == motion_.q.front().size() &&
+           start->q0 == motion_.q.front() && static_cast<int>(start->poses.size()) == cable_.model().num_bodies();
+  const bool reuse = reuse_;
+  SettleResult& settle = settle_;
   if (reuse) {
     for (int i = 0; i < cable_.model().num_bodies(); ++i) {
       state_.p[i] = start->poses[i].p;
@@ -369,7 +470,9 @@ bool Run::Start() {
     }
   } else {
     if (cable_.num_segments() == 1) {
-      settle = SettleStart(cable_, X_WG0[0], X_WG0[1], state_, ws_, contacts_, options_, &step_);
+      // Settled in stages by the caller (Start alone, or RunCables with other runs).
+      settling_.emplace(cable_, X_WG0[0], X_WG0[1], state_, ws_, contacts_, options_);
+      return true;
     } else {
       settle.settled = true;
       int first = 0;
@@ -398,6 +501,14 @@ bool Run::Start() {
       }
     }
   }
+  return true;
+}
+
+bool Run::StartEnd() {
+  StartState* start = start_;
+  const bool reuse = reuse_;
+  if (settling_) settle_ = settling_->result();
+  const SettleResult& settle = settle_;
   rec_.settle_iterations = settle.iterations;
   rec_.settle_residual = settle.residual;
   if (start != nullptr && !reuse) {
@@ -481,16 +592,21 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
       if (checked[j]) out[j] = FailedRecord(e);
     return out;
   }
-  // The start states, one job after another; the jobs whose motion is to be stepped stay.
+  // The start states: each job's static stages one job after another, the damped dynamics of
+  // those that need them stepped together (kBatchLanes per StepBatch, as Start steps them alone);
+  // a job whose dynamics end goes on to its next stage. The jobs whose motion is to be stepped stay.
   std::vector<std::unique_ptr<Run>> runs(jobs.size());
-  std::vector<size_t> stepping;
-  for (size_t j = 0; j < jobs.size(); ++j) {
-    if (!checked[j]) continue;
+  std::vector<size_t> settling, stepping;
+  // Job j's start state from where it stands: true while its damped dynamics are to be stepped;
+  // else its start is over, and it is stepping or has its record.
+  auto start_on = [&](size_t j) {
     try {
-      if (watch) watch(RunPhase::kStartState, std::span<const size_t>(&j, 1));
-      runs[j] = std::make_unique<Run>(robot, world, props, *cable, jobs[j].guides, sub_segments, motion, options,
-                                      nullptr, link_poses, jobs[j].start);
-      if (runs[j]->Start())
+      if (StartSettle* st = runs[j]->settling())
+        for (;;) {
+          if (st->pending() && !st->dynamics().Done()) return true;
+          if (!st->Advance()) break;
+        }
+      if (runs[j]->StartEnd())
         stepping.push_back(j);
       else
         out[j] = runs[j]->Record();
@@ -498,16 +614,69 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
       out[j] = FailedRecord(e);
       runs[j].reset();
     }
+    return false;
+  };
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    if (!checked[j]) continue;
+    try {
+      if (watch) watch(RunPhase::kStartState, std::span<const size_t>(&j, 1));
+      runs[j] = std::make_unique<Run>(robot, world, props, *cable, jobs[j].guides, sub_segments, motion, options,
+                                      nullptr, link_poses, jobs[j].start);
+      if (!runs[j]->StartBegin()) {
+        out[j] = runs[j]->Record();
+        continue;
+      }
+    } catch (const std::exception& e) {
+      out[j] = FailedRecord(e);
+      runs[j].reset();
+      continue;
+    }
+    if (start_on(j)) settling.push_back(j);
   }
-  // The motion, kBatchLanes runs per StepBatch: each lane steps as Step steps its chain alone, so
-  // each record is the one RunCable gives.
   std::optional<BatchWorkspace> work;
   std::vector<ChainState*> states;
   std::vector<ContactSource*> sources;
   std::vector<StepResult*> results;
   try {
-    if (!stepping.empty()) {
+    if (!settling.empty()) {
       work.emplace(cable->model());
+      if (watch) watch(RunPhase::kStartState, settling);
+    }
+    while (!settling.empty()) {
+      for (size_t first = 0; first < settling.size(); first += kBatchLanes) {
+        const size_t n = std::min<size_t>(kBatchLanes, settling.size() - first);
+        states.clear();
+        sources.clear();
+        results.clear();
+        for (size_t l = first; l < first + n; ++l) {
+          Run& r = *runs[settling[l]];
+          r.settling()->dynamics().Hold();
+          states.push_back(&r.state());
+          sources.push_back(&r.contacts());
+          results.push_back(&r.step());
+        }
+        StepBatch(cable->model(), states, runs[settling[first]]->settling()->dynamics_step(), *work, sources, results);
+        for (size_t l = first; l < first + n; ++l) runs[settling[l]]->settling()->dynamics().Stepped();
+      }
+      std::erase_if(settling, [&](size_t j) { return runs[j]->settling()->dynamics().Done() && !start_on(j); });
+    }
+  } catch (const std::exception&) {
+    // A batch step that threw left its lanes part-way through the step: the jobs still settling
+    // run again alone, from the start, each failing (or not) as it would have alone.
+    for (size_t j : settling) try {
+        if (watch) watch(RunPhase::kStartState, std::span<const size_t>(&j, 1));
+        out[j] = RunCable(robot, world, props, jobs[j].guides, sub_segments, motion, options, nullptr, link_poses,
+                          jobs[j].start);
+      } catch (const std::exception& e) {
+        out[j] = FailedRecord(e);
+      }
+    settling.clear();
+  }
+  // The motion, kBatchLanes runs per StepBatch: each lane steps as Step steps its chain alone, so
+  // each record is the one RunCable gives.
+  try {
+    if (!stepping.empty()) {
+      if (!work) work.emplace(cable->model());
       if (watch) watch(RunPhase::kMotion, stepping);
     }
     for (size_t k = 1; k < motion.q.size() && !stepping.empty(); ++k) {

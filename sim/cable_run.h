@@ -133,15 +133,19 @@ struct CableJob {
   StartState* start = nullptr;
 };
 
-// What RunCables works on from now on, by job index: one job's start state (kStartState), or the
-// jobs whose motions are stepped together from here until their records are decided (kMotion).
+// What RunCables works on from now on, by job index: one job's start state, or the jobs whose
+// start states' damped dynamics are stepped together from here until their start states are done
+// (kStartState); the jobs whose motions are stepped together from here until their records are
+// decided (kMotion).
 enum class RunPhase { kStartState, kMotion };
 using RunWatch = std::function<void(RunPhase phase, std::span<const size_t> jobs)>;
 
 // Runs one cable build (the same properties and sub-segments per segment) through each job's
-// guides over the motion, as RunCable runs each: the start states one job after another, then the
-// motions of the jobs that get past t = 0 stepped together (StepBatch, kBatchLanes at a time; a
-// job leaves when its record is decided, and the next one still stepping takes its lane). Each
+// guides over the motion, as RunCable runs each: the start states' static solves one job after
+// another, their damped dynamics (where a static solve does not converge) stepped together, then
+// the motions of the jobs that get past t = 0 stepped together (StepBatch, kBatchLanes at a time;
+// a job leaves when its start state or its record is decided, and the next one still stepping
+// takes its lane). Each
 // record is bit for bit the one RunCable gives for that job, whatever the other jobs are. Never
 // throws: a job whose inputs RunCable would refuse, or whose run throws, gets a kFailed record
 // with the reason, and the other jobs run on. `watch` (may be empty) is told before each phase.

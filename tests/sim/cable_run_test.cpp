@@ -415,5 +415,54 @@ TEST(CableRun, RunCablesGivesEachJobTheRecordItsRunAloneGives) {
     EXPECT_NE(bad[j].message.find("guides for 2 segments"), std::string::npos) << bad[j].message;
   }
 }
+
+// RunCables settles the start states that need damped dynamics together (StepBatch), each as
+// RunCable settles it alone. A static solve of three implicit steps converges for none of them,
+// so each takes the dynamics for a tenth of settle_s (6 s here), the static solve again, then the
+// dynamics until calm: the jobs' guides differ, so they calm at different steps and leave the
+// batch one by one (the last alone). Each record, settling's figures included, must be RunCable's bit for bit,
+// and so must the start states the jobs keep.
+TEST(CableRun, RunCablesSettlesStartStatesTogetherAsAlone) {
+  const Cell cell(true);
+  const Motion motion = CellMotion(61, -0.01, 0.06);
+  const auto poses = LinkPosesOverMotion(*cell.robot, motion);
+  const std::vector<int> subs{36};
+  RunOptions o = Options();
+  o.equilibrium.max_iterations = 3;
+  o.settle_time = 6.0;
+  std::vector<CableJob> jobs;
+  for (int v = 0; v < 6; ++v) {
+    std::vector<GuideFrame> g = Guides();
+    g[1].X_LG.p += Vec3(-0.006 * v, 0.0, 0.002 * (v % 3));
+    g[1].X_LG.q = Quat(Eigen::AngleAxisd(0.08 * v, Vec3::UnitY()));
+    jobs.push_back({g, nullptr});
+  }
+  std::vector<StartState> starts(jobs.size()), alone_starts(jobs.size());
+  for (size_t j = 0; j < jobs.size(); ++j) jobs[j].start = &starts[j];
+  const std::vector<RunRecord> together = RunCables(*cell.robot, cell.world, CableProperties{}, jobs, subs, motion, o,
+                                                    &poses);
+  std::set<int> settle_iterations;
+  for (size_t j = 0; j < jobs.size(); ++j) {
+    const RunRecord alone = RunCable(*cell.robot, cell.world, CableProperties{}, jobs[j].guides, subs, motion, o,
+                                     nullptr, &poses, &alone_starts[j]);
+    ExpectSameRecord(together[j], alone, "job " + std::to_string(j));
+    // Each went through the dynamics (a tenth of settle_s is 40 steps of 5 ms).
+    EXPECT_GT(alone.settle_iterations, 40) << "job " << j;
+    settle_iterations.insert(alone.settle_iterations);
+    ASSERT_TRUE(starts[j].valid && alone_starts[j].valid) << "job " << j;
+    EXPECT_EQ(starts[j].settled, alone_starts[j].settled) << "job " << j;
+    ASSERT_EQ(starts[j].poses.size(), alone_starts[j].poses.size());
+    for (size_t i = 0; i < starts[j].poses.size(); ++i) {
+      EXPECT_EQ(std::memcmp(starts[j].poses[i].p.data(), alone_starts[j].poses[i].p.data(), sizeof(Vec3)), 0)
+          << "job " << j << ", body " << i;
+      EXPECT_EQ(std::memcmp(starts[j].poses[i].q.coeffs().data(), alone_starts[j].poses[i].q.coeffs().data(),
+                            4 * sizeof(double)),
+                0)
+          << "job " << j << ", body " << i;
+    }
+  }
+  // The jobs left the batch at different steps.
+  EXPECT_GE(settle_iterations.size(), 3u);
+}
 }  // namespace
 }  // namespace cablepath
