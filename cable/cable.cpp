@@ -44,7 +44,7 @@ void CheckCount(int s) {
 // along t0 and t1 without a kink at the guides):
 //   x(u) = (2u^3 - 3u^2 + 1) p0 + (u^3 - 2u^2 + u) k t0 + (-2u^3 + 3u^2) p1 + (u^3 - u^2) k t1
 //          + 64 b w^3 n,  w = u (1 - u),
-// evaluated only at the samples u = i / kCurveSamples (AtSample).
+// evaluated only at the samples u = i / kCurveSamples (Trace).
 struct Hermite {
   Vec3 p0, p1, t0, t1;
   double k;
@@ -54,25 +54,19 @@ struct Hermite {
 
 constexpr int kCurveSamples = 512;
 
-// The curve's coefficients of u at each sample, formed once: the bisections below evaluate the
-// curve at the same samples some 60 times per segment. Stored by coefficient (each an array over
-// the samples) for ArcLength's loops over the samples.
+// The curve's coefficients of u at each sample, formed once (each an array over the samples):
+// the bisections below trace the curve through the same samples some 60 times per segment.
 struct Samples {
-  struct Coefficients {
-    double c0, c1, c2, c3, w;
-  };
-  std::array<Coefficients, kCurveSamples + 1> at;
   std::array<double, kCurveSamples + 1> c0, c1, c2, c3, w;
   Samples() {
     for (int i = 0; i <= kCurveSamples; ++i) {
       const double u = static_cast<double>(i) / kCurveSamples;
       const double u2 = u * u, u3 = u2 * u;
-      at[i] = {2 * u3 - 3 * u2 + 1, u3 - 2 * u2 + u, -2 * u3 + 3 * u2, u3 - u2, u * (1 - u)};
-      c0[i] = at[i].c0;
-      c1[i] = at[i].c1;
-      c2[i] = at[i].c2;
-      c3[i] = at[i].c3;
-      w[i] = at[i].w;
+      c0[i] = 2 * u3 - 3 * u2 + 1;
+      c1[i] = u3 - 2 * u2 + u;
+      c2[i] = -2 * u3 + 3 * u2;
+      c3[i] = u3 - u2;
+      w[i] = u * (1 - u);
     }
   }
 };
@@ -81,34 +75,36 @@ const Samples& CurveSamples() {
   return samples;
 }
 
-Vec3 AtSample(const Hermite& h, const Samples::Coefficients& a) {
-  return a.c0 * h.p0 + a.c1 * h.k * h.t0 + a.c2 * h.p1 + a.c3 * h.k * h.t1 + 64.0 * h.b * a.w * a.w * a.w * h.n;
-}
-
-// The polyline's length through the samples: AtSample at every sample and |x_i - x_{i-1}| summed
-// in order, with the operations of Eigen's AtSample and norm (each coordinate's terms left to
-// right; (dx^2 + dy^2) + dz^2), so the same bits as those summed one by one. The points and the
-// pieces' lengths are formed in loops over the samples (which the compiler runs two or four
-// samples at a time); only the sum runs one piece after another.
-double ArcLength(const Hermite& h) {
-  const Samples& s = CurveSamples();
-  constexpr int n = kCurveSamples + 1;
-  alignas(32) double x[3][n];
+// The curve through its samples: the points x[d][i] (each coordinate's terms left to right, as
+// Eigen evaluates the Hermite form's vector expression) and the pieces' lengths |x_{i+1} - x_i|
+// (Eigen's norm: its order of the squared terms, then the square root), in loops over the samples
+// that the compiler runs two samples at a time.
+struct Trace {
+  alignas(32) double x[3][kCurveSamples + 1];
   alignas(32) double piece[kCurveSamples];
-  const double b64 = 64.0 * h.b;
-  for (int d = 0; d < 3; ++d) {
-    const double p0 = h.p0[d], t0 = h.t0[d], p1 = h.p1[d], t1 = h.t1[d], nd = h.n[d];
-    for (int i = 0; i < n; ++i) {
-      const double bulge = b64 * s.w[i] * s.w[i] * s.w[i];
-      x[d][i] = (((s.c0[i] * p0 + s.c1[i] * h.k * t0) + s.c2[i] * p1) + s.c3[i] * h.k * t1) + bulge * nd;
+  explicit Trace(const Hermite& h) {
+    const Samples& s = CurveSamples();
+    const double b64 = 64.0 * h.b;
+    for (int d = 0; d < 3; ++d) {
+      const double p0 = h.p0[d], t0 = h.t0[d], p1 = h.p1[d], t1 = h.t1[d], nd = h.n[d];
+      for (int i = 0; i <= kCurveSamples; ++i) {
+        const double bulge = b64 * s.w[i] * s.w[i] * s.w[i];
+        x[d][i] = (((s.c0[i] * p0 + s.c1[i] * h.k * t0) + s.c2[i] * p1) + s.c3[i] * h.k * t1) + bulge * nd;
+      }
+    }
+    for (int i = 0; i < kCurveSamples; ++i) {
+      const double dx = x[0][i + 1] - x[0][i], dy = x[1][i + 1] - x[1][i], dz = x[2][i + 1] - x[2][i];
+      piece[i] = std::sqrt(EigenSum3(dx * dx, dy * dy, dz * dz));
     }
   }
-  for (int i = 0; i < kCurveSamples; ++i) {
-    const double dx = x[0][i + 1] - x[0][i], dy = x[1][i + 1] - x[1][i], dz = x[2][i + 1] - x[2][i];
-    piece[i] = std::sqrt((dx * dx + dy * dy) + dz * dz);
-  }
+  Vec3 Point(int i) const { return Vec3(x[0][i], x[1][i], x[2][i]); }
+};
+
+// The polyline's length through the samples, its pieces summed in order.
+double ArcLength(const Hermite& h) {
+  const Trace t(h);
   double len = 0.0;
-  for (int i = 0; i < kCurveSamples; ++i) len += piece[i];
+  for (int i = 0; i < kCurveSamples; ++i) len += t.piece[i];
   return len;
 }
 
@@ -283,11 +279,11 @@ bool Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_r
     // Cumulative arc length table, then sub-segment centres at arc length (k + 1/2) h.
     std::vector<double> s_tab(kCurveSamples + 1, 0.0);
     std::vector<Vec3> x_tab(kCurveSamples + 1);
-    const Samples& samples = CurveSamples();
-    x_tab[0] = AtSample(c, samples.at[0]);
+    const Trace trace(c);
+    x_tab[0] = trace.Point(0);
     for (int i = 1; i <= kCurveSamples; ++i) {
-      x_tab[i] = AtSample(c, samples.at[i]);
-      s_tab[i] = s_tab[i - 1] + (x_tab[i] - x_tab[i - 1]).norm();
+      x_tab[i] = trace.Point(i);
+      s_tab[i] = s_tab[i - 1] + trace.piece[i - 1];
     }
     const double scale = s_tab.back() / length;
     auto point_at = [&](double arc) {

@@ -9,8 +9,8 @@
 // body's contacts in later groups than the ones before them; Pass runs the groups in order, the
 // four contacts of a group at once, each with the operations of SolveContacts in its order
 // (Eigen's, for its quaternion rotation, cross and dot products and norms; engine/body_stages.h's
-// ApplyRotation). Both read the arrays of lane l only: V = double for one chain (Step), V = Pack
-// for a lane of StepBatch. Not installed: not part of the API.
+// ApplyRotation). Pass reads and writes lane l of the arrays only: V = double for one chain
+// (Step), V = Pack for a lane of StepBatch. Not installed: not part of the API.
 #pragma once
 
 #include <algorithm>
@@ -69,17 +69,12 @@ using P4 = std::array<Pack, 4>;
 CABLEPATH_LANE_INLINE P3 Cross(const P3& a, const P3& b) {
   return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
 }
-// Eigen's dot product (and squared norm) of two 3-vectors: with SSE2 or on ARM64 its two-double
-// packet's lanes added, then the third term; else halves summed (Eigen/src/Core/Redux.h).
-CABLEPATH_LANE_INLINE Pack Dot(const P3& a, const P3& b) {
-#if defined(EIGEN_VECTORIZE_SSE) || EIGEN_ARCH_ARM64
-  return (a[0] * b[0] + a[1] * b[1]) + a[2] * b[2];
-#else
-  return a[0] * b[0] + (a[1] * b[1] + a[2] * b[2]);
-#endif
+// Eigen's dot product (and squared norm) of two 3-vectors.
+CABLEPATH_LANE_INLINE Pack EigenDot(const P3& a, const P3& b) {
+  return EigenSum3(a[0] * b[0], a[1] * b[1], a[2] * b[2]);
 }
 // Eigen's q * v (Quaternion::_transformVector): uv = 2 (vec x v), v + w uv + vec x uv.
-CABLEPATH_LANE_INLINE P3 Rotate(const P4& q, const P3& v) {
+CABLEPATH_LANE_INLINE P3 EigenRotate(const P4& q, const P3& v) {
   const P3 vec{q[0], q[1], q[2]};
   P3 uv = Cross(vec, v);
   for (int k = 0; k < 3; ++k) uv[k] = uv[k] + uv[k];
@@ -89,14 +84,14 @@ CABLEPATH_LANE_INLINE P3 Rotate(const P4& q, const P3& v) {
 // Eigen's Matrix3d * Vector3d (a row-major here): with SSE2 or on ARM64 rows 0 and 1 as one
 // two-double packet, the columns' terms added left to right, and row 2 as a reduction of its
 // terms (Eigen/src/Core/ProductEvaluators.h); else every row as such a reduction.
-CABLEPATH_LANE_INLINE P3 MulVec(const std::array<Pack, 9>& a, const P3& v) {
+CABLEPATH_LANE_INLINE P3 EigenMulVec(const std::array<Pack, 9>& a, const P3& v) {
   P3 out;
   for (int r = 0; r < 3; ++r) {
     const Pack t0 = a[3 * r] * v[0], t1 = a[3 * r + 1] * v[1], t2 = a[3 * r + 2] * v[2];
 #if defined(EIGEN_VECTORIZE_SSE) || EIGEN_ARCH_ARM64
     out[r] = r < 2 ? (t0 + t1) + t2 : t0 + (t1 + t2);
 #else
-    out[r] = t0 + (t1 + t2);
+    out[r] = t0 + (t1 + t2);  // each row a reduction, as EigenSum3's halves
 #endif
   }
   return out;
@@ -143,13 +138,13 @@ CABLEPATH_LANE_INLINE PackMask PassGroup(const ChainModel& m, CoreArrays<V>& ca,
   const Pack zero{};
 
   // SolveContacts, line by line. Normal: push out to the plane, the multiplier kept >= 0.
-  const P3 r = Rotate(q, r_local);
+  const P3 r = EigenRotate(q, r_local);
   const P3 x{p[0] + r[0], p[1] + r[1], p[2] + r[2]};
-  const Pack depth = Dot(P3{x[0] - point[0], x[1] - point[1], x[2] - point[2]}, normal);
+  const Pack depth = EigenDot(P3{x[0] - point[0], x[1] - point[1], x[2] - point[2]}, normal);
   const PackMask active = real_mask & ~((depth >= zero) & (lam_n == zero));
   const P3 rn = Cross(r, normal);
-  const Pack w_n = inv_mass + Dot(rn, MulVec(iinv, rn));
-  const Pack approach = Dot(ov, normal);
+  const Pack w_n = inv_mass + EigenDot(rn, EigenMulVec(iinv, rn));
+  const Pack approach = EigenDot(ov, normal);
   const Pack push_limit = max_push + Select(zero < approach, approach, zero) * h;
   const Pack neg_limit = -push_limit;
   Pack dl = -Select(depth < neg_limit, neg_limit, depth) / w_n;  // -std::max(depth, -push_limit) / w_n
@@ -160,23 +155,23 @@ CABLEPATH_LANE_INLINE PackMask PassGroup(const ChainModel& m, CoreArrays<V>& ca,
   const P3 p1{p[0] + step_n * normal[0], p[1] + step_n * normal[1], p[2] + step_n * normal[2]};
   P4 q1 = q;
   {
-    const P3 dth = MulVec(iinv, P3{rn[0] * dl, rn[1] * dl, rn[2] * dl});
+    const P3 dth = EigenMulVec(iinv, P3{rn[0] * dl, rn[1] * dl, rn[2] * dl});
     bodies::ApplyRotation(q1, dth.data());
   }
   // Friction: the contact point's slip relative to the obstacle this substep, bounded by mu lambda_n
   // over the substep's iterations together.
   PackMask sliding = active & ~((mu <= zero) | (n_new <= zero));
-  const P3 r2 = Rotate(q1, r_local);
-  const P3 r_prev = Rotate(q_prev, r_local);
+  const P3 r2 = EigenRotate(q1, r_local);
+  const P3 r_prev = EigenRotate(q_prev, r_local);
   P3 slip;
   for (int c = 0; c < 3; ++c) slip[c] = ((p1[c] + r2[c]) - (p_prev[c] + r_prev[c])) - h * ov[c];
-  const Pack along = Dot(slip, normal);
+  const Pack along = EigenDot(slip, normal);
   for (int c = 0; c < 3; ++c) slip[c] = slip[c] - along * normal[c];
-  const Pack slip_len = lanes::Sqrt(Dot(slip, slip));
+  const Pack slip_len = lanes::Sqrt(EigenDot(slip, slip));
   sliding = sliding & ~(slip_len < Pack{1e-15, 1e-15, 1e-15, 1e-15});
   const P3 t{slip[0] / slip_len, slip[1] / slip_len, slip[2] / slip_len};
   const P3 rt = Cross(r2, t);
-  const Pack w_t = inv_mass + Dot(rt, MulVec(iinv, rt));
+  const Pack w_t = inv_mass + EigenDot(rt, EigenMulVec(iinv, rt));
   Pack dlt = slip_len / w_t;
   const Pack room = mu * n_new - lam_t;
   const Pack limit = Select(zero < room, room, zero);  // std::max(0.0, room)
@@ -186,7 +181,7 @@ CABLEPATH_LANE_INLINE PackMask PassGroup(const ChainModel& m, CoreArrays<V>& ca,
   const P3 p2{p1[0] - step_t * t[0], p1[1] - step_t * t[1], p1[2] - step_t * t[2]};
   P4 q2 = q1;
   {
-    const P3 d = MulVec(iinv, P3{rt[0] * dlt, rt[1] * dlt, rt[2] * dlt});
+    const P3 d = EigenMulVec(iinv, P3{rt[0] * dlt, rt[1] * dlt, rt[2] * dlt});
     const P3 dth{-d[0], -d[1], -d[2]};
     bodies::ApplyRotation(q2, dth.data());
   }

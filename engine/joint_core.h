@@ -354,7 +354,8 @@ CABLEPATH_LANE_INLINE void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca,
   const bool dyn_a = !m.kinematic(a), dyn_b = !m.kinematic(b);
   const bool world_rows = m.isotropic_translation(j);
   // ba Ia, bb Ib, 0 + Ia + Ib (zero for a kinematic body). Zeroed only where a body is kinematic
-  // (a chain's end joints): a whole block zeroed per joint took a string store each.
+  // (a guide: a chain's ends, and inside a whole cable): a whole block zeroed for every joint
+  // took a string store each.
   Blk3<V> xa, xb, inv_i;
   double w = 0.0;  // wa + wb
   if (dyn_a) {

@@ -49,6 +49,23 @@ inline Vec3 RotationDelta(const Quat& q_to, const Quat& q_from) {
   return 2.0 * d.vec();
 }
 
+// Three terms summed in the order Eigen sums a 3-vector's (its dot product and squared norm,
+// Eigen/src/Core/Redux.h): with SSE2 or on ARM64 a two-double packet's lanes, then the third
+// term; else halves. For code that must give Eigen's bits without Eigen's types (T: double, or a
+// SIMD pack of them).
+template <class T>
+#if defined(__GNUC__)
+__attribute__((always_inline))  // never out of line: T may be a SIMD pack in code built for AVX2
+#endif
+inline T
+EigenSum3(const T& a0, const T& a1, const T& a2) {
+#if defined(EIGEN_VECTORIZE_SSE) || EIGEN_ARCH_ARM64
+  return (a0 + a1) + a2;
+#else
+  return a0 + (a1 + a2);
+#endif
+}
+
 // Exact rotation vector (angle * axis) of a unit quaternion, short way.
 inline Vec3 LogMap(const Quat& q_in) {
   Quat q = q_in;

@@ -552,7 +552,8 @@ void MovePrev(const ChainModel& m, Scratch& ws, CoreArrays<V>& ca, int l, bool i
 }
 
 // Lane l's rotational inverse inertias (with the joints' tension) from the joint solve, into the
-// scratch, for its contact pass.
+// scratch, for the stage form of the contact pass (stages::SolveJoints' dynamic path; the step's
+// contact pass reads the arrays).
 template <class V>
 void GetInvInertia(const ChainModel& m, Scratch& ws, const CoreArrays<V>& ca, int l) {
   for (int i = 0; i < m.num_bodies(); ++i)
@@ -777,9 +778,9 @@ struct Lane {
 // The step of `n` chains of model m (n = 1 for V = double), each chain's stages in the fixed order
 // of engine/solver.h. Through the step each running chain's state is lane l of the arrays `ca`
 // (from its ChainState at the start, into it at the end); the per-body stages and the joint
-// solve's core (`kernels`) run on all lanes at once. A chain's state goes to its ChainState
-// only where a stage of its own reads it there: contact detection and the contact passes, a
-// constant load's torque, a stop. Every lane's substep alternates joint solves with its contacts
+// solve's core (`kernels`) run on all lanes at once, each lane's contact pass on its own lane of
+// the arrays (engine/contact_pass.h). A chain's state goes to its ChainState only where a stage
+// of its own reads it there: contact detection, a constant load's torque, a stop. Every lane's substep alternates joint solves with its contacts
 // exactly as it would alone (while a contact pushes, `contact_iterations` passes and a last joint
 // solve); a lane whose solves are done keeps its arrays in its state and scratch while the
 // others go on. Lanes without a running chain compute on a copy of a running one's, never on a

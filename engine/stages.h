@@ -1,7 +1,8 @@
 // cablepath engine (internal): the named stages of the step (engine/solver.h), on one ChainState:
 // shared by the step and by the static equilibrium solve (engine/equilibrium.h). The step runs
-// stages 1, 5 and 6 on its arrays (engine/body_stages.h: the same bits), and these forms where a
-// stage needs the chain's own state (a constant load's torque, a stop). Not installed: not part
+// stages 1, 4, 5 and 6 on its arrays (engine/body_stages.h, engine/contact_pass.h: the same
+// bits), and these forms where a stage needs the chain's own state (a constant load's torque, a
+// stop). Not installed: not part
 // of the API.
 #pragma once
 
@@ -43,9 +44,11 @@ struct StaticTerms {
 // `statics` given: the static solve's step (damping off).
 void SolveJoints(const ChainModel& m, ChainState& s, Scratch& ws, double h, bool damped,
                  const StaticTerms* statics = nullptr);
-// Stage 4. Non-penetration and Coulomb friction for ws.contacts (multipliers in ws.contact_lambda), at most `max_push` (m) of
-// depenetration per substep beyond the obstacle's own approach.
-// Returns whether any contact pushes (a normal multiplier > 0) after the pass.
+// Stage 4. Non-penetration and Coulomb friction for ws.contacts (multipliers in ws.contact_lambda),
+// at most `max_push` (m) of depenetration per substep beyond the obstacle's own approach, with the
+// rotational inverse inertias in ws.inv_inertia_world. Returns whether any contact pushes (a
+// normal multiplier > 0) after the pass. (The step's is engine/contact_pass.h's Pass; this form
+// is the one that is tested against.)
 bool SolveContacts(const ChainModel& m, ChainState& s, Scratch& ws, double h, double max_push);
 // Stage 5. v = (x - x_prev) / h (the step's is engine/body_stages.h's Velocities; this form is
 // the one that is tested against).

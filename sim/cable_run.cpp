@@ -228,10 +228,10 @@ class StartSettle {
   SettleResult r_;
 };
 
-// StartSettle alone: its damped dynamics stepped by Step.
-SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB, ChainState& state, ChainWorkspace& ws,
-                         CableContacts& contacts, const RunOptions& options, StepResult* last_step) {
-  StartSettle settle(cable, X_WA, X_WB, state, ws, contacts, options);
+// A StartSettle's stages run alone to their end, its damped dynamics stepped by Step (`last_step`,
+// may be null, receives the outputs of their last step).
+void SettleAlone(StartSettle& settle, const Cable& cable, ChainState& state, ChainWorkspace& ws,
+                 CableContacts& contacts, StepResult* last_step) {
   while (settle.Advance()) {
     SettleLoop& loop = settle.dynamics();
     while (!loop.Done()) {
@@ -243,6 +243,12 @@ SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB,
       loop.Stepped();
     }
   }
+}
+
+SettleResult SettleStart(const Cable& cable, const Pose& X_WA, const Pose& X_WB, ChainState& state, ChainWorkspace& ws,
+                         CableContacts& contacts, const RunOptions& options, StepResult* last_step) {
+  StartSettle settle(cable, X_WA, X_WB, state, ws, contacts, options);
+  SettleAlone(settle, cable, state, ws, contacts, last_step);
   return settle.result();
 }
 
@@ -409,16 +415,7 @@ class Run {
 
 bool Run::Start() {
   if (!StartBegin()) return false;
-  if (settling_) {
-    while (settling_->Advance()) {
-      SettleLoop& loop = settling_->dynamics();
-      while (!loop.Done()) {
-        loop.Hold();
-        Step(cable_.model(), state_, settling_->dynamics_step(), ws_, step_, &contacts_);
-        loop.Stepped();
-      }
-    }
-  }
+  if (settling_) SettleAlone(*settling_, cable_, state_, ws_, contacts_, &step_);
   return StartEnd();
 }
 
@@ -673,7 +670,8 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
     settling.clear();
   }
   // The motion, kBatchLanes runs per StepBatch: each lane steps as Step steps its chain alone, so
-  // each record is the one RunCable gives.
+  // each record is the one RunCable gives. (The settling's workspace serves again: a step reads
+  // nothing an earlier step left in it.)
   try {
     if (!stepping.empty()) {
       if (!work) work.emplace(cable->model());

@@ -142,11 +142,11 @@ using RunWatch = std::function<void(RunPhase phase, std::span<const size_t> jobs
 
 // Runs one cable build (the same properties and sub-segments per segment) through each job's
 // guides over the motion, as RunCable runs each: the start states' static solves one job after
-// another, their damped dynamics (where a static solve does not converge) stepped together, then
-// the motions of the jobs that get past t = 0 stepped together (StepBatch, kBatchLanes at a time;
-// a job leaves when its start state or its record is decided, and the next one still stepping
-// takes its lane). Each
-// record is bit for bit the one RunCable gives for that job, whatever the other jobs are. Never
+// another, their damped dynamics (where a static solve does not converge) stepped together (a
+// cable of several segments settles its segments alone, each with its own model), then the
+// motions of the jobs that get past t = 0 stepped together (StepBatch, kBatchLanes at a time; a
+// job leaves when its start state or its record is decided, and the next one still stepping
+// takes its lane). Each record is bit for bit the one RunCable gives for that job, whatever the other jobs are. Never
 // throws: a job whose inputs RunCable would refuse, or whose run throws, gets a kFailed record
 // with the reason, and the other jobs run on. `watch` (may be empty) is told before each phase.
 std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,

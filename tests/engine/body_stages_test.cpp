@@ -24,6 +24,7 @@
 namespace cablepath {
 namespace {
 
+using internal::Array;
 using internal::ContactLambda;
 using internal::CoreArrays;
 using lanes::Pack;
@@ -334,6 +335,9 @@ TEST(BodyStages, ContactPassGivesSolveContactsBits) {
     std::vector<int> last;
     internal::contacts::Schedule(ws.contacts, nb, groups, last);
     grouped += static_cast<int>(groups.size()) < n;
+    // The other lanes' poses, which the pass must leave as they are.
+    const Array<std::array<Pack, 3>> other_p = ca.p;
+    const Array<std::array<Pack, 4>> other_q = ca.q;
     for (int pass = 0; pass < 3; ++pass) {
       const bool want = stages::SolveContacts(m, ref, ws, h, max_push);
       const bool got_pack = internal::contacts::Pass(m, ca, l, ws.contacts, lam_pack, groups, h, max_push);
@@ -350,6 +354,12 @@ TEST(BodyStages, ContactPassGivesSolveContactsBits) {
         EXPECT_TRUE(SameBits(lam_one[k].n, ws.contact_lambda[k].n) && SameBits(lam_one[k].t, ws.contact_lambda[k].t))
             << what << ", contact " << k << ", one chain";
       }
+      for (int i = 0; i < nb; ++i)
+        for (int other = 0; other < 4; ++other) {
+          if (other == l) continue;
+          for (int k = 0; k < 3; ++k) EXPECT_TRUE(SameBits(ca.p[i][k][other], other_p[i][k][other])) << what;
+          for (int k = 0; k < 4; ++k) EXPECT_TRUE(SameBits(ca.q[i][k][other], other_q[i][k][other])) << what;
+        }
       if (HasFailure()) return;
     }
   }
@@ -357,8 +367,8 @@ TEST(BodyStages, ContactPassGivesSolveContactsBits) {
   EXPECT_GT(grouped, 200);
 }
 
-// Schedule: every contact once, at most four per group on four different bodies, and each body's
-// contacts in their order in later and later groups.
+// Schedule: every contact once, at most four per group on four different bodies (the unused
+// slots last), and each body's contacts in their order in later and later groups.
 TEST(BodyStages, ContactScheduleKeepsEachBodysOrder) {
   std::mt19937_64 rng(7);
   for (int trial = 0; trial < 200; ++trial) {
@@ -371,8 +381,13 @@ TEST(BodyStages, ContactScheduleKeepsEachBodysOrder) {
     std::vector<int> group_of(planes.size(), -1);
     for (size_t g = 0; g < groups.size(); ++g) {
       std::vector<int> bodies;
+      bool open = false;  // an unused slot seen: every later one is unused too
       for (int k : groups[g]) {
-        if (k < 0) continue;
+        if (k < 0) {
+          open = true;
+          continue;
+        }
+        ASSERT_FALSE(open) << "group " << g << ": a contact after an unused slot";
         ASSERT_EQ(group_of[k], -1) << "contact " << k << " twice";
         group_of[k] = static_cast<int>(g);
         for (int b : bodies) ASSERT_NE(b, planes[k].body) << "group " << g;

@@ -1065,6 +1065,61 @@ TEST(Batch, FewerChainsThanLanesAndAStoppedChainAreAsAlone) {
   EXPECT_EQ(d.status.code, SimCode::kNonFinite) << d.status.message;
 }
 
+// A batch with one chain left to step (StepBatch takes the one-chain kernels there): the running
+// chain, falling onto a plane with friction, is bit for bit Step's, outputs included, and each
+// stopped chain is left as it is with the outputs a batch of four lanes gives it (status, zero
+// forces and impulses, no contacts), whether it is given first or after the running one.
+TEST(Batch, OneChainLeftStepsAsAloneAndStoppedChainsGetTheBatchsOutputs) {
+  const ChainModel model = Rope(20, Vec3::Zero());
+  const Vec3 n = Vec3(0.2, 0, 1).normalized();
+  auto start = [&] {
+    ChainState s = Straight(20);
+    for (auto& p : s.p) p -= 0.003 * n;
+    for (auto& t : s.kinematic_target) t.p -= 0.003 * n;
+    return s;
+  };
+  ChainState alone = start(), run = start(), run2 = start(), two = start();
+  ChainState stopped = Straight(20), stopped2 = Straight(20);
+  stopped.status = stopped2.status = {SimCode::kDiverged, 0, 3, "diverged (set by the test)"};
+  const ChainState stopped0 = stopped;
+  PlaneContacts p_alone(n, 0.3, 0.002), p_run(n, 0.3, 0.002), p_run2(n, 0.3, 0.002), p_two(n, 0.3, 0.002);
+  ChainWorkspace ws1(model);
+  BatchWorkspace ws(model);
+  StepResult r_alone, r_run, r_stopped, r_run2, r_two, r_stopped2;
+  // One running chain given after a stopped one; and a batch of four lanes (two running) with a
+  // stopped chain, for the stopped chain's outputs there.
+  std::vector<ChainState*> one = {&stopped, &run}, four = {&run2, &stopped2, &two};
+  std::vector<ContactSource*> one_src = {nullptr, &p_run}, four_src = {&p_run2, nullptr, &p_two};
+  std::vector<StepResult*> one_out = {&r_stopped, &r_run}, four_out = {&r_run2, &r_stopped2, &r_two};
+  int touching = 0;
+  for (int k = 0; k < 300; ++k) {
+    Step(model, alone, StepOptions{}, ws1, r_alone, &p_alone);
+    StepBatch(model, one, StepOptions{}, ws, one_src, one_out);
+    StepBatch(model, four, StepOptions{}, ws, four_src, four_out);
+    touching += !r_alone.contacts.empty();
+    if (k % 100 != 99) continue;
+    const std::string what = "step " + std::to_string(k);
+    ExpectSameBits(alone, run, what);
+    ExpectSameBits(alone, run2, what + ", four lanes");
+    for (int j = 0; j < model.num_joints(); ++j)
+      EXPECT_EQ(0, std::memcmp(r_alone.joint_force[j].data(), r_run.joint_force[j].data(), 6 * 8)) << what;
+    ASSERT_EQ(r_alone.impulse.size(), r_run.impulse.size());
+    EXPECT_EQ(0, std::memcmp(r_alone.impulse.data(), r_run.impulse.data(), r_run.impulse.size() * sizeof(double)));
+    ASSERT_EQ(r_alone.contacts.size(), r_run.contacts.size()) << what;
+    for (const StepResult* r : {&r_stopped, &r_stopped2}) {
+      EXPECT_EQ(r->status.code, SimCode::kDiverged) << what;
+      ASSERT_EQ(r->joint_force.size(), static_cast<size_t>(model.num_joints()));
+      for (const Vec6& f : r->joint_force) EXPECT_TRUE(f.isZero(0.0)) << what;
+      ASSERT_EQ(r->impulse.size(), static_cast<size_t>(model.num_bodies()));
+      for (double x : r->impulse) EXPECT_EQ(x, 0.0) << what;
+      EXPECT_TRUE(r->contacts.empty() && r->contact_impulse.empty()) << what;
+    }
+  }
+  EXPECT_GT(touching, 100);  // the contact passes ran
+  ExpectSameBits(stopped0, stopped, "stopped chain");
+  ExpectSameBits(stopped0, stopped2, "stopped chain, four lanes");
+}
+
 TEST(Batch, BadBatchesAreRefusedNamingWhatIsWrong) {
   const ChainModel model = Rope(10, Vec3::Zero()), other = Rope(12, Vec3::Zero());
   BatchWorkspace ws(model);

@@ -446,8 +446,8 @@ TEST(CableRun, RunCablesSettlesStartStatesTogetherAsAlone) {
     const RunRecord alone = RunCable(*cell.robot, cell.world, CableProperties{}, jobs[j].guides, subs, motion, o,
                                      nullptr, &poses, &alone_starts[j]);
     ExpectSameRecord(together[j], alone, "job " + std::to_string(j));
-    // Each went through the dynamics (a tenth of settle_s is 40 steps of 5 ms).
-    EXPECT_GT(alone.settle_iterations, 40) << "job " << j;
+    // Each went through the dynamics (a tenth of settle_s is 120 steps of 5 ms).
+    EXPECT_GT(alone.settle_iterations, 120) << "job " << j;
     settle_iterations.insert(alone.settle_iterations);
     ASSERT_TRUE(starts[j].valid && alone_starts[j].valid) << "job " << j;
     EXPECT_EQ(starts[j].settled, alone_starts[j].settled) << "job " << j;
