@@ -630,31 +630,34 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
     }
     if (start_on(j)) settling.push_back(j);
   }
+  // One step of the runs `which`, kBatchLanes per StepBatch, each with its state, contacts and
+  // outputs.
   std::optional<BatchWorkspace> work;
   std::vector<ChainState*> states;
   std::vector<ContactSource*> sources;
   std::vector<StepResult*> results;
-  try {
-    if (!settling.empty()) {
-      work.emplace(cable->model());
-      if (watch) watch(RunPhase::kStartState, settling);
-    }
-    while (!settling.empty()) {
-      for (size_t first = 0; first < settling.size(); first += kBatchLanes) {
-        const size_t n = std::min<size_t>(kBatchLanes, settling.size() - first);
-        states.clear();
-        sources.clear();
-        results.clear();
-        for (size_t l = first; l < first + n; ++l) {
-          Run& r = *runs[settling[l]];
-          r.settling()->dynamics().Hold();
-          states.push_back(&r.state());
-          sources.push_back(&r.contacts());
-          results.push_back(&r.step());
-        }
-        StepBatch(cable->model(), states, runs[settling[first]]->settling()->dynamics_step(), *work, sources, results);
-        for (size_t l = first; l < first + n; ++l) runs[settling[l]]->settling()->dynamics().Stepped();
+  auto step_all = [&](const std::vector<size_t>& which, const StepOptions& step_options) {
+    if (!work) work.emplace(cable->model());
+    for (size_t first = 0; first < which.size(); first += kBatchLanes) {
+      const size_t n = std::min<size_t>(kBatchLanes, which.size() - first);
+      states.clear();
+      sources.clear();
+      results.clear();
+      for (size_t l = first; l < first + n; ++l) {
+        Run& r = *runs[which[l]];
+        states.push_back(&r.state());
+        sources.push_back(&r.contacts());
+        results.push_back(&r.step());
       }
+      StepBatch(cable->model(), states, step_options, *work, sources, results);
+    }
+  };
+  try {
+    if (!settling.empty() && watch) watch(RunPhase::kStartState, settling);
+    while (!settling.empty()) {
+      for (size_t j : settling) runs[j]->settling()->dynamics().Hold();
+      step_all(settling, runs[settling.front()]->settling()->dynamics_step());
+      for (size_t j : settling) runs[j]->settling()->dynamics().Stepped();
       std::erase_if(settling, [&](size_t j) { return runs[j]->settling()->dynamics().Done() && !start_on(j); });
     }
   } catch (const std::exception&) {
@@ -673,25 +676,10 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
   // each record is the one RunCable gives. (The settling's workspace serves again: a step reads
   // nothing an earlier step left in it.)
   try {
-    if (!stepping.empty()) {
-      if (!work) work.emplace(cable->model());
-      if (watch) watch(RunPhase::kMotion, stepping);
-    }
+    if (!stepping.empty() && watch) watch(RunPhase::kMotion, stepping);
     for (size_t k = 1; k < motion.q.size() && !stepping.empty(); ++k) {
       for (size_t j : stepping) runs[j]->PoseAt(k);
-      for (size_t first = 0; first < stepping.size(); first += kBatchLanes) {
-        const size_t n = std::min<size_t>(kBatchLanes, stepping.size() - first);
-        states.clear();
-        sources.clear();
-        results.clear();
-        for (size_t l = first; l < first + n; ++l) {
-          Run& r = *runs[stepping[l]];
-          states.push_back(&r.state());
-          sources.push_back(&r.contacts());
-          results.push_back(&r.step());
-        }
-        StepBatch(cable->model(), states, options.step, *work, sources, results);
-      }
+      step_all(stepping, options.step);
       std::erase_if(stepping, [&](size_t j) {
         if (runs[j]->Stepped(k)) return false;
         out[j] = runs[j]->Record();
