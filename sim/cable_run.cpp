@@ -652,6 +652,16 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
       StepBatch(cable->model(), states, step_options, *work, sources, results);
     }
   };
+  // The jobs `which` run again by RunCable, one at a time (`phase` told to the watch).
+  auto run_alone = [&](const std::vector<size_t>& which, RunPhase phase) {
+    for (size_t j : which) try {
+        if (watch) watch(phase, std::span<const size_t>(&j, 1));
+        out[j] = RunCable(robot, world, props, jobs[j].guides, sub_segments, motion, options, nullptr, link_poses,
+                          jobs[j].start);
+      } catch (const std::exception& e) {
+        out[j] = FailedRecord(e);
+      }
+  };
   try {
     if (!settling.empty() && watch) watch(RunPhase::kStartState, settling);
     while (!settling.empty()) {
@@ -663,13 +673,7 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
   } catch (const std::exception&) {
     // A batch step that threw left its lanes part-way through the step: the jobs still settling
     // run again alone, from the start, each failing (or not) as it would have alone.
-    for (size_t j : settling) try {
-        if (watch) watch(RunPhase::kStartState, std::span<const size_t>(&j, 1));
-        out[j] = RunCable(robot, world, props, jobs[j].guides, sub_segments, motion, options, nullptr, link_poses,
-                          jobs[j].start);
-      } catch (const std::exception& e) {
-        out[j] = FailedRecord(e);
-      }
+    run_alone(settling, RunPhase::kStartState);
     settling.clear();
   }
   // The motion, kBatchLanes runs per StepBatch: each lane steps as Step steps its chain alone, so
@@ -691,13 +695,7 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
     // A batch step that threw left its lanes part-way through the step: the runs still stepping
     // run again alone, each failing (or not) as it would have alone. Their start states are
     // reused where a job keeps one.
-    for (size_t j : stepping) try {
-        if (watch) watch(RunPhase::kMotion, std::span<const size_t>(&j, 1));
-        out[j] = RunCable(robot, world, props, jobs[j].guides, sub_segments, motion, options, nullptr, link_poses,
-                          jobs[j].start);
-      } catch (const std::exception& e) {
-        out[j] = FailedRecord(e);
-      }
+    run_alone(stepping, RunPhase::kMotion);
   }
   return out;
 }
