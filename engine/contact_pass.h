@@ -83,7 +83,8 @@ CABLEPATH_LANE_INLINE P3 EigenRotate(const P4& q, const P3& v) {
 }
 // Eigen's Matrix3d * Vector3d (a row-major here): with SSE2 or on ARM64 rows 0 and 1 as one
 // two-double packet, the columns' terms added left to right, and row 2 as a reduction of its
-// terms (Eigen/src/Core/ProductEvaluators.h); else every row as such a reduction.
+// terms by halves, t0 + (t1 + t2) (a row of a column-major matrix has no packet access; not
+// EigenSum3's order; Eigen/src/Core/ProductEvaluators.h); else every row by halves.
 CABLEPATH_LANE_INLINE P3 EigenMulVec(const std::array<Pack, 9>& a, const P3& v) {
   P3 out;
   for (int r = 0; r < 3; ++r) {
@@ -91,7 +92,7 @@ CABLEPATH_LANE_INLINE P3 EigenMulVec(const std::array<Pack, 9>& a, const P3& v) 
 #if defined(EIGEN_VECTORIZE_SSE) || EIGEN_ARCH_ARM64
     out[r] = r < 2 ? (t0 + t1) + t2 : t0 + (t1 + t2);
 #else
-    out[r] = t0 + (t1 + t2);  // each row a reduction, as EigenSum3's halves
+    out[r] = t0 + (t1 + t2);
 #endif
   }
   return out;

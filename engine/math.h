@@ -50,16 +50,17 @@ inline Vec3 RotationDelta(const Quat& q_to, const Quat& q_from) {
 }
 
 // Three terms summed in the order Eigen sums a 3-vector's (its dot product and squared norm,
-// Eigen/src/Core/Redux.h): with SSE2 or on ARM64 a two-double packet's lanes, then the third
-// term; else halves. For code that must give Eigen's bits without Eigen's types (T: double, or a
-// SIMD pack of them).
+// Eigen/src/Core/Redux.h): where Eigen vectorises doubles (SSE2, NEON on ARM64) a two-double
+// packet's lanes, then the third term; else halves. For code that must give Eigen's bits without
+// Eigen's types (T: double, or a SIMD pack of them); tests/engine/body_stages_test.cpp checks it
+// against Eigen on the build's own target.
 template <class T>
 #if defined(__GNUC__)
 __attribute__((always_inline))  // never out of line: T may be a SIMD pack in code built for AVX2
 #endif
 inline T
 EigenSum3(const T& a0, const T& a1, const T& a2) {
-#if defined(EIGEN_VECTORIZE_SSE) || EIGEN_ARCH_ARM64
+#if (defined(EIGEN_VECTORIZE_SSE) || (defined(EIGEN_VECTORIZE_NEON) && EIGEN_ARCH_ARM64)) && EIGEN_UNALIGNED_VECTORIZE
   return (a0 + a1) + a2;
 #else
   return a0 + (a1 + a2);

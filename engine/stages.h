@@ -1,8 +1,8 @@
 // cablepath engine (internal): the named stages of the step (engine/solver.h), on one ChainState:
 // shared by the step and by the static equilibrium solve (engine/equilibrium.h). The step runs
-// stages 1, 4, 5 and 6 on its arrays (engine/body_stages.h, engine/contact_pass.h: the same
-// bits), and these forms where a stage needs the chain's own state (a constant load's torque, a
-// stop). Not installed: not part
+// stage 3's dynamic solve on its arrays (engine/joint_core.h) and stages 1, 4, 5 and 6 there too
+// (engine/body_stages.h, engine/contact_pass.h: the same bits), and these forms where a stage
+// needs the chain's own state (a constant load's torque, a stop). Not installed: not part
 // of the API.
 #pragma once
 

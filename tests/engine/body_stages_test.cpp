@@ -268,6 +268,51 @@ TEST(BodyStages, UncheckedMarksEveryLaneTheCheckWouldStop) {
   }
 }
 
+// The helpers that give Eigen's bits without Eigen's types, on this build's own target: EigenSum3
+// (a 3-vector's dot product and squared norm) for doubles and packs, and the contact pass's
+// cross product, quaternion rotation and matrix-vector product, each lane its own input, against
+// Eigen's by memcmp. A build whose Eigen sums in another order fails here.
+TEST(BodyStages, EigenOrderHelpersGiveEigensBits) {
+  Sampler s;
+  namespace c = internal::contacts;
+  for (int trial = 0; trial < 2000; ++trial) {
+    Vec3 a[4], b[4];
+    Quat q[4];
+    Mat3 m[4];
+    c::P3 pa, pb;
+    c::P4 pq;
+    std::array<Pack, 9> pm;
+    for (int l = 0; l < 4; ++l) {
+      a[l] = s.Vector(s.Scale());
+      b[l] = s.Vector(s.Scale());
+      q[l] = s.Rotation();
+      for (int r = 0; r < 3; ++r)
+        for (int k = 0; k <= r; ++k) m[l](r, k) = m[l](k, r) = s.u(s.rng) * s.Scale();
+      for (int k = 0; k < 3; ++k) {
+        pa[k][l] = a[l][k];
+        pb[k][l] = b[l][k];
+      }
+      for (int k = 0; k < 4; ++k) pq[k][l] = Coeffs(q[l])[k];
+      for (int k = 0; k < 9; ++k) pm[k][l] = m[l](k / 3, k % 3);
+    }
+    const double d0 = EigenSum3(a[0].x() * b[0].x(), a[0].y() * b[0].y(), a[0].z() * b[0].z());
+    const double n0 = EigenSum3(a[0].x() * a[0].x(), a[0].y() * a[0].y(), a[0].z() * a[0].z());
+    ASSERT_TRUE(SameBits(d0, a[0].dot(b[0]))) << "trial " << trial;
+    ASSERT_TRUE(SameBits(n0, a[0].squaredNorm())) << "trial " << trial;
+    const Pack dot = c::EigenDot(pa, pb);
+    const c::P3 cross = c::Cross(pa, pb), rot = c::EigenRotate(pq, pa), mv = c::EigenMulVec(pm, pa);
+    for (int l = 0; l < 4; ++l) {
+      ASSERT_TRUE(SameBits(dot[l], a[l].dot(b[l]))) << "trial " << trial << ", lane " << l;
+      const Vec3 want_cross = a[l].cross(b[l]), want_rot = q[l] * a[l], want_mv = m[l] * a[l];
+      for (int k = 0; k < 3; ++k) {
+        ASSERT_TRUE(SameBits(cross[k][l], want_cross[k])) << "trial " << trial << ", lane " << l;
+        ASSERT_TRUE(SameBits(rot[k][l], want_rot[k])) << "trial " << trial << ", lane " << l;
+        ASSERT_TRUE(SameBits(mv[k][l], want_mv[k])) << "trial " << trial << ", lane " << l << ", row " << k;
+      }
+    }
+  }
+}
+
 // The contact pass on the arrays (engine/contact_pass.h: four contacts on four bodies at once)
 // against SolveContacts on the ChainState, over three passes in a row (the multipliers carried),
 // for one chain (double) and for lane `l` of four (the other lanes other chains'). Contacts: up to

@@ -1101,11 +1101,20 @@ TEST(Batch, OneChainLeftStepsAsAloneAndStoppedChainsGetTheBatchsOutputs) {
     const std::string what = "step " + std::to_string(k);
     ExpectSameBits(alone, run, what);
     ExpectSameBits(alone, run2, what + ", four lanes");
-    for (int j = 0; j < model.num_joints(); ++j)
-      EXPECT_EQ(0, std::memcmp(r_alone.joint_force[j].data(), r_run.joint_force[j].data(), 6 * 8)) << what;
-    ASSERT_EQ(r_alone.impulse.size(), r_run.impulse.size());
-    EXPECT_EQ(0, std::memcmp(r_alone.impulse.data(), r_run.impulse.data(), r_run.impulse.size() * sizeof(double)));
-    ASSERT_EQ(r_alone.contacts.size(), r_run.contacts.size()) << what;
+    for (const StepResult* r : {&r_run, &r_run2}) {
+      EXPECT_EQ(r->status.code, r_alone.status.code) << what;
+      for (int j = 0; j < model.num_joints(); ++j)
+        EXPECT_EQ(0, std::memcmp(r_alone.joint_force[j].data(), r->joint_force[j].data(), 6 * 8)) << what;
+      ASSERT_EQ(r_alone.impulse.size(), r->impulse.size());
+      EXPECT_EQ(0, std::memcmp(r_alone.impulse.data(), r->impulse.data(), r->impulse.size() * sizeof(double)));
+      ASSERT_EQ(r_alone.contacts.size(), r->contacts.size()) << what;
+      ASSERT_EQ(r_alone.contact_impulse.size(), r->contact_impulse.size()) << what;
+      for (size_t c = 0; c < r->contacts.size(); ++c) {
+        EXPECT_EQ(r_alone.contacts[c].body, r->contacts[c].body) << what;
+        EXPECT_EQ(0, std::memcmp(r_alone.contacts[c].point.data(), r->contacts[c].point.data(), 3 * 8)) << what;
+        EXPECT_EQ(0, std::memcmp(&r_alone.contact_impulse[c], &r->contact_impulse[c], sizeof(ContactImpulse))) << what;
+      }
+    }
     for (const StepResult* r : {&r_stopped, &r_stopped2}) {
       EXPECT_EQ(r->status.code, SimCode::kDiverged) << what;
       ASSERT_EQ(r->joint_force.size(), static_cast<size_t>(model.num_joints()));
