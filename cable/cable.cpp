@@ -125,6 +125,14 @@ double Bisect(double lo, double hi, Below below) {
 // Minimal rotation taking unit vector a to unit vector b.
 Quat AlignAxis(const Vec3& a, const Vec3& b) { return Quat::FromTwoVectors(a, b).normalized(); }
 
+// Condition 3's radius at a joint: lumped length / turning angle, from the sine and cosine of the
+// angle between its bodies' x-axes (|ta x tb|, ta . tb); +infinity for a straight joint.
+double CurvatureRadius(double lumped_length, double sn, double cs) {
+  const double angle = std::atan2(sn, cs);
+  if (angle <= 0.0) return std::numeric_limits<double>::infinity();
+  return lumped_length / angle;
+}
+
 }  // namespace
 
 Cable::Cable(const CableProperties& props, std::vector<int> sizes, ChainModel model, std::vector<double> rest,
@@ -278,20 +286,16 @@ bool Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_r
     }
     // Cumulative arc length table, then sub-segment centres at arc length (k + 1/2) h.
     std::vector<double> s_tab(kCurveSamples + 1, 0.0);
-    std::vector<Vec3> x_tab(kCurveSamples + 1);
     const Trace trace(c);
-    x_tab[0] = trace.Point(0);
-    for (int i = 1; i <= kCurveSamples; ++i) {
-      x_tab[i] = trace.Point(i);
-      s_tab[i] = s_tab[i - 1] + trace.piece[i - 1];
-    }
+    for (int i = 1; i <= kCurveSamples; ++i) s_tab[i] = s_tab[i - 1] + trace.piece[i - 1];
     const double scale = s_tab.back() / length;
     auto point_at = [&](double arc) {
       arc *= scale;
       const auto it = std::lower_bound(s_tab.begin(), s_tab.end(), arc);
       const int i = std::clamp(static_cast<int>(it - s_tab.begin()), 1, kCurveSamples);
       const double f = (arc - s_tab[i - 1]) / std::max(s_tab[i] - s_tab[i - 1], 1e-300);
-      return Vec3(x_tab[i - 1] + f * (x_tab[i] - x_tab[i - 1]));
+      const Vec3 a = trace.Point(i - 1);
+      return Vec3(a + f * (trace.Point(i) - a));
     };
     for (int k = 0; k < s; ++k) {
       const Vec3 a = point_at(k * h), b = point_at((k + 1) * h);
@@ -327,9 +331,7 @@ double JointStretch(const Cable& seg, const ChainState& s, int j) {
 double JointCurvatureRadius(const Cable& seg, const ChainState& s, int j) {
   const Vec3 ta = s.q[j] * Vec3::UnitX();
   const Vec3 tb = s.q[j + 1] * Vec3::UnitX();
-  const double angle = std::atan2(ta.cross(tb).norm(), ta.dot(tb));
-  if (angle <= 0.0) return std::numeric_limits<double>::infinity();
-  return seg.joint_lumped_length(j) / angle;
+  return CurvatureRadius(seg.joint_lumped_length(j), ta.cross(tb).norm(), ta.dot(tb));
 }
 
 namespace {
@@ -365,11 +367,7 @@ void LeastCurvature(const Cable& seg, const ChainState& s, CableMetrics& m) {
     ta = tb;
   }
   // JointCurvatureRadius from the same sine and cosine.
-  auto radius = [&](int j) {
-    const double angle = std::atan2(sin_cos[2 * j], sin_cos[2 * j + 1]);
-    if (angle <= 0.0) return std::numeric_limits<double>::infinity();
-    return seg.joint_lumped_length(j) / angle;
-  };
+  auto radius = [&](int j) { return CurvatureRadius(seg.joint_lumped_length(j), sin_cos[2 * j], sin_cos[2 * j + 1]); };
   const double r_k = radius(k);
   const double cut = r_k * (1.0 + 1e-12);  // infinite or NaN: nothing is skipped
   for (int j = 0; j < nj; ++j) {

@@ -780,9 +780,9 @@ struct Lane {
 // (from its ChainState at the start, into it at the end); the per-body stages and the joint
 // solve's core (`kernels`) run on all lanes at once, each lane's contact pass on its own lane of
 // the arrays (engine/contact_pass.h). A chain's state goes to its ChainState only where a stage
-// of its own reads it there: contact detection, a constant load's torque, a stop. Every lane's substep alternates joint solves with its contacts
-// exactly as it would alone (while a contact pushes, `contact_iterations` passes and a last joint
-// solve); a lane whose solves are done keeps its arrays in its state and scratch while the
+// of its own reads it there: contact detection, a constant load's torque, a stop. Every lane's
+// substep alternates joint solves with its contacts exactly as it would alone (while a contact
+// pushes, `contact_iterations` passes and a last joint solve); a lane whose solves are done keeps its arrays in its state and scratch while the
 // others go on. Lanes without a running chain compute on a copy of a running one's, never on a
 // stopped chain's (perhaps non-finite) values.
 template <class V>
