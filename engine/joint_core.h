@@ -25,6 +25,7 @@
 #pragma once
 
 #include <array>
+#include <type_traits>
 #include <vector>
 
 #include "engine/chain.h"
@@ -53,6 +54,29 @@ struct RowsOf {
 template <class T>
 using Array = std::vector<T, lanes::Aligned32<T>>;
 
+// One chain's assembly four joints at a time (SolveCore with V = double): the chain's inner
+// joints 1 .. nj - 2 in four runs side by side, one per lane of a Pack. Element e of lane l is
+// joint first[l] + e, between bodies a = first[l] + e and b = a + 1 (a lane's spare elements past
+// joint nj - 2 repeat the last joint and body: computed, never read). The arrays hold what
+// AssembleJoint reads, gathered from the chain's own, and what it gives: D_j's lower triangle (s),
+// r_j (z) and E_j (y_mat).
+struct JointRuns {
+  JointRuns() = default;
+  explicit JointRuns(int nj);
+  int count = 0;  // elements per lane; 0: the chain is too short to take runs
+  int first[lanes::kLanes] = {};
+  int last_joint = 0, last_body = 0;
+  int Joint(int l, int e) const { return first[l] + e < last_joint ? first[l] + e : last_joint; }
+  int Body(int l, int e) const { return first[l] + e < last_body ? first[l] + e : last_body; }
+  // count + 1 elements (element `count`: each run's next joint, for E), then count.
+  Array<RowsOf<lanes::Pack>> rows;
+  Array<Blk3<lanes::Pack>> inv_inertia;
+  Array<Col6<lanes::Pack>> delta;
+  Array<Col6<lanes::Pack>> constraint, lambda, z;
+  Array<std::array<lanes::Pack, 36>> y_mat;
+  Array<std::array<lanes::Pack, 21>> s;
+};
+
 // The core's flat arrays, sized once for a model.
 template <class V>
 struct CoreArrays {
@@ -80,6 +104,7 @@ struct CoreArrays {
     // Unit quaternions, so that a lane never filled holds a valid pose.
     for (auto* qs : {&q, &q_prev})
       for (std::array<V, 4>& x : *qs) x = {V{}, V{}, V{}, lanes::Splat<V>(1.0)};
+    if constexpr (std::is_same_v<V, double>) runs = JointRuns(nj);
   }
   // In, per body: pose (p; q as x, y, z, w), pose at the substep's start. Then the joints'
   // tension h^2 K (kg m^2, world; zero where none), from the poses at the substep's start.
@@ -106,7 +131,27 @@ struct CoreArrays {
   Array<std::array<V, 36>> y_mat;
   Array<std::array<V, 21>> l;
   Array<Col6<V>> inv_diag, y, dlambda;
+  // One chain's assembly in four runs (V = double; empty for a batch).
+  JointRuns runs;
 };
+
+// Runs of at least two joints per lane: a shorter chain assembles joint by joint.
+inline JointRuns::JointRuns(int nj) {
+  const int inner = nj - 2;
+  if (inner < 2 * lanes::kLanes) return;
+  count = (inner + lanes::kLanes - 1) / lanes::kLanes;
+  for (int l = 0; l < lanes::kLanes; ++l) first[l] = 1 + l * count;
+  last_joint = nj - 1;
+  last_body = nj;
+  rows.resize(count + 1);
+  inv_inertia.resize(count + 1);
+  delta.resize(count + 1);
+  constraint.resize(count);
+  lambda.resize(count);
+  z.resize(count);
+  y_mat.resize(count);
+  s.resize(count);
+}
 
 namespace core {
 
@@ -345,9 +390,11 @@ CABLEPATH_LANE_INLINE void Rows(const ChainModel& m, CoreArrays<V>& ca) {
 
 // AssembleJoint: the lower triangle of D_j into s, r_j into z; E_j into the arrays' y_mat[j] when
 // joint j + 1 exists and shares a free body with it (dynamic step: damping on when `damped`).
-template <class V>
-CABLEPATH_LANE_INLINE void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca, int j, double h, bool damped,
-                                         V (&s)[6][6], V (&z)[6]) {
+// M, A: a ChainModel and its CoreArrays, or one chain's runs (RunsModel, JointRuns), whose
+// masses, compliances and damping differ by lane (C: Pack there, double for a ChainModel).
+template <class V, class M, class A>
+CABLEPATH_LANE_INLINE void AssembleJoint(const M& m, A& ca, int j, double h, bool damped, V (&s)[6][6], V (&z)[6]) {
+  using C = std::decay_t<decltype(m.inv_mass(0))>;
   const int nj = m.num_joints();
   const int a = j, b = j + 1;
   const RowsOf<V>& r = ca.rows[j];
@@ -357,7 +404,7 @@ CABLEPATH_LANE_INLINE void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca,
   // (a guide: a chain's ends, and inside a whole cable): a whole block zeroed for every joint
   // took a string store each.
   Blk3<V> xa, xb, inv_i;
-  double w = 0.0;  // wa + wb
+  C w{};  // wa + wb
   if (dyn_a) {
     world_rows ? Mul<true>(r.ba, ca.inv_inertia[a], xa) : Mul(r.ba, ca.inv_inertia[a], xa);
     for (int k = 0; k < 9; ++k) inv_i[k] = V{} + ca.inv_inertia[a][k];
@@ -391,13 +438,13 @@ CABLEPATH_LANE_INLINE void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca,
     }
   // Compliance and damping rows (Macklin et al. 2016, Eqs. 18 and 26), scaled by (1 + gamma)^-1
   // to keep the matrix symmetric: alpha~ = alpha / h^2, gamma = alpha~ zeta h = alpha zeta / h.
-  const Vec6& alpha = m.compliance(j);
-  const Vec6& zeta = m.damping(j);
+  const auto& alpha = m.compliance(j);
+  const auto& zeta = m.damping(j);
   const double inv_h2 = 1.0 / (h * h);
-  double alpha_t[6], gamma[6], scale[6];
+  C alpha_t[6], gamma[6], scale[6];
   for (int k = 0; k < 6; ++k) {
     alpha_t[k] = alpha[k] * inv_h2;
-    gamma[k] = damped ? alpha[k] * zeta[k] / h : 0.0;
+    gamma[k] = damped ? C(alpha[k] * zeta[k] / h) : C{};
     scale[k] = 1.0 / (1.0 + gamma[k]);
     s[k][k] = s[k][k] + alpha_t[k] * scale[k];
   }
@@ -428,7 +475,7 @@ CABLEPATH_LANE_INLINE void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca,
   // E_j = J_{j,b} W_{j+1} J_{j+1,a}^T:
   //   TL = -wb rt rt1^T + xb ba1^T, TR = -xb g1^T, BL = g Ib ba1^T, BR = -g Ib g1^T.
   const RowsOf<V>& r1 = ca.rows[j + 1];
-  const double wb = m.inv_mass(b);
+  const C wb = m.inv_mass(b);
   Blk3<V> gw;
   Mul(r.g, ca.inv_inertia[b], gw);
   const bool world1 = m.isotropic_translation(j + 1);
@@ -436,13 +483,70 @@ CABLEPATH_LANE_INLINE void AssembleJoint(const ChainModel& m, CoreArrays<V>& ca,
   std::array<V, 36>& e = ca.y_mat[j];
   for (int rr = 0; rr < 3; ++rr)
     for (int c = 0; c < 3; ++c) {
-      const V rot_part = both_world ? lanes::Splat<V>(rr == c ? -wb : 0.0) : -wb * RowDot(r.rt, rr, r1.rt, c);
+      const V rot_part = both_world ? lanes::Widen<V>(rr == c ? C(-wb) : C{}) : -wb * RowDot(r.rt, rr, r1.rt, c);
       e[6 * rr + c] = rot_part + (world1 ? RowDot<true>(xb, rr, r1.ba, c) : RowDot(xb, rr, r1.ba, c));
       e[6 * rr + c + 3] = -RowDot(xb, rr, r1.g, c);
       e[6 * (rr + 3) + c] = world1 ? RowDot<true>(gw, rr, r1.ba, c) : RowDot(gw, rr, r1.ba, c);
       e[6 * (rr + 3) + c + 3] = -RowDot(gw, rr, r1.g, c);
     }
 }
+
+// The one-chain core's products within a joint, four and two entries at a time (engine/lanes.h's
+// Pack and Pack2): each entry takes the scalar loops' operations in their order (the products'
+// factors swapped, which changes no bit), so one chain's bits are those of its lane in a batch.
+namespace one {
+
+using lanes::LoadU;
+using lanes::Pack;
+using lanes::Pack2;
+using lanes::StoreU;
+
+CABLEPATH_LANE_INLINE Pack P4(double x) { return Pack{x, x, x, x}; }
+CABLEPATH_LANE_INLINE Pack2 P2(double x) { return Pack2{x, x}; }
+
+// S_j -= Y^T Y on the lower triangle, row by row: entry (r, c) = sum over k in order of
+// Y_kr Y_kc (row k of Y holds Y_k0..Y_k5 contiguously); z_j -= Y^T z_{j-1} likewise.
+CABLEPATH_LANE_INLINE void Schur(const std::array<double, 36>& yp, const Col6<double>& zp, double (&s)[6][6],
+                                 double (&z)[6]) {
+  _Pragma("GCC unroll 6") for (int r = 0; r < 6; ++r) {
+    double acc[6];
+    Pack lo = P4(yp[r]) * LoadU<Pack>(&yp[0]);
+    _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) lo = lo + P4(yp[6 * k + r]) * LoadU<Pack>(&yp[6 * k]);
+    StoreU(acc, lo);
+    if (r >= 4) {
+      Pack2 hi = P2(yp[r]) * LoadU<Pack2>(&yp[4]);
+      _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) hi = hi + P2(yp[6 * k + r]) * LoadU<Pack2>(&yp[6 * k + 4]);
+      StoreU(acc + 4, hi);
+    }
+    _Pragma("GCC unroll 6") for (int c = 0; c <= r; ++c) s[r][c] = s[r][c] - acc[c];
+  }
+  Pack lo = LoadU<Pack>(&yp[0]) * P4(zp[0]);
+  Pack2 hi = LoadU<Pack2>(&yp[4]) * P2(zp[0]);
+  _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) {
+    lo = lo + LoadU<Pack>(&yp[6 * k]) * P4(zp[k]);
+    hi = hi + LoadU<Pack2>(&yp[6 * k + 4]) * P2(zp[k]);
+  }
+  StoreU(z, LoadU<Pack>(z) - lo);
+  StoreU(z + 4, LoadU<Pack2>(z + 4) - hi);
+}
+
+// Y_j = L_j^-1 E_j in place, E's six columns at once, row by row.
+CABLEPATH_LANE_INLINE void ForwardRows(const std::array<double, 21>& l, const Col6<double>& inv_diag,
+                                       std::array<double, 36>& e) {
+  _Pragma("GCC unroll 6") for (int i = 0; i < 6; ++i) {
+    Pack lo = LoadU<Pack>(&e[6 * i]);
+    Pack2 hi = LoadU<Pack2>(&e[6 * i + 4]);
+    _Pragma("GCC unroll 6") for (int k = 0; k < i; ++k) {
+      const double lik = l[Tri(i, k)];
+      lo = lo - P4(lik) * LoadU<Pack>(&e[6 * k]);
+      hi = hi - P2(lik) * LoadU<Pack2>(&e[6 * k + 4]);
+    }
+    StoreU(&e[6 * i], lo * P4(inv_diag[i]));
+    StoreU(&e[6 * i + 4], hi * P2(inv_diag[i]));
+  }
+}
+
+}  // namespace one
 
 // FactorJoint: Schur complement of the joints before, the 6x6 Cholesky factor (a pivot that is
 // not positive is replaced by 1 and marks the lane in `failed`), the forward solves of z_j and of
@@ -456,18 +560,22 @@ CABLEPATH_LANE_INLINE void FactorJoint(const ChainModel& m, CoreArrays<V>& ca, i
     // the loops run over the entries innermost (independent: SIMD pairs for the scalar build).
     const std::array<V, 36>& yp = ca.y_mat[j - 1];
     const Col6<V>& zp = ca.y[j - 1];
-    _Pragma("GCC unroll 6") for (int c = 0; c < 6; ++c) {
+    if constexpr (std::is_same_v<V, double>) {
+      one::Schur(yp, zp, s, z);
+    } else {
+      _Pragma("GCC unroll 6") for (int c = 0; c < 6; ++c) {
+        V acc[6];
+        _Pragma("GCC unroll 6") for (int rr = c; rr < 6; ++rr) acc[rr] = yp[rr] * yp[c];
+        _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) _Pragma("GCC unroll 6") for (int rr = c; rr < 6; ++rr)
+            acc[rr] = acc[rr] + yp[6 * k + rr] * yp[6 * k + c];
+        _Pragma("GCC unroll 6") for (int rr = c; rr < 6; ++rr) s[rr][c] = s[rr][c] - acc[rr];
+      }
       V acc[6];
-      _Pragma("GCC unroll 6") for (int rr = c; rr < 6; ++rr) acc[rr] = yp[rr] * yp[c];
-      _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) _Pragma("GCC unroll 6") for (int rr = c; rr < 6; ++rr)
-          acc[rr] = acc[rr] + yp[6 * k + rr] * yp[6 * k + c];
-      _Pragma("GCC unroll 6") for (int rr = c; rr < 6; ++rr) s[rr][c] = s[rr][c] - acc[rr];
+      _Pragma("GCC unroll 6") for (int rr = 0; rr < 6; ++rr) acc[rr] = yp[rr] * zp[0];
+      _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) _Pragma("GCC unroll 6") for (int rr = 0; rr < 6; ++rr)
+          acc[rr] = acc[rr] + yp[6 * k + rr] * zp[k];
+      _Pragma("GCC unroll 6") for (int rr = 0; rr < 6; ++rr) z[rr] = z[rr] - acc[rr];
     }
-    V acc[6];
-    _Pragma("GCC unroll 6") for (int rr = 0; rr < 6; ++rr) acc[rr] = yp[rr] * zp[0];
-    _Pragma("GCC unroll 6") for (int k = 1; k < 6; ++k) _Pragma("GCC unroll 6") for (int rr = 0; rr < 6; ++rr)
-        acc[rr] = acc[rr] + yp[6 * k + rr] * zp[k];
-    _Pragma("GCC unroll 6") for (int rr = 0; rr < 6; ++rr) z[rr] = z[rr] - acc[rr];
   }
   std::array<V, 21>& l = ca.l[j];
   Col6<V>& inv_diag = ca.inv_diag[j];
@@ -499,6 +607,10 @@ CABLEPATH_LANE_INLINE void FactorJoint(const ChainModel& m, CoreArrays<V>& ca, i
     return;
   }
   // E's six columns at once, row by row (each entry: the same operations, in order, as z's).
+  if constexpr (std::is_same_v<V, double>) {
+    one::ForwardRows(l, inv_diag, e);
+    return;
+  }
   _Pragma("GCC unroll 6") for (int i = 0; i < 6; ++i) {
     V t[6];
     _Pragma("GCC unroll 6") for (int c = 0; c < 6; ++c) t[c] = e[6 * i + c];
@@ -577,6 +689,82 @@ CABLEPATH_LANE_INLINE void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca
   }
 }
 
+// A chain's runs as a model (AssembleJoint's M): element e's constants lane by lane. Every joint
+// of the runs has world rows and two free bodies, and a next joint (RunsApply).
+struct RunsModel {
+  const ChainModel& m;
+  const JointRuns& r;
+  int num_joints() const { return r.count + 1; }
+  bool kinematic(int) const { return false; }
+  bool isotropic_translation(int) const { return true; }
+  CABLEPATH_LANE_INLINE lanes::Pack inv_mass(int e) const {
+    lanes::Pack v;
+    for (int l = 0; l < lanes::kLanes; ++l) v[l] = m.inv_mass(r.Body(l, e));
+    return v;
+  }
+  CABLEPATH_LANE_INLINE Col6<lanes::Pack> compliance(int e) const { return PerLane(&ChainModel::compliance, e); }
+  CABLEPATH_LANE_INLINE Col6<lanes::Pack> damping(int e) const { return PerLane(&ChainModel::damping, e); }
+  CABLEPATH_LANE_INLINE Col6<lanes::Pack> PerLane(const Vec6& (ChainModel::*of)(int) const, int e) const {
+    Col6<lanes::Pack> v;
+    for (int l = 0; l < lanes::kLanes; ++l) {
+      const Vec6& x = (m.*of)(r.Joint(l, e));
+      for (int k = 0; k < 6; ++k) v[k][l] = x[k];
+    }
+    return v;
+  }
+};
+
+// Whether a chain's inner joints can be assembled in runs: long enough (JointRuns), and each of
+// joints 1 .. nj - 2 with world rows, as its next joint, between two free bodies.
+inline bool RunsApply(const ChainModel& m, const JointRuns& r) {
+  if (r.count == 0) return false;
+  const int nj = m.num_joints();
+  for (int j = 1; j + 1 < nj; ++j)
+    if (!m.isotropic_translation(j) || !m.isotropic_translation(j + 1) || m.kinematic(j) || m.kinematic(j + 1))
+      return false;
+  return true;
+}
+
+// Lane l of dst[k] = src[l][k] for k < N.
+template <int N>
+CABLEPATH_LANE_INLINE void GatherLanes(const double* const (&src)[lanes::kLanes], lanes::Pack* dst) {
+  for (int k = 0; k < N; ++k) dst[k] = lanes::Pack{src[0][k], src[1][k], src[2][k], src[3][k]};
+}
+
+// One chain's inner joints assembled four at a time, in runs (after Bodies and Rows on the chain's
+// arrays): each joint's D_j, r_j and E_j, bit for bit those of AssembleJoint on the chain's arrays.
+CABLEPATH_LANE_INLINE void AssembleRuns(const ChainModel& m, CoreArrays<double>& ca, double h, bool damped) {
+  JointRuns& r = ca.runs;
+  for (int e = 0; e <= r.count; ++e) {
+    const double *rt[lanes::kLanes], *ba[lanes::kLanes], *bb[lanes::kLanes], *g[lanes::kLanes], *src[lanes::kLanes];
+    for (int l = 0; l < lanes::kLanes; ++l) {
+      const RowsOf<double>& x = ca.rows[r.Joint(l, e)];
+      rt[l] = x.rt.data(), ba[l] = x.ba.data(), bb[l] = x.bb.data(), g[l] = x.g.data();
+    }
+    GatherLanes<9>(rt, r.rows[e].rt.data());
+    GatherLanes<9>(ba, r.rows[e].ba.data());
+    GatherLanes<9>(bb, r.rows[e].bb.data());
+    GatherLanes<9>(g, r.rows[e].g.data());
+    for (int l = 0; l < lanes::kLanes; ++l) src[l] = ca.inv_inertia[r.Body(l, e)].data();
+    GatherLanes<9>(src, r.inv_inertia[e].data());
+    for (int l = 0; l < lanes::kLanes; ++l) src[l] = ca.delta[r.Body(l, e)].data();
+    GatherLanes<6>(src, r.delta[e].data());
+    if (e == r.count) break;
+    for (int l = 0; l < lanes::kLanes; ++l) src[l] = ca.constraint[r.Joint(l, e)].data();
+    GatherLanes<6>(src, r.constraint[e].data());
+    for (int l = 0; l < lanes::kLanes; ++l) src[l] = ca.lambda[r.Joint(l, e)].data();
+    GatherLanes<6>(src, r.lambda[e].data());
+  }
+  const RunsModel rm{m, r};
+  for (int e = 0; e < r.count; ++e) {
+    lanes::Pack s[6][6], z[6];
+    AssembleJoint(rm, r, e, h, damped, s, z);
+    for (int rr = 0; rr < 6; ++rr)
+      for (int c = 0; c <= rr; ++c) r.s[e][Tri(rr, c)] = s[rr][c];
+    for (int k = 0; k < 6; ++k) r.z[e][k] = z[k];
+  }
+}
+
 // The whole core: every joint assembled and factored in one forward sweep, solved back, the
 // bodies' corrections formed. failed_joint[lane] (one entry per lane; -1 on entry): the first
 // joint whose pivot was not positive, else left -1.
@@ -587,10 +775,28 @@ CABLEPATH_LANE_INLINE void SolveCore(const ChainModel& m, CoreArrays<V>& ca, dou
   ca.tension_ready = true;
   Bodies(m, ca);
   Rows(m, ca);
+  bool in_runs = false;
+  if constexpr (std::is_same_v<V, double>) {
+    in_runs = RunsApply(m, ca.runs);
+    if (in_runs) AssembleRuns(m, ca, h, damped);
+  }
   for (int j = 0; j < nj; ++j) {
     V s[6][6];
     V z[6];
-    AssembleJoint(m, ca, j, h, damped, s, z);
+    if constexpr (std::is_same_v<V, double>) {
+      if (in_runs && j >= 1 && j + 1 < nj) {
+        const JointRuns& r = ca.runs;
+        const int l = (j - 1) / r.count, e = (j - 1) - l * r.count;
+        for (int rr = 0; rr < 6; ++rr)
+          for (int c = 0; c <= rr; ++c) s[rr][c] = r.s[e][Tri(rr, c)][l];
+        for (int k = 0; k < 6; ++k) z[k] = r.z[e][k][l];
+        for (int k = 0; k < 36; ++k) ca.y_mat[j][k] = r.y_mat[e][k][l];
+      } else {
+        AssembleJoint(m, ca, j, h, damped, s, z);
+      }
+    } else {
+      AssembleJoint(m, ca, j, h, damped, s, z);
+    }
     lanes::MaskOf<V> failed{};
     FactorJoint(m, ca, j, s, z, failed);
     for (int l = 0; l < lanes::kWidthOf<V>; ++l)

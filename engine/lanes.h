@@ -29,6 +29,10 @@ inline constexpr int kLanes = 4;  // chains per batch: four doubles, one AVX2 re
 typedef double Pack __attribute__((vector_size(8 * kLanes)));
 using PackMask = decltype(Pack{} > Pack{});  // -1 (all bits) where a comparison holds, else 0
 
+// Two doubles: the rest of a 6-vector after a Pack, in the one-chain core's products within a
+// joint (engine/joint_core.h: the same operations per entry as the scalar loops).
+typedef double Pack2 __attribute__((vector_size(16)));
+
 // The mask type of a value type: bool for the scalar.
 template <class V>
 struct MaskOfT {
@@ -72,6 +76,16 @@ CABLEPATH_LANE_INLINE Pack Splat<Pack>(double x) {
   return Pack{x, x, x, x};  // not Pack{} + x: +0 + -0 is +0, and -0 must stay -0 as in a double
 }
 
+// A constant as a value of type V: a double splat, a Pack (V = Pack) as it is.
+template <class V>
+CABLEPATH_LANE_INLINE V Widen(double x) {
+  return Splat<V>(x);
+}
+template <class V>
+CABLEPATH_LANE_INLINE V Widen(const Pack& x) {
+  return x;
+}
+
 // Lane `l` of a value, read and written (the scalar has only lane 0).
 CABLEPATH_LANE_INLINE double Get(double v, int) { return v; }
 CABLEPATH_LANE_INLINE double Get(const Pack& v, int l) { return v[l]; }
@@ -90,6 +104,18 @@ CABLEPATH_LANE_INLINE PackMask Or(const PackMask& a, const PackMask& b) { return
 // Whether the mask holds in lane l.
 CABLEPATH_LANE_INLINE bool Holds(bool m, int) { return m; }
 CABLEPATH_LANE_INLINE bool Holds(const PackMask& m, int l) { return m[l] != 0; }
+
+// Loads and stores at any address (a row of a 6x6 matrix of doubles).
+template <class T>
+CABLEPATH_LANE_INLINE T LoadU(const double* p) {
+  T v;
+  __builtin_memcpy(&v, p, sizeof v);
+  return v;
+}
+template <class T>
+CABLEPATH_LANE_INLINE void StoreU(double* p, const T& v) {
+  __builtin_memcpy(p, &v, sizeof v);
+}
 
 CABLEPATH_LANE_INLINE double Sqrt(double x) { return std::sqrt(x); }
 // Lane by lane (the build has -fno-math-errno: a vector square root where the ISA has one).

@@ -14,7 +14,7 @@ endfunction()
 
 set(CABLEPATH_TEST_LIBS cablepath::engine cablepath::cable)
 cablepath_test(engine_tests engine/solver_test.cpp engine/chain_test.cpp engine/equilibrium_test.cpp
-  engine/body_stages_test.cpp)
+  engine/body_stages_test.cpp engine/joint_core_test.cpp)
 cablepath_test(cable_tests cable/cantilever_test.cpp cable/cable_test.cpp cable/elastica_test.cpp)
 cablepath_test(calibrate_tests calibrate/sag_test.cpp calibrate/twist_test.cpp calibrate/markers_test.cpp
   calibrate/example_data_test.cpp)
