@@ -25,6 +25,8 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
+#include <memory>
 #include <type_traits>
 #include <vector>
 
@@ -54,28 +56,10 @@ struct RowsOf {
 template <class T>
 using Array = std::vector<T, lanes::Aligned32<T>>;
 
-// One chain's assembly four joints at a time (SolveCore with V = double): the chain's inner
-// joints 1 .. nj - 2 in four runs side by side, one per lane of a Pack. Element e of lane l is
-// joint first[l] + e, between bodies a = first[l] + e and b = a + 1 (a lane's spare elements past
-// joint nj - 2 repeat the last joint and body: computed, never read). The arrays hold what
-// AssembleJoint reads, gathered from the chain's own, and what it gives: D_j's lower triangle (s),
-// r_j (z) and E_j (y_mat).
-struct JointRuns {
-  JointRuns() = default;
-  explicit JointRuns(int nj);
-  int count = 0;  // elements per lane; 0: the chain is too short to take runs
-  int first[lanes::kLanes] = {};
-  int last_joint = 0, last_body = 0;
-  int Joint(int l, int e) const { return first[l] + e < last_joint ? first[l] + e : last_joint; }
-  int Body(int l, int e) const { return first[l] + e < last_body ? first[l] + e : last_body; }
-  // count + 1 elements (element `count`: each run's next joint, for E), then count.
-  Array<RowsOf<lanes::Pack>> rows;
-  Array<Blk3<lanes::Pack>> inv_inertia;
-  Array<Col6<lanes::Pack>> delta;
-  Array<Col6<lanes::Pack>> constraint, lambda, z;
-  Array<std::array<lanes::Pack, 36>> y_mat;
-  Array<std::array<lanes::Pack, 21>> s;
-};
+// One chain's inner joints four at a time (below), and its factory (null where the chain is too
+// short to take them).
+struct JointRuns;
+inline std::unique_ptr<JointRuns> MakeRuns(int nj);
 
 // The core's flat arrays, sized once for a model.
 template <class V>
@@ -104,7 +88,7 @@ struct CoreArrays {
     // Unit quaternions, so that a lane never filled holds a valid pose.
     for (auto* qs : {&q, &q_prev})
       for (std::array<V, 4>& x : *qs) x = {V{}, V{}, V{}, lanes::Splat<V>(1.0)};
-    if constexpr (std::is_same_v<V, double>) runs = JointRuns(nj);
+    if constexpr (std::is_same_v<V, double>) runs = MakeRuns(nj);
   }
   // In, per body: pose (p; q as x, y, z, w), pose at the substep's start. Then the joints'
   // tension h^2 K (kg m^2, world; zero where none), from the poses at the substep's start.
@@ -131,26 +115,68 @@ struct CoreArrays {
   Array<std::array<V, 36>> y_mat;
   Array<std::array<V, 21>> l;
   Array<Col6<V>> inv_diag, y, dlambda;
-  // One chain's assembly in four runs (V = double; empty for a batch).
-  JointRuns runs;
+  // One chain's inner joints in four runs (V = double; null for a batch, or a short chain). Where
+  // a chain takes them, its inner bodies' rot and delta and its inner joints' rows and constraint
+  // are formed in the runs only; every output above is formed here as without them.
+  std::unique_ptr<JointRuns> runs;
 };
 
-// Runs of at least two joints per lane: a shorter chain assembles joint by joint.
-inline JointRuns::JointRuns(int nj) {
-  const int inner = nj - 2;
-  if (inner < 2 * lanes::kLanes) return;
-  count = (inner + lanes::kLanes - 1) / lanes::kLanes;
+// One chain's joint solve four joints at a time (SolveCore with V = double): the chain's inner
+// joints 1 .. nj - 2 in four runs side by side, one per lane of a Pack. Element e of lane l is
+// joint first[l] + e, between bodies first[l] + e and first[l] + e + 1 (element e + 1). A run's
+// last element (`count`) is the next run's first joint, for E_j and the corrections of the body
+// they share; a lane's spare elements past the chain's end repeat its last joint and body
+// (computed, never read). The arrays: each run's bodies (count + 2) and joints (count + 1), with
+// the chain's poses, poses at the substep's start and tension, and multipliers, gathered; then
+// D_j's lower triangle (s) and r_j (z) of each joint.
+struct JointRuns {
+  using Pack = lanes::Pack;
+  explicit JointRuns(int nj);
+  int count = 0;  // elements per lane
+  int first[lanes::kLanes] = {};
+  int last_joint = 0, last_body = 0;
+  int Joint(int l, int e) const { return first[l] + e < last_joint ? first[l] + e : last_joint; }
+  int Body(int l, int e) const { return first[l] + e < last_body ? first[l] + e : last_body; }
+  // The model's constants lane by lane, formed once for the model they serve (Bind; a copy of a
+  // model is the same model): whether its chain takes the runs (RunsApply), the inverse masses and
+  // inertias (count + 2), the anchors, compliances, damping and rest rotations (count + 1). A
+  // spare element's guide takes a unit inverse inertia, so that nothing computed for it divides
+  // by zero.
+  void Bind(const ChainModel& m);
+  bool bound = false;
+  uint64_t model_id = 0;
+  bool applies = false, rest_identity_all = true;
+  Array<Pack> inv_mass;
+  Array<std::array<Pack, 3>> inv_inertia, anchor_a, anchor_b;
+  Array<Col6<Pack>> compliance, damping;
+  Array<std::array<Pack, 4>> rest_conj;
+  // The runs' arrays, and each inner joint's D_j (lower triangle) and r_j.
+  CoreArrays<Pack> a;
+  Array<std::array<Pack, 21>> s;
+  Array<Col6<Pack>> z;
+};
+
+// Runs of at least two joints per lane: a shorter chain solves joint by joint.
+inline std::unique_ptr<JointRuns> MakeRuns(int nj) {
+  if (nj - 2 < 2 * lanes::kLanes) return nullptr;
+  return std::make_unique<JointRuns>(nj);
+}
+
+inline JointRuns::JointRuns(int nj)
+    : count((nj - 2 + lanes::kLanes - 1) / lanes::kLanes),
+      last_joint(nj - 1),
+      last_body(nj),
+      inv_mass(count + 2),
+      inv_inertia(count + 2),
+      anchor_a(count + 1),
+      anchor_b(count + 1),
+      compliance(count + 1),
+      damping(count + 1),
+      rest_conj(count + 1),
+      a(count + 2, count + 1),
+      s(count),
+      z(count) {
   for (int l = 0; l < lanes::kLanes; ++l) first[l] = 1 + l * count;
-  last_joint = nj - 1;
-  last_body = nj;
-  rows.resize(count + 1);
-  inv_inertia.resize(count + 1);
-  delta.resize(count + 1);
-  constraint.resize(count);
-  lambda.resize(count);
-  z.resize(count);
-  y_mat.resize(count);
-  s.resize(count);
 }
 
 namespace core {
@@ -289,42 +315,62 @@ CABLEPATH_LANE_INLINE void Tension(const ChainModel& m, CoreArrays<V>& ca, doubl
 
 // Per body: rotation, rotational inverse inertia (I_w + h^2 K)^-1 with I_w = R diag(I) R^T (the
 // joints' tension in the rotational inertia, docs/MODEL.md), motion this substep
-// (p - p_prev, 2 vec(q q_prev^*) the short way).
-template <class V>
-CABLEPATH_LANE_INLINE void Bodies(const ChainModel& m, CoreArrays<V>& ca) {
-  const int nb = m.num_bodies();
-  for (int i = 0; i < nb; ++i) {
-    Blk3<V>& r = ca.rot[i];
-    RotationOf(ca.q[i], r);
-    Col6<V>& d = ca.delta[i];
-    for (int k = 0; k < 3; ++k) d[k] = ca.p[i][k] - ca.p_prev[i][k];
-    const std::array<V, 4> dq = ShortWay(QuatMul(ca.q[i], Conj(ca.q_prev[i])));
-    for (int k = 0; k < 3; ++k) d[3 + k] = 2.0 * dq[k];
-    Blk3<V>& inv = ca.inv_inertia[i];
-    if (m.kinematic(i)) {
-      inv.fill(V{});
-      continue;
+// (p - p_prev, 2 vec(q q_prev^*) the short way). M: a ChainModel, or one chain's runs (RunsModel,
+// whose constants differ by lane: C a Pack there).
+template <class M, class V>
+CABLEPATH_LANE_INLINE void Body(const M& m, CoreArrays<V>& ca, int i) {
+  using C = std::decay_t<decltype(m.inv_mass(0))>;
+  Blk3<V>& r = ca.rot[i];
+  RotationOf(ca.q[i], r);
+  Col6<V>& d = ca.delta[i];
+  for (int k = 0; k < 3; ++k) d[k] = ca.p[i][k] - ca.p_prev[i][k];
+  const std::array<V, 4> dq = ShortWay(QuatMul(ca.q[i], Conj(ca.q_prev[i])));
+  for (int k = 0; k < 3; ++k) d[3 + k] = 2.0 * dq[k];
+  Blk3<V>& inv = ca.inv_inertia[i];
+  if (m.kinematic(i)) {
+    inv.fill(V{});
+    return;
+  }
+  const auto& inv_i = m.inv_inertia(i);
+  const C i0 = 1.0 / inv_i[0], i1 = 1.0 / inv_i[1], i2 = 1.0 / inv_i[2];
+  // A = R diag(I) R^T + h^2 K (symmetric), then its inverse by cofactors.
+  V a[3][3];
+  for (int rr = 0; rr < 3; ++rr)
+    for (int c = rr; c < 3; ++c) {
+      a[rr][c] = ((r[3 * rr] * i0) * r[3 * c] + (r[3 * rr + 1] * i1) * r[3 * c + 1]) +
+                 (r[3 * rr + 2] * i2) * r[3 * c + 2];
+      a[rr][c] = a[rr][c] + ca.tension[i][3 * rr + c];
+      a[c][rr] = a[rr][c];
     }
-    const Vec3& inv_i = m.inv_inertia(i);
-    const double i0 = 1.0 / inv_i[0], i1 = 1.0 / inv_i[1], i2 = 1.0 / inv_i[2];
-    // A = R diag(I) R^T + h^2 K (symmetric), then its inverse by cofactors.
-    V a[3][3];
-    for (int rr = 0; rr < 3; ++rr)
-      for (int c = rr; c < 3; ++c) {
-        a[rr][c] = ((r[3 * rr] * i0) * r[3 * c] + (r[3 * rr + 1] * i1) * r[3 * c + 1]) +
-                   (r[3 * rr + 2] * i2) * r[3 * c + 2];
-        a[rr][c] = a[rr][c] + ca.tension[i][3 * rr + c];
-        a[c][rr] = a[rr][c];
-      }
-    const V c00 = a[1][1] * a[2][2] - a[1][2] * a[2][1];
-    const V c01 = a[1][2] * a[2][0] - a[1][0] * a[2][2];
-    const V c02 = a[1][0] * a[2][1] - a[1][1] * a[2][0];
-    const V c11 = a[0][0] * a[2][2] - a[0][2] * a[2][0];
-    const V c12 = a[0][1] * a[2][0] - a[0][0] * a[2][1];
-    const V c22 = a[0][0] * a[1][1] - a[0][1] * a[1][0];
-    const V inv_det = 1.0 / ((a[0][0] * c00 + a[0][1] * c01) + a[0][2] * c02);
-    inv = {c00 * inv_det, c01 * inv_det, c02 * inv_det, c01 * inv_det, c11 * inv_det,
-           c12 * inv_det, c02 * inv_det, c12 * inv_det, c22 * inv_det};
+  const V c00 = a[1][1] * a[2][2] - a[1][2] * a[2][1];
+  const V c01 = a[1][2] * a[2][0] - a[1][0] * a[2][2];
+  const V c02 = a[1][0] * a[2][1] - a[1][1] * a[2][0];
+  const V c11 = a[0][0] * a[2][2] - a[0][2] * a[2][0];
+  const V c12 = a[0][1] * a[2][0] - a[0][0] * a[2][1];
+  const V c22 = a[0][0] * a[1][1] - a[0][1] * a[1][0];
+  const V inv_det = 1.0 / ((a[0][0] * c00 + a[0][1] * c01) + a[0][2] * c02);
+  inv = {c00 * inv_det, c01 * inv_det, c02 * inv_det, c01 * inv_det, c11 * inv_det,
+         c12 * inv_det, c02 * inv_det, c12 * inv_det, c22 * inv_det};
+}
+
+// A joint's (q_rest)^* and its rotation matrix, as values of V: a ChainModel's splat, or a
+// runs' constants lane by lane (RunsModel).
+template <class V, class M>
+CABLEPATH_LANE_INLINE std::array<V, 4> RestConj(const M& m, int j) {
+  if constexpr (std::is_same_v<M, ChainModel>) {
+    const Quat& rc = m.rest_rotation_conj(j);
+    return {lanes::Splat<V>(rc.x()), lanes::Splat<V>(rc.y()), lanes::Splat<V>(rc.z()), lanes::Splat<V>(rc.w())};
+  } else {
+    return m.RestConj(j);
+  }
+}
+template <class M, class V>
+CABLEPATH_LANE_INLINE void RestMatrix(const M& m, int j, Blk3<V>& out) {
+  if constexpr (std::is_same_v<M, ChainModel>) {
+    const Mat3 rr_c = m.rest_rotation_conj(j).toRotationMatrix();
+    for (int k = 0; k < 9; ++k) out[k] = lanes::Splat<V>(rr_c(k / 3, k % 3));
+  } else {
+    m.RestMatrix(j, out);
   }
 }
 
@@ -333,58 +379,52 @@ CABLEPATH_LANE_INLINE void Bodies(const ChainModel& m, CoreArrays<V>& ca) {
 // Jacobian blocks (columns dp, dtheta in the world frame): rt = R_a^T (I for world rows),
 // ba = rt [x_b - p_a]x (world rows: [arm_a]x), bb = -rt [arm_b]x, g = (w I - [v]x) R_rest^T R_a^T
 // with (v, w) = q_rel (d(2 vec q)/d(left perturbation in the rest frame), exact for this measure).
-template <class V>
-CABLEPATH_LANE_INLINE void Rows(const ChainModel& m, CoreArrays<V>& ca) {
-  const int nj = m.num_joints();
-  for (int j = 0; j < nj; ++j) {
-    const int a = j, b = j + 1;
-    const Blk3<V>& ra = ca.rot[a];
-    const Blk3<V>& rb = ca.rot[b];
-    const Vec3& an_a = m.anchor_a(j);
-    const Vec3& an_b = m.anchor_b(j);
-    V arm_a[3], arm_b[3], xb_pa[3], d[3];
-    for (int k = 0; k < 3; ++k) {
-      arm_a[k] = (ra[3 * k] * an_a[0] + ra[3 * k + 1] * an_a[1]) + ra[3 * k + 2] * an_a[2];
-      arm_b[k] = (rb[3 * k] * an_b[0] + rb[3 * k + 1] * an_b[1]) + rb[3 * k + 2] * an_b[2];
-      xb_pa[k] = (ca.p[b][k] + arm_b[k]) - ca.p[a][k];
-      d[k] = xb_pa[k] - arm_a[k];
-    }
-    const Quat& rc = m.rest_rotation_conj(j);
-    const std::array<V, 4> rest{lanes::Splat<V>(rc.x()), lanes::Splat<V>(rc.y()), lanes::Splat<V>(rc.z()),
-                                lanes::Splat<V>(rc.w())};
-    const std::array<V, 4> qrel = ShortWay(QuatMul(QuatMul(rest, Conj(ca.q[a])), ca.q[b]));
-    Col6<V>& c = ca.constraint[j];
-    for (int k = 0; k < 3; ++k) c[3 + k] = 2.0 * qrel[k];
-    RowsOf<V>& r = ca.rows[j];
-    Blk3<V> rat;
-    for (int rr = 0; rr < 3; ++rr)
-      for (int cc = 0; cc < 3; ++cc) rat[3 * rr + cc] = ra[3 * cc + rr];
-    if (m.isotropic_translation(j)) {
-      for (int k = 0; k < 3; ++k) c[k] = d[k];
-      r.rt = {lanes::Splat<V>(1.0), V{}, V{}, V{}, lanes::Splat<V>(1.0), V{}, V{}, V{}, lanes::Splat<V>(1.0)};
-      Skew(arm_a, r.ba, 1.0);
-      Skew(arm_b, r.bb, -1.0);
-    } else {
-      MulVec(rat, d, &c[0]);
-      r.rt = rat;
-      Blk3<V> s;
-      Skew(xb_pa, s, 1.0);
-      Mul(rat, s, r.ba);
-      Skew(arm_b, s, -1.0);
-      Mul(rat, s, r.bb);
-    }
-    Blk3<V> g;
-    Skew(&qrel[0], g, -1.0);
-    for (int k = 0; k < 3; ++k) g[4 * k] = g[4 * k] + qrel[3];
-    if (m.rest_identity(j)) {
-      Mul(g, rat, r.g);
-    } else {
-      const Mat3 rr_c = rc.toRotationMatrix();
-      Blk3<V> rest_rat, rest_m;
-      for (int k = 0; k < 9; ++k) rest_m[k] = lanes::Splat<V>(rr_c(k / 3, k % 3));
-      Mul(rest_m, rat, rest_rat);
-      Mul(g, rest_rat, r.g);
-    }
+template <class M, class V>
+CABLEPATH_LANE_INLINE void Row(const M& m, CoreArrays<V>& ca, int j) {
+  const int a = j, b = j + 1;
+  const Blk3<V>& ra = ca.rot[a];
+  const Blk3<V>& rb = ca.rot[b];
+  const auto& an_a = m.anchor_a(j);
+  const auto& an_b = m.anchor_b(j);
+  V arm_a[3], arm_b[3], xb_pa[3], d[3];
+  for (int k = 0; k < 3; ++k) {
+    arm_a[k] = (ra[3 * k] * an_a[0] + ra[3 * k + 1] * an_a[1]) + ra[3 * k + 2] * an_a[2];
+    arm_b[k] = (rb[3 * k] * an_b[0] + rb[3 * k + 1] * an_b[1]) + rb[3 * k + 2] * an_b[2];
+    xb_pa[k] = (ca.p[b][k] + arm_b[k]) - ca.p[a][k];
+    d[k] = xb_pa[k] - arm_a[k];
+  }
+  const std::array<V, 4> rest = RestConj<V>(m, j);
+  const std::array<V, 4> qrel = ShortWay(QuatMul(QuatMul(rest, Conj(ca.q[a])), ca.q[b]));
+  Col6<V>& c = ca.constraint[j];
+  for (int k = 0; k < 3; ++k) c[3 + k] = 2.0 * qrel[k];
+  RowsOf<V>& r = ca.rows[j];
+  Blk3<V> rat;
+  for (int rr = 0; rr < 3; ++rr)
+    for (int cc = 0; cc < 3; ++cc) rat[3 * rr + cc] = ra[3 * cc + rr];
+  if (m.isotropic_translation(j)) {
+    for (int k = 0; k < 3; ++k) c[k] = d[k];
+    r.rt = {lanes::Splat<V>(1.0), V{}, V{}, V{}, lanes::Splat<V>(1.0), V{}, V{}, V{}, lanes::Splat<V>(1.0)};
+    Skew(arm_a, r.ba, 1.0);
+    Skew(arm_b, r.bb, -1.0);
+  } else {
+    MulVec(rat, d, &c[0]);
+    r.rt = rat;
+    Blk3<V> s;
+    Skew(xb_pa, s, 1.0);
+    Mul(rat, s, r.ba);
+    Skew(arm_b, s, -1.0);
+    Mul(rat, s, r.bb);
+  }
+  Blk3<V> g;
+  Skew(&qrel[0], g, -1.0);
+  for (int k = 0; k < 3; ++k) g[4 * k] = g[4 * k] + qrel[3];
+  if (m.rest_identity(j)) {
+    Mul(g, rat, r.g);
+  } else {
+    Blk3<V> rest_rat, rest_m;
+    RestMatrix(m, j, rest_m);
+    Mul(rest_m, rat, rest_rat);
+    Mul(g, rest_rat, r.g);
   }
 }
 
@@ -620,11 +660,10 @@ CABLEPATH_LANE_INLINE void FactorJoint(const ChainModel& m, CoreArrays<V>& ca, i
   }
 }
 
-// BackSubstitute, then the bodies' corrections dx_i = W_i J^T dlambda.
+// BackSubstitute: dlambda from the last joint back, lambda += dlambda.
 template <class V>
-CABLEPATH_LANE_INLINE void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca) {
+CABLEPATH_LANE_INLINE void BackSubstitute(const ChainModel& m, CoreArrays<V>& ca) {
   const int nj = m.num_joints();
-  const int nb = m.num_bodies();
   for (int j = nj - 1; j >= 0; --j) {
     V x[6];
     _Pragma("GCC unroll 6") for (int k = 0; k < 6; ++k) x[k] = ca.y[j][k];
@@ -648,80 +687,93 @@ CABLEPATH_LANE_INLINE void BackAndCorrect(const ChainModel& m, CoreArrays<V>& ca
       ca.lambda[j][k] = ca.lambda[j][k] + x[k];
     }
   }
-  for (int i = 0; i < nb; ++i) {
-    if (m.kinematic(i)) continue;
-    V gp[3] = {}, gr[3] = {};
-    if (i > 0) {
-      const RowsOf<V>& r = ca.rows[i - 1];
-      const Col6<V>& dl = ca.dlambda[i - 1];
-      if (m.isotropic_translation(i - 1)) {
-        _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) gp[k] = gp[k] + dl[k];
-      } else {
-        AddMulTVec(r.rt, &dl[0], gp, 1.0);
-      }
-      m.isotropic_translation(i - 1) ? AddMulTVec<true>(r.bb, &dl[0], gr, 1.0) : AddMulTVec(r.bb, &dl[0], gr, 1.0);
-      AddMulTVec(r.g, &dl[3], gr, 1.0);
-    }
-    if (i < nj) {
-      const RowsOf<V>& r = ca.rows[i];
-      const Col6<V>& dl = ca.dlambda[i];
-      if (m.isotropic_translation(i)) {
-        _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) gp[k] = gp[k] - dl[k];
-      } else {
-        AddMulTVec(r.rt, &dl[0], gp, -1.0);
-      }
-      m.isotropic_translation(i) ? AddMulTVec<true>(r.ba, &dl[0], gr, 1.0) : AddMulTVec(r.ba, &dl[0], gr, 1.0);
-      AddMulTVec(r.g, &dl[3], gr, -1.0);
-    }
-    Col6<V>& dx = ca.dx[i];
-    const double w = m.inv_mass(i);
-    _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) dx[k] = w * gp[k];
-    MulVec(ca.inv_inertia[i], gr, &dx[3]);
-    // The pose moved: p += dp; q <- normalize(q + 0.5 [dtheta, 0] q), the update of engine/math.h's
-    // ApplyRotation (its own rounding: ApplyRotation serves the other stages).
-    _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) ca.p[i][k] = ca.p[i][k] + dx[k];
-    const std::array<V, 4> half{0.5 * dx[3], 0.5 * dx[4], 0.5 * dx[5], V{}};
-    const std::array<V, 4> prod = QuatMul(half, ca.q[i]);
-    std::array<V, 4>& q = ca.q[i];
-    _Pragma("GCC unroll 6") for (int k = 0; k < 4; ++k) q[k] = q[k] + prod[k];
-    const V inv_norm = 1.0 / Sqrt(((q[0] * q[0] + q[1] * q[1]) + q[2] * q[2]) + q[3] * q[3]);
-    _Pragma("GCC unroll 6") for (int k = 0; k < 4; ++k) q[k] = q[k] * inv_norm;
-  }
 }
 
-// A chain's runs as a model (AssembleJoint's M): element e's constants lane by lane. Every joint
-// of the runs has world rows and two free bodies, and a next joint (RunsApply).
+// Body i's correction dx_i = W_i (J_{i-1,b}^T dl_{i-1} + J_{i,a}^T dl_i) (a free body), and its
+// pose moved by it. M: as Body's.
+template <class M, class V>
+CABLEPATH_LANE_INLINE void Correct(const M& m, CoreArrays<V>& ca, int i) {
+  using C = std::decay_t<decltype(m.inv_mass(0))>;
+  const int nj = m.num_joints();
+  if (m.kinematic(i)) return;
+  V gp[3] = {}, gr[3] = {};
+  if (i > 0) {
+    const RowsOf<V>& r = ca.rows[i - 1];
+    const Col6<V>& dl = ca.dlambda[i - 1];
+    if (m.isotropic_translation(i - 1)) {
+      _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) gp[k] = gp[k] + dl[k];
+    } else {
+      AddMulTVec(r.rt, &dl[0], gp, 1.0);
+    }
+    m.isotropic_translation(i - 1) ? AddMulTVec<true>(r.bb, &dl[0], gr, 1.0) : AddMulTVec(r.bb, &dl[0], gr, 1.0);
+    AddMulTVec(r.g, &dl[3], gr, 1.0);
+  }
+  if (i < nj) {
+    const RowsOf<V>& r = ca.rows[i];
+    const Col6<V>& dl = ca.dlambda[i];
+    if (m.isotropic_translation(i)) {
+      _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) gp[k] = gp[k] - dl[k];
+    } else {
+      AddMulTVec(r.rt, &dl[0], gp, -1.0);
+    }
+    m.isotropic_translation(i) ? AddMulTVec<true>(r.ba, &dl[0], gr, 1.0) : AddMulTVec(r.ba, &dl[0], gr, 1.0);
+    AddMulTVec(r.g, &dl[3], gr, -1.0);
+  }
+  Col6<V>& dx = ca.dx[i];
+  const C w = m.inv_mass(i);
+  _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) dx[k] = w * gp[k];
+  MulVec(ca.inv_inertia[i], gr, &dx[3]);
+  // The pose moved: p += dp; q <- normalize(q + 0.5 [dtheta, 0] q), the update of engine/math.h's
+  // ApplyRotation (its own rounding: ApplyRotation serves the other stages).
+  _Pragma("GCC unroll 6") for (int k = 0; k < 3; ++k) ca.p[i][k] = ca.p[i][k] + dx[k];
+  const std::array<V, 4> half{0.5 * dx[3], 0.5 * dx[4], 0.5 * dx[5], V{}};
+  const std::array<V, 4> prod = QuatMul(half, ca.q[i]);
+  std::array<V, 4>& q = ca.q[i];
+  _Pragma("GCC unroll 6") for (int k = 0; k < 4; ++k) q[k] = q[k] + prod[k];
+  const V inv_norm = 1.0 / Sqrt(((q[0] * q[0] + q[1] * q[1]) + q[2] * q[2]) + q[3] * q[3]);
+  _Pragma("GCC unroll 6") for (int k = 0; k < 4; ++k) q[k] = q[k] * inv_norm;
+}
+
+// A chain's runs as a model (the M of Body, Row, AssembleJoint and Correct): element e's
+// constants lane by lane (body first[l] + e, joint first[l] + e). Every inner joint has world rows
+// and two free bodies, and a next joint (RunsApply); the rest rotations are all the identity or
+// none is. The constants are the runs' own (JointRuns::Bind).
 struct RunsModel {
+  using Pack = lanes::Pack;
   const ChainModel& m;
   const JointRuns& r;
   int num_joints() const { return r.count + 1; }
   bool kinematic(int) const { return false; }
   bool isotropic_translation(int) const { return true; }
-  CABLEPATH_LANE_INLINE lanes::Pack inv_mass(int e) const {
-    lanes::Pack v;
-    for (int l = 0; l < lanes::kLanes; ++l) v[l] = m.inv_mass(r.Body(l, e));
-    return v;
-  }
-  CABLEPATH_LANE_INLINE Col6<lanes::Pack> compliance(int e) const { return PerLane(&ChainModel::compliance, e); }
-  CABLEPATH_LANE_INLINE Col6<lanes::Pack> damping(int e) const { return PerLane(&ChainModel::damping, e); }
-  CABLEPATH_LANE_INLINE Col6<lanes::Pack> PerLane(const Vec6& (ChainModel::*of)(int) const, int e) const {
-    Col6<lanes::Pack> v;
+  bool rest_identity(int) const { return r.rest_identity_all; }
+  const Pack& inv_mass(int e) const { return r.inv_mass[e]; }
+  const std::array<Pack, 3>& inv_inertia(int e) const { return r.inv_inertia[e]; }
+  const std::array<Pack, 3>& anchor_a(int e) const { return r.anchor_a[e]; }
+  const std::array<Pack, 3>& anchor_b(int e) const { return r.anchor_b[e]; }
+  const Col6<Pack>& compliance(int e) const { return r.compliance[e]; }
+  const Col6<Pack>& damping(int e) const { return r.damping[e]; }
+  const std::array<Pack, 4>& RestConj(int e) const { return r.rest_conj[e]; }
+  // Where no rest rotation is the identity (rest_identity_all false): each lane's matrix.
+  CABLEPATH_LANE_INLINE void RestMatrix(int e, Blk3<Pack>& out) const {
     for (int l = 0; l < lanes::kLanes; ++l) {
-      const Vec6& x = (m.*of)(r.Joint(l, e));
-      for (int k = 0; k < 6; ++k) v[k][l] = x[k];
+      const Mat3 rr_c = m.rest_rotation_conj(r.Joint(l, e)).toRotationMatrix();
+      for (int k = 0; k < 9; ++k) out[k][l] = rr_c(k / 3, k % 3);
     }
-    return v;
   }
 };
 
-// Whether a chain's inner joints can be assembled in runs: long enough (JointRuns), and each of
-// joints 1 .. nj - 2 with world rows, as its next joint, between two free bodies.
-inline bool RunsApply(const ChainModel& m, const JointRuns& r) {
-  if (r.count == 0) return false;
+// Whether a chain takes runs (JointRuns: long enough), and then whether its rest rotations are
+// the identity: each of joints 1 .. nj - 2 with world rows, as its next joint, between two free
+// bodies, and joints 1 .. nj - 1 (the runs' rows) all with the identity rest rotation or none.
+inline bool RunsApply(const ChainModel& m, const JointRuns* r, bool* rest_identity_all = nullptr) {
+  if (r == nullptr) return false;
   const int nj = m.num_joints();
   for (int j = 1; j + 1 < nj; ++j)
     if (!m.isotropic_translation(j) || !m.isotropic_translation(j + 1) || m.kinematic(j) || m.kinematic(j + 1))
       return false;
+  for (int j = 2; j < nj; ++j)
+    if (m.rest_identity(j) != m.rest_identity(1)) return false;
+  if (rest_identity_all != nullptr) *rest_identity_all = m.rest_identity(1);
   return true;
 }
 
@@ -730,82 +782,165 @@ template <int N>
 CABLEPATH_LANE_INLINE void GatherLanes(const double* const (&src)[lanes::kLanes], lanes::Pack* dst) {
   for (int k = 0; k < N; ++k) dst[k] = lanes::Pack{src[0][k], src[1][k], src[2][k], src[3][k]};
 }
+// The same N values of every lane's element `e` from the chain's arrays (`at`: its entry for
+// lane l), into the runs' element.
+template <int N, class At>
+CABLEPATH_LANE_INLINE void GatherElement(At at, lanes::Pack* dst) {
+  const double* src[lanes::kLanes];
+  for (int l = 0; l < lanes::kLanes; ++l) src[l] = at(l);
+  GatherLanes<N>(src, dst);
+}
 
-// One chain's inner joints assembled four at a time, in runs (after Bodies and Rows on the chain's
-// arrays): each joint's D_j, r_j and E_j, bit for bit those of AssembleJoint on the chain's arrays.
-CABLEPATH_LANE_INLINE void AssembleRuns(const ChainModel& m, CoreArrays<double>& ca, double h, bool damped) {
-  JointRuns& r = ca.runs;
-  for (int e = 0; e <= r.count; ++e) {
-    const double *rt[lanes::kLanes], *ba[lanes::kLanes], *bb[lanes::kLanes], *g[lanes::kLanes], *src[lanes::kLanes];
-    for (int l = 0; l < lanes::kLanes; ++l) {
-      const RowsOf<double>& x = ca.rows[r.Joint(l, e)];
-      rt[l] = x.rt.data(), ba[l] = x.ba.data(), bb[l] = x.bb.data(), g[l] = x.g.data();
-    }
-    GatherLanes<9>(rt, r.rows[e].rt.data());
-    GatherLanes<9>(ba, r.rows[e].ba.data());
-    GatherLanes<9>(bb, r.rows[e].bb.data());
-    GatherLanes<9>(g, r.rows[e].g.data());
-    for (int l = 0; l < lanes::kLanes; ++l) src[l] = ca.inv_inertia[r.Body(l, e)].data();
-    GatherLanes<9>(src, r.inv_inertia[e].data());
-    for (int l = 0; l < lanes::kLanes; ++l) src[l] = ca.delta[r.Body(l, e)].data();
-    GatherLanes<6>(src, r.delta[e].data());
-    if (e == r.count) break;
-    for (int l = 0; l < lanes::kLanes; ++l) src[l] = ca.constraint[r.Joint(l, e)].data();
-    GatherLanes<6>(src, r.constraint[e].data());
-    for (int l = 0; l < lanes::kLanes; ++l) src[l] = ca.lambda[r.Joint(l, e)].data();
-    GatherLanes<6>(src, r.lambda[e].data());
+// Into the runs, from the chain's arrays: at a substep's first solve each body's pose at the
+// substep's start and tension; at every solve its pose and each joint's multipliers.
+CABLEPATH_LANE_INLINE void GatherSubstepStart(const CoreArrays<double>& ca, JointRuns& r) {
+  for (int e = 0; e <= r.count + 1; ++e) {
+    GatherElement<3>([&](int l) { return ca.p_prev[r.Body(l, e)].data(); }, r.a.p_prev[e].data());
+    GatherElement<4>([&](int l) { return ca.q_prev[r.Body(l, e)].data(); }, r.a.q_prev[e].data());
+    GatherElement<9>([&](int l) { return ca.tension[r.Body(l, e)].data(); }, r.a.tension[e].data());
   }
-  const RunsModel rm{m, r};
+}
+CABLEPATH_LANE_INLINE void GatherSolve(const CoreArrays<double>& ca, JointRuns& r) {
+  for (int e = 0; e <= r.count + 1; ++e) {
+    GatherElement<3>([&](int l) { return ca.p[r.Body(l, e)].data(); }, r.a.p[e].data());
+    GatherElement<4>([&](int l) { return ca.q[r.Body(l, e)].data(); }, r.a.q[e].data());
+  }
+  for (int e = 0; e < r.count; ++e)
+    GatherElement<6>([&](int l) { return ca.lambda[r.Joint(l, e)].data(); }, r.a.lambda[e].data());
+}
+
+// One chain's inner joints in runs, up to their factorisation: each body's and joint's stages on
+// all four runs at once, then D_j, r_j and E_j of each inner joint (bit for bit those of the chain
+// joint by joint: the same operations on each lane). The chain's own arrays get what the joints
+// at its ends need (joint 0 and nj - 1, whose bodies include a guide, are assembled there).
+CABLEPATH_LANE_INLINE void AssembleRuns(const ChainModel& m, CoreArrays<double>& ca, const RunsModel& rm, double h,
+                                        bool damped) {
+  JointRuns& r = *ca.runs;
+  const int nj = m.num_joints();
+  GatherSolve(ca, r);
+  for (int e = 0; e <= r.count + 1; ++e) Body(rm, r.a, e);
+  for (int e = 0; e <= r.count; ++e) Row(rm, r.a, e);
   for (int e = 0; e < r.count; ++e) {
     lanes::Pack s[6][6], z[6];
-    AssembleJoint(rm, r, e, h, damped, s, z);
+    AssembleJoint(rm, r.a, e, h, damped, s, z);
     for (int rr = 0; rr < 6; ++rr)
       for (int c = 0; c <= rr; ++c) r.s[e][Tri(rr, c)] = s[rr][c];
     for (int k = 0; k < 6; ++k) r.z[e][k] = z[k];
   }
+  // The ends: joints 0, 1 (joint 0's next) and nj - 1, and their bodies.
+  for (int i : {0, 1, 2, nj - 1, nj}) Body(m, ca, i);
+  for (int j : {0, 1, nj - 1}) Row(m, ca, j);
+}
+
+// The bodies' corrections in runs (after the back substitution on the chain's arrays): each
+// lane's bodies first[l] + 1 .. first[l] + count, and so every inner body but body 1, whose
+// poses, corrections and inverse inertias go back to the chain's arrays; body 1 and a free last
+// body are corrected there.
+CABLEPATH_LANE_INLINE void CorrectRuns(const ChainModel& m, CoreArrays<double>& ca, const RunsModel& rm) {
+  JointRuns& r = *ca.runs;
+  const int nj = m.num_joints();
+  for (int e = 0; e <= r.count; ++e)
+    GatherElement<6>([&](int l) { return ca.dlambda[r.Joint(l, e)].data(); }, r.a.dlambda[e].data());
+  for (int e = 1; e <= r.count; ++e) {
+    Correct(rm, r.a, e);
+    for (int l = 0; l < lanes::kLanes; ++l) {
+      const int i = r.first[l] + e;
+      if (i >= nj) break;  // the last body (a guide, or free: below) and spare elements
+      for (int k = 0; k < 3; ++k) ca.p[i][k] = r.a.p[e][k][l];
+      for (int k = 0; k < 4; ++k) ca.q[i][k] = r.a.q[e][k][l];
+      for (int k = 0; k < 6; ++k) ca.dx[i][k] = r.a.dx[e][k][l];
+      for (int k = 0; k < 9; ++k) ca.inv_inertia[i][k] = r.a.inv_inertia[e][k][l];
+    }
+  }
+  Correct(m, ca, 1);
+  Correct(m, ca, nj);
 }
 
 // The whole core: every joint assembled and factored in one forward sweep, solved back, the
 // bodies' corrections formed. failed_joint[lane] (one entry per lane; -1 on entry): the first
-// joint whose pivot was not positive, else left -1.
+// joint whose pivot was not positive, else left -1. One chain long enough (RunsApply) forms its
+// inner joints' and bodies' stages in runs, four at a time; the sweep and the back substitution
+// go joint by joint.
 template <class V>
 CABLEPATH_LANE_INLINE void SolveCore(const ChainModel& m, CoreArrays<V>& ca, double h, bool damped, int* failed_joint) {
   const int nj = m.num_joints();
-  if (!ca.tension_ready) Tension(m, ca, h * h);
-  ca.tension_ready = true;
-  Bodies(m, ca);
-  Rows(m, ca);
+  const int nb = m.num_bodies();
   bool in_runs = false;
   if constexpr (std::is_same_v<V, double>) {
-    in_runs = RunsApply(m, ca.runs);
-    if (in_runs) AssembleRuns(m, ca, h, damped);
+    if (ca.runs != nullptr) {
+      if (!ca.runs->bound || ca.runs->model_id != m.id()) ca.runs->Bind(m);
+      in_runs = ca.runs->applies;
+    }
   }
+  if (!ca.tension_ready) {
+    Tension(m, ca, h * h);
+    if constexpr (std::is_same_v<V, double>)
+      if (in_runs) GatherSubstepStart(ca, *ca.runs);
+  }
+  ca.tension_ready = true;
+  if constexpr (std::is_same_v<V, double>) {
+    if (in_runs) {
+      const RunsModel rm{m, *ca.runs};
+      AssembleRuns(m, ca, rm, h, damped);
+      const JointRuns& r = *ca.runs;
+      for (int j = 0; j < nj; ++j) {
+        double s[6][6], z[6];
+        if (j >= 1 && j + 1 < nj) {
+          const int l = (j - 1) / r.count, e = (j - 1) - l * r.count;
+          for (int rr = 0; rr < 6; ++rr)
+            for (int c = 0; c <= rr; ++c) s[rr][c] = r.s[e][Tri(rr, c)][l];
+          for (int k = 0; k < 6; ++k) z[k] = r.z[e][k][l];
+          for (int k = 0; k < 36; ++k) ca.y_mat[j][k] = r.a.y_mat[e][k][l];
+        } else {
+          AssembleJoint(m, ca, j, h, damped, s, z);
+        }
+        bool failed = false;
+        FactorJoint(m, ca, j, s, z, failed);
+        if (failed && failed_joint[0] < 0) failed_joint[0] = j;
+      }
+      BackSubstitute(m, ca);
+      CorrectRuns(m, ca, rm);
+      return;
+    }
+  }
+  for (int i = 0; i < nb; ++i) Body(m, ca, i);
+  for (int j = 0; j < nj; ++j) Row(m, ca, j);
   for (int j = 0; j < nj; ++j) {
     V s[6][6];
     V z[6];
-    if constexpr (std::is_same_v<V, double>) {
-      if (in_runs && j >= 1 && j + 1 < nj) {
-        const JointRuns& r = ca.runs;
-        const int l = (j - 1) / r.count, e = (j - 1) - l * r.count;
-        for (int rr = 0; rr < 6; ++rr)
-          for (int c = 0; c <= rr; ++c) s[rr][c] = r.s[e][Tri(rr, c)][l];
-        for (int k = 0; k < 6; ++k) z[k] = r.z[e][k][l];
-        for (int k = 0; k < 36; ++k) ca.y_mat[j][k] = r.y_mat[e][k][l];
-      } else {
-        AssembleJoint(m, ca, j, h, damped, s, z);
-      }
-    } else {
-      AssembleJoint(m, ca, j, h, damped, s, z);
-    }
+    AssembleJoint(m, ca, j, h, damped, s, z);
     lanes::MaskOf<V> failed{};
     FactorJoint(m, ca, j, s, z, failed);
     for (int l = 0; l < lanes::kWidthOf<V>; ++l)
       if (Holds(failed, l) && failed_joint[l] < 0) failed_joint[l] = j;
   }
-  BackAndCorrect(m, ca);
+  BackSubstitute(m, ca);
+  for (int i = 0; i < nb; ++i) Correct(m, ca, i);
 }
 
 }  // namespace core
+
+// The constants of the model m (a copy of a model has its id: the same model).
+inline void JointRuns::Bind(const ChainModel& m) {
+  bound = true;
+  model_id = m.id();
+  applies = core::RunsApply(m, this, &rest_identity_all);
+  if (!applies) return;
+  for (int l = 0; l < lanes::kLanes; ++l) {
+    for (int e = 0; e <= count + 1; ++e) {
+      const int b = Body(l, e);
+      inv_mass[e][l] = m.inv_mass(b);
+      for (int k = 0; k < 3; ++k) inv_inertia[e][k][l] = m.kinematic(b) ? 1.0 : m.inv_inertia(b)[k];
+    }
+    for (int e = 0; e <= count; ++e) {
+      const int j = Joint(l, e);
+      for (int k = 0; k < 3; ++k) anchor_a[e][k][l] = m.anchor_a(j)[k], anchor_b[e][k][l] = m.anchor_b(j)[k];
+      for (int k = 0; k < 6; ++k) compliance[e][k][l] = m.compliance(j)[k], damping[e][k][l] = m.damping(j)[k];
+      const Quat& q = m.rest_rotation_conj(j);
+      rest_conj[e][0][l] = q.x(), rest_conj[e][1][l] = q.y(), rest_conj[e][2][l] = q.z(), rest_conj[e][3][l] = q.w();
+    }
+  }
+}
 }  // namespace cablepath::internal
 
 #pragma GCC diagnostic pop

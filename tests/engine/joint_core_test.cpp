@@ -21,14 +21,14 @@ namespace cablepath {
 namespace {
 
 using internal::CoreArrays;
-using internal::JointRuns;
 using lanes::Pack;
 
 bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
 // A cable of n sub-segments along x, each joint and body with its own constants; `clamped_end`:
-// the last body is a guide too (kinematic), as between two guides.
-ChainModel Cable(int n, bool clamped_end, std::mt19937_64& rng) {
+// the last body is a guide too (kinematic), as between two guides; `curved`: every joint with a
+// rest rotation of its own.
+ChainModel Cable(int n, bool clamped_end, std::mt19937_64& rng, bool curved = false) {
   std::uniform_real_distribution<double> u(0.5, 1.5);
   std::vector<BodySpec> bodies(n + 1);
   bodies[0].kinematic = true;
@@ -40,8 +40,9 @@ ChainModel Cable(int n, bool clamped_end, std::mt19937_64& rng) {
   std::vector<JointSpec> joints(n);
   for (auto& j : joints) {
     const double k = 1e7 * u(rng), c = 5e2 * u(rng);  // equal x, y, z springs: world rows
-    j.anchor_a = Vec3(0.0025, 0, 0);
-    j.anchor_b = Vec3(-0.0025, 0, 0);
+    j.anchor_a = Vec3(0.0025 * u(rng), 1e-4 * (u(rng) - 1.0), 0);
+    j.anchor_b = Vec3(-0.0025 * u(rng), 0, 1e-4 * (u(rng) - 1.0));
+    if (curved) j.rest_rotation = Quat(1.0, 0.01 * (u(rng) - 1.0), 0.02 * (u(rng) - 1.0), 0.0).normalized();
     j.stiffness << k, k, k, 1.5 * u(rng), 7.1e-2 * u(rng), 7.1e-2 * u(rng);
     j.damping << c, c, c, 5e-2 * u(rng), 5e-2 * u(rng), 5e-2 * u(rng);
   }
@@ -80,8 +81,10 @@ Inputs RandomInputs(int nb, std::mt19937_64& rng) {
 template <class V>
 void Fill(CoreArrays<V>& ca, int lane, const Inputs& in) {
   for (size_t i = 0; i < in.p.size(); ++i) {
-    for (int k = 0; k < 3; ++k) lanes::Put(ca.p[i][k], lane, in.p[i][k]), lanes::Put(ca.p_prev[i][k], lane, in.p_prev[i][k]);
-    for (int k = 0; k < 4; ++k) lanes::Put(ca.q[i][k], lane, in.q[i][k]), lanes::Put(ca.q_prev[i][k], lane, in.q_prev[i][k]);
+    for (int k = 0; k < 3; ++k)
+      lanes::Put(ca.p[i][k], lane, in.p[i][k]), lanes::Put(ca.p_prev[i][k], lane, in.p_prev[i][k]);
+    for (int k = 0; k < 4; ++k)
+      lanes::Put(ca.q[i][k], lane, in.q[i][k]), lanes::Put(ca.q_prev[i][k], lane, in.q_prev[i][k]);
   }
   for (size_t j = 0; j < in.lambda.size(); ++j)
     for (int k = 0; k < 6; ++k) lanes::Put(ca.lambda[j][k], lane, in.lambda[j][k]);
@@ -97,7 +100,8 @@ void ExpectSameOutputs(const CoreArrays<double>& a, const CoreArrays<V>& b, int 
     for (int k = 0; k < 3; ++k) same(a.p[i][k], b.p[i][k], "p[" + std::to_string(i) + "]");
     for (int k = 0; k < 4; ++k) same(a.q[i][k], b.q[i][k], "q[" + std::to_string(i) + "]");
     for (int k = 0; k < 6; ++k) same(a.dx[i][k], b.dx[i][k], "dx[" + std::to_string(i) + "]");
-    for (int k = 0; k < 9; ++k) same(a.inv_inertia[i][k], b.inv_inertia[i][k], "inv_inertia[" + std::to_string(i) + "]");
+    for (int k = 0; k < 9; ++k)
+      same(a.inv_inertia[i][k], b.inv_inertia[i][k], "inv_inertia[" + std::to_string(i) + "]");
   }
   for (size_t j = 0; j < a.lambda.size(); ++j) {
     const std::string at = "[" + std::to_string(j) + "]";
@@ -106,7 +110,6 @@ void ExpectSameOutputs(const CoreArrays<double>& a, const CoreArrays<V>& b, int 
       same(a.dlambda[j][k], b.dlambda[j][k], "dlambda" + at);
       same(a.y[j][k], b.y[j][k], "z" + at);
       same(a.inv_diag[j][k], b.inv_diag[j][k], "inv_diag" + at);
-      same(a.constraint[j][k], b.constraint[j][k], "constraint" + at);
     }
     for (int k = 0; k < 21; ++k) same(a.l[j][k], b.l[j][k], "L" + at);
     for (int k = 0; k < 36; ++k) same(a.y_mat[j][k], b.y_mat[j][k], "Y" + at);
@@ -119,13 +122,14 @@ TEST(JointCore, OneChainInRunsGivesTheJointByJointAndTheBatchLanesBits) {
   // Short chains (no runs), chains whose last run is shorter (spare elements), both ends clamped
   // or a free end.
   for (int n : {6, 9, 10, 11, 12, 13, 37, 60, 61}) {
-    for (bool clamped_end : {true, false}) {
-      const ChainModel m = Cable(n, clamped_end, rng);
+    for (int variant = 0; variant < 3; ++variant) {
+      const bool clamped_end = variant != 1, curved = variant == 2;
+      const ChainModel m = Cable(n, clamped_end, rng, curved);
       const int nb = m.num_bodies();
       CoreArrays<double> one(nb, n), alone(nb, n);
-      alone.runs = JointRuns();  // the joint-by-joint assembly
+      alone.runs.reset();  // joint by joint
       CoreArrays<Pack> batch(nb, n);
-      const bool runs = internal::core::RunsApply(m, one.runs);
+      const bool runs = internal::core::RunsApply(m, one.runs.get());
       EXPECT_EQ(runs, n - 2 >= 8) << n;  // every inner joint has world rows and two free bodies
       with_runs += runs;
       for (int trial = 0; trial < 4; ++trial) {
@@ -140,8 +144,9 @@ TEST(JointCore, OneChainInRunsGivesTheJointByJointAndTheBatchLanesBits) {
           internal::core::SolveCore(m, one, 1e-3, damped, &f1);
           internal::core::SolveCore(m, alone, 1e-3, damped, &f2);
           internal::core::SolveCore(m, batch, 1e-3, damped, fb);
-          const std::string what = "n " + std::to_string(n) + (clamped_end ? " clamped" : " free end") + ", trial " +
-                                   std::to_string(trial) + ", solve " + std::to_string(solve);
+          const std::string what = "n " + std::to_string(n) + (clamped_end ? " clamped" : " free end") +
+                                   (curved ? " curved" : "") + ", trial " + std::to_string(trial) + ", solve " +
+                                   std::to_string(solve);
           EXPECT_EQ(f1, -1) << what;
           EXPECT_EQ(f1, f2) << what;
           EXPECT_EQ(f1, fb[0]) << what;
@@ -151,7 +156,7 @@ TEST(JointCore, OneChainInRunsGivesTheJointByJointAndTheBatchLanesBits) {
       }
     }
   }
-  EXPECT_EQ(with_runs, 14);  // n = 10, 11, 12, 13, 37, 60, 61, each with both ends
+  EXPECT_EQ(with_runs, 21);  // n = 10, 11, 12, 13, 37, 60, 61, each in three variants
 }
 
 // A guide inside the chain (a whole cable's) or springs that differ by axis: joint by joint.
@@ -159,7 +164,9 @@ TEST(JointCore, RunsNeedWorldRowsAndFreeBodies) {
   std::mt19937_64 rng(7);
   ChainModel plain = Cable(40, true, rng);
   CoreArrays<double> ca(plain.num_bodies(), 40);
-  EXPECT_TRUE(internal::core::RunsApply(plain, ca.runs));
+  const internal::JointRuns* runs = ca.runs.get();
+  EXPECT_TRUE(internal::core::RunsApply(plain, runs));
+  EXPECT_EQ(CoreArrays<double>(10, 9).runs, nullptr);  // seven inner joints: fewer than two per run
   std::vector<BodySpec> bodies(41);
   std::vector<JointSpec> joints(40);
   for (int i = 0; i <= 40; ++i) {
@@ -172,11 +179,14 @@ TEST(JointCore, RunsNeedWorldRowsAndFreeBodies) {
     j.anchor_b = Vec3(-0.0025, 0, 0);
     j.stiffness << 1e7, 1e7, 1e7, 1.5, 7.1e-2, 7.1e-2;
   }
-  EXPECT_FALSE(internal::core::RunsApply(ChainModel(bodies, joints, Vec3::Zero()), ca.runs));
+  EXPECT_FALSE(internal::core::RunsApply(ChainModel(bodies, joints, Vec3::Zero()), runs));
   bodies[20].kinematic = false;
-  EXPECT_TRUE(internal::core::RunsApply(ChainModel(bodies, joints, Vec3::Zero()), ca.runs));
+  EXPECT_TRUE(internal::core::RunsApply(ChainModel(bodies, joints, Vec3::Zero()), runs));
+  joints[7].rest_rotation = Quat(1.0, 0.01, 0.0, 0.0).normalized();  // one curved joint among straight ones
+  EXPECT_FALSE(internal::core::RunsApply(ChainModel(bodies, joints, Vec3::Zero()), runs));
+  joints[7].rest_rotation = Quat::Identity();
   joints[40 - 1].stiffness[1] = 2e7;  // the last joint: the next of an inner joint
-  EXPECT_FALSE(internal::core::RunsApply(ChainModel(bodies, joints, Vec3::Zero()), ca.runs));
+  EXPECT_FALSE(internal::core::RunsApply(ChainModel(bodies, joints, Vec3::Zero()), runs));
 }
 
 }  // namespace
