@@ -150,8 +150,10 @@ struct JointRuns {
   Array<std::array<Pack, 3>> inv_inertia, anchor_a, anchor_b;
   Array<Col6<Pack>> compliance, damping;
   Array<std::array<Pack, 4>> rest_conj;
-  // The runs' arrays, and each inner joint's D_j (lower triangle) and r_j.
+  // The runs' arrays, their joints' pulls at the substep's start (arms on a and b, F_b; count + 1),
+  // and each inner joint's D_j (lower triangle) and r_j.
   CoreArrays<Pack> a;
+  Array<std::array<Pack, 3>> pull_arm_a, pull_arm_b, pull_f;
   Array<std::array<Pack, 21>> s;
   Array<Col6<Pack>> z;
 };
@@ -174,6 +176,9 @@ inline JointRuns::JointRuns(int nj)
       damping(count + 1),
       rest_conj(count + 1),
       a(count + 2, count + 1),
+      pull_arm_a(count + 1),
+      pull_arm_b(count + 1),
+      pull_f(count + 1),
       s(count),
       z(count) {
   for (int l = 0; l < lanes::kLanes; ++l) first[l] = 1 + l * count;
@@ -265,8 +270,8 @@ CABLEPATH_LANE_INLINE void Skew(const V* a, Blk3<V>& s, double sign) {
 // TensionStiffness, from the same state: the poses at the substep's start). For each joint with
 // equal x, y, z springs, its spring force on b, F = -((x_b - x_a)) / alpha_x, acts at the arm a
 // of each free body; under tension (t = F . a > 0) it adds K = t (I - a a^T / |a|^2).
-template <class V>
-CABLEPATH_LANE_INLINE void AddTension(const ChainModel& m, CoreArrays<V>& ca, int i, const V* arm, const V* f) {
+template <class M, class V>
+CABLEPATH_LANE_INLINE void AddTension(const M& m, CoreArrays<V>& ca, int i, const V* arm, const V* f) {
   if (m.kinematic(i)) return;
   const V t = (f[0] * arm[0] + f[1] * arm[1]) + f[2] * arm[2];
   const V n2 = (arm[0] * arm[0] + arm[1] * arm[1]) + arm[2] * arm[2];
@@ -282,8 +287,36 @@ CABLEPATH_LANE_INLINE void AddTension(const ChainModel& m, CoreArrays<V>& ca, in
     }
 }
 
-// Each body's rotation at the substep's start is formed once, into `rot` (which Bodies then
-// fills with the rotations now).
+// Joint j's spring pull on body b at the substep's start (rot: the rotations then): its arms on
+// a and b and F_b (F_a = -F_b).
+template <class M, class V>
+CABLEPATH_LANE_INLINE void JointPull(const M& m, const CoreArrays<V>& ca, int j, V* arm_a, V* arm_b, V* f_b) {
+  using C = std::decay_t<decltype(m.inv_mass(0))>;
+  const int a = j, b = j + 1;
+  const Blk3<V>& ra = ca.rot[a];
+  const Blk3<V>& rb = ca.rot[b];
+  const auto& an_a = m.anchor_a(j);
+  const auto& an_b = m.anchor_b(j);
+  const C inv_alpha = 1.0 / m.compliance(j)[0];
+  for (int k = 0; k < 3; ++k) {
+    arm_a[k] = (ra[3 * k] * an_a[0] + ra[3 * k + 1] * an_a[1]) + ra[3 * k + 2] * an_a[2];
+    arm_b[k] = (rb[3 * k] * an_b[0] + rb[3 * k + 1] * an_b[1]) + rb[3 * k + 2] * an_b[2];
+    f_b[k] = -(((ca.p_prev[b][k] + arm_b[k]) - (ca.p_prev[a][k] + arm_a[k])) * inv_alpha);
+  }
+}
+// The pull of joint j added to its two bodies, b then a (each body: its joint before, then after).
+template <class M, class V>
+CABLEPATH_LANE_INLINE void AddJointPull(const M& m, CoreArrays<V>& ca, int j) {
+  if (!m.isotropic_translation(j)) return;
+  V arm_a[3], arm_b[3], f_b[3], f_a[3];
+  JointPull(m, ca, j, arm_a, arm_b, f_b);
+  for (int k = 0; k < 3; ++k) f_a[k] = -f_b[k];
+  AddTension(m, ca, j + 1, arm_b, f_b);
+  AddTension(m, ca, j, arm_a, f_a);
+}
+
+// Each body's rotation at the substep's start is formed once, into `rot` (which Body then
+// fills with the rotation now).
 template <class V>
 CABLEPATH_LANE_INLINE void Tension(const ChainModel& m, CoreArrays<V>& ca, double h2) {
   const int nb = m.num_bodies();
@@ -291,24 +324,7 @@ CABLEPATH_LANE_INLINE void Tension(const ChainModel& m, CoreArrays<V>& ca, doubl
     ca.tension[i].fill(V{});
     RotationOf(ca.q_prev[i], ca.rot[i]);
   }
-  for (int j = 0; j < m.num_joints(); ++j) {
-    if (!m.isotropic_translation(j)) continue;
-    const int a = j, b = j + 1;
-    const Blk3<V>& ra = ca.rot[a];
-    const Blk3<V>& rb = ca.rot[b];
-    const Vec3& an_a = m.anchor_a(j);
-    const Vec3& an_b = m.anchor_b(j);
-    const double inv_alpha = 1.0 / m.compliance(j)[0];
-    V arm_a[3], arm_b[3], f_b[3], f_a[3];
-    for (int k = 0; k < 3; ++k) {
-      arm_a[k] = (ra[3 * k] * an_a[0] + ra[3 * k + 1] * an_a[1]) + ra[3 * k + 2] * an_a[2];
-      arm_b[k] = (rb[3 * k] * an_b[0] + rb[3 * k + 1] * an_b[1]) + rb[3 * k + 2] * an_b[2];
-      f_b[k] = -(((ca.p_prev[b][k] + arm_b[k]) - (ca.p_prev[a][k] + arm_a[k])) * inv_alpha);
-      f_a[k] = -f_b[k];
-    }
-    AddTension(m, ca, b, arm_b, f_b);
-    AddTension(m, ca, a, arm_a, f_a);
-  }
+  for (int j = 0; j < m.num_joints(); ++j) AddJointPull(m, ca, j);
   for (int i = 0; i < nb; ++i)
     for (int k = 0; k < 9; ++k) ca.tension[i][k] = h2 * ca.tension[i][k];
 }
@@ -792,12 +808,53 @@ CABLEPATH_LANE_INLINE void GatherElement(At at, lanes::Pack* dst) {
 }
 
 // Into the runs, from the chain's arrays: at a substep's first solve each body's pose at the
-// substep's start and tension; at every solve its pose and each joint's multipliers.
+// substep's start; at every solve its pose and each joint's multipliers.
 CABLEPATH_LANE_INLINE void GatherSubstepStart(const CoreArrays<double>& ca, JointRuns& r) {
   for (int e = 0; e <= r.count + 1; ++e) {
     GatherElement<3>([&](int l) { return ca.p_prev[r.Body(l, e)].data(); }, r.a.p_prev[e].data());
     GatherElement<4>([&](int l) { return ca.q_prev[r.Body(l, e)].data(); }, r.a.q_prev[e].data());
-    GatherElement<9>([&](int l) { return ca.tension[r.Body(l, e)].data(); }, r.a.tension[e].data());
+  }
+}
+
+// One chain's joints' tension (Tension) in runs, at a substep's first solve: each run's bodies
+// from its joints' pulls, in Tension's order (a body's joint before it, then after). The joint
+// before a run's first body is the run before's element count - 1 (a shift of lanes), or joint 0
+// for the first run. The chain's own arrays get the tension of the bodies its ends need (1, 2,
+// nj - 1 and a free last body nj), from their joints as Tension forms it.
+CABLEPATH_LANE_INLINE void TensionRuns(const ChainModel& m, CoreArrays<double>& ca, const RunsModel& rm, double h2) {
+  using lanes::Pack;
+  JointRuns& r = *ca.runs;
+  CoreArrays<Pack>& w = r.a;
+  const int nj = m.num_joints();
+  const int ends[] = {0, 1, 2, 3, nj - 2, nj - 1, nj};  // bodies 3 and nj - 2: one joint's only, not read
+  for (int i : ends) {
+    ca.tension[i].fill(0.0);
+    RotationOf(ca.q_prev[i], ca.rot[i]);
+  }
+  for (int j : {0, 1, 2, nj - 2, nj - 1}) AddJointPull(m, ca, j);
+  for (int i : ends)
+    for (int k = 0; k < 9; ++k) ca.tension[i][k] = h2 * ca.tension[i][k];
+  // Joint 0's pull on body 1 (none where its springs differ by axis: no tension, as in Tension).
+  double arm_a0[3] = {}, arm_b0[3] = {}, f_b0[3] = {};
+  if (m.isotropic_translation(0)) JointPull(m, ca, 0, arm_a0, arm_b0, f_b0);
+  for (int e = 0; e <= r.count + 1; ++e) {
+    w.tension[e].fill(Pack{});
+    RotationOf(w.q_prev[e], w.rot[e]);
+  }
+  for (int e = 0; e <= r.count; ++e)
+    JointPull(rm, w, e, r.pull_arm_a[e].data(), r.pull_arm_b[e].data(), r.pull_f[e].data());
+  Pack before_arm[3], before_f[3];
+  for (int k = 0; k < 3; ++k) {
+    const Pack& arm = r.pull_arm_b[r.count - 1][k];
+    const Pack& f = r.pull_f[r.count - 1][k];
+    before_arm[k] = Pack{arm_b0[k], arm[0], arm[1], arm[2]};
+    before_f[k] = Pack{f_b0[k], f[0], f[1], f[2]};
+  }
+  for (int e = 0; e <= r.count; ++e) {
+    AddTension(rm, w, e, e == 0 ? before_arm : r.pull_arm_b[e - 1].data(), e == 0 ? before_f : r.pull_f[e - 1].data());
+    const Pack f_a[3] = {-r.pull_f[e][0], -r.pull_f[e][1], -r.pull_f[e][2]};
+    AddTension(rm, w, e, r.pull_arm_a[e].data(), f_a);
+    for (int k = 0; k < 9; ++k) w.tension[e][k] = h2 * w.tension[e][k];
   }
 }
 CABLEPATH_LANE_INLINE void GatherSolve(const CoreArrays<double>& ca, JointRuns& r) {
@@ -873,9 +930,16 @@ CABLEPATH_LANE_INLINE void SolveCore(const ChainModel& m, CoreArrays<V>& ca, dou
     }
   }
   if (!ca.tension_ready) {
-    Tension(m, ca, h * h);
-    if constexpr (std::is_same_v<V, double>)
-      if (in_runs) GatherSubstepStart(ca, *ca.runs);
+    if constexpr (std::is_same_v<V, double>) {
+      if (in_runs) {
+        GatherSubstepStart(ca, *ca.runs);
+        TensionRuns(m, ca, RunsModel{m, *ca.runs}, h * h);
+      } else {
+        Tension(m, ca, h * h);
+      }
+    } else {
+      Tension(m, ca, h * h);
+    }
   }
   ca.tension_ready = true;
   if constexpr (std::is_same_v<V, double>) {

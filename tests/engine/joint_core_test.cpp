@@ -63,7 +63,9 @@ Inputs RandomInputs(int nb, std::mt19937_64& rng) {
   in.p.resize(nb), in.p_prev.resize(nb), in.q.resize(nb), in.q_prev.resize(nb), in.lambda.resize(nb - 1);
   for (int i = 0; i < nb; ++i) {
     for (int k = 0; k < 3; ++k) {
-      in.p_prev[i][k] = (k == 0 ? 0.005 * i : 0.0) + 2e-4 * u(rng);
+      // Stretched 5 % on average (most joints pull, the joints' tension) but for the anchors'
+      // spread (some push).
+      in.p_prev[i][k] = (k == 0 ? 0.00525 * i : 0.0) + 2e-4 * u(rng);
       in.p[i][k] = in.p_prev[i][k] + 1e-5 * u(rng);
     }
     Quat a(1.0, 0.05 * u(rng), 0.05 * u(rng), 0.05 * u(rng));
@@ -90,30 +92,32 @@ void Fill(CoreArrays<V>& ca, int lane, const Inputs& in) {
     for (int k = 0; k < 6; ++k) lanes::Put(ca.lambda[j][k], lane, in.lambda[j][k]);
 }
 
-// Every output of the core (and the arrays it forms on the way), lane `lane` of `b` against `a`.
+// Every output of the core (and the factorisation it forms on the way), lane `lane` of `b`
+// against `a`: the first entry that differs, or "" where none does.
 template <class V>
-void ExpectSameOutputs(const CoreArrays<double>& a, const CoreArrays<V>& b, int lane, const std::string& what) {
-  const auto same = [&](double x, const auto& y, const std::string& name) {
-    ASSERT_TRUE(SameBits(x, lanes::Get(y, lane))) << what << ": " << name << " " << x << " vs " << lanes::Get(y, lane);
+std::string FirstDifference(const CoreArrays<double>& a, const CoreArrays<V>& b, int lane) {
+  std::string diff;
+  const auto same = [&](double x, const auto& y, const std::string& name, size_t at) {
+    if (!diff.empty() || SameBits(x, lanes::Get(y, lane))) return;
+    diff = name + "[" + std::to_string(at) + "] " + std::to_string(x) + " vs " + std::to_string(lanes::Get(y, lane));
   };
   for (size_t i = 0; i < a.p.size(); ++i) {
-    for (int k = 0; k < 3; ++k) same(a.p[i][k], b.p[i][k], "p[" + std::to_string(i) + "]");
-    for (int k = 0; k < 4; ++k) same(a.q[i][k], b.q[i][k], "q[" + std::to_string(i) + "]");
-    for (int k = 0; k < 6; ++k) same(a.dx[i][k], b.dx[i][k], "dx[" + std::to_string(i) + "]");
-    for (int k = 0; k < 9; ++k)
-      same(a.inv_inertia[i][k], b.inv_inertia[i][k], "inv_inertia[" + std::to_string(i) + "]");
+    for (int k = 0; k < 3; ++k) same(a.p[i][k], b.p[i][k], "p", i);
+    for (int k = 0; k < 4; ++k) same(a.q[i][k], b.q[i][k], "q", i);
+    for (int k = 0; k < 6; ++k) same(a.dx[i][k], b.dx[i][k], "dx", i);
+    for (int k = 0; k < 9; ++k) same(a.inv_inertia[i][k], b.inv_inertia[i][k], "inv_inertia", i);
   }
   for (size_t j = 0; j < a.lambda.size(); ++j) {
-    const std::string at = "[" + std::to_string(j) + "]";
     for (int k = 0; k < 6; ++k) {
-      same(a.lambda[j][k], b.lambda[j][k], "lambda" + at);
-      same(a.dlambda[j][k], b.dlambda[j][k], "dlambda" + at);
-      same(a.y[j][k], b.y[j][k], "z" + at);
-      same(a.inv_diag[j][k], b.inv_diag[j][k], "inv_diag" + at);
+      same(a.lambda[j][k], b.lambda[j][k], "lambda", j);
+      same(a.dlambda[j][k], b.dlambda[j][k], "dlambda", j);
+      same(a.y[j][k], b.y[j][k], "z", j);
+      same(a.inv_diag[j][k], b.inv_diag[j][k], "inv_diag", j);
     }
-    for (int k = 0; k < 21; ++k) same(a.l[j][k], b.l[j][k], "L" + at);
-    for (int k = 0; k < 36; ++k) same(a.y_mat[j][k], b.y_mat[j][k], "Y" + at);
+    for (int k = 0; k < 21; ++k) same(a.l[j][k], b.l[j][k], "L", j);
+    for (int k = 0; k < 36; ++k) same(a.y_mat[j][k], b.y_mat[j][k], "Y", j);
   }
+  return diff;
 }
 
 TEST(JointCore, OneChainInRunsGivesTheJointByJointAndTheBatchLanesBits) {
@@ -121,7 +125,7 @@ TEST(JointCore, OneChainInRunsGivesTheJointByJointAndTheBatchLanesBits) {
   int with_runs = 0;
   // Short chains (no runs), chains whose last run is shorter (spare elements), both ends clamped
   // or a free end.
-  for (int n : {6, 9, 10, 11, 12, 13, 37, 60, 61}) {
+  for (int n : {6, 9, 10, 11, 12, 13, 30, 37, 60, 61}) {
     for (int variant = 0; variant < 3; ++variant) {
       const bool clamped_end = variant != 1, curved = variant == 2;
       const ChainModel m = Cable(n, clamped_end, rng, curved);
@@ -132,7 +136,7 @@ TEST(JointCore, OneChainInRunsGivesTheJointByJointAndTheBatchLanesBits) {
       const bool runs = internal::core::RunsApply(m, one.runs.get());
       EXPECT_EQ(runs, n - 2 >= 8) << n;  // every inner joint has world rows and two free bodies
       with_runs += runs;
-      for (int trial = 0; trial < 4; ++trial) {
+      for (int trial = 0; trial < 6; ++trial) {
         const Inputs in = RandomInputs(nb, rng);
         Fill(one, 0, in), Fill(alone, 0, in), Fill(batch, 0, in);
         for (int l = 1; l < 4; ++l) Fill(batch, l, RandomInputs(nb, rng));
@@ -150,13 +154,13 @@ TEST(JointCore, OneChainInRunsGivesTheJointByJointAndTheBatchLanesBits) {
           EXPECT_EQ(f1, -1) << what;
           EXPECT_EQ(f1, f2) << what;
           EXPECT_EQ(f1, fb[0]) << what;
-          ExpectSameOutputs(one, alone, 0, what + " (runs against joint by joint)");
-          ExpectSameOutputs(one, batch, 0, what + " (one chain against lane 0 of four)");
+          ASSERT_EQ(FirstDifference(one, alone, 0), "") << what << ": runs against joint by joint";
+          ASSERT_EQ(FirstDifference(one, batch, 0), "") << what << ": one chain against lane 0 of four";
         }
       }
     }
   }
-  EXPECT_EQ(with_runs, 21);  // n = 10, 11, 12, 13, 37, 60, 61, each in three variants
+  EXPECT_EQ(with_runs, 24);  // n = 10, 11, 12, 13, 37, 60, 61, each in three variants
 }
 
 // A guide inside the chain (a whole cable's) or springs that differ by axis: joint by joint.
