@@ -21,6 +21,14 @@
 //                     and lambda_j += dlambda_j;
 //   Corrections       dx_i = W_i (J_{i-1,b}^T dl_{i-1} + J_{i,a}^T dl_i) on every free body.
 // Inputs and outputs are flat arrays of V (CoreArrays), filled and read lane by lane by the step.
+//
+// One chain alone (V = double) of at least ten joints takes its inner joints in four runs side by
+// side, one per lane of a Pack (JointRuns): the per-body and per-joint stages (tension, bodies,
+// rows, assembly, corrections) run four bodies or joints at a time with the lanes' own constants
+// (RunsModel), and only the forward sweep of FactorJoint and the back substitution, sequential
+// along the chain, go joint by joint (their Schur updates and forward solves four and two entries
+// at a time, engine/joint_core.h's `one`). Each entry takes the same operations in the same order
+// as the joint-by-joint loops, so the bits are the same (tests/engine/joint_core_test.cpp).
 // Not installed: not part of the API.
 #pragma once
 
