@@ -22,13 +22,16 @@
 //   Corrections       dx_i = W_i (J_{i-1,b}^T dl_{i-1} + J_{i,a}^T dl_i) on every free body.
 // Inputs and outputs are flat arrays of V (CoreArrays), filled and read lane by lane by the step.
 //
-// One chain alone (V = double) of at least ten joints takes its inner joints in four runs side by
+// One chain alone (V = double) of at least ten joints may take its inner joints in four runs side by
 // side, one per lane of a Pack (JointRuns): the per-body and per-joint stages (tension, bodies,
 // rows, assembly, corrections) run four bodies or joints at a time with the lanes' own constants
 // (RunsModel), and only the forward sweep of FactorJoint and the back substitution, sequential
 // along the chain, go joint by joint (their Schur updates and forward solves four and two entries
-// at a time, engine/joint_core.h's `one`). Each entry takes the same operations in the same order
-// as the joint-by-joint loops, so the bits are the same (tests/engine/joint_core_test.cpp).
+// at a time: namespace `one` below). Each entry takes the same operations in the same order as
+// the joint-by-joint loops, so the bits are the same (tests/engine/joint_core_test.cpp). The runs
+// need world rows (equal x, y, z springs) at every joint but the first, free inner bodies, and
+// every rest rotation but the first joint's the identity or none (RunsApply); any other chain
+// goes joint by joint.
 // Not installed: not part of the API.
 #pragma once
 
@@ -124,8 +127,9 @@ struct CoreArrays {
   Array<std::array<V, 21>> l;
   Array<Col6<V>> inv_diag, y, dlambda;
   // One chain's inner joints in four runs (V = double; null for a batch, or a short chain). Where
-  // a chain takes them, its inner bodies' rot and delta and its inner joints' rows and constraint
-  // are formed in the runs only; every output above is formed here as without them.
+  // a chain takes them, its inner bodies' tension, rot and delta and its inner joints' rows and
+  // constraint are formed in the runs only (here they are stale); every other array above is
+  // formed here as without them.
   std::unique_ptr<JointRuns> runs;
 };
 
@@ -556,8 +560,8 @@ CABLEPATH_LANE_INLINE void AssembleJoint(const M& m, A& ca, int j, double h, boo
 }
 
 // The one-chain core's products within a joint, four and two entries at a time (engine/lanes.h's
-// Pack and Pack2): each entry takes the scalar loops' operations in their order (the products'
-// factors swapped, which changes no bit), so one chain's bits are those of its lane in a batch.
+// Pack and Pack2): each entry takes the scalar loops' operations in their order, so one chain's
+// bits are those of its lane in a batch.
 namespace one {
 
 using lanes::LoadU;
@@ -892,15 +896,15 @@ CABLEPATH_LANE_INLINE void AssembleRuns(const ChainModel& m, CoreArrays<double>&
       for (int c = 0; c <= rr; ++c) r.s[e][Tri(rr, c)] = s[rr][c];
     for (int k = 0; k < 6; ++k) r.z[e][k] = z[k];
   }
-  // The ends: joints 0, 1 (joint 0's next) and nj - 1, and their bodies.
+  // The ends (whose bodies may be guides): joints 0, 1 (joint 0's next) and nj - 1, and their bodies.
   for (int i : {0, 1, 2, nj - 1, nj}) Body(m, ca, i);
   for (int j : {0, 1, nj - 1}) Row(m, ca, j);
 }
 
 // The bodies' corrections in runs (after the back substitution on the chain's arrays): each
 // lane's bodies first[l] + 1 .. first[l] + count, and so every inner body but body 1, whose
-// poses, corrections and inverse inertias go back to the chain's arrays; body 1 and a free last
-// body are corrected there.
+// poses, corrections and inverse inertias go back to the chain's arrays; body 1 and the end
+// bodies 0 and nj where free are corrected there.
 CABLEPATH_LANE_INLINE void CorrectRuns(const ChainModel& m, CoreArrays<double>& ca, const RunsModel& rm) {
   JointRuns& r = *ca.runs;
   const int nj = m.num_joints();
@@ -917,6 +921,7 @@ CABLEPATH_LANE_INLINE void CorrectRuns(const ChainModel& m, CoreArrays<double>& 
       for (int k = 0; k < 9; ++k) ca.inv_inertia[i][k] = r.a.inv_inertia[e][k][l];
     }
   }
+  Correct(m, ca, 0);  // a free first body (a guide: nothing to correct)
   Correct(m, ca, 1);
   Correct(m, ca, nj);
 }
@@ -996,7 +1001,8 @@ CABLEPATH_LANE_INLINE void SolveCore(const ChainModel& m, CoreArrays<V>& ca, dou
 inline void JointRuns::Bind(const ChainModel& m) {
   bound = true;
   model_id = m.id();
-  applies = core::RunsApply(m, this, &rest_identity_all);
+  // Runs sized for another chain length (a model these arrays were not made for): joint by joint.
+  applies = m.num_joints() == last_joint + 1 && core::RunsApply(m, this, &rest_identity_all);
   if (!applies) return;
   for (int l = 0; l < lanes::kLanes; ++l) {
     for (int e = 0; e <= count + 1; ++e) {

@@ -25,15 +25,15 @@ using lanes::Pack;
 
 bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
 
-// A cable of n sub-segments along x, each joint and body with its own constants; `clamped_end`:
-// the last body is a guide too (kinematic), as between two guides; `curved`: every joint with a
-// rest rotation of its own.
-ChainModel Cable(int n, bool clamped_end, std::mt19937_64& rng, bool curved = false) {
+// A cable of n sub-segments along x, each joint and body with its own constants: the first body a
+// guide (kinematic) or, `free_start`, free; the last a guide too (`clamped_end`, as between two
+// guides) or free; `curved`: every joint with a rest rotation of its own.
+ChainModel Cable(int n, bool clamped_end, std::mt19937_64& rng, bool curved = false, bool free_start = false) {
   std::uniform_real_distribution<double> u(0.5, 1.5);
   std::vector<BodySpec> bodies(n + 1);
-  bodies[0].kinematic = true;
+  bodies[0].kinematic = !free_start;
   bodies[n].kinematic = clamped_end;
-  for (int i = 1; i <= n; ++i) {
+  for (int i = 0; i <= n; ++i) {
     bodies[i].mass = 4e-4 * u(rng);
     bodies[i].inertia = Vec3(3e-9, 1e-8, 1e-8) * u(rng);
   }
@@ -123,12 +123,12 @@ std::string FirstDifference(const CoreArrays<double>& a, const CoreArrays<V>& b,
 TEST(JointCore, OneChainInRunsGivesTheJointByJointAndTheBatchLanesBits) {
   std::mt19937_64 rng(20261215);
   int with_runs = 0;
-  // Short chains (no runs), chains whose last run is shorter (spare elements), both ends clamped
-  // or a free end.
+  // Short chains (no runs), runs of exactly count joints (n = 10, 30) and a last run shorter
+  // (spare elements); both ends clamped, a free end, rest rotations, or a free first body.
   for (int n : {6, 9, 10, 11, 12, 13, 30, 37, 60, 61}) {
-    for (int variant = 0; variant < 3; ++variant) {
-      const bool clamped_end = variant != 1, curved = variant == 2;
-      const ChainModel m = Cable(n, clamped_end, rng, curved);
+    for (int variant = 0; variant < 4; ++variant) {
+      const bool clamped_end = variant != 1, curved = variant == 2, free_start = variant == 3;
+      const ChainModel m = Cable(n, clamped_end, rng, curved, free_start);
       const int nb = m.num_bodies();
       CoreArrays<double> one(nb, n), alone(nb, n);
       alone.runs.reset();  // joint by joint
@@ -149,8 +149,8 @@ TEST(JointCore, OneChainInRunsGivesTheJointByJointAndTheBatchLanesBits) {
           internal::core::SolveCore(m, alone, 1e-3, damped, &f2);
           internal::core::SolveCore(m, batch, 1e-3, damped, fb);
           const std::string what = "n " + std::to_string(n) + (clamped_end ? " clamped" : " free end") +
-                                   (curved ? " curved" : "") + ", trial " + std::to_string(trial) + ", solve " +
-                                   std::to_string(solve);
+                                   (curved ? " curved" : "") + (free_start ? " free start" : "") + ", trial " +
+                                   std::to_string(trial) + ", solve " + std::to_string(solve);
           EXPECT_EQ(f1, -1) << what;
           EXPECT_EQ(f1, f2) << what;
           EXPECT_EQ(f1, fb[0]) << what;
@@ -160,7 +160,7 @@ TEST(JointCore, OneChainInRunsGivesTheJointByJointAndTheBatchLanesBits) {
       }
     }
   }
-  EXPECT_EQ(with_runs, 24);  // n = 10, 11, 12, 13, 37, 60, 61, each in three variants
+  EXPECT_EQ(with_runs, 32);  // n = 10, 11, 12, 13, 30, 37, 60, 61, each in four variants
 }
 
 // A guide inside the chain (a whole cable's) or springs that differ by axis: joint by joint.
