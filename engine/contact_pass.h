@@ -114,7 +114,9 @@ CABLEPATH_LANE_INLINE PackMask PassGroup(const ChainModel& m, CoreArrays<V>& ca,
     k[g] = real[g] ? slot[g] : slot[0];
     body[g] = planes[k[g]].body;
   }
-  auto gather = [&](auto&& value) { return Pack{value(0), value(1), value(2), value(3)}; };
+  const auto gather = [&](auto&& value) __attribute__((always_inline)) {
+    return Pack{value(0), value(1), value(2), value(3)};
+  };
   P3 p, p_prev, r_local, point, normal, ov;
   P4 q, q_prev;
   std::array<Pack, 9> iinv;

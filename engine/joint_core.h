@@ -139,8 +139,8 @@ struct CoreArrays {
 // last element (`count`) is the next run's first joint, for E_j and the corrections of the body
 // they share; a lane's spare elements past the chain's end repeat its last joint and body
 // (computed, never read). The arrays: each run's bodies (count + 2) and joints (count + 1), with
-// the chain's poses, poses at the substep's start and tension, and multipliers, gathered; then
-// D_j's lower triangle (s) and r_j (z) of each joint.
+// the chain's poses, poses at the substep's start and multipliers gathered (the tension formed
+// there, TensionRuns); then D_j's lower triangle (s) and r_j (z) of each joint.
 struct JointRuns {
   using Pack = lanes::Pack;
   explicit JointRuns(int nj);
@@ -805,18 +805,13 @@ inline bool RunsApply(const ChainModel& m, const JointRuns* r, bool* rest_identi
   return true;
 }
 
-// Lane l of dst[k] = src[l][k] for k < N.
-template <int N>
-CABLEPATH_LANE_INLINE void GatherLanes(const double* const (&src)[lanes::kLanes], lanes::Pack* dst) {
-  for (int k = 0; k < N; ++k) dst[k] = lanes::Pack{src[0][k], src[1][k], src[2][k], src[3][k]};
-}
-// The same N values of every lane's element `e` from the chain's arrays (`at`: its entry for
-// lane l), into the runs' element.
+// The same N values of every lane's element from the chain's arrays (`at(l)`: lane l's entry),
+// into the runs' element: lane l of dst[k] = at(l)[k].
 template <int N, class At>
 CABLEPATH_LANE_INLINE void GatherElement(At at, lanes::Pack* dst) {
   const double* src[lanes::kLanes];
   for (int l = 0; l < lanes::kLanes; ++l) src[l] = at(l);
-  GatherLanes<N>(src, dst);
+  for (int k = 0; k < N; ++k) dst[k] = lanes::Pack{src[0][k], src[1][k], src[2][k], src[3][k]};
 }
 
 // Into the runs, from the chain's arrays: at a substep's first solve each body's pose at the
@@ -926,60 +921,54 @@ CABLEPATH_LANE_INLINE void CorrectRuns(const ChainModel& m, CoreArrays<double>& 
   Correct(m, ca, nj);
 }
 
+// One chain's whole core in runs (SolveCore where RunsApply holds): the tension and the inner
+// joints' and bodies' stages four at a time, the sweep and the back substitution joint by joint.
+CABLEPATH_LANE_INLINE void SolveCoreInRuns(const ChainModel& m, CoreArrays<double>& ca, double h, bool damped,
+                                           int* failed_joint) {
+  const int nj = m.num_joints();
+  JointRuns& r = *ca.runs;
+  const RunsModel rm{m, r};
+  if (!ca.tension_ready) {
+    GatherSubstepStart(ca, r);
+    TensionRuns(m, ca, rm, h * h);
+    ca.tension_ready = true;
+  }
+  AssembleRuns(m, ca, rm, h, damped);
+  for (int j = 0; j < nj; ++j) {
+    double s[6][6], z[6];
+    if (j >= 1 && j + 1 < nj) {
+      const int l = (j - 1) / r.count, e = (j - 1) - l * r.count;
+      for (int rr = 0; rr < 6; ++rr)
+        for (int c = 0; c <= rr; ++c) s[rr][c] = r.s[e][Tri(rr, c)][l];
+      for (int k = 0; k < 6; ++k) z[k] = r.z[e][k][l];
+      for (int k = 0; k < 36; ++k) ca.y_mat[j][k] = r.a.y_mat[e][k][l];
+    } else {
+      AssembleJoint(m, ca, j, h, damped, s, z);
+    }
+    bool failed = false;
+    FactorJoint(m, ca, j, s, z, failed);
+    if (failed && failed_joint[0] < 0) failed_joint[0] = j;
+  }
+  BackSubstitute(m, ca);
+  CorrectRuns(m, ca, rm);
+}
+
 // The whole core: every joint assembled and factored in one forward sweep, solved back, the
 // bodies' corrections formed. failed_joint[lane] (one entry per lane; -1 on entry): the first
-// joint whose pivot was not positive, else left -1. One chain long enough (RunsApply) forms its
-// inner joints' and bodies' stages in runs, four at a time; the sweep and the back substitution
-// go joint by joint.
+// joint whose pivot was not positive, else left -1. One chain long enough (RunsApply) takes its
+// runs (SolveCoreInRuns), the same bits.
 template <class V>
 CABLEPATH_LANE_INLINE void SolveCore(const ChainModel& m, CoreArrays<V>& ca, double h, bool damped, int* failed_joint) {
-  const int nj = m.num_joints();
-  const int nb = m.num_bodies();
-  bool in_runs = false;
   if constexpr (std::is_same_v<V, double>) {
     if (ca.runs != nullptr) {
       if (!ca.runs->bound || ca.runs->model_id != m.id()) ca.runs->Bind(m);
-      in_runs = ca.runs->applies;
+      if (ca.runs->applies) return SolveCoreInRuns(m, ca, h, damped, failed_joint);
     }
   }
-  if (!ca.tension_ready) {
-    if constexpr (std::is_same_v<V, double>) {
-      if (in_runs) {
-        GatherSubstepStart(ca, *ca.runs);
-        TensionRuns(m, ca, RunsModel{m, *ca.runs}, h * h);
-      } else {
-        Tension(m, ca, h * h);
-      }
-    } else {
-      Tension(m, ca, h * h);
-    }
-  }
+  const int nj = m.num_joints();
+  const int nb = m.num_bodies();
+  if (!ca.tension_ready) Tension(m, ca, h * h);
   ca.tension_ready = true;
-  if constexpr (std::is_same_v<V, double>) {
-    if (in_runs) {
-      const RunsModel rm{m, *ca.runs};
-      AssembleRuns(m, ca, rm, h, damped);
-      const JointRuns& r = *ca.runs;
-      for (int j = 0; j < nj; ++j) {
-        double s[6][6], z[6];
-        if (j >= 1 && j + 1 < nj) {
-          const int l = (j - 1) / r.count, e = (j - 1) - l * r.count;
-          for (int rr = 0; rr < 6; ++rr)
-            for (int c = 0; c <= rr; ++c) s[rr][c] = r.s[e][Tri(rr, c)][l];
-          for (int k = 0; k < 6; ++k) z[k] = r.z[e][k][l];
-          for (int k = 0; k < 36; ++k) ca.y_mat[j][k] = r.a.y_mat[e][k][l];
-        } else {
-          AssembleJoint(m, ca, j, h, damped, s, z);
-        }
-        bool failed = false;
-        FactorJoint(m, ca, j, s, z, failed);
-        if (failed && failed_joint[0] < 0) failed_joint[0] = j;
-      }
-      BackSubstitute(m, ca);
-      CorrectRuns(m, ca, rm);
-      return;
-    }
-  }
   for (int i = 0; i < nb; ++i) Body(m, ca, i);
   for (int j = 0; j < nj; ++j) Row(m, ca, j);
   for (int j = 0; j < nj; ++j) {

@@ -54,6 +54,10 @@ inline Vec3 RotationDelta(const Quat& q_to, const Quat& q_from) {
 // packet's lanes, then the third term; else halves. For code that must give Eigen's bits without
 // Eigen's types (T: double, or a SIMD pack of them); tests/engine/body_stages_test.cpp checks it
 // against Eigen on the build's own target.
+#if defined(__GNUC__)
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"  // a pack returned: always inlined, no call's ABI
+#endif
 template <class T>
 #if defined(__GNUC__)
 __attribute__((always_inline))  // never out of line: T may be a SIMD pack in code built for AVX2
@@ -66,6 +70,9 @@ EigenSum3(const T& a0, const T& a1, const T& a2) {
   return a0 + (a1 + a2);
 #endif
 }
+#if defined(__GNUC__)
+#pragma GCC diagnostic pop
+#endif
 
 // Exact rotation vector (angle * axis) of a unit quaternion, short way.
 inline Vec3 LogMap(const Quat& q_in) {
