@@ -102,5 +102,27 @@ void BM_Equilibrium(benchmark::State& st) {
 }
 BENCHMARK(BM_Equilibrium)->Args({20, 0})->Args({60, 0})->Args({200, 0})->Args({60, 1})->Unit(benchmark::kMillisecond);
 
+// The initial curve of a PV (Cable::InitialPoses): n sub-segments between guides 0.7 n l_ss
+// apart, both along x (range(1) = 0: the Hermite curve is too short and bulges, its bulge found
+// by bisection, as for most of the study's PVs), or 0.9 n l_ss apart with the guides turned by
+// +-60 deg about the vertical (1: long enough without a bulge, its tangent scale found by
+// bisection).
+void BM_InitialPoses(benchmark::State& st) {
+  const int n = static_cast<int>(st.range(0));
+  const bool turned = st.range(1) != 0;
+  const Cable seg = Cable::BetweenGuides(CableProperties{}, n, Vec3(0, 0, -9.8));
+  const double turn = turned ? M_PI / 3 : 0.0;
+  const std::vector<Pose> guides{Pose{Vec3::Zero(), Quat(Eigen::AngleAxisd(turn, Vec3::UnitZ()))},
+                                 Pose{Vec3((turned ? 0.9 : 0.7) * n * 0.005, 0, 0),
+                                      Quat(Eigen::AngleAxisd(-turn, Vec3::UnitZ()))}};
+  bool bulged = false;
+  for (auto _ : st) {
+    const std::vector<Pose> poses = seg.InitialPoses(guides, {0.0}, &bulged);
+    benchmark::DoNotOptimize(poses.data());
+  }
+  st.counters["bulged"] = bulged;
+}
+BENCHMARK(BM_InitialPoses)->Args({60, 0})->Args({60, 1})->Unit(benchmark::kMicrosecond);
+
 }  // namespace
 }  // namespace cablepath

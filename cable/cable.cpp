@@ -1,5 +1,7 @@
 #include "cable/cable.h"
 
+#include "engine/stages.h"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -77,35 +79,118 @@ const Samples& CurveSamples() {
 
 // The curve through its samples: the points x[d][i] (each coordinate's terms left to right, as
 // Eigen evaluates the Hermite form's vector expression) and the pieces' lengths |x_{i+1} - x_i|
-// (Eigen's norm: its order of the squared terms, then the square root), in loops over the samples
-// that the compiler runs two samples at a time.
+// (Eigen's norm: its order of the squared terms, then the square root).
 struct Trace {
   alignas(32) double x[3][kCurveSamples + 1];
   alignas(32) double piece[kCurveSamples];
-  explicit Trace(const Hermite& h) {
-    const Samples& s = CurveSamples();
-    const double b64 = 64.0 * h.b;
-    for (int d = 0; d < 3; ++d) {
-      const double p0 = h.p0[d], t0 = h.t0[d], p1 = h.p1[d], t1 = h.t1[d], nd = h.n[d];
-      for (int i = 0; i <= kCurveSamples; ++i) {
-        const double bulge = b64 * s.w[i] * s.w[i] * s.w[i];
-        x[d][i] = (((s.c0[i] * p0 + s.c1[i] * h.k * t0) + s.c2[i] * p1) + s.c3[i] * h.k * t1) + bulge * nd;
-      }
-    }
-    for (int i = 0; i < kCurveSamples; ++i) {
-      const double dx = x[0][i + 1] - x[0][i], dy = x[1][i + 1] - x[1][i], dz = x[2][i + 1] - x[2][i];
-      piece[i] = std::sqrt(EigenSum3(dx * dx, dy * dy, dz * dz));
-    }
-  }
   Vec3 Point(int i) const { return Vec3(x[0][i], x[1][i], x[2][i]); }
 };
 
-// The polyline's length through the samples, its pieces summed in order.
-double ArcLength(const Hermite& h) {
-  const Trace t(h);
+// The curve's points without its bulge, (((c0 p0 + c1 k t0) + c2 p1) + c3 k t1) at each sample:
+// what the bulge's bisection keeps while it varies b.
+struct Unbulged {
+  alignas(32) double x[3][kCurveSamples + 1];
+};
+
+// Traces h into t and returns the polyline's length. With `unbulged` (h's curve without its
+// bulge, Unbulged) only the bulge term is added to each point, the last of the sums of a point's
+// coordinate, so the points are the same. The samples go in blocks: each block's points and pieces
+// (loops the compiler runs several samples at a time), then its pieces added to the length. With
+// `in_order` the pieces are summed in order (the length), a chain of dependent additions that the
+// processor overlaps with the next block's points and square roots; else in four partial sums
+// (ShorterThan's estimate).
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+inline double
+TraceCurve(const Hermite& h, const Unbulged* unbulged, Trace& t, bool in_order) {
+  constexpr int kBlock = 64;
+  static_assert(kCurveSamples % kBlock == 0 && kBlock % 4 == 0);
+  const Samples& s = CurveSamples();
+  const double b64 = 64.0 * h.b;
+  double len = 0.0;
+  double part[4] = {0.0, 0.0, 0.0, 0.0};
+  for (int first = 0; first < kCurveSamples; first += kBlock) {
+    // Points first + 1 .. first + kBlock (and point 0 with the first block), pieces first ..
+    // first + kBlock - 1.
+    const int lo = first == 0 ? 0 : first + 1, hi = first + kBlock;
+    for (int d = 0; d < 3; ++d) {
+      const double p0 = h.p0[d], t0 = h.t0[d], p1 = h.p1[d], t1 = h.t1[d], nd = h.n[d];
+      double* x = t.x[d];
+      if (unbulged != nullptr) {
+        const double* u = unbulged->x[d];
+        for (int i = lo; i <= hi; ++i) {
+          const double bulge = b64 * s.w[i] * s.w[i] * s.w[i];
+          x[i] = u[i] + bulge * nd;
+        }
+      } else {
+        for (int i = lo; i <= hi; ++i) {
+          const double bulge = b64 * s.w[i] * s.w[i] * s.w[i];
+          x[i] = (((s.c0[i] * p0 + s.c1[i] * h.k * t0) + s.c2[i] * p1) + s.c3[i] * h.k * t1) + bulge * nd;
+        }
+      }
+    }
+    for (int i = first; i < hi; ++i) {
+      const double dx = t.x[0][i + 1] - t.x[0][i], dy = t.x[1][i + 1] - t.x[1][i], dz = t.x[2][i + 1] - t.x[2][i];
+      t.piece[i] = std::sqrt(EigenSum3(dx * dx, dy * dy, dz * dz));
+    }
+    if (in_order) {
+      for (int i = first; i < hi; ++i) len += t.piece[i];
+    } else {
+      for (int i = first; i < hi; i += 4)
+        for (int k = 0; k < 4; ++k) part[k] += t.piece[i + k];
+    }
+  }
+  return in_order ? len : (part[0] + part[1]) + (part[2] + part[3]);
+}
+
+// TraceCurve built for the baseline and for AVX2 (the same operations on every sample, so the
+// same bits), chosen as the step's kernels are (engine/stages.h).
+#if defined(__GNUC__)
+__attribute__((flatten))
+#endif
+double
+TraceBaseline(const Hermite& h, const Unbulged* unbulged, Trace& t, bool in_order) {
+  return TraceCurve(h, unbulged, t, in_order);
+}
+#if defined(__GNUC__) && defined(__x86_64__)
+__attribute__((flatten, target("avx2"))) double TraceAvx2(const Hermite& h, const Unbulged* unbulged, Trace& t,
+                                                          bool in_order) {
+  return TraceCurve(h, unbulged, t, in_order);
+}
+#endif
+double Traced(const Hermite& h, const Unbulged* unbulged, Trace& t, bool in_order = true) {
+#if defined(__GNUC__) && defined(__x86_64__)
+  if (internal::UseAvx2Kernels()) return TraceAvx2(h, unbulged, t, in_order);
+#endif
+  return TraceBaseline(h, unbulged, t, in_order);
+}
+
+// Whether h's polyline length (Traced's, its pieces summed in order) is below `length`, decided
+// from the four partial sums where they settle it. Both sums add the same 512 non-negative
+// pieces; each is within gamma_511 ~ 5.7e-14 of their exact sum S (Higham, "Accuracy and
+// Stability of Numerical Algorithms", 2nd ed., Sec. 4.2), so they differ by less than 1.2e-13 S,
+// well inside the margin 1e-12 of the estimate: outside it the ordered sum is on the estimate's
+// side of `length`. Inside it, or for a NaN or infinite sum, the pieces are summed in order.
+// The bisections' first forty-odd steps are settled by the estimate.
+bool ShorterThan(const Hermite& h, const Unbulged* unbulged, Trace& t, double length) {
+  const double estimate = Traced(h, unbulged, t, false);
+  const double margin = 1e-12 * estimate;
+  if (estimate + margin < length) return true;
+  if (estimate - margin > length) return false;
   double len = 0.0;
   for (int i = 0; i < kCurveSamples; ++i) len += t.piece[i];
-  return len;
+  return len < length;
+}
+
+// h's points without its bulge.
+void Unbulge(const Hermite& h, Unbulged& u) {
+  const Samples& s = CurveSamples();
+  for (int d = 0; d < 3; ++d) {
+    const double p0 = h.p0[d], t0 = h.t0[d], p1 = h.p1[d], t1 = h.t1[d];
+    for (int i = 0; i <= kCurveSamples; ++i)
+      u.x[d][i] = ((s.c0[i] * p0 + s.c1[i] * h.k * t0) + s.c2[i] * p1) + s.c3[i] * h.k * t1;
+  }
 }
 
 // 60 bisection steps on [lo, hi]: the midpoint replaces lo where `below` holds there, else hi;
@@ -272,21 +357,27 @@ bool Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_r
     n -= n.dot(chord_dir) * chord_dir;
     if (n.norm() < 1e-6) n = chord_dir.unitOrthogonal();
     c.n = Eigen::AngleAxisd(bulge_roll, chord_dir) * n.normalized();
-    if (ArcLength(c) >= length) {
+    // The traces, with the unbulged points (the same at every b) formed once for the bulge.
+    Trace trace;
+    Unbulged unbulged;
+    const Unbulged* fixed = nullptr;
+    if (!ShorterThan(c, nullptr, trace, length)) {
       c.k = Bisect(0.0, chord, [&](double k) {
         c.k = k;
-        return ArcLength(c) < length;
+        return ShorterThan(c, nullptr, trace, length);
       });
     } else {
       bulged = true;
+      Unbulge(c, unbulged);
+      fixed = &unbulged;
       c.b = Bisect(0.0, length, [&](double b) {
         c.b = b;
-        return ArcLength(c) < length;
+        return ShorterThan(c, fixed, trace, length);
       });
     }
     // Cumulative arc length table, then sub-segment centres at arc length (k + 1/2) h.
     std::vector<double> s_tab(kCurveSamples + 1, 0.0);
-    const Trace trace(c);
+    Traced(c, fixed, trace);
     for (int i = 1; i <= kCurveSamples; ++i) s_tab[i] = s_tab[i - 1] + trace.piece[i - 1];
     const double scale = s_tab.back() / length;
     auto point_at = [&](double arc) {

@@ -619,13 +619,16 @@ namespace {
 int forced_build = -1;  // tests only: -1 by the CPU, 0 baseline, 1 AVX2
 }
 void ForceKernelBuild(int which) { forced_build = which; }
+bool UseAvx2Kernels() {
+  static const bool cpu_avx2 = Avx2KernelsAvailable();  // asked once
+  return forced_build < 0 ? cpu_avx2 : forced_build == 1;
+}
 
 // The build of the kernels this CPU runs, for one chain or for four lanes.
 template <class V>
 const stages::Kernels<V>& ChooseKernels() {
 #if defined(__GNUC__) && defined(__x86_64__)
-  static const bool cpu_avx2 = Avx2KernelsAvailable();  // asked once
-  const bool avx2 = forced_build < 0 ? cpu_avx2 : forced_build == 1;
+  const bool avx2 = UseAvx2Kernels();
   if constexpr (std::is_same_v<V, double>) {
     if (avx2) return stages::kOneChainAvx2;
     return stages::kOneChain;

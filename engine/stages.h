@@ -60,9 +60,11 @@ void CheckState(const ChainModel& m, ChainState& s, const StepOptions& o);
 
 namespace cablepath::internal {
 // The step's kernels (engine/solver.cpp: the joint solve's core and the per-body stages, for one
-// chain and for four lanes): whether the CPU runs their AVX2 build, and, for tests, which build
-// Step and StepBatch use (-1: by the CPU, 0: the x86-64 baseline, 1: AVX2; not thread-safe: set
-// it before stepping).
+// chain and for four lanes) and the initial curve's trace (cable/cable.cpp): whether the CPU runs
+// their AVX2 build, and, for tests, which build Step, StepBatch and Cable::InitialPoses use (-1:
+// by the CPU, 0: the x86-64 baseline, 1: AVX2; not thread-safe: set it before stepping);
+// UseAvx2Kernels says which is in use.
 bool Avx2KernelsAvailable();
 void ForceKernelBuild(int which);
+bool UseAvx2Kernels();
 }  // namespace cablepath::internal

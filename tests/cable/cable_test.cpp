@@ -2,11 +2,14 @@
 // and the metrics of Conditions 2 and 3 on hand-made shapes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <vector>
 
 #include "cable/cable.h"
 #include "engine/settle.h"
+#include "engine/stages.h"
 
 namespace cablepath {
 namespace {
@@ -125,6 +128,172 @@ TEST(InitialGeometry, OnlyABulgedCurveDependsOnTheBulgeRoll) {
       EXPECT_NEAR(length, n * p.pitch, 0.01 * n * p.pitch) << c.what;
     }
   }
+}
+
+// The initial curve as the plain bisections lay it (cable/cable.cpp's form before the trace went
+// in blocks, with the unbulged points formed once and the bisection's steps settled by an
+// estimate): the Hermite curve with its bulge traced through 513 samples at every bisection step,
+// its pieces summed in order, the arc length compared with the cable length.
+namespace plain {
+
+struct Hermite {
+  Vec3 p0, p1, t0, t1;
+  double k;
+  Vec3 n = Vec3::Zero();
+  double b = 0.0;
+};
+constexpr int kSamples = 512;
+
+std::vector<Vec3> Points(const Hermite& h) {
+  std::vector<Vec3> x(kSamples + 1);
+  for (int i = 0; i <= kSamples; ++i) {
+    const double u = static_cast<double>(i) / kSamples;
+    const double u2 = u * u, u3 = u2 * u, w = u * (1 - u);
+    const double c0 = 2 * u3 - 3 * u2 + 1, c1 = u3 - 2 * u2 + u, c2 = -2 * u3 + 3 * u2, c3 = u3 - u2;
+    const double bulge = 64.0 * h.b * w * w * w;
+    for (int d = 0; d < 3; ++d)
+      x[i][d] = (((c0 * h.p0[d] + c1 * h.k * h.t0[d]) + c2 * h.p1[d]) + c3 * h.k * h.t1[d]) + bulge * h.n[d];
+  }
+  return x;
+}
+std::vector<double> Pieces(const std::vector<Vec3>& x) {
+  std::vector<double> piece(kSamples);
+  for (int i = 0; i < kSamples; ++i) piece[i] = (x[i + 1] - x[i]).norm();
+  return piece;
+}
+double ArcLength(const Hermite& h) {
+  double len = 0.0;
+  for (double piece : Pieces(Points(h))) len += piece;
+  return len;
+}
+template <class Below>
+double Bisect(double lo, double hi, Below below) {
+  for (int it = 0; it < 60; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    if (mid == lo || mid == hi) return mid;
+    (below(mid) ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+Quat AlignAxis(const Vec3& a, const Vec3& b) { return Quat::FromTwoVectors(a, b).normalized(); }
+
+// One segment's sub-segment poses between guide poses A and B, s sub-segments of `pitch`.
+std::vector<Pose> Lay(const Pose& A, const Pose& B, int s, double pitch, double bulge_roll) {
+  const double length = s * pitch;
+  const Vec3 t0 = A.q * Vec3::UnitX(), t1 = B.q * Vec3::UnitX();
+  const double chord = (B.p - A.p).norm();
+  std::vector<Vec3> centres(s), tangents(s);
+  if (chord >= length * (1.0 - 1e-9)) {
+    const Vec3 dir = chord > 0 ? Vec3((B.p - A.p) / chord) : t0;
+    for (int k = 0; k < s; ++k) {
+      centres[k] = A.p + (B.p - A.p) * ((k + 0.5) / s);
+      tangents[k] = dir;
+    }
+  } else {
+    Hermite c{A.p, B.p, t0, t1, chord};
+    const Vec3 chord_dir = (B.p - A.p) / std::max(chord, 1e-12);
+    Vec3 n = A.q * Vec3::UnitZ() + B.q * Vec3::UnitZ();
+    n -= n.dot(chord_dir) * chord_dir;
+    if (n.norm() < 1e-6) n = chord_dir.unitOrthogonal();
+    c.n = Eigen::AngleAxisd(bulge_roll, chord_dir) * n.normalized();
+    if (ArcLength(c) >= length) {
+      c.k = Bisect(0.0, chord, [&](double k) {
+        c.k = k;
+        return ArcLength(c) < length;
+      });
+    } else {
+      c.b = Bisect(0.0, length, [&](double b) {
+        c.b = b;
+        return ArcLength(c) < length;
+      });
+    }
+    const std::vector<Vec3> x = Points(c);
+    const std::vector<double> piece = Pieces(x);
+    std::vector<double> s_tab(kSamples + 1, 0.0);
+    for (int i = 1; i <= kSamples; ++i) s_tab[i] = s_tab[i - 1] + piece[i - 1];
+    const double scale = s_tab.back() / length;
+    auto point_at = [&](double arc) {
+      arc *= scale;
+      const auto it = std::lower_bound(s_tab.begin(), s_tab.end(), arc);
+      const int i = std::clamp(static_cast<int>(it - s_tab.begin()), 1, kSamples);
+      const double f = (arc - s_tab[i - 1]) / std::max(s_tab[i] - s_tab[i - 1], 1e-300);
+      return Vec3(x[i - 1] + f * (x[i] - x[i - 1]));
+    };
+    for (int k = 0; k < s; ++k) {
+      const Vec3 a = point_at(k * pitch), b = point_at((k + 1) * pitch);
+      centres[k] = point_at((k + 0.5) * pitch);
+      const Vec3 d = b - a;
+      tangents[k] = d.norm() > 0 ? Vec3(d.normalized()) : t0;
+    }
+  }
+  Quat f = A.q;
+  Vec3 t_prev = t0;
+  std::vector<Quat> frames(s);
+  for (int k = 0; k < s; ++k) {
+    f = (AlignAxis(t_prev, tangents[k]) * f).normalized();
+    frames[k] = f;
+    t_prev = tangents[k];
+  }
+  const Quat f_end = (AlignAxis(t_prev, t1) * f).normalized();
+  const Quat mismatch = f_end.conjugate() * B.q;
+  const double roll = 2.0 * std::atan2(mismatch.vec().x(), mismatch.w());
+  std::vector<Pose> out(s);
+  for (int k = 0; k < s; ++k) {
+    const double frac = (k + 0.5) / s;
+    out[k] = Pose{centres[k], (frames[k] * Quat(Eigen::AngleAxisd(frac * roll, Vec3::UnitX()))).normalized()};
+  }
+  return out;
+}
+
+}  // namespace plain
+
+// Cable::InitialPoses against the plain bisections above, bit for bit, with each build of the
+// trace this CPU runs (engine/stages.h): guides at random poses 0.2 to 1.3 cable lengths apart
+// (straight and stretched, shorter tangents, bulged), at four bulge rolls, 2 to 90 sub-segments.
+TEST(InitialGeometry, CurveIsThePlainBisectionsBitForBit) {
+  CableProperties p;
+  uint64_t x = 777;
+  auto uniform = [&x] {
+    x = x * 6364136223846793005ULL + 1442695040888963407ULL;
+    return static_cast<double>(x >> 11) * 0x1.0p-53;
+  };
+  auto rotation = [&] {
+    const Vec3 axis = Vec3(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5).normalized();
+    return Quat(Eigen::AngleAxisd(3.0 * uniform(), axis));
+  };
+  std::vector<int> builds{0};
+  if (internal::Avx2KernelsAvailable()) builds.push_back(1);
+  int bulged_cases = 0, tangent_cases = 0, straight_cases = 0;
+  for (int build : builds) {
+    internal::ForceKernelBuild(build);
+    for (int c = 0; c < 60; ++c) {
+      const int n = 2 + static_cast<int>(uniform() * 89);
+      const Cable seg = Cable::BetweenGuides(p, n, Vec3::Zero());
+      const double length = n * p.pitch;
+      const Pose A{Vec3(uniform(), uniform(), uniform()) - Vec3::Constant(0.5), rotation()};
+      const Vec3 dir = Vec3(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5).normalized();
+      const Pose B{A.p + (0.2 + 1.1 * uniform()) * length * dir, rotation()};
+      for (double roll : {0.0, 0.8, 2.4, -1.7}) {
+        bool bulged = false;
+        const std::vector<Pose> got = seg.InitialPoses({A, B}, {roll}, &bulged);
+        const std::vector<Pose> want = plain::Lay(A, B, n, p.pitch, roll);
+        const double chord = (B.p - A.p).norm();
+        (chord >= length * (1.0 - 1e-9) ? straight_cases : bulged ? bulged_cases : tangent_cases) += 1;
+        for (int k = 0; k < n; ++k) {
+          const Pose& g = got[seg.BodyOf(k)];
+          ASSERT_EQ(std::memcmp(g.p.data(), want[k].p.data(), 3 * sizeof(double)), 0)
+              << "build " << build << ", case " << c << ", roll " << roll << ", sub-segment " << k << ": "
+              << g.p.transpose() << " vs " << want[k].p.transpose();
+          ASSERT_EQ(std::memcmp(g.q.coeffs().data(), want[k].q.coeffs().data(), 4 * sizeof(double)), 0)
+              << "build " << build << ", case " << c << ", roll " << roll << ", sub-segment " << k;
+        }
+      }
+    }
+  }
+  internal::ForceKernelBuild(-1);
+  EXPECT_GT(bulged_cases, 20);
+  EXPECT_GT(tangent_cases, 20);
+  EXPECT_GT(straight_cases, 20);
 }
 
 TEST(Metrics, CurvatureRadiusOfACircularArc) {
