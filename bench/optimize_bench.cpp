@@ -78,11 +78,12 @@ BENCHMARK(BM_Pv)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(12);
 
-// range(0), range(1) as for BM_Pv; range(3) PVs of one length (one cable build) with as many guide configurations per iteration
-// (16: what the optimizer's pool takes at a time, OptimizeOptions::lanes):
-// range(2) = 1 runs each alone (RunCable), 4 runs them together (RunCables: the motions of those
-// that get past t = 0 stepped four at a time in the lanes of StepBatch). The records are the same;
-// ms_per_pv is one PV's share.
+// range(0), range(1) as for BM_Pv; range(3) PVs of one length (one cable build) with as many
+// guide configurations per iteration (16: as many as RunCables runs at once, kCablesAtOnce; 64:
+// the next starting as others end, as the optimizer's pool feeds them): range(2) = 1 runs each
+// alone (RunCable), 4 runs them together (RunCables: the motions of those that get past t = 0
+// stepped four at a time in the lanes of StepBatch). The records are the same; ms_per_pv is one
+// PV's share.
 void BM_PvTogether(benchmark::State& st) {
   Study& s = TheStudy();
   const Segment g(s, st);
@@ -121,6 +122,8 @@ BENCHMARK(BM_PvTogether)
     ->Args({0, 0, kBatchLanes, 4 * kBatchLanes})
     ->Args({1, 0, 1, 4 * kBatchLanes})
     ->Args({1, 0, kBatchLanes, 4 * kBatchLanes})
+    ->Args({0, 0, kBatchLanes, 16 * kBatchLanes})
+    ->Args({1, 0, kBatchLanes, 16 * kBatchLanes})
     ->ArgNames({"segment", "stop", "lanes", "group"})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(2);

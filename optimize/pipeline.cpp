@@ -365,6 +365,14 @@ using Task = std::pair<int, int64_t>;
 // CandidateRunner::Pool's `next` for a batch whose tasks make no other ready.
 const auto kNoSuccessors = [](const Task&) { return std::vector<Task>{}; };
 
+// What a run of CandidateRunner::Pool works through after its first task: next(task) takes the
+// next queued task of the first's key (false: none for now), and done(task, record) is told of
+// each task's record (stored by the run) as soon as it is made.
+struct TaskFeed {
+  std::function<bool(Task&)> next;
+  std::function<void(const Task&, const RunRecord&)> done;
+};
+
 // What every candidate over one motion shares (the collision world, the links' poses over the
 // motion, the run options, the checkpoint journal) and the loop that runs a batch of them in
 // parallel. Used by the segment, program and whole-cable pipelines alike.
@@ -403,74 +411,93 @@ class CandidateRunner {
   }
 
   // Candidates of one cable build (`subs`, the same sub-segments per segment), as Simulate runs
-  // each, with their motions stepped together (RunCables): each record is the one Simulate gives.
-  // A candidate named by an injected contact failure runs alone; one named by an injected motion
-  // hang hangs once its motion is stepped (with the others). Never throws. `watch` is told which
-  // jobs are worked on (RunWatch).
-  std::vector<RunRecord> SimulateTogether(const std::string& part, std::span<const int64_t> indices,
-                                          std::span<const CableJob> jobs, const std::vector<int>& subs,
-                                          const RunWatch& watch) const {
-    if (jobs.size() == 1) return {Simulate(part, indices[0], jobs[0].guides, subs, jobs[0].start)};
-    std::vector<RunRecord> out(jobs.size());
-    std::vector<CableJob> together;
-    std::vector<size_t> slot;
-    for (size_t j = 0; j < jobs.size(); ++j) {
-      watch(RunPhase::kStartState, std::span<const size_t>(&j, 1));
-      if (InjectedFault("CABLEPATH_INJECT_CONTACT_FAILURE", motion_.name, part, indices[j])) {
-        out[j] = Simulate(part, indices[j], jobs[j].guides, subs, jobs[j].start);
-        continue;
-      }
-      InjectedProcessFaults(motion_.name, part, indices[j]);
-      together.push_back(jobs[j]);
-      slot.push_back(j);
+  // each: `first`, then (with `together`) those `feed` gives while lanes free up, their motions
+  // stepped together (RunCableFeed): each record is the one Simulate gives. job_of(task) is a
+  // task's cable job; store(task, record) keeps its record and returns it, and feed.done is told
+  // of it at once. A candidate named by an injected contact failure runs alone; one named by an
+  // injected motion hang hangs once its motion is stepped (with the others). Never throws.
+  // `watch` is told which tasks are worked on (RunWatch, by their order as given: `first` 0).
+  template <class JobOf, class Store>
+  void SimulateStream(const std::string& part, const std::vector<int>& subs, const Task& first, bool together,
+                      const TaskFeed& feed, JobOf&& job_of, Store&& store, const RunWatch& watch) const {
+    if (!together) {
+      const CableJob job = job_of(first);
+      feed.done(first, store(first, Simulate(part, first.second, job.guides, subs, job.start)));
+      return;
     }
-    const RunWatch to_jobs = [&](RunPhase phase, std::span<const size_t> which) {
-      std::vector<size_t> j;
-      for (size_t w : which) j.push_back(slot[w]);
-      watch(phase, j);
+    std::vector<Task> tasks;   // as given (the watch's positions)
+    std::vector<size_t> slot;  // RunCableFeed's job -> position
+    std::vector<char> stored;  // by position
+    auto give = [&](size_t p, RunRecord r) {
+      stored[p] = 1;
+      feed.done(tasks[p], store(tasks[p], std::move(r)));
+    };
+    CableJobFeed jobs;
+    jobs.next = [&](CableJob& job) {
+      for (;;) {
+        Task t = first;
+        if (!tasks.empty() && !feed.next(t)) return false;
+        tasks.push_back(t);
+        stored.push_back(0);
+        const size_t p = tasks.size() - 1;
+        watch(RunPhase::kStartState, std::span<const size_t>(&p, 1));
+        job = job_of(t);
+        if (InjectedFault("CABLEPATH_INJECT_CONTACT_FAILURE", motion_.name, part, t.second)) {
+          give(p, Simulate(part, t.second, job.guides, subs, job.start));
+          continue;
+        }
+        InjectedProcessFaults(motion_.name, part, t.second);
+        slot.push_back(p);
+        return true;
+      }
+    };
+    jobs.done = [&](size_t j, RunRecord r) { give(slot[j], std::move(r)); };
+    const RunWatch to_tasks = [&](RunPhase phase, std::span<const size_t> which) {
+      std::vector<size_t> at;
+      for (size_t w : which) at.push_back(slot[w]);
+      watch(phase, at);
       if (phase == RunPhase::kMotion)
-        for (size_t i : j)
-          if (InjectedFault("CABLEPATH_INJECT_HANG_MOTION", motion_.name, part, indices[i]))
+        for (size_t p : at)
+          if (InjectedFault("CABLEPATH_INJECT_HANG_MOTION", motion_.name, part, tasks[p].second))
             for (;;) ::pause();
     };
     try {
-      std::vector<RunRecord> r = RunCables(*sc_.robot, world_, sc_.cable, together, subs, motion_, run_opt_,
-                                           &link_poses_, to_jobs);
-      for (size_t i = 0; i < slot.size(); ++i) out[slot[i]] = std::move(r[i]);
-    } catch (const std::exception& e) {  // RunCables does not throw; an allocation might
-      for (size_t i : slot) {
-        out[i].status = RunStatus::kFailed;
-        out[i].message = e.what();
+      RunCableFeed(*sc_.robot, world_, sc_.cable, jobs, subs, motion_, run_opt_, &link_poses_, to_tasks);
+    } catch (const std::exception& e) {  // RunCableFeed does not throw; an allocation might
+      for (size_t p = 0; p < tasks.size(); ++p) {
+        if (stored[p]) continue;
+        RunRecord r;
+        r.status = RunStatus::kFailed;
+        r.message = e.what();
+        give(p, std::move(r));
       }
     }
-    return out;
   }
 
   // Runs `initial` and whatever `next` adds, in parallel, without barriers. A thread takes the
-  // task at the head of the queue and, with opt.lanes > 1 and key(task) >= 0, up to
-  // kPvsPerLane * opt.lanes - 1 more of the same key from the next kLookAhead queued (candidates
-  // of one cable build, stepped together, opt.lanes at a time, by those that get past t = 0);
-  // run(tasks, watch) simulates them, telling watch (a RunWatch, by position in `tasks`) what it
-  // works on, stores their records and returns them, in order. After each task,
-  // next(task) (called serialised, so it may read every finished record) returns the tasks that
-  // its completion makes ready. Each task writes only its own slot; which tasks run depends only
-  // on the records `next` reads, never on the order they finish in nor on which were run
-  // together. `begin` is journaled before a task and its record after it; journal appends and
-  // progress are serialised, and neither affects any result. The suspects of a crashed worker
-  // (opt.isolate) go ahead of the queue and each runs alone (after the running tasks end, before
-  // any other starts). After the last task, throws the first failed checkpoint write (the tasks
-  // not started after it have no record).
+  // task at the head of the queue and runs it, with opt.lanes > 1 and key(task) >= 0 together
+  // with more of the same key (candidates of one cable build, their motions stepped opt.lanes at
+  // a time): run(task, together, feed, watch) takes them from the next kLookAhead queued
+  // (feed.next) while it has lanes free, simulates them, stores each record and tells feed.done
+  // of it at once; watch (a RunWatch, by the order the run's tasks were given) is told what it
+  // works on. After each task, next(task) (called serialised, so it may read every finished
+  // record) returns the tasks that its completion makes ready. Each task writes only its own
+  // slot; which tasks run depends only on the records `next` reads, never on the order they
+  // finish in nor on which were run together. `begin` is journaled before a task and its record
+  // after it; journal appends and progress are serialised, and neither affects any result. The
+  // suspects of a crashed worker (opt.isolate) go ahead of the queue and each runs alone (after
+  // the running tasks end, before any other starts: a run takes no more tasks while a suspect is
+  // at the head). After the last task, throws the first failed checkpoint write (the tasks not
+  // started after it have no record).
   template <typename Run, typename Key, typename Next>
   void Pool(const std::vector<Task>& initial, Run&& run, Key&& key, Next&& next, Progress& progress,
             long long& finished) {
     constexpr size_t kLookAhead = 512;
-    // Taken per lane: so many fail at t = 0 (unsettled, too short, or a condition already) that
-    // a group of four would step with lanes idle.
-    constexpr size_t kPvsPerLane = 4;
-    const size_t lanes = opt_.lanes > 1 ? kPvsPerLane * static_cast<size_t>(opt_.lanes) : 1;
     std::mutex mu;
     std::condition_variable cv;
     std::deque<Task> queue;
+    uint64_t changes = 0;          // tasks queued: a run that found nothing to take looks again after
+    std::vector<int64_t> running;  // the keys the runs work through
     int active = 0;
     bool exclusive = false;
     auto suspect = [&](const Task& t) {
@@ -480,13 +507,16 @@ class CandidateRunner {
       std::vector<Task> first;
       for (const Task& t : tasks) suspect(t) ? first.push_back(t) : queue.push_back(t);
       queue.insert(queue.begin(), first.begin(), first.end());
+      if (!tasks.empty()) ++changes;
     };
     push(initial);
 #pragma omp parallel num_threads(Threads(opt_))
     {
-      std::vector<Task> batch;
+      std::vector<Task> given;  // the run's tasks, in order (the watch's positions)
       for (;;) {
+        Task first;
         bool alone = false;
+        int64_t k = -1;
         {
           std::unique_lock<std::mutex> lock(mu);
           cv.wait(lock, [&] {
@@ -494,48 +524,88 @@ class CandidateRunner {
             return !exclusive && (!suspect(queue.front()) || active == 0);
           });
           if (queue.empty()) break;
-          batch.assign(1, queue.front());
-          queue.pop_front();
-          alone = exclusive = suspect(batch.front());
-          const int64_t k = alone ? -1 : key(batch.front());
-          size_t scanned = 0;
-          for (auto it = queue.begin(); k >= 0 && batch.size() < lanes && it != queue.end() && scanned < kLookAhead;
-               ++scanned)
-            if (key(*it) == k && !suspect(*it)) {
-              batch.push_back(*it);
-              it = queue.erase(it);
-            } else {
-              ++it;
-            }
+          // The head of the queue; with lanes, the first of the next kLookAhead queued whose
+          // key no other run works through, where there is one (two runs of one key would share
+          // its tasks and step with fewer lanes each).
+          auto it = queue.begin();
+          alone = exclusive = suspect(*it);
+          if (!alone && opt_.lanes > 1) {
+            size_t scanned = 0;
+            auto free = it;
+            while (free != queue.end() && scanned < kLookAhead &&
+                   (suspect(*free) || std::find(running.begin(), running.end(), key(*free)) != running.end()))
+              ++free, ++scanned;
+            if (free != queue.end() && scanned < kLookAhead) it = free;
+            k = key(*it);
+            running.push_back(k);
+          }
+          first = *it;
+          queue.erase(it);
           ++active;
         }
         bool stopped = false;
 #pragma omp critical(cablepath_checkpoint)
         {
-          for (const Task& t : batch) journal_.Begin(t.first, t.second);
+          journal_.Begin(first.first, first.second);
           stopped = journal_.failed();
         }
         if (!stopped) {
-          const std::string watched = journal_.on() ? journal_.Name(batch.front().first) : std::string();
+          given.assign(1, first);
+          const std::string watched = journal_.on() ? journal_.Name(first.first) : std::string();
           const RunWatch watch = [&](RunPhase, std::span<const size_t> which) {
-            WatchPvBegin(watched, batch[which.front()].second, static_cast<int>(which.size()));
+            WatchPvBegin(watched, given[which.front()].second, static_cast<int>(which.size()));
           };
-          WatchPvBegin(watched, batch.front().second, static_cast<int>(batch.size()));
-          const std::vector<const RunRecord*> recs = run(std::span<const Task>(batch), watch);
-          WatchPvEnd();
+          uint64_t looked = ~uint64_t{0};  // the queue's changes when the run last found nothing
+          TaskFeed feed;
+          bool ended = false;
+          feed.next = [&](Task& t) {
+            if (k < 0 || ended) return false;
+            {
+              std::lock_guard<std::mutex> lock(mu);
+              if (exclusive || changes == looked || (!queue.empty() && suspect(queue.front()))) return false;
+              size_t scanned = 0;
+              auto it = queue.begin();
+              while (it != queue.end() && scanned < kLookAhead && (key(*it) != k || suspect(*it))) ++it, ++scanned;
+              if (it == queue.end() || scanned == kLookAhead) {
+                looked = changes;
+                return false;
+              }
+              t = *it;
+              queue.erase(it);
+            }
+            bool failed = false;
 #pragma omp critical(cablepath_checkpoint)
-          {
-            for (size_t i = 0; i < batch.size(); ++i) {
-              journal_.Finish(batch[i].first, batch[i].second, *recs[i]);
+            {
+              journal_.Begin(t.first, t.second);
+              failed = journal_.failed();
+            }
+            if (failed) {
+              ended = true;  // the study stops: no task is started after it
+              return false;
+            }
+            given.push_back(t);
+            return true;
+          };
+          feed.done = [&](const Task& t, const RunRecord& rec) {
+#pragma omp critical(cablepath_checkpoint)
+            {
+              journal_.Finish(t.first, t.second, rec);
               progress.Done(++finished);
             }
-          }
+            {
+              std::lock_guard<std::mutex> lock(mu);
+              if (!journal_.failed()) push(next(t));
+            }
+            cv.notify_all();
+          };
+          WatchPvBegin(watched, first.second, 1);
+          run(first, k >= 0, feed, watch);
+          WatchPvEnd();
         }
         {
           std::lock_guard<std::mutex> lock(mu);
-          if (!stopped && !journal_.failed())
-            for (const Task& t : batch) push(next(t));
           if (alone) exclusive = false;
+          if (k >= 0) running.erase(std::find(running.begin(), running.end(), k));
           --active;
         }
         cv.notify_all();
@@ -599,38 +669,35 @@ int64_t SegmentBuild(const Scenario& sc, const std::vector<SegmentResult>& segs,
          sc.segments[t.first].sub_segments[pv.s_index];
 }
 
-// Simulates the PVs `tasks` of one segment build (SegmentBuild; each segment alone between its two
-// guides) into their records in `segs`, stepped together; returns the records.
-std::vector<const RunRecord*> RunSegmentPvs(const Scenario& sc, const CandidateRunner& runner,
-                                            const OptimizeOptions& opt, std::span<const Task> tasks,
-                                            std::vector<SegmentResult>& segs, const RunWatch& watch) {
-  const int n = tasks.front().first;
+// Simulates the PV `first` of a segment build (SegmentBuild; each segment alone between its two
+// guides) into its record in `segs`, with `together` stepped with more of that build from
+// `feed` (CandidateRunner::Pool's run).
+void RunSegmentPvs(const Scenario& sc, const CandidateRunner& runner, const OptimizeOptions& opt, const Task& first,
+                   bool together, const TaskFeed& feed, std::vector<SegmentResult>& segs, const RunWatch& watch) {
+  const int n = first.first;
   const SegmentSpec& spec = sc.segments[n];
   const GuideSpec& ga = sc.guides[spec.from];
   const GuideSpec& gb = sc.guides[spec.to];
-  std::vector<CableJob> jobs;
-  std::vector<int64_t> indices;
-  for (const Task& t : tasks) {
+  auto job_of = [&](const Task& t) {
     const PvRecord& pv = segs[n].pvs[t.second];
-    jobs.push_back({{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
+    return CableJob{{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
                      {gb.name, gb.link_index, gb.candidates[pv.config_b].ToPose()}},
-                    opt.start_cache ? &opt.start_cache->segments[n][t.second] : nullptr});
-    indices.push_back(t.second);
-  }
-  const int subs = spec.sub_segments[segs[n].pvs[tasks.front().second].s_index];
-  std::vector<RunRecord> records = runner.SimulateTogether(spec.name, indices, jobs, {subs}, watch);
-  if (tasks.size() > 1) {
-#pragma omp atomic
-    segs[n].grouped += static_cast<int>(tasks.size());
-  }
-  std::vector<const RunRecord*> out;
-  for (size_t i = 0; i < tasks.size(); ++i) {
-    PvRecord& pv = segs[n].pvs[tasks[i].second];
-    pv.run = std::move(records[i]);
+                    opt.start_cache ? &opt.start_cache->segments[n][t.second] : nullptr};
+  };
+  int count = 0;
+  auto store = [&](const Task& t, RunRecord r) -> const RunRecord& {
+    PvRecord& pv = segs[n].pvs[t.second];
+    pv.run = std::move(r);
     pv.done = true;
-    out.push_back(&pv.run);
+    ++count;
+    return pv.run;
+  };
+  const int subs = spec.sub_segments[segs[n].pvs[first.second].s_index];
+  runner.SimulateStream(spec.name, {subs}, first, together, feed, job_of, store, watch);
+  if (count > 1) {
+#pragma omp atomic
+    segs[n].grouped += count;
   }
-  return out;
 }
 
 // D1 (Eq. 3) and D2 (Eqs. 4-5) of every segment from its records (serial, in index order), then
@@ -774,8 +841,8 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
   }
   runner.Pool(
       initial,
-      [&](std::span<const Task> tasks, const RunWatch& watch) {
-        return RunSegmentPvs(sc, runner, opt, tasks, res.segments, watch);
+      [&](const Task& first, bool together, const TaskFeed& feed, const RunWatch& watch) {
+        RunSegmentPvs(sc, runner, opt, first, together, feed, res.segments, watch);
       },
       [&](const Task& t) { return SegmentBuild(sc, res.segments, t); },
       [&](const Task& t) {
@@ -840,8 +907,8 @@ ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, co
   auto run_batch = [&](int m, const std::vector<Task>& todo) {
     runners[m]->Pool(
         todo,
-        [&](std::span<const Task> tasks, const RunWatch& watch) {
-          return RunSegmentPvs(sc, *runners[m], opt, tasks, segs[m], watch);
+        [&](const Task& first, bool together, const TaskFeed& feed, const RunWatch& watch) {
+          RunSegmentPvs(sc, *runners[m], opt, first, together, feed, segs[m], watch);
         },
         [&](const Task& t) { return SegmentBuild(sc, segs[m], t); }, kNoSuccessors, progress, finished);
     for (const auto& [n, idx] : todo) {
@@ -1026,32 +1093,29 @@ MotionResult OptimizeWholeCable(const Scenario& sc, const Motion& motion, const 
   for (int g = 0; g < ng; ++g) configs *= radix[nseg + g];
   runner.Pool(
       todo,
-      [&](std::span<const Task> tasks, const RunWatch& watch) {
-        std::vector<CableJob> jobs;
-        std::vector<int64_t> indices;
-        std::vector<int> subs;
-        for (const Task& t : tasks) {
+      [&](const Task& first, bool together, const TaskFeed& feed, const RunWatch& watch) {
+        auto job_of = [&](const Task& t) {
           const std::vector<int> dg = decode(t.second);
           CableJob job;
           for (int g = 0; g < ng; ++g)
             job.guides.push_back(
                 {sc.guides[g].name, sc.guides[g].link_index, sc.guides[g].candidates[dg[nseg + g]].ToPose()});
-          jobs.push_back(std::move(job));
-          indices.push_back(t.second);
-          if (subs.empty())
-            for (int n = 0; n < nseg; ++n) subs.push_back(sc.segments[n].sub_segments[dg[n]]);
-        }
-        std::vector<RunRecord> recs = runner.SimulateTogether("whole", indices, jobs, subs, watch);
-        if (tasks.size() > 1) {
+          return job;
+        };
+        long long count = 0;
+        auto store = [&](const Task& t, RunRecord r) -> const RunRecord& {
+          records[t.second] = std::move(r);
+          ++count;
+          return records[t.second];
+        };
+        std::vector<int> subs;
+        const std::vector<int> dg = decode(first.second);
+        for (int n = 0; n < nseg; ++n) subs.push_back(sc.segments[n].sub_segments[dg[n]]);
+        runner.SimulateStream("whole", subs, first, together, feed, job_of, store, watch);
+        if (count > 1) {
 #pragma omp atomic
-          res.whole_grouped += static_cast<long long>(tasks.size());
+          res.whole_grouped += count;
         }
-        std::vector<const RunRecord*> out;
-        for (size_t i = 0; i < tasks.size(); ++i) {
-          records[tasks[i].second] = std::move(recs[i]);
-          out.push_back(&records[tasks[i].second]);
-        }
-        return out;
       },
       [&](const Task& t) { return static_cast<int64_t>(t.second / configs); }, kNoSuccessors, progress, finished);
   // D1 (Eq. 3); D2 (Eqs. 4-5) with R-neighbours along every segment's S; d* among D2 (Eq. 7).

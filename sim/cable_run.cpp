@@ -2,6 +2,7 @@
 #include "engine/settle.h"
 
 #include <algorithm>
+#include <deque>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -568,32 +569,35 @@ RunRecord RunCable(const RobotModel& robot, const std::shared_ptr<const Collisio
   return run.Record();
 }
 
-std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
-                                 const CableProperties& props, std::span<const CableJob> jobs,
-                                 const std::vector<int>& sub_segments, const Motion& motion, const RunOptions& options,
-                                 const std::vector<std::vector<Pose>>* link_poses, const RunWatch& watch) {
-  std::vector<RunRecord> out(jobs.size());
-  // Each job's checks, as RunCable makes them: a job that fails them fails alone.
-  std::vector<char> checked(jobs.size(), 0);
-  for (size_t j = 0; j < jobs.size(); ++j) try {
-      CheckRun(robot, jobs[j].guides, sub_segments, motion, options, link_poses);
-      checked[j] = 1;
-    } catch (const std::exception& e) {
-      out[j] = FailedRecord(e);
-    }
+void RunCableFeed(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
+                  const CableProperties& props, const CableJobFeed& feed, const std::vector<int>& sub_segments,
+                  const Motion& motion, const RunOptions& options, const std::vector<std::vector<Pose>>* link_poses,
+                  const RunWatch& watch) {
+  // The jobs given so far (a deque: each Run holds its job's guides), their runs (until their
+  // records are given) and the motion step each stepping job is at.
+  std::deque<CableJob> jobs;
+  std::vector<std::unique_ptr<Run>> runs;
+  std::vector<size_t> motion_step;
+  // The cable, built at the first job that passes its checks; if that fails, each such job
+  // fails with its reason.
   std::optional<Cable> cable;
-  try {
-    cable.emplace(Cable::ThroughGuides(props, sub_segments, options.gravity));
-  } catch (const std::exception& e) {
-    for (size_t j = 0; j < jobs.size(); ++j)
-      if (checked[j]) out[j] = FailedRecord(e);
-    return out;
-  }
-  // The start states: each job's static stages one job after another, the damped dynamics of
-  // those that need them stepped together (kBatchLanes per StepBatch, as Start steps them alone);
-  // a job whose dynamics end goes on to its next stage. The jobs whose motion is to be stepped stay.
-  std::vector<std::unique_ptr<Run>> runs(jobs.size());
+  std::optional<RunRecord> cable_failed;
   std::vector<size_t> settling, stepping;
+  bool changed = false;  // the jobs settling or stepping changed since the watch was told
+  auto finish = [&](size_t j, RunRecord r) {
+    runs[j].reset();
+    feed.done(j, std::move(r));
+  };
+  // Job j joins the motion, or has its record if the motion has no step.
+  auto to_motion = [&](size_t j) {
+    motion_step[j] = 1;
+    if (motion.q.size() > 1) {
+      stepping.push_back(j);
+      changed = true;
+    } else {
+      finish(j, runs[j]->Record());
+    }
+  };
   // Job j's start state from where it stands: true while its damped dynamics are to be stepped;
   // else its start is over, and it is stepping or has its record.
   auto start_on = [&](size_t j) {
@@ -604,34 +608,50 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
           if (!st->Advance()) break;
         }
       if (runs[j]->StartEnd())
-        stepping.push_back(j);
+        to_motion(j);
       else
-        out[j] = runs[j]->Record();
+        finish(j, runs[j]->Record());
     } catch (const std::exception& e) {
-      out[j] = FailedRecord(e);
-      runs[j].reset();
+      finish(j, FailedRecord(e));
     }
     return false;
   };
-  for (size_t j = 0; j < jobs.size(); ++j) {
-    if (!checked[j]) continue;
+  // Job j's checks (as RunCable makes them: a job that fails them fails alone), then its start
+  // state's static stages.
+  auto admit = [&](size_t j) {
+    try {
+      CheckRun(robot, jobs[j].guides, sub_segments, motion, options, link_poses);
+    } catch (const std::exception& e) {
+      finish(j, FailedRecord(e));
+      return;
+    }
+    if (!cable && !cable_failed) try {
+        cable.emplace(Cable::ThroughGuides(props, sub_segments, options.gravity));
+      } catch (const std::exception& e) {
+        cable_failed = FailedRecord(e);
+      }
+    if (cable_failed) {
+      finish(j, *cable_failed);
+      return;
+    }
     try {
       if (watch) watch(RunPhase::kStartState, std::span<const size_t>(&j, 1));
+      changed = true;
       runs[j] = std::make_unique<Run>(robot, world, props, *cable, jobs[j].guides, sub_segments, motion, options,
                                       nullptr, link_poses, jobs[j].start);
       if (!runs[j]->StartBegin()) {
-        out[j] = runs[j]->Record();
-        continue;
+        finish(j, runs[j]->Record());
+        return;
       }
     } catch (const std::exception& e) {
-      out[j] = FailedRecord(e);
-      runs[j].reset();
-      continue;
+      finish(j, FailedRecord(e));
+      return;
     }
     if (start_on(j)) settling.push_back(j);
-  }
+  };
   // One step of the runs `which`, kBatchLanes per StepBatch, each with its state, contacts and
-  // outputs.
+  // outputs. (One workspace serves settling and motion: a step reads nothing an earlier step
+  // left in it.)
   std::optional<BatchWorkspace> work;
   std::vector<ChainState*> states;
   std::vector<ContactSource*> sources;
@@ -654,49 +674,90 @@ std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<
   };
   // The jobs `which` run again by RunCable, one at a time (`phase` told to the watch).
   auto run_alone = [&](const std::vector<size_t>& which, RunPhase phase) {
-    for (size_t j : which) try {
+    for (size_t j : which) {
+      RunRecord r;
+      try {
         if (watch) watch(phase, std::span<const size_t>(&j, 1));
-        out[j] = RunCable(robot, world, props, jobs[j].guides, sub_segments, motion, options, nullptr, link_poses,
-                          jobs[j].start);
+        r = RunCable(robot, world, props, jobs[j].guides, sub_segments, motion, options, nullptr, link_poses,
+                     jobs[j].start);
       } catch (const std::exception& e) {
-        out[j] = FailedRecord(e);
+        r = FailedRecord(e);
       }
+      finish(j, std::move(r));
+    }
+    changed = true;
   };
-  try {
-    if (!settling.empty() && watch) watch(RunPhase::kStartState, settling);
-    while (!settling.empty()) {
-      for (size_t j : settling) runs[j]->settling()->dynamics().Hold();
-      step_all(settling, runs[settling.front()]->settling()->dynamics_step());
-      for (size_t j : settling) runs[j]->settling()->dynamics().Stepped();
-      std::erase_if(settling, [&](size_t j) { return runs[j]->settling()->dynamics().Done() && !start_on(j); });
+  for (;;) {
+    // New jobs while fewer than kCablesAtOnce are running.
+    while (settling.size() + stepping.size() < kCablesAtOnce) {
+      CableJob job;
+      if (!feed.next(job)) break;
+      jobs.push_back(std::move(job));
+      runs.emplace_back();
+      motion_step.push_back(0);
+      admit(jobs.size() - 1);
     }
-  } catch (const std::exception&) {
-    // A batch step that threw left its lanes part-way through the step: the jobs still settling
-    // run again alone, from the start, each failing (or not) as it would have alone.
-    run_alone(settling, RunPhase::kStartState);
-    settling.clear();
-  }
-  // The motion, kBatchLanes runs per StepBatch: each lane steps as Step steps its chain alone, so
-  // each record is the one RunCable gives. (The settling's workspace serves again: a step reads
-  // nothing an earlier step left in it.)
-  try {
-    if (!stepping.empty() && watch) watch(RunPhase::kMotion, stepping);
-    for (size_t k = 1; k < motion.q.size() && !stepping.empty(); ++k) {
-      for (size_t j : stepping) runs[j]->PoseAt(k);
-      step_all(stepping, options.step);
-      std::erase_if(stepping, [&](size_t j) {
-        if (runs[j]->Stepped(k)) return false;
-        out[j] = runs[j]->Record();
-        return true;
-      });
+    if (settling.empty() && stepping.empty()) break;
+    if (changed && watch) {
+      if (!settling.empty()) watch(RunPhase::kStartState, settling);
+      if (!stepping.empty()) watch(RunPhase::kMotion, stepping);
     }
-    for (size_t j : stepping) out[j] = runs[j]->Record();
-  } catch (const std::exception&) {
-    // A batch step that threw left its lanes part-way through the step: the runs still stepping
-    // run again alone, each failing (or not) as it would have alone. Their start states are
-    // reused where a job keeps one.
-    run_alone(stepping, RunPhase::kMotion);
+    changed = false;
+    // One step of the start states' damped dynamics (each job's own, as Start steps it alone)...
+    if (!settling.empty()) try {
+        for (size_t j : settling) runs[j]->settling()->dynamics().Hold();
+        step_all(settling, runs[settling.front()]->settling()->dynamics_step());
+        for (size_t j : settling) runs[j]->settling()->dynamics().Stepped();
+        std::erase_if(settling, [&](size_t j) {
+          if (!runs[j]->settling()->dynamics().Done() || start_on(j)) return false;
+          changed = true;
+          return true;
+        });
+      } catch (const std::exception&) {
+        // A batch step that threw left its lanes part-way through the step: the jobs still
+        // settling run again alone, from the start, each failing (or not) as it would have alone.
+        const std::vector<size_t> again = std::move(settling);
+        settling.clear();
+        work.reset();
+        run_alone(again, RunPhase::kStartState);
+      }
+    // ... and one step of the motions, each at its own step k (each lane steps as Step steps its
+    // chain alone, so each record is the one RunCable gives).
+    if (!stepping.empty()) try {
+        for (size_t j : stepping) runs[j]->PoseAt(motion_step[j]);
+        step_all(stepping, options.step);
+        std::erase_if(stepping, [&](size_t j) {
+          if (runs[j]->Stepped(motion_step[j]) && ++motion_step[j] < motion.q.size()) return false;
+          finish(j, runs[j]->Record());
+          changed = true;
+          return true;
+        });
+      } catch (const std::exception&) {
+        // A batch step that threw left its lanes part-way through the step: the runs still
+        // stepping run again alone, each failing (or not) as it would have alone. Their start
+        // states are reused where a job keeps one.
+        const std::vector<size_t> again = std::move(stepping);
+        stepping.clear();
+        work.reset();
+        run_alone(again, RunPhase::kMotion);
+      }
   }
+}
+
+std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
+                                 const CableProperties& props, std::span<const CableJob> jobs,
+                                 const std::vector<int>& sub_segments, const Motion& motion, const RunOptions& options,
+                                 const std::vector<std::vector<Pose>>* link_poses, const RunWatch& watch) {
+  std::vector<RunRecord> out(jobs.size());
+  size_t given = 0;
+  CableJobFeed feed;
+  feed.next = [&](CableJob& job) {
+    if (given == jobs.size()) return false;
+    job = jobs[given++];
+    return true;
+  };
+  feed.done = [&](size_t j, RunRecord r) { out[j] = std::move(r); };
+  RunCableFeed(robot, world, props, feed, sub_segments, motion, options, link_poses, watch);
   return out;
 }
 

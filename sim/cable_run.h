@@ -16,6 +16,7 @@
 
 #include "cable/cable.h"
 #include "engine/equilibrium.h"
+#include "engine/solver.h"
 #include "collision/cable_contacts.h"
 #include "collision/world.h"
 #include "robot/motion.h"
@@ -146,13 +147,36 @@ using RunWatch = std::function<void(RunPhase phase, std::span<const size_t> jobs
 // cable of several segments settles its segments alone, each with its own model), then the
 // motions of the jobs that get past t = 0 stepped together (StepBatch, kBatchLanes at a time; a
 // job leaves when its start state or its record is decided, and the next one still stepping
-// takes its lane). Each record is bit for bit the one RunCable gives for that job, whatever the other jobs are. Never
-// throws: a job whose inputs RunCable would refuse, or whose run throws, gets a kFailed record
-// with the reason, and the other jobs run on. `watch` (may be empty) is told before each phase.
+// takes its lane). At most kCablesAtOnce jobs are settling or stepping at once; the next job
+// starts as one of them ends, whatever motion step the others are at. Each record is bit for bit
+// the one RunCable gives for that job, whatever the other jobs are. Never throws: a job whose
+// inputs RunCable would refuse, or whose run throws, gets a kFailed record with the reason, and
+// the other jobs run on. `watch` (may be empty) is told before each phase, and again whenever the
+// jobs settling or stepping change.
 std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
                                  const CableProperties& props, std::span<const CableJob> jobs,
                                  const std::vector<int>& sub_segments, const Motion& motion, const RunOptions& options,
                                  const std::vector<std::vector<Pose>>* link_poses = nullptr,
                                  const RunWatch& watch = nullptr);
+
+// Jobs settling or stepping at once in RunCables: four batches' worth, so that the lanes stay
+// full while jobs end at different steps (most of the optimizer's end at t = 0).
+inline constexpr size_t kCablesAtOnce = 4 * static_cast<size_t>(kBatchLanes);
+
+// RunCables' jobs as a stream: `next` gives the next job (false: none for now; it is asked again
+// while fewer than kCablesAtOnce jobs are running, and the run ends when it gives none and none
+// is running), and `done` takes job j's record (j counts the jobs `next` gave, from 0) as soon
+// as it is decided, in no set order.
+struct CableJobFeed {
+  std::function<bool(CableJob& job)> next;
+  std::function<void(size_t job, RunRecord record)> done;
+};
+
+// RunCables over a feed: the same records, each handed to feed.done as it is decided. Never
+// throws but where `feed` throws (the jobs given and not done are then lost).
+void RunCableFeed(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
+                  const CableProperties& props, const CableJobFeed& feed, const std::vector<int>& sub_segments,
+                  const Motion& motion, const RunOptions& options,
+                  const std::vector<std::vector<Pose>>* link_poses = nullptr, const RunWatch& watch = nullptr);
 
 }  // namespace cablepath
