@@ -312,8 +312,21 @@ Checkpoint::~Checkpoint() {
 void Checkpoint::WriteLine(const std::string& line, bool sync) {
   const std::string text = line + "\n";
   WriteAll(fd_, text.data(), text.size(), path_);
-  if (sync && ::fdatasync(fd_) != 0)
+  if (!sync) return;
+  if (::fdatasync(fd_) != 0)
     throw std::runtime_error("cannot write checkpoint '" + path_ + "': " + std::strerror(errno));
+  ++syncs_;
+}
+
+void Checkpoint::Sync() {
+  // The flag is cleared before the sync: a write that ended before covers this sync; one after
+  // sets it again.
+  if (!unsynced_.exchange(false)) return;
+  if (::fdatasync(fd_) != 0) {
+    unsynced_ = true;
+    throw std::runtime_error("cannot write checkpoint '" + path_ + "': " + std::strerror(errno));
+  }
+  ++syncs_;
 }
 
 // Not synced: the journal is read by the supervisor after its worker died, on the same running
@@ -322,8 +335,9 @@ void Checkpoint::WriteLine(const std::string& line, bool sync) {
 // less: 3-5 s of a 30 s study on one thread went waiting on them.)
 void Checkpoint::Begin(int64_t index) { WriteLine(Sealed(fingerprint_, json{{"begin", index}}), false); }
 
-void Checkpoint::Append(int64_t index, const RunRecord& r) {
-  WriteLine(FormatRecord(fingerprint_, index, r), true);
+void Checkpoint::Append(int64_t index, const RunRecord& r, bool sync) {
+  WriteLine(FormatRecord(fingerprint_, index, r), sync);
+  if (!sync) unsynced_ = true;  // after the write: Sync covers it
   finished_[index] = r;
 }
 

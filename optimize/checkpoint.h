@@ -1,12 +1,13 @@
 // cablepath optimize: checkpoints of finished PVs (docs/RELIABILITY.md). One append-only JSON
 // Lines file per motion and segment: a header naming the format and the study's fingerprint,
-// then one line per event: a PV's record when it finishes, and a `begin` line (synced to disk)
-// before a PV is simulated, so that the optimize supervisor knows which PVs a crashed worker had
-// in flight. Every line carries a CRC-32 of its fields and the fingerprint: a line cut short, a
+// then one line per event: a PV's record when it finishes, and a `begin` line (written, not
+// synced) before a PV is simulated, so that the optimize supervisor knows which PVs a crashed
+// worker had in flight. Every line carries a CRC-32 of its fields and the fingerprint: a line cut short, a
 // flipped byte or a line copied from another study's checkpoint fails the check, is dropped with
 // a warning, and its PV is simulated again. Numbers are C99 hex floats (exact), statuses names.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <map>
 #include <set>
@@ -35,10 +36,18 @@ class Checkpoint {
 
   // Journals that PV `index` is about to be simulated (written before it returns; not synced:
   // the supervisor reads it on the same running system). Appends PV `index`'s record (written
-  // and synced to the disk). Both throw std::runtime_error naming the file and errno when the
-  // write fails. Not thread-safe: call from one thread at a time.
+  // before it returns, and synced to the disk before it returns unless `sync` is false: then
+  // Sync syncs it). Both throw std::runtime_error naming the file and errno when the write fails.
+  // Not thread-safe: call from one thread at a time.
   void Begin(int64_t index);
-  void Append(int64_t index, const RunRecord& record);
+  void Append(int64_t index, const RunRecord& record, bool sync = true);
+  // Syncs the records Append wrote unsynced (one fdatasync for all; none if there are none). May
+  // run beside Begin and Append on another thread (what they write after it began is left to the
+  // next Sync). Throws std::runtime_error naming the file and errno.
+  void Sync();
+  // Whether records are written and not yet synced, and the syncs made (for tests).
+  bool unsynced() const { return unsynced_.load(); }
+  int64_t syncs() const { return syncs_.load(); }
 
   // What a checkpoint file holds, read without changing it: finished PVs, and PVs begun since
   // the file was last opened by a Checkpoint and not finished. Missing file: both empty.
@@ -70,6 +79,8 @@ class Checkpoint {
   std::string path_;
   uint64_t fingerprint_ = 0;
   int fd_ = -1;
+  std::atomic<bool> unsynced_{false};
+  std::atomic<int64_t> syncs_{0};
   std::map<int64_t, RunRecord> finished_;
   std::vector<std::string> warnings_;
 };

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <deque>
@@ -16,6 +17,7 @@
 #include <limits>
 #include <memory>
 #include <sstream>
+#include <thread>
 
 #include "optimize/checkpoint.h"
 #include "optimize/files.h"
@@ -214,9 +216,16 @@ void InjectedProcessFaults(const std::string& motion, const std::string& part, l
 
 // The checkpoints of one motion's PVs: Begin before a PV is simulated, Finish after. The first
 // write that fails stops the study (no PV is started after it) and is thrown by Rethrow, naming
-// the file and errno. Calls are serialised by the caller.
+// the file and errno. Calls are serialised by the caller. A record is written before Finish
+// returns (a crashed or killed worker leaves it in the page cache, where the supervisor and the
+// rerun read it) and synced to the disk by a thread of the journal's own within kSyncDelay, one
+// fdatasync for every record that came in meanwhile: a sync per record in the caller's critical
+// section took 2.0 s (10 164 syncs) of a 9.4 s pruned default study on one thread, and stalled
+// the other thread's journal. Flush syncs at once.
 class PvJournal {
  public:
+  static constexpr std::chrono::milliseconds kSyncDelay{50};
+
   PvJournal(const Scenario& sc, const std::string& motion, bool whole_cable, const std::string& dir) {
     if (dir.empty()) return;
     for (const CheckpointId& id : StudyCheckpoints(sc, motion, whole_cable)) {
@@ -225,19 +234,46 @@ class PvJournal {
         std::fprintf(stderr, "cablepath: warning: %s\n", w.c_str());
       names_.push_back(id.name);
     }
+    syncer_ = std::thread([this] {
+      std::unique_lock<std::mutex> lock(sync_mu_);
+      while (!stop_) {
+        sync_cv_.wait_for(lock, kSyncDelay, [this] { return stop_; });
+        SyncAll();
+      }
+    });
   }
+  ~PvJournal() {
+    if (!syncer_.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lock(sync_mu_);
+      stop_ = true;
+    }
+    sync_cv_.notify_all();
+    syncer_.join();  // its last round synced what was left
+  }
+  PvJournal(const PvJournal&) = delete;
+  PvJournal& operator=(const PvJournal&) = delete;
+
   bool on() const { return !files_.empty(); }
   const std::map<int64_t, RunRecord>& Finished(int part) const { return files_[part]->finished(); }
   const std::string& Name(int part) const { return names_[part]; }
-  bool failed() const { return !error_.empty(); }
+  bool failed() const { return failed_.load(); }
   void Begin(int part, int64_t index) {
     Guard([&] { files_[part]->Begin(index); });
   }
   void Finish(int part, int64_t index, const RunRecord& r) {
-    Guard([&] { files_[part]->Append(index, r); });
+    Guard([&] { files_[part]->Append(index, r, false); });
+  }
+  // Every record written so far synced (a failed sync stops the study, as a failed write).
+  void Flush() {
+    if (!on()) return;
+    std::lock_guard<std::mutex> lock(sync_mu_);
+    SyncAll();
   }
   void Rethrow() const {
-    if (failed()) throw std::runtime_error(error_ + " (the study stopped; the PVs written so far are kept)");
+    if (!failed()) return;
+    std::lock_guard<std::mutex> lock(error_mu_);
+    throw std::runtime_error(error_ + " (the study stopped; the PVs written so far are kept)");
   }
 
  private:
@@ -247,12 +283,32 @@ class PvJournal {
     try {
       f();
     } catch (const std::exception& e) {
-      error_ = e.what();
+      Fail(e.what());
     }
+  }
+  void Fail(const std::string& why) {
+    std::lock_guard<std::mutex> lock(error_mu_);
+    if (failed_) return;
+    error_ = why;
+    failed_ = true;
+  }
+  // Under sync_mu_.
+  void SyncAll() {
+    for (const auto& f : files_) try {
+        f->Sync();
+      } catch (const std::exception& e) {
+        Fail(e.what());
+      }
   }
   std::vector<std::unique_ptr<Checkpoint>> files_;
   std::vector<std::string> names_;
-  std::string error_;
+  mutable std::mutex error_mu_;
+  std::string error_;  // the first failure; set once, before failed_
+  std::atomic<bool> failed_{false};
+  mutable std::mutex sync_mu_;
+  std::condition_variable sync_cv_;
+  bool stop_ = false;
+  std::thread syncer_;
 };
 
 RunOptions PvRunOptions(const Scenario& sc) {
@@ -611,6 +667,7 @@ class CandidateRunner {
         cv.notify_all();
       }
     }
+    journal_.Flush();
     journal_.Rethrow();
   }
 

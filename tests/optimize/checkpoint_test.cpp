@@ -5,10 +5,12 @@
 
 #include <unistd.h>
 
+#include <atomic>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "optimize/checkpoint.h"
 
@@ -77,6 +79,46 @@ TEST(Checkpoint, RecordsReadBackBitForBit) {
   EXPECT_TRUE(c.warnings().empty());
   ASSERT_EQ(c.finished().size(), 10u);
   for (int i = 0; i < 10; ++i) ExpectSame(c.finished().at(i), Sample(i));
+  fs::remove_all(dir);
+}
+
+// Records appended unsynced are in the file at once (another reader sees them: what the
+// supervisor and a rerun read after a crash) and one Sync syncs them all; Sync without unsynced
+// records does nothing, and a synced Append syncs at once. Sync may run on another thread beside
+// the appends: every record it leaves is synced by the next.
+TEST(Checkpoint, UnsyncedRecordsAreWrittenAtOnceAndSyncedTogether) {
+  const fs::path dir = TempDir("sync");
+  {
+    Checkpoint c(dir.string(), "m.C3", kFingerprint, 400);
+    EXPECT_FALSE(c.unsynced());
+    for (int i = 0; i < 5; ++i) c.Append(i, Sample(i), false);
+    EXPECT_TRUE(c.unsynced());
+    EXPECT_EQ(c.syncs(), 0);
+    Checkpoint::Contents seen = Checkpoint::Inspect(dir.string(), "m.C3", kFingerprint, 400);
+    EXPECT_EQ(seen.finished.size(), 5u);
+    c.Sync();
+    EXPECT_FALSE(c.unsynced());
+    EXPECT_EQ(c.syncs(), 1);
+    c.Sync();
+    EXPECT_EQ(c.syncs(), 1);
+    c.Append(5, Sample(5));
+    EXPECT_EQ(c.syncs(), 2);
+    EXPECT_FALSE(c.unsynced());
+    std::atomic<bool> stop{false};
+    std::thread syncer([&] {
+      while (!stop) c.Sync();
+    });
+    for (int i = 6; i < 400; ++i) c.Append(i, Sample(i % 10), false);
+    stop = true;
+    syncer.join();
+    c.Sync();
+    EXPECT_FALSE(c.unsynced());
+    EXPECT_GE(c.syncs(), 3);
+  }
+  Checkpoint c(dir.string(), "m.C3", kFingerprint, 400);
+  EXPECT_TRUE(c.warnings().empty());
+  ASSERT_EQ(c.finished().size(), 400u);
+  for (int i = 0; i < 400; ++i) ExpectSame(c.finished().at(i), Sample(i < 6 ? i : i % 10));
   fs::remove_all(dir);
 }
 
