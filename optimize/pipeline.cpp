@@ -9,6 +9,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <deque>
+#include <exception>
 #include <mutex>
 #include <cmath>
 #include <cstdio>
@@ -933,9 +934,21 @@ ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, co
   std::vector<std::unique_ptr<CandidateRunner>> runners;
   std::vector<std::vector<SegmentResult>> segs;
   long long total = 0, finished = 0;
+  // The runners are made on the study's threads (each reads and rewrites its motion's
+  // checkpoints and forms the links' poses over its motion: 0.3 s of a 4.8 s default study, serial).
+  runners.resize(nm);
+  segs.resize(nm);
+  std::vector<std::exception_ptr> setup_error(nm);
+#pragma omp parallel for num_threads(Threads(opt)) schedule(dynamic)
+  for (int m = 0; m < nm; ++m) try {
+      runners[m] = std::make_unique<CandidateRunner>(sc, motions[m], false, opt, world);
+      segs[m] = NewSegments(sc, runners[m]->journal());
+    } catch (...) {
+      setup_error[m] = std::current_exception();
+    }
+  for (const std::exception_ptr& e : setup_error)
+    if (e) std::rethrow_exception(e);
   for (int m = 0; m < nm; ++m) {
-    runners.push_back(std::make_unique<CandidateRunner>(sc, motions[m], false, opt, world));
-    segs.push_back(NewSegments(sc, runners[m]->journal()));
     for (int n = 0; n < nseg; ++n) {
       SegmentResult& s = segs[m][n];
       if (!own.empty() && own[m] != nullptr)
