@@ -361,7 +361,8 @@ bool Cable::LaySegment(const Pose& X_WA, const Pose& X_WB, int s, double bulge_r
     Trace trace;
     Unbulged unbulged;
     const Unbulged* fixed = nullptr;
-    if (!ShorterThan(c, nullptr, trace, length)) {
+    // (The ordered sum here: a NaN length takes the bulge, as it always did.)
+    if (Traced(c, nullptr, trace) >= length) {
       c.k = Bisect(0.0, chord, [&](double k) {
         c.k = k;
         return ShorterThan(c, nullptr, trace, length);

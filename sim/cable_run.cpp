@@ -574,7 +574,7 @@ void RunCableFeed(const RobotModel& robot, const std::shared_ptr<const Collision
                   const Motion& motion, const RunOptions& options, const std::vector<std::vector<Pose>>* link_poses,
                   const RunWatch& watch) {
   // The jobs given so far (a deque: each Run holds its job's guides), their runs (until their
-  // records are given) and the motion step each stepping job is at.
+  // records are decided) and the motion step each stepping job is at.
   std::deque<CableJob> jobs;
   std::vector<std::unique_ptr<Run>> runs;
   std::vector<size_t> motion_step;
@@ -584,19 +584,35 @@ void RunCableFeed(const RobotModel& robot, const std::shared_ptr<const Collision
   std::optional<RunRecord> cable_failed;
   std::vector<size_t> settling, stepping;
   bool changed = false;  // the jobs settling or stepping changed since the watch was told
+  // Records decided and not yet handed to feed.done: handed over between the stages, outside
+  // every try block here (a throwing feed is never taken for a failed step).
+  std::vector<std::pair<size_t, RunRecord>> decided;
   auto finish = [&](size_t j, RunRecord r) {
     runs[j].reset();
-    feed.done(j, std::move(r));
+    decided.emplace_back(j, std::move(r));
   };
-  // Job j joins the motion, or has its record if the motion has no step.
+  auto hand_over = [&] {
+    for (auto& [j, r] : decided) feed.done(j, std::move(r));
+    decided.clear();
+  };
+  // Tells the watch what the next step works on, if that changed: the jobs whose motions it
+  // steps (kMotion), then every job it steps, those settling first (kStartState), so that the
+  // watch's last word names them all.
+  std::vector<size_t> together;
+  auto tell = [&] {
+    if (!changed || !watch) return;
+    changed = false;
+    if (!stepping.empty()) watch(RunPhase::kMotion, stepping);
+    if (settling.empty()) return;
+    together = settling;
+    together.insert(together.end(), stepping.begin(), stepping.end());
+    watch(RunPhase::kStartState, together);
+  };
+  // Job j joins the motion (CheckRun makes sure it has a step).
   auto to_motion = [&](size_t j) {
     motion_step[j] = 1;
-    if (motion.q.size() > 1) {
-      stepping.push_back(j);
-      changed = true;
-    } else {
-      finish(j, runs[j]->Record());
-    }
+    stepping.push_back(j);
+    changed = true;
   };
   // Job j's start state from where it stands: true while its damped dynamics are to be stepped;
   // else its start is over, and it is stepping or has its record.
@@ -672,9 +688,14 @@ void RunCableFeed(const RobotModel& robot, const std::shared_ptr<const Collision
       StepBatch(cable->model(), states, step_options, *work, sources, results);
     }
   };
-  // The jobs `which` run again by RunCable, one at a time (`phase` told to the watch).
-  auto run_alone = [&](const std::vector<size_t>& which, RunPhase phase) {
-    for (size_t j : which) {
+  // A batch step that threw left its lanes part-way through the step: the jobs `which` run
+  // again by RunCable, one at a time (`phase` told to the watch), each failing (or not) as it
+  // would have alone; a job keeping its start state reuses it.
+  auto run_alone = [&](std::vector<size_t>& which, RunPhase phase) {
+    const std::vector<size_t> again = std::move(which);
+    which.clear();
+    work.reset();
+    for (size_t j : again) {
       RunRecord r;
       try {
         if (watch) watch(phase, std::span<const size_t>(&j, 1));
@@ -687,6 +708,7 @@ void RunCableFeed(const RobotModel& robot, const std::shared_ptr<const Collision
     }
     changed = true;
   };
+  std::vector<char> goes_on;  // per stepping job, after a motion step
   for (;;) {
     // New jobs while fewer than kCablesAtOnce are running.
     while (settling.size() + stepping.size() < kCablesAtOnce) {
@@ -696,51 +718,65 @@ void RunCableFeed(const RobotModel& robot, const std::shared_ptr<const Collision
       runs.emplace_back();
       motion_step.push_back(0);
       admit(jobs.size() - 1);
+      hand_over();
     }
     if (settling.empty() && stepping.empty()) break;
-    if (changed && watch) {
-      if (!settling.empty()) watch(RunPhase::kStartState, settling);
-      if (!stepping.empty()) watch(RunPhase::kMotion, stepping);
-    }
-    changed = false;
-    // One step of the start states' damped dynamics (each job's own, as Start steps it alone)...
-    if (!settling.empty()) try {
+    // One step of the start states' damped dynamics (each job's own, as Start steps it alone),
+    // then each job whose dynamics are done goes on to its next stage...
+    if (!settling.empty()) {
+      tell();
+      bool threw = false;
+      try {
         for (size_t j : settling) runs[j]->settling()->dynamics().Hold();
         step_all(settling, runs[settling.front()]->settling()->dynamics_step());
         for (size_t j : settling) runs[j]->settling()->dynamics().Stepped();
+      } catch (const std::exception&) {
+        threw = true;
+      }
+      if (threw) {
+        run_alone(settling, RunPhase::kStartState);
+      } else {
         std::erase_if(settling, [&](size_t j) {
           if (!runs[j]->settling()->dynamics().Done() || start_on(j)) return false;
           changed = true;
           return true;
         });
-      } catch (const std::exception&) {
-        // A batch step that threw left its lanes part-way through the step: the jobs still
-        // settling run again alone, from the start, each failing (or not) as it would have alone.
-        const std::vector<size_t> again = std::move(settling);
-        settling.clear();
-        work.reset();
-        run_alone(again, RunPhase::kStartState);
       }
+      hand_over();
+    }
     // ... and one step of the motions, each at its own step k (each lane steps as Step steps its
     // chain alone, so each record is the one RunCable gives).
-    if (!stepping.empty()) try {
+    if (!stepping.empty()) {
+      tell();
+      bool threw = false;
+      goes_on.assign(stepping.size(), 0);
+      try {
         for (size_t j : stepping) runs[j]->PoseAt(motion_step[j]);
         step_all(stepping, options.step);
-        std::erase_if(stepping, [&](size_t j) {
-          if (runs[j]->Stepped(motion_step[j]) && ++motion_step[j] < motion.q.size()) return false;
-          finish(j, runs[j]->Record());
-          changed = true;
-          return true;
-        });
+        for (size_t i = 0; i < stepping.size(); ++i) {
+          const size_t j = stepping[i];
+          goes_on[i] = runs[j]->Stepped(motion_step[j]) && ++motion_step[j] < motion.q.size();
+        }
       } catch (const std::exception&) {
-        // A batch step that threw left its lanes part-way through the step: the runs still
-        // stepping run again alone, each failing (or not) as it would have alone. Their start
-        // states are reused where a job keeps one.
-        const std::vector<size_t> again = std::move(stepping);
-        stepping.clear();
-        work.reset();
-        run_alone(again, RunPhase::kMotion);
+        threw = true;
       }
+      if (threw) {
+        run_alone(stepping, RunPhase::kMotion);
+      } else {
+        size_t kept = 0;
+        for (size_t i = 0; i < stepping.size(); ++i) {
+          const size_t j = stepping[i];
+          if (goes_on[i]) {
+            stepping[kept++] = j;
+          } else {
+            finish(j, runs[j]->Record());
+            changed = true;
+          }
+        }
+        stepping.resize(kept);
+      }
+      hand_over();
+    }
   }
 }
 

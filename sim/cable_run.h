@@ -134,10 +134,11 @@ struct CableJob {
   StartState* start = nullptr;
 };
 
-// What RunCables works on from now on, by job index: one job's start state, or the jobs whose
-// start states' damped dynamics are stepped together from here until their start states are done
-// (kStartState); the jobs whose motions are stepped together from here until their records are
-// decided (kMotion).
+// What RunCables works on from now on, by job index: one job's start state (its static solve),
+// or every job stepped together from here, those whose start states' damped dynamics are stepped
+// first and then those whose motions are stepped with them (kStartState); the jobs whose motions
+// are stepped together from here (kMotion, told before a kStartState call that names them too).
+// The last call names every job the run works on until the next.
 enum class RunPhase { kStartState, kMotion };
 using RunWatch = std::function<void(RunPhase phase, std::span<const size_t> jobs)>;
 
@@ -151,17 +152,19 @@ using RunWatch = std::function<void(RunPhase phase, std::span<const size_t> jobs
 // starts as one of them ends, whatever motion step the others are at. Each record is bit for bit
 // the one RunCable gives for that job, whatever the other jobs are. Never throws: a job whose
 // inputs RunCable would refuse, or whose run throws, gets a kFailed record with the reason, and
-// the other jobs run on. `watch` (may be empty) is told before each phase, and again whenever the
-// jobs settling or stepping change.
+// the other jobs run on. `watch` (may be empty) is told as each job's start state begins, and,
+// before a step, whenever the jobs that step works on changed.
 std::vector<RunRecord> RunCables(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
                                  const CableProperties& props, std::span<const CableJob> jobs,
                                  const std::vector<int>& sub_segments, const Motion& motion, const RunOptions& options,
                                  const std::vector<std::vector<Pose>>* link_poses = nullptr,
                                  const RunWatch& watch = nullptr);
 
-// Jobs settling or stepping at once in RunCables: four batches' worth, so that the lanes stay
-// full while jobs end at different steps (most of the optimizer's end at t = 0).
-inline constexpr size_t kCablesAtOnce = 4 * static_cast<size_t>(kBatchLanes);
+// Jobs settling or stepping at once in RunCables: two batches' worth, the next job starting as
+// one ends, so that the lanes stay full while jobs end at different steps (most of the
+// optimizer's end at t = 0), and a thread holds few of the jobs that outlast the rest (sixteen
+// took the default study 0.2 s longer on two threads).
+inline constexpr size_t kCablesAtOnce = 2 * static_cast<size_t>(kBatchLanes);
 
 // RunCables' jobs as a stream: `next` gives the next job (false: none for now; it is asked again
 // while fewer than kCablesAtOnce jobs are running, and the run ends when it gives none and none
@@ -172,8 +175,9 @@ struct CableJobFeed {
   std::function<void(size_t job, RunRecord record)> done;
 };
 
-// RunCables over a feed: the same records, each handed to feed.done as it is decided. Never
-// throws but where `feed` throws (the jobs given and not done are then lost).
+// RunCables over a feed: the same records, each handed to feed.done as it is decided (within
+// the step that decides it). Throws only what `feed` throws, and then leaves at once: the jobs
+// given and not done are lost.
 void RunCableFeed(const RobotModel& robot, const std::shared_ptr<const CollisionWorld>& world,
                   const CableProperties& props, const CableJobFeed& feed, const std::vector<int>& sub_segments,
                   const Motion& motion, const RunOptions& options,

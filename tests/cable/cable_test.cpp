@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <string>
 #include <vector>
 
 #include "cable/cable.h"
@@ -177,8 +178,10 @@ double Bisect(double lo, double hi, Below below) {
 }
 Quat AlignAxis(const Vec3& a, const Vec3& b) { return Quat::FromTwoVectors(a, b).normalized(); }
 
-// One segment's sub-segment poses between guide poses A and B, s sub-segments of `pitch`.
-std::vector<Pose> Lay(const Pose& A, const Pose& B, int s, double pitch, double bulge_roll) {
+// One segment's sub-segment poses between guide poses A and B, s sub-segments of `pitch`;
+// `bulged`: whether the curve has a bulge.
+std::vector<Pose> Lay(const Pose& A, const Pose& B, int s, double pitch, double bulge_roll, bool* bulged) {
+  *bulged = false;
   const double length = s * pitch;
   const Vec3 t0 = A.q * Vec3::UnitX(), t1 = B.q * Vec3::UnitX();
   const double chord = (B.p - A.p).norm();
@@ -202,6 +205,7 @@ std::vector<Pose> Lay(const Pose& A, const Pose& B, int s, double pitch, double 
         return ArcLength(c) < length;
       });
     } else {
+      *bulged = true;
       c.b = Bisect(0.0, length, [&](double b) {
         c.b = b;
         return ArcLength(c) < length;
@@ -249,7 +253,8 @@ std::vector<Pose> Lay(const Pose& A, const Pose& B, int s, double pitch, double 
 
 // Cable::InitialPoses against the plain bisections above, bit for bit, with each build of the
 // trace this CPU runs (engine/stages.h): guides at random poses 0.2 to 1.3 cable lengths apart
-// (straight and stretched, shorter tangents, bulged), at four bulge rolls, 2 to 90 sub-segments.
+// (straight and stretched, shorter tangents, bulged), at four bulge rolls, 2 to 90 sub-segments;
+// and whether the curve bulged, also for a NaN guide position and a NaN roll.
 TEST(InitialGeometry, CurveIsThePlainBisectionsBitForBit) {
   CableProperties p;
   uint64_t x = 777;
@@ -263,37 +268,43 @@ TEST(InitialGeometry, CurveIsThePlainBisectionsBitForBit) {
   };
   std::vector<int> builds{0};
   if (internal::Avx2KernelsAvailable()) builds.push_back(1);
-  int bulged_cases = 0, tangent_cases = 0, straight_cases = 0;
   for (int build : builds) {
     internal::ForceKernelBuild(build);
-    for (int c = 0; c < 60; ++c) {
+    x = 777;  // the same cases for each build
+    int bulged_cases = 0, tangent_cases = 0, straight_cases = 0;
+    for (int c = 0; c < 64; ++c) {
       const int n = 2 + static_cast<int>(uniform() * 89);
       const Cable seg = Cable::BetweenGuides(p, n, Vec3::Zero());
       const double length = n * p.pitch;
-      const Pose A{Vec3(uniform(), uniform(), uniform()) - Vec3::Constant(0.5), rotation()};
+      Pose A{Vec3(uniform(), uniform(), uniform()) - Vec3::Constant(0.5), rotation()};
       const Vec3 dir = Vec3(uniform() - 0.5, uniform() - 0.5, uniform() - 0.5).normalized();
       const Pose B{A.p + (0.2 + 1.1 * uniform()) * length * dir, rotation()};
-      for (double roll : {0.0, 0.8, 2.4, -1.7}) {
-        bool bulged = false;
+      const bool nan_case = c >= 60;  // the last four: a NaN position, then a NaN roll
+      if (c == 60 || c == 61) A.p.y() = std::nan("");
+      for (double roll : {0.0, 0.8, 2.4, c >= 62 ? std::nan("") : -1.7}) {
+        bool bulged = false, plain_bulged = false;
         const std::vector<Pose> got = seg.InitialPoses({A, B}, {roll}, &bulged);
-        const std::vector<Pose> want = plain::Lay(A, B, n, p.pitch, roll);
+        const std::vector<Pose> want = plain::Lay(A, B, n, p.pitch, roll, &plain_bulged);
+        const std::string where = "build " + std::to_string(build) + ", case " + std::to_string(c) + ", roll " +
+                                  std::to_string(roll);
+        ASSERT_EQ(bulged, plain_bulged) << where;
+        if (nan_case) continue;
         const double chord = (B.p - A.p).norm();
         (chord >= length * (1.0 - 1e-9) ? straight_cases : bulged ? bulged_cases : tangent_cases) += 1;
         for (int k = 0; k < n; ++k) {
           const Pose& g = got[seg.BodyOf(k)];
           ASSERT_EQ(std::memcmp(g.p.data(), want[k].p.data(), 3 * sizeof(double)), 0)
-              << "build " << build << ", case " << c << ", roll " << roll << ", sub-segment " << k << ": "
-              << g.p.transpose() << " vs " << want[k].p.transpose();
+              << where << ", sub-segment " << k << ": " << g.p.transpose() << " vs " << want[k].p.transpose();
           ASSERT_EQ(std::memcmp(g.q.coeffs().data(), want[k].q.coeffs().data(), 4 * sizeof(double)), 0)
-              << "build " << build << ", case " << c << ", roll " << roll << ", sub-segment " << k;
+              << where << ", sub-segment " << k;
         }
       }
     }
+    EXPECT_GT(bulged_cases, 20) << "build " << build;
+    EXPECT_GT(tangent_cases, 10) << "build " << build;
+    EXPECT_GT(straight_cases, 20) << "build " << build;
   }
   internal::ForceKernelBuild(-1);
-  EXPECT_GT(bulged_cases, 20);
-  EXPECT_GT(tangent_cases, 20);
-  EXPECT_GT(straight_cases, 20);
 }
 
 TEST(Metrics, CurvatureRadiusOfACircularArc) {

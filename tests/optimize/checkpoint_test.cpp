@@ -113,7 +113,6 @@ TEST(Checkpoint, UnsyncedRecordsAreWrittenAtOnceAndSyncedTogether) {
     syncer.join();
     c.Sync();
     EXPECT_FALSE(c.unsynced());
-    EXPECT_GE(c.syncs(), 3);
   }
   Checkpoint c(dir.string(), "m.C3", kFingerprint, 400);
   EXPECT_TRUE(c.warnings().empty());

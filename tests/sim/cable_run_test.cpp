@@ -418,14 +418,17 @@ TEST(CableRun, RunCablesGivesEachJobTheRecordItsRunAloneGives) {
 
 // RunCableFeed: more jobs than run at once (kCablesAtOnce), given in two waves (the feed has none
 // for a while, as the optimizer's queue may), so that later jobs start while earlier ones are
-// part-way through the motion and share batches with lanes at other motion steps. Each record,
-// handed over as soon as it is decided, must be RunCable's bit for bit.
+// part-way through the motion and share batches with lanes at other motion steps; once with a
+// stop limit (lanes leave at different steps), once with start states that each need the damped
+// dynamics (later jobs settle while earlier ones step their motions). Each record, handed over as
+// soon as it is decided, must be RunCable's bit for bit; no more than kCablesAtOnce jobs run at
+// once; the watch names every job whose motion is stepped, and only jobs given and not done.
 TEST(CableRun, FedJobsJoinTheRunningOnesAndGetTheirRecordsAlone) {
   const Cell cell(true);
   const Motion motion = CellMotion(301, -0.01, 0.06);
   const auto poses = LinkPosesOverMotion(*cell.robot, motion);
   const std::vector<int> subs{36};
-  const size_t n = kCablesAtOnce + 6;
+  const size_t n = kCablesAtOnce + 10;
   std::vector<CableJob> jobs;
   for (size_t v = 0; v < n; ++v) {
     std::vector<GuideFrame> g = Guides();
@@ -434,46 +437,71 @@ TEST(CableRun, FedJobsJoinTheRunningOnesAndGetTheirRecordsAlone) {
     jobs.push_back({g, nullptr});
   }
   jobs[3].guides[1].X_LG.p.x() = 0.3;  // too short: decided at t = 0
-  RunOptions o = Options();
-  const RunRecord first = RunCable(*cell.robot, cell.world, CableProperties{}, jobs[0].guides, subs, motion, o, nullptr,
-                                   &poses);
+  RunOptions stopping = Options();
+  const RunRecord first = RunCable(*cell.robot, cell.world, CableProperties{}, jobs[0].guides, subs, motion, stopping,
+                                   nullptr, &poses);
   ASSERT_EQ(first.status, RunStatus::kOk) << first.message;
-  o.stop_impulse = 0.5 * first.max_impulse.value;  // lanes leave at different steps
-  std::vector<RunRecord> got(n);
-  std::vector<int> done_at(n, -1);  // the order of the records
-  int done = 0;
-  size_t given = 0, running_at_second_wave = 0;
-  const size_t first_wave = kCablesAtOnce - 2;
-  CableJobFeed feed;
-  feed.next = [&](CableJob& job) {
-    // The second wave once three records are decided.
-    if (given == n || (given == first_wave && done < 3)) return false;
-    if (given == first_wave)
-      for (size_t j = 0; j < first_wave; ++j) running_at_second_wave += done_at[j] < 0;
-    job = jobs[given++];
-    return true;
-  };
-  feed.done = [&](size_t j, RunRecord r) {
-    ASSERT_LT(j, given);
-    ASSERT_LT(done_at[j], 0) << "job " << j << " done twice";
-    got[j] = std::move(r);
-    done_at[j] = done++;
-  };
-  RunCableFeed(*cell.robot, cell.world, CableProperties{}, feed, subs, motion, o, &poses);
-  ASSERT_EQ(given, n);
-  ASSERT_EQ(done, static_cast<int>(n));
-  std::set<int64_t> stopped_at;
-  for (size_t j = 0; j < n; ++j) {
-    const RunRecord alone = RunCable(*cell.robot, cell.world, CableProperties{}, jobs[j].guides, subs, motion, o,
-                                     nullptr, &poses);
-    ExpectSameRecord(got[j], alone, "job " + std::to_string(j));
-    if (alone.stopped_early && alone.status == RunStatus::kOk) stopped_at.insert(alone.steps);
+  stopping.stop_impulse = 0.5 * first.max_impulse.value;  // lanes leave at different steps
+  RunOptions settling = Options();
+  settling.equilibrium.max_iterations = 3;  // no static solve converges: damped dynamics
+  settling.settle_time = 6.0;
+  for (const RunOptions* o : {&stopping, &settling}) {
+    const std::string which = o == &stopping ? "stopping: " : "settling: ";
+    std::vector<RunRecord> got(n);
+    std::vector<int> done_at(n, -1);  // the order of the records
+    std::vector<char> in_motion_watch(n, 0);
+    int done = 0;
+    size_t given = 0, running_at_second_wave = 0, most_running = 0;
+    const size_t first_wave = kCablesAtOnce;
+    CableJobFeed feed;
+    feed.next = [&](CableJob& job) {
+      EXPECT_LT(given - done, kCablesAtOnce) << which << "asked for a job with every lane taken";
+      // The second wave once three records are decided.
+      if (given == n || (given == first_wave && done < 3)) return false;
+      if (given == first_wave)
+        for (size_t j = 0; j < first_wave; ++j) running_at_second_wave += done_at[j] < 0;
+      job = jobs[given++];
+      most_running = std::max(most_running, given - done);
+      return true;
+    };
+    feed.done = [&](size_t j, RunRecord r) {
+      ASSERT_LT(j, given);
+      ASSERT_LT(done_at[j], 0) << which << "job " << j << " done twice";
+      got[j] = std::move(r);
+      done_at[j] = done++;
+    };
+    const RunWatch watch = [&](RunPhase phase, std::span<const size_t> named) {
+      for (size_t j : named) {
+        EXPECT_LT(j, given) << which;
+        EXPECT_LT(done_at[j], 0) << which << "job " << j << " named after its record";
+        if (phase == RunPhase::kMotion) in_motion_watch[j] = 1;
+      }
+    };
+    RunCableFeed(*cell.robot, cell.world, CableProperties{}, feed, subs, motion, *o, &poses, watch);
+    ASSERT_EQ(given, n) << which;
+    ASSERT_EQ(done, static_cast<int>(n)) << which;
+    std::set<int64_t> stopped_at;
+    for (size_t j = 0; j < n; ++j) {
+      const RunRecord alone = RunCable(*cell.robot, cell.world, CableProperties{}, jobs[j].guides, subs, motion, *o,
+                                       nullptr, &poses);
+      ExpectSameRecord(got[j], alone, which + "job " + std::to_string(j));
+      if (alone.stopped_early && alone.status == RunStatus::kOk) stopped_at.insert(alone.steps);
+      if (alone.steps > 0) {
+        EXPECT_TRUE(in_motion_watch[j]) << which << "job " << j << " stepped unnamed";
+      }
+      if (o == &settling && j != 3) {
+        EXPECT_GT(alone.settle_iterations, 120) << which << "job " << j;
+      }
+    }
+    EXPECT_EQ(got[3].status, RunStatus::kTooShort) << which;
+    EXPECT_EQ(most_running, kCablesAtOnce) << which;
+    // The second wave started beside jobs of the first still running.
+    EXPECT_GE(running_at_second_wave, 2u) << which;
+    if (o == &stopping) {
+      EXPECT_EQ(done_at[3], 0);          // handed over at once, before any stepped job's
+      EXPECT_GE(stopped_at.size(), 4u);  // the lanes left at different steps
+    }
   }
-  EXPECT_EQ(got[3].status, RunStatus::kTooShort);
-  EXPECT_EQ(done_at[3], 0);          // handed over at once, before any stepped job's
-  EXPECT_GE(stopped_at.size(), 4u);  // the lanes left at different steps
-  // The second wave started beside jobs of the first still stepping.
-  EXPECT_GE(running_at_second_wave, 4u);
 }
 
 // RunCables settles the start states that need damped dynamics together (StepBatch), each as
