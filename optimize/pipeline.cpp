@@ -892,11 +892,23 @@ MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const Opti
     c.pending = static_cast<int>(tasks.size());
     return tasks;
   };
+  // The segments of the longest cables first (the costliest PVs, whose start states may take the
+  // damped dynamics against the arm), so that the threads end on the short ones together: in the
+  // default study C4 before C3 took 4.13-4.14 s instead of 4.33-4.53 on two threads. Only the
+  // order of the work changes, never a record.
+  std::vector<size_t> by_length(res.segments.size());
+  for (size_t n = 0; n < by_length.size(); ++n) by_length[n] = n;
+  auto longest = [&](size_t n) {
+    const std::vector<int>& s = sc.segments[n].sub_segments;
+    return s.empty() ? 0 : *std::max_element(s.begin(), s.end());
+  };
+  std::stable_sort(by_length.begin(), by_length.end(), [&](size_t a, size_t b) { return longest(a) > longest(b); });
   std::vector<Task> initial;
-  for (Column& c : columns) {
-    const std::vector<Task> t = advance(c);
-    initial.insert(initial.end(), t.begin(), t.end());
-  }
+  for (size_t n : by_length)
+    for (int c = first_column[n]; c < first_column[n + 1]; ++c) {
+      const std::vector<Task> t = advance(columns[c]);
+      initial.insert(initial.end(), t.begin(), t.end());
+    }
   runner.Pool(
       initial,
       [&](const Task& first, bool together, const TaskFeed& feed, const RunWatch& watch) {
