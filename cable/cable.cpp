@@ -92,6 +92,15 @@ struct Unbulged {
   alignas(32) double x[3][kCurveSamples + 1];
 };
 
+// Coordinate d of h's point at sample i without its bulge: the Hermite form's terms left to right.
+#if defined(__GNUC__)
+__attribute__((always_inline))
+#endif
+inline double
+UnbulgedPoint(const Samples& s, const Hermite& h, int d, int i) {
+  return ((s.c0[i] * h.p0[d] + s.c1[i] * h.k * h.t0[d]) + s.c2[i] * h.p1[d]) + s.c3[i] * h.k * h.t1[d];
+}
+
 // Traces h into t and returns the polyline's length. With `unbulged` (h's curve without its
 // bulge, Unbulged) only the bulge term is added to each point, the last of the sums of a point's
 // coordinate, so the points are the same. The samples go in blocks: each block's points and pieces
@@ -115,19 +124,13 @@ TraceCurve(const Hermite& h, const Unbulged* unbulged, Trace& t, bool in_order) 
     // first + kBlock - 1.
     const int lo = first == 0 ? 0 : first + 1, hi = first + kBlock;
     for (int d = 0; d < 3; ++d) {
-      const double p0 = h.p0[d], t0 = h.t0[d], p1 = h.p1[d], t1 = h.t1[d], nd = h.n[d];
+      const double nd = h.n[d];
       double* x = t.x[d];
       if (unbulged != nullptr) {
         const double* u = unbulged->x[d];
-        for (int i = lo; i <= hi; ++i) {
-          const double bulge = b64 * s.w[i] * s.w[i] * s.w[i];
-          x[i] = u[i] + bulge * nd;
-        }
+        for (int i = lo; i <= hi; ++i) x[i] = u[i] + (b64 * s.w[i] * s.w[i] * s.w[i]) * nd;
       } else {
-        for (int i = lo; i <= hi; ++i) {
-          const double bulge = b64 * s.w[i] * s.w[i] * s.w[i];
-          x[i] = (((s.c0[i] * p0 + s.c1[i] * h.k * t0) + s.c2[i] * p1) + s.c3[i] * h.k * t1) + bulge * nd;
-        }
+        for (int i = lo; i <= hi; ++i) x[i] = UnbulgedPoint(s, h, d, i) + (b64 * s.w[i] * s.w[i] * s.w[i]) * nd;
       }
     }
     for (int i = first; i < hi; ++i) {
@@ -186,11 +189,8 @@ bool ShorterThan(const Hermite& h, const Unbulged* unbulged, Trace& t, double le
 // h's points without its bulge.
 void Unbulge(const Hermite& h, Unbulged& u) {
   const Samples& s = CurveSamples();
-  for (int d = 0; d < 3; ++d) {
-    const double p0 = h.p0[d], t0 = h.t0[d], p1 = h.p1[d], t1 = h.t1[d];
-    for (int i = 0; i <= kCurveSamples; ++i)
-      u.x[d][i] = ((s.c0[i] * p0 + s.c1[i] * h.k * t0) + s.c2[i] * p1) + s.c3[i] * h.k * t1;
-  }
+  for (int d = 0; d < 3; ++d)
+    for (int i = 0; i <= kCurveSamples; ++i) u.x[d][i] = UnbulgedPoint(s, h, d, i);
 }
 
 // 60 bisection steps on [lo, hi]: the midpoint replaces lo where `below` holds there, else hi;

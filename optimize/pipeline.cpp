@@ -219,7 +219,7 @@ void InjectedProcessFaults(const std::string& motion, const std::string& part, l
 // write that fails stops the study (no PV is started after it) and is thrown by Rethrow, naming
 // the file and errno. Calls are serialised by the caller. A record is written before Finish
 // returns (a crashed or killed worker leaves it in the page cache, where the supervisor and the
-// rerun read it) and synced to the disk by a thread of the journal's own within kSyncDelay, one
+// rerun read it) and synced to the disk by a thread of the journal's own every kSyncDelay, one
 // fdatasync for every record that came in meanwhile: a sync per record in the caller's critical
 // section took 2.0 s (10 164 syncs) of a 9.4 s pruned default study on one thread, and stalled
 // the other thread's journal. Flush syncs at once.
@@ -553,8 +553,15 @@ class CandidateRunner {
     std::mutex mu;
     std::condition_variable cv;
     std::deque<Task> queue;
-    uint64_t changes = 0;          // tasks queued: a run that found nothing to take looks again after
+    uint64_t changes = 0;          // pushes of tasks: a run that found nothing to take looks again after one
     std::vector<int64_t> running;  // the keys the runs work through
+    // The first of the next kLookAhead queued tasks for which `take` holds, or the queue's end.
+    auto find_queued = [&](auto&& take) {
+      auto it = queue.begin();
+      for (size_t scanned = 0; it != queue.end() && scanned < kLookAhead; ++it, ++scanned)
+        if (take(*it)) return it;
+      return queue.end();
+    };
     int active = 0;
     bool exclusive = false;
     auto suspect = [&](const Task& t) {
@@ -587,12 +594,10 @@ class CandidateRunner {
           auto it = queue.begin();
           alone = exclusive = suspect(*it);
           if (!alone && opt_.lanes > 1) {
-            size_t scanned = 0;
-            auto free = it;
-            while (free != queue.end() && scanned < kLookAhead &&
-                   (suspect(*free) || std::find(running.begin(), running.end(), key(*free)) != running.end()))
-              ++free, ++scanned;
-            if (free != queue.end() && scanned < kLookAhead) it = free;
+            const auto free = find_queued([&](const Task& t) {
+              return !suspect(t) && std::find(running.begin(), running.end(), key(t)) == running.end();
+            });
+            if (free != queue.end()) it = free;
             k = key(*it);
             running.push_back(k);
           }
@@ -620,10 +625,8 @@ class CandidateRunner {
             {
               std::lock_guard<std::mutex> lock(mu);
               if (exclusive || changes == looked || (!queue.empty() && suspect(queue.front()))) return false;
-              size_t scanned = 0;
-              auto it = queue.begin();
-              while (it != queue.end() && scanned < kLookAhead && (key(*it) != k || suspect(*it))) ++it, ++scanned;
-              if (it == queue.end() || scanned == kLookAhead) {
+              const auto it = find_queued([&](const Task& q) { return key(q) == k && !suspect(q); });
+              if (it == queue.end()) {
                 looked = changes;
                 return false;
               }
