@@ -678,12 +678,49 @@ class CandidateRunner {
  private:
   const Scenario& sc_;
   const Motion& motion_;
-  const OptimizeOptions& opt_;
+  const OptimizeOptions opt_;  // a copy: a runner may outlive the call that made it (MotionSetups)
   std::shared_ptr<const CollisionWorld> world_;
   std::vector<std::vector<Pose>> link_poses_;
   RunOptions run_opt_;
   PvJournal journal_;
 };
+
+}  // namespace
+
+// Motions' segment runners by motion name.
+struct MotionSetups::Impl {
+  std::mutex mu;
+  std::map<std::string, std::unique_ptr<CandidateRunner>> runners;
+};
+MotionSetups::MotionSetups() : impl_(std::make_unique<Impl>()) {}
+MotionSetups::~MotionSetups() = default;
+
+namespace {
+
+// The segment runner of `motion`: the one opt.setups holds (made by an earlier call of the study:
+// *reused set), else a new one, kept in opt.setups when given and in `owned` otherwise. May run
+// on several threads at once for different motions.
+CandidateRunner& SegmentRunner(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt,
+                               const std::shared_ptr<const CollisionWorld>& world,
+                               std::unique_ptr<CandidateRunner>& owned, bool* reused) {
+  *reused = false;
+  if (opt.setups == nullptr) {
+    owned = std::make_unique<CandidateRunner>(sc, motion, false, opt, world);
+    return *owned;
+  }
+  MotionSetups::Impl& setups = opt.setups->impl();
+  {
+    std::lock_guard<std::mutex> lock(setups.mu);
+    const auto it = setups.runners.find(motion.name);
+    if (it != setups.runners.end()) {
+      *reused = true;
+      return *it->second;
+    }
+  }
+  auto made = std::make_unique<CandidateRunner>(sc, motion, false, opt, world);  // outside the lock
+  std::lock_guard<std::mutex> lock(setups.mu);
+  return *setups.runners.emplace(motion.name, std::move(made)).first->second;
+}
 
 // Every segment's D0 (Eq. 2), no PV simulated yet, then the records its checkpoint holds.
 std::vector<SegmentResult> NewSegments(const Scenario& sc, const PvJournal& journal) {
@@ -844,7 +881,11 @@ std::vector<CheckpointId> StudyCheckpoints(const Scenario& sc, const std::string
 MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt) {
   MotionResult res;
   res.name = motion.name;
-  CandidateRunner runner(sc, motion, false, opt, std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures));
+  std::unique_ptr<CandidateRunner> owned;
+  bool reused = false;
+  CandidateRunner& runner = SegmentRunner(sc, motion, opt,
+                                          std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures), owned,
+                                          &reused);
   res.segments = NewSegments(sc, runner.journal());
   PrepareStartCache(opt, res.segments);
   long long total = 0, finished = 0;
@@ -945,39 +986,45 @@ ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, co
   res.name = program.name;
   for (int m : program.motions) res.motions.push_back(sc.motions[m].name);
   const auto world = std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures);
-  // Per motion: its runner (and checkpoints, the same files as OptimizeMotion's) and its records.
-  std::vector<std::unique_ptr<CandidateRunner>> runners;
-  std::vector<std::vector<SegmentResult>> segs;
+  // Per motion: its runner (and checkpoints, the same files as OptimizeMotion's: its runner
+  // where opt.setups holds it) and its records.
+  std::vector<CandidateRunner*> runners(nm);
+  std::vector<std::unique_ptr<CandidateRunner>> owned(nm);
+  std::vector<std::vector<SegmentResult>> segs(nm);
   long long total = 0, finished = 0;
   // The runners are made on the study's threads (each reads and rewrites its motion's
-  // checkpoints and forms the links' poses over its motion: 0.3 s of a 4.8 s default study, serial).
-  runners.resize(nm);
-  segs.resize(nm);
+  // checkpoints and forms the links' poses over its motion: 0.3 s of a 4.8 s default study, serial),
+  // and the motions' own records merged there.
   std::vector<std::exception_ptr> setup_error(nm);
 #pragma omp parallel for num_threads(Threads(opt)) schedule(dynamic)
   for (int m = 0; m < nm; ++m) try {
-      runners[m] = std::make_unique<CandidateRunner>(sc, motions[m], false, opt, world);
+      bool reused = false;
+      runners[m] = &SegmentRunner(sc, motions[m], opt, world, owned[m], &reused);
       segs[m] = NewSegments(sc, runners[m]->journal());
+      if (own.empty() || own[m] == nullptr) continue;
+      for (int n = 0; n < nseg; ++n) {
+        SegmentResult& s = segs[m][n];
+        for (int idx = 0; idx < s.d0; ++idx) {
+          const PvRecord& o = own[m]->segments[n].pvs[idx];
+          if (!o.done || s.pvs[idx].done) continue;
+          s.pvs[idx].run = o.run;
+          s.pvs[idx].done = true;
+          // A reused runner's checkpoint holds the records its motion journaled after it was read:
+          // counted as restored, as a reopened checkpoint gives them.
+          if (reused && runners[m]->journal().on()) ++s.restored;
+        }
+      }
     } catch (...) {
       setup_error[m] = std::current_exception();
     }
   for (const std::exception_ptr& e : setup_error)
     if (e) std::rethrow_exception(e);
-  for (int m = 0; m < nm; ++m) {
+  for (int m = 0; m < nm; ++m)
     for (int n = 0; n < nseg; ++n) {
-      SegmentResult& s = segs[m][n];
-      if (!own.empty() && own[m] != nullptr)
-        for (int idx = 0; idx < s.d0; ++idx) {
-          const PvRecord& o = own[m]->segments[n].pvs[idx];
-          if (o.done && !s.pvs[idx].done) {
-            s.pvs[idx].run = o.run;
-            s.pvs[idx].done = true;
-          }
-        }
+      const SegmentResult& s = segs[m][n];
       total += s.d0;
       for (const PvRecord& pv : s.pvs) finished += pv.done;
     }
-  }
   PrepareStartCache(opt, segs[0]);
   Progress progress("program " + program.name, total, opt.progress);
   progress.SetFirst(finished);
@@ -1033,6 +1080,31 @@ ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, co
       run_batch(m, todo);
     }
   }
+  // Each motion's own d* over the other motions: its D2 windows (the planned lengths first),
+  // simulated where no record exists. Before the program's records are formed, so that they and
+  // the counts hold these runs too: a rerun restores them, and gave another programs.csv than the
+  // first run when they came after.
+  auto window = [&](int m, int n, std::vector<std::pair<int, int>>* out) {  // (PV index, S offset)
+    const Combination& b = *own[m]->best;
+    const SegmentResult& s = segs[0][n];
+    out->clear();
+    out->emplace_back(s.Index(b.s_index[n], b.config[n], b.config[n + 1]), 0);
+    for (int d = -sc.robustness; d <= sc.robustness; ++d)
+      if (d != 0) out->emplace_back(s.Index(b.s_index[n] + d, b.config[n], b.config[n + 1]), d);
+  };
+  std::vector<std::pair<int, int>> w;
+  for (int m2 = 0; m2 < nm && !own.empty(); ++m2) {
+    std::set<Task> need;
+    for (int m = 0; m < nm; ++m) {
+      if (m == m2 || own[m] == nullptr || !own[m]->best) continue;
+      for (int n = 0; n < nseg; ++n) {
+        window(m, n, &w);
+        for (const auto& [idx, d] : w)
+          if (!segs[m2][n].pvs[idx].done) need.emplace(n, idx);
+      }
+    }
+    run_batch(m2, std::vector<Task>(need.begin(), need.end()));
+  }
   progress.Done(total);
 
   // The program's records: the first (as listed) failing motion's, else the worst over all.
@@ -1083,30 +1155,7 @@ ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, co
   }
   Decide(sc, c);
 
-  // Each motion's own d* over the other motions: its D2 windows (the planned lengths first),
-  // simulated where no record exists.
   if (own.empty()) return res;
-  auto window = [&](int m, int n, std::vector<std::pair<int, int>>* out) {  // (PV index, S offset)
-    const Combination& b = *own[m]->best;
-    const SegmentResult& s = segs[0][n];
-    out->clear();
-    out->emplace_back(s.Index(b.s_index[n], b.config[n], b.config[n + 1]), 0);
-    for (int d = -sc.robustness; d <= sc.robustness; ++d)
-      if (d != 0) out->emplace_back(s.Index(b.s_index[n] + d, b.config[n], b.config[n + 1]), d);
-  };
-  std::vector<std::pair<int, int>> w;
-  for (int m2 = 0; m2 < nm; ++m2) {
-    std::set<Task> need;
-    for (int m = 0; m < nm; ++m) {
-      if (m == m2 || own[m] == nullptr || !own[m]->best) continue;
-      for (int n = 0; n < nseg; ++n) {
-        window(m, n, &w);
-        for (const auto& [idx, d] : w)
-          if (!segs[m2][n].pvs[idx].done) need.emplace(n, idx);
-      }
-    }
-    run_batch(m2, std::vector<Task>(need.begin(), need.end()));
-  }
   for (int m = 0; m < nm; ++m) {
     if (own[m] == nullptr || !own[m]->best) continue;
     OptimumCheck check;

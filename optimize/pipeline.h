@@ -8,6 +8,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <set>
 #include <string>
@@ -82,11 +83,31 @@ struct StartStateCache {
   std::vector<std::vector<StartState>> segments;
 };
 
+// The segment pipeline's per-motion set-up, made once in a study and shared by OptimizeMotion and
+// the programs (OptimizeProgram) that follow it: each motion's links' poses over the motion and its
+// open checkpoints (reopening them read, checked and rewrote every record a second time: 0.18 s
+// of a 4.2 s default study on two threads). Opaque; not copyable. A motion's set-up keeps the
+// options of the call that made it, and the motion it was made for (by reference): one study, one
+// OptimizeOptions, its motions alive for the cache's life (RunStudy).
+class MotionSetups {
+ public:
+  MotionSetups();
+  ~MotionSetups();
+  MotionSetups(const MotionSetups&) = delete;
+  MotionSetups& operator=(const MotionSetups&) = delete;
+  struct Impl;
+  Impl& impl() { return *impl_; }
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
 struct OptimizeOptions {
   int threads = 0;                         // 0: OpenMP's default
   std::string checkpoint_dir;              // "" = no checkpoint
   bool progress = true;                    // progress with ETA on stderr
   StartStateCache* start_cache = nullptr;  // optional, reused across motions (segment pipeline)
+  MotionSetups* setups = nullptr;          // optional, reused by the programs after the motions
   // Simulate every PV of D0. By default (false) the segment pipeline simulates only the PVs that
   // can still change D2 (exact pruning, OptimizeMotion): D2, D3 and d* are identical either way.
   bool exhaustive = false;

@@ -1,6 +1,9 @@
 #include "optimize/report.h"
 
+#include <omp.h>
+
 #include <algorithm>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -8,6 +11,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <type_traits>
 
 namespace cablepath {
 namespace {
@@ -164,13 +168,13 @@ void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<
 }
 
 void WriteResults(const std::string& dir, const Scenario& sc, const std::vector<MotionResult>& results,
-                  const std::vector<ProgramResult>& programs) {
-  WriteResults(dir, ResultFiles(sc, results, programs));
+                  const std::vector<ProgramResult>& programs, int threads) {
+  WriteResults(dir, ResultFiles(sc, results, programs, threads));
 }
 
 ResultTexts ResultFiles(const Scenario& sc, const std::vector<MotionResult>& results,
-                        const std::vector<ProgramResult>& programs) {
-  return {ResultJson(sc, results, programs), PvsCsv(sc, results), ProgramsCsv(sc, programs)};
+                        const std::vector<ProgramResult>& programs, int threads) {
+  return {ResultJson(sc, results, programs), PvsCsv(sc, results, threads), ProgramsCsv(sc, programs)};
 }
 
 void WriteResults(const std::string& dir, const ResultTexts& t) {
@@ -213,57 +217,105 @@ std::string ProgramsCsv(const Scenario& sc, const std::vector<ProgramResult>& pr
   return o.str();
 }
 
-std::string PvsCsv(const Scenario& sc, const std::vector<MotionResult>& results) {
-  std::ostringstream o;
-  o << "motion,segment,index,sub_segments,length_mm,guide_a,config_a,guide_b,config_b,status,violated,"
-       "stopped_early,max_impulse_ns,impulse_time_s,impulse_sub_segment,max_stretch_percent,stretch_time_s,"
-       "stretch_joint,min_curvature_mm,curvature_time_s,curvature_joint,settle_iterations,settle_residual_n,in_D1,in_D2,"
-       "message\n";
-  auto record = [&](const RunRecord& rr, const std::string& violated, bool d1, bool d2) {
-    std::string msg = rr.message;
-    for (char& c : msg)
-      if (c == ',' || c == '\n' || c == '"') c = ' ';
-    o << RunStatusName(rr.status) << "," << (violated.empty() ? "none" : violated) << "," << (rr.stopped_early ? 1 : 0)
-      << "," << Num(rr.max_impulse.value) << "," << Num(rr.max_impulse.time) << "," << rr.max_impulse.index << ","
-      << Num(rr.max_stretch.value * 100) << "," << Num(rr.max_stretch.time) << "," << rr.max_stretch.index << ","
-      << Num(rr.min_curvature.value * 1e3) << "," << Num(rr.min_curvature.time) << "," << rr.min_curvature.index << ","
-      << rr.settle_iterations << "," << Num(rr.settle_residual) << "," << d1 << "," << d2 << "," << msg << "\n";
+namespace {
+
+// pvs.csv's rows of one motion, appended to `o` (std::string appends: the stream's formatting
+// of 57 k rows took 57 ms of the default study's serial end).
+void AppendPvRows(std::string& o, const Scenario& sc, const MotionResult& r) {
+  auto add = [&o](auto integer) {
+    char b[24];
+    o.append(b, std::to_chars(b, b + sizeof b, integer).ptr);
   };
-  for (const MotionResult& r : results) {
-    // Whole-cable mode: segment "whole"; sub_segments and configurations joined with '+'.
-    const int nseg = static_cast<int>(sc.segments.size());
-    for (size_t i = 0; i < r.whole_pvs.size(); ++i) {
-      const auto& pv = r.whole_pvs[i];
-      std::string subs, configs;
-      int total = 0;
-      for (int n = 0; n < nseg; ++n) {
-        const int s = sc.segments[n].sub_segments[pv.digits[n]];
-        total += s;
-        subs += (n ? "+" : "") + std::to_string(s);
+  auto extreme = [&](const Extreme& e, double scale) {
+    o += Num(e.value * scale);  // scale 1: the value itself, bit for bit
+    o += ',';
+    o += Num(e.time);
+    o += ',';
+    add(e.index);
+    o += ',';
+  };
+  auto record = [&](const RunRecord& rr, const std::string& violated, bool d1, bool d2) {
+    o += RunStatusName(rr.status);
+    o += ',';
+    o += violated.empty() ? "none" : violated.c_str();
+    o += rr.stopped_early ? ",1," : ",0,";
+    extreme(rr.max_impulse, 1.0);
+    extreme(rr.max_stretch, 100.0);
+    extreme(rr.min_curvature, 1e3);
+    add(rr.settle_iterations);
+    o += ',';
+    o += Num(rr.settle_residual);
+    o += d1 ? ",1," : ",0,";
+    o += d2 ? "1," : "0,";
+    for (char c : rr.message) o += c == ',' || c == '\n' || c == '"' ? ' ' : c;
+    o += '\n';
+  };
+  // Whole-cable mode: segment "whole"; sub_segments and configurations joined with '+'.
+  const int nseg = static_cast<int>(sc.segments.size());
+  for (size_t i = 0; i < r.whole_pvs.size(); ++i) {
+    const auto& pv = r.whole_pvs[i];
+    std::string subs, configs;
+    int total = 0;
+    for (int n = 0; n < nseg; ++n) {
+      const int s = sc.segments[n].sub_segments[pv.digits[n]];
+      total += s;
+      subs += (n ? "+" : "") + std::to_string(s);
+    }
+    for (size_t g = 0; g < sc.guides.size(); ++g) configs += (g ? "+" : "") + std::to_string(pv.digits[nseg + g]);
+    o += r.name + ",whole,";
+    add(i);
+    o += "," + subs + "," + Num(total * sc.cable.pitch * 1e3) + ",all," + configs + ",all," + configs + ",";
+    record(pv.run, pv.violated, pv.in_d1, pv.in_d2);
+  }
+  for (size_t n = 0; n < r.segments.size(); ++n) {
+    const SegmentResult& s = r.segments[n];
+    const SegmentSpec& spec = sc.segments[n];
+    // Per length of the segment: "sub_segments,length_mm," (the same few for every PV).
+    std::vector<std::string> length_of;
+    for (const int sub : spec.sub_segments)
+      length_of.push_back(std::to_string(sub) + "," + Num(sub * sc.cable.pitch * 1e3) + ",");
+    const std::string head = r.name + "," + s.name + ",";
+    const std::string& guide_a = sc.guides[spec.from].name;
+    const std::string& guide_b = sc.guides[spec.to].name;
+    for (size_t i = 0; i < s.pvs.size(); ++i) {
+      const PvRecord& pv = s.pvs[i];
+      o += head;
+      add(i);
+      o += ',';
+      o += length_of[pv.s_index];
+      o += guide_a;
+      o += ',';
+      add(pv.config_a);
+      o += ',';
+      o += guide_b;
+      o += ',';
+      add(pv.config_b);
+      o += ',';
+      if (!pv.done) {  // pruned: its every D2 window holds a failure (OptimizeMotion)
+        o += "not_simulated,none,,,,,,,,,,,,,0,0,\n";
+        continue;
       }
-      for (size_t g = 0; g < sc.guides.size(); ++g) configs += (g ? "+" : "") + std::to_string(pv.digits[nseg + g]);
-      o << r.name << ",whole," << i << "," << subs << "," << Num(total * sc.cable.pitch * 1e3) << ",all," << configs
-        << ",all," << configs << ",";
       record(pv.run, pv.violated, pv.in_d1, pv.in_d2);
     }
-    for (size_t n = 0; n < r.segments.size(); ++n) {
-      const SegmentResult& s = r.segments[n];
-      const SegmentSpec& spec = sc.segments[n];
-      for (size_t i = 0; i < s.pvs.size(); ++i) {
-        const PvRecord& pv = s.pvs[i];
-        const int sub = spec.sub_segments[pv.s_index];
-        o << r.name << "," << s.name << "," << i << "," << sub << "," << Num(sub * sc.cable.pitch * 1e3) << ","
-          << sc.guides[spec.from].name << "," << pv.config_a << "," << sc.guides[spec.to].name << "," << pv.config_b
-          << ",";
-        if (!pv.done) {  // pruned: its every D2 window holds a failure (OptimizeMotion)
-          o << "not_simulated,none,,,,,,,,,,,,,0,0,\n";
-          continue;
-        }
-        record(pv.run, pv.violated, pv.in_d1, pv.in_d2);
-      }
-    }
   }
-  return o.str();
+}
+
+}  // namespace
+
+std::string PvsCsv(const Scenario& sc, const std::vector<MotionResult>& results, int threads) {
+  std::vector<std::string> rows(results.size());  // per motion, formatted on `threads` threads
+#pragma omp parallel for num_threads(threads > 0 ? threads : omp_get_max_threads()) schedule(dynamic)
+  for (size_t m = 0; m < results.size(); ++m) AppendPvRows(rows[m], sc, results[m]);
+  std::string o =
+      "motion,segment,index,sub_segments,length_mm,guide_a,config_a,guide_b,config_b,status,violated,"
+      "stopped_early,max_impulse_ns,impulse_time_s,impulse_sub_segment,max_stretch_percent,stretch_time_s,"
+      "stretch_joint,min_curvature_mm,curvature_time_s,curvature_joint,settle_iterations,settle_residual_n,in_D1,in_D2,"
+      "message\n";
+  size_t size = o.size();
+  for (const std::string& r : rows) size += r.size();
+  o.reserve(size);
+  for (const std::string& r : rows) o += r;
+  return o;
 }
 
 namespace {

@@ -60,6 +60,8 @@ std::string StudyViewFile(const std::string& out, const std::string& motion, con
 StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions opt) {
   StartStateCache start_cache;
   opt.start_cache = &start_cache;
+  MotionSetups setups;  // the motions' runners, for the programs after them
+  opt.setups = &setups;
   StudyResult res;
   auto motion = [&](const MotionSpec* spec) -> const Motion& {
     const int m = static_cast<int>(spec - sc.motions.data());

@@ -45,7 +45,7 @@ struct StudyResult {
 };
 
 // Runs the plan (opt.start_cache is set here: motions that start at the same Theta(0) settle each
-// PV once).
+// PV once; and opt.setups: the programs use the motions' runners and open checkpoints).
 StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions opt);
 
 // `cablepath simulate`'s set-up: the scenario's fixed cable (its `simulate` section) with its

@@ -1,7 +1,9 @@
 #include "optimize/supervisor.h"
 
 #include <omp.h>
+#include <poll.h>
 #include <signal.h>
+#include <sys/syscall.h>
 #include <sys/mman.h>
 #include <sys/prctl.h>
 #include <sys/wait.h>
@@ -151,6 +153,10 @@ WorkerEnd ForkWorker(const std::function<int(const std::set<PvKey>&)>& worker, c
   }
   g_worker_pid = pid;
   if (g_stop_signal != 0) ::kill(pid, g_stop_signal);  // a stop that came before the pid was known
+  // The wait between looks at the watch table ends as the worker does: a pidfd turns readable
+  // when its process exits (Linux 5.3; without one, the full 0.1 s sleep, which kept every study
+  // 0.05 s longer on average than its worker).
+  const int pidfd = static_cast<int>(::syscall(SYS_pidfd_open, pid, 0));
   WorkerEnd end;
   const int64_t timeout_ns = static_cast<int64_t>(pv_timeout * 1e9);
   for (;;) {
@@ -158,6 +164,7 @@ WorkerEnd ForkWorker(const std::function<int(const std::set<PvKey>&)>& worker, c
     if (r == pid) break;
     if (r < 0 && errno != EINTR) {
       g_worker_pid = 0;
+      if (pidfd >= 0) ::close(pidfd);
       throw std::runtime_error(std::string("cannot wait for the worker: ") + std::strerror(errno));
     }
     if (pv_timeout > 0 && !end.hung &&
@@ -165,9 +172,18 @@ WorkerEnd ForkWorker(const std::function<int(const std::set<PvKey>&)>& worker, c
       end.hung = true;
       ::kill(pid, SIGKILL);
     }
-    const struct timespec poll { 0, 100'000'000 };  // 0.1 s
-    ::nanosleep(&poll, nullptr);
+    constexpr int kLookMs = 100;  // between looks at the watch table
+    if (pidfd >= 0) {
+      struct pollfd exited {
+        pidfd, POLLIN, 0
+      };
+      ::poll(&exited, 1, kLookMs);  // EINTR (a stop signal passed on) only ends the wait early
+    } else {
+      const struct timespec look { 0, kLookMs * 1'000'000L };
+      ::nanosleep(&look, nullptr);
+    }
   }
+  if (pidfd >= 0) ::close(pidfd);
   g_worker_pid = 0;
   return end;
 }

@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -318,6 +319,76 @@ TEST(Program, BitIdenticalAcrossThreadsAndResumes) {
   for (const SegmentResult& s : again.combined.segments) EXPECT_EQ(s.simulated, 0);
   EXPECT_EQ(ProgramsCsv(k.sc, {again}), ProgramsCsv(k.sc, {resumed}));
   fs::remove_all(dir);
+}
+
+TEST(Program, StudyReusesItsMotionsRunnersAsReopenedCheckpointsWouldGiveThem) {
+  // RunStudy hands each motion's runner (its open checkpoints) on to the program (MotionSetups);
+  // the reference reopens them, as every program did before: motion by motion, then the program
+  // from the same checkpoint folder. The same records and counts (restored: what the motions
+  // journaled) and the same summary; and a rerun from the complete checkpoint gives the first
+  // run's programs.csv (the own optima's runs were left out of the first run's records).
+  Case& k = Mini();
+  const fs::path base = fs::temp_directory_path() / ("cablepath_program_setups_" + std::to_string(::getpid()));
+  fs::remove_all(base);
+  auto folder = [&](const std::string& name) { return (base / name).string(); };
+  const StudyPlan plan = PlanStudy(k.sc, "", "", false);
+  ASSERT_EQ(plan.programs.size(), 1u);
+  const ProgramSpec& prog = *plan.programs.front();
+  const StudyResult study = RunStudy(k.sc, plan, Options(false, 2, folder("study")));
+  // Each motion alone, then the program with `own` (its motions' results, the first one's d*
+  // optionally `moved`), with or without the motions' runners handed on.
+  auto run = [&](const std::string& dir, bool handed_on, const std::optional<Combination>& moved,
+                 std::vector<MotionResult>* motions) {
+    MotionSetups setups;
+    OptimizeOptions opt = Options(false, 2, dir);
+    if (handed_on) opt.setups = &setups;
+    motions->clear();
+    for (size_t m = 0; m < k.motions.size(); ++m) motions->push_back(OptimizeMotion(k.sc, k.motions[m], opt));
+    if (moved) motions->front().best = moved;
+    std::vector<const MotionResult*> own;
+    for (const MotionResult& r : *motions) own.push_back(&r);
+    return OptimizeProgram(k.sc, prog, k.motions, opt, own);
+  };
+  auto expect_same = [&](const ProgramResult& a, const ProgramResult& b, const std::string& what) {
+    for (size_t n = 0; n < b.combined.segments.size(); ++n) {
+      EXPECT_EQ(a.combined.segments[n].restored, b.combined.segments[n].restored) << what << n;
+      EXPECT_EQ(a.combined.segments[n].simulated, b.combined.segments[n].simulated) << what << n;
+    }
+    EXPECT_EQ(ProgramsCsv(k.sc, {a}), ProgramsCsv(k.sc, {b})) << what;
+  };
+  std::vector<MotionResult> motions, motions2;
+  const ProgramResult ref = run(folder("reopened"), false, std::nullopt, &motions);
+  for (const SegmentResult& s : ref.combined.segments) EXPECT_GT(s.restored, 0) << s.name;
+  expect_same(study.programs.front(), ref, "study ");
+  std::ostringstream a, b;
+  PrintSummary(a, k.sc, study.motions, study.programs);
+  PrintSummary(b, k.sc, motions, {ref});
+  EXPECT_EQ(a.str(), b.str());
+  // So that the program simulates PVs of its own (appended to a handed-on runner's checkpoints),
+  // the first motion's d* is moved onto the C3 window of a PV the second motion rejects (the
+  // check reads the combination and the records only; Program.OwnOptimaAreChecked...).
+  const SegmentResult& c3 = motions[1].segments[0];
+  int rejected = -1;
+  for (int idx = 0; idx < c3.d0 && rejected < 0; ++idx)
+    if (c3.pvs[idx].done && !c3.pvs[idx].in_d1) rejected = idx;
+  ASSERT_GE(rejected, 0);
+  ASSERT_TRUE(motions.front().best.has_value());
+  Combination moved = *motions.front().best;
+  moved.s_index[0] = std::min(std::max(c3.pvs[rejected].s_index, k.sc.robustness), c3.num_s - 1 - k.sc.robustness);
+  moved.config[0] = c3.pvs[rejected].config_a;
+  moved.config[1] = c3.pvs[rejected].config_b;
+  const ProgramResult ref_moved = run(folder("reopened-moved"), false, moved, &motions2);
+  const ProgramResult ref_again = run(folder("reopened-moved"), false, moved, &motions2);
+  EXPECT_EQ(ProgramsCsv(k.sc, {ref_again}), ProgramsCsv(k.sc, {ref_moved})) << "rerun from the complete checkpoint";
+  long long simulated = 0;
+  for (const SegmentResult& s : ref_moved.combined.segments) simulated += s.simulated;
+  EXPECT_GT(simulated, 0);
+  expect_same(run(folder("handed-on-moved"), true, moved, &motions2), ref_moved, "handed on ");
+  // Rerun on the handed-on runners' folder: every record restored, none simulated, the same file.
+  const ProgramResult again = run(folder("handed-on-moved"), true, moved, &motions2);
+  for (const SegmentResult& s : again.combined.segments) EXPECT_EQ(s.simulated, 0) << s.name;
+  EXPECT_EQ(ProgramsCsv(k.sc, {again}), ProgramsCsv(k.sc, {ref_moved}));
+  fs::remove_all(base);
 }
 
 TEST(Program, Kr5CellIsTheIntersectionOfItsMotions) {

@@ -165,6 +165,31 @@ TEST(Report, PvsCsvRowPerPvWithEveryColumn) {
   EXPECT_NE(text2.find("\nm1,C1,0,10,50,GA,0,GB,0,not_simulated,none,,,,,,,,,,,,,0,0,\n"), std::string::npos) << text2;
 }
 
+TEST(Report, PvsCsvMotionsFormattedOnThreadsJoinInOrder) {
+  // Five motions (one pruned, one a whole cable, names told apart) formatted on 1, 2 and 4
+  // threads: the same text, each motion's rows those it has alone, in the order given.
+  const Scenario sc = Tiny();
+  std::vector<MotionResult> motions;
+  for (int m = 0; m < 5; ++m) {
+    MotionResult r = TinyResult(m % 2 == 0);
+    r.name = "m" + std::to_string(m);
+    if (m == 1) r.segments[0].pvs[0].done = false;
+    motions.push_back(r);
+  }
+  const std::string one = PvsCsv(sc, motions, 1);
+  EXPECT_EQ(PvsCsv(sc, motions, 2), one);
+  EXPECT_EQ(PvsCsv(sc, motions, 4), one);
+  EXPECT_EQ(PvsCsv(sc, motions, 0), one);  // OpenMP's default
+  const std::string header = one.substr(0, one.find('\n') + 1);
+  std::string joined = header;
+  for (const MotionResult& r : motions) {
+    const std::string alone = PvsCsv(sc, {r});
+    ASSERT_EQ(alone.compare(0, header.size(), header), 0);
+    joined += alone.substr(header.size());
+  }
+  EXPECT_EQ(joined, one);
+}
+
 TEST(Report, PvsCsvWholeCableRowsJoinSegmentsAndConfigurations) {
   Scenario sc = Tiny();
   sc.segments.push_back(sc.segments[0]);
