@@ -347,6 +347,10 @@ class Progress {
     const auto now = std::chrono::steady_clock::now();
     const double since = std::chrono::duration<double>(now - last_).count();
     if (since < (tty_ ? 2.0 : 10.0) && n_done < total_) return;
+    if (n_done >= total_) {  // the last line, once
+      if (ended_) return;
+      ended_ = true;
+    }
     last_ = now;
     const double el = std::chrono::duration<double>(now - start_).count();
     const double rate = (n_done - first_) / std::max(el, 1e-9);
@@ -356,11 +360,18 @@ class Progress {
     if (tty_ && n_done >= total_) std::fprintf(stderr, "\n");
   }
   void SetFirst(long long n) { first_ = n; }
+  // Its clock started again, where its work begins (in a pool of several motions, after others):
+  // the first call only.
+  void Begin() {
+    if (begun_) return;
+    begun_ = true;
+    start_ = last_ = std::chrono::steady_clock::now();
+  }
 
  private:
   std::string label_;
   long long total_, first_ = 0;
-  bool on_, tty_;
+  bool on_, tty_, begun_ = false, ended_ = false;
   std::chrono::steady_clock::time_point start_ = std::chrono::steady_clock::now(), last_ = start_;
 };
 
@@ -531,115 +542,189 @@ class CandidateRunner {
     }
   }
 
-  // Runs `initial` and whatever `next` adds, in parallel, without barriers. A thread takes the
-  // task at the head of the queue and runs it, with opt.lanes > 1 and key(task) >= 0 together
-  // with more of the same key (candidates of one cable build, their motions stepped opt.lanes at
-  // a time): run(task, together, feed, watch) takes them from the next kLookAhead queued
-  // (feed.next) while it has lanes free, simulates them, stores each record and tells feed.done
-  // of it at once; watch (a RunWatch, by the order the run's tasks were given) is told what it
-  // works on. After each task, next(task) (called serialised, so it may read every finished
-  // record) returns the tasks that its completion makes ready. Each task writes only its own
-  // slot; which tasks run depends only on the records `next` reads, never on the order they
-  // finish in nor on which were run together. `begin` is journaled before a task and its record
-  // after it; journal appends and progress are serialised, and neither affects any result. The
-  // suspects of a crashed worker (opt.isolate) go ahead of the queue and each runs alone (after
-  // the running tasks end, before any other starts: a run takes no more tasks while a suspect is
-  // at the head). After the last task, throws the first failed checkpoint write (the tasks not
-  // started after it have no record).
+  // One runner's tasks in a pool of several (RunPool): its first tasks, and what Pool's
+  // arguments of the same names do for it; `progress` and `finished` count its records.
+  struct PoolPart {
+    CandidateRunner* runner = nullptr;
+    std::vector<Task> initial;
+    std::function<void(const Task&, bool, const TaskFeed&, const RunWatch&)> run;
+    std::function<int64_t(const Task&)> key;
+    std::function<std::vector<Task>(const Task&)> next;
+    Progress* progress = nullptr;
+    long long* finished = nullptr;
+    // Called (serialised) when its last task's record is in and no task of it is queued; never if
+    // it had no task.
+    std::function<void()> ended;
+  };
+
+  // Runs `initial` and whatever `next` adds, in parallel, without barriers: RunPool with this
+  // runner's part alone.
   template <typename Run, typename Key, typename Next>
   void Pool(const std::vector<Task>& initial, Run&& run, Key&& key, Next&& next, Progress& progress,
             long long& finished) {
+    std::vector<PoolPart> parts(1);
+    parts[0] = PoolPart{this, initial, run, key, next, &progress, &finished, nullptr};
+    RunPool(parts);
+  }
+
+  // Runs the parts' tasks on opt.threads threads (the options of the first part's runner, which
+  // the others share), without barriers. A thread takes a task of the first part with one queued
+  // and runs it, with opt.lanes > 1 and key(task) >= 0 together with more of the same part and key
+  // (candidates of one cable build, their motions stepped opt.lanes at a time): run(task,
+  // together, feed, watch) takes them from the part's next kLookAhead queued (feed.next) while it
+  // has lanes free, simulates them, stores each record and tells feed.done of it at once; watch
+  // (a RunWatch, by the order the run's tasks were given) is told what it works on. A run starts
+  // on the first of the next kLookAhead queued tasks of the first part that has one whose key no
+  // other run works through (two runs of one key would share its tasks and step with fewer lanes
+  // each); so a part's last tasks run beside the next part's first. After each task, its part's
+  // next(task) (called serialised, so it may read every finished record) returns the tasks that its
+  // completion makes ready. Each task writes only its own slot; which tasks run depends only on the
+  // records `next` reads, never on the order they finish in nor on which were run together or
+  // beside which part. `begin` is journaled before a task and its record after it, in its part's
+  // runner's journal; journal appends and progress are serialised, and neither affects any result.
+  // The suspects of a crashed worker (opt.isolate) go ahead of their part's queue and each runs
+  // alone (after the running tasks end, before any other starts: a run takes no more tasks while a
+  // suspect is at its part's head). After the last task, throws the first failed checkpoint write
+  // (no task starts after it, in any part: those have no record).
+  static void RunPool(std::vector<PoolPart>& parts) {
     constexpr size_t kLookAhead = 512;
+    if (parts.empty()) return;
+    const OptimizeOptions& opt = parts.front().runner->opt_;
+    struct Queue {
+      std::deque<Task> tasks;
+      uint64_t changes = 0;   // pushes of tasks: a run that found nothing to take looks again after one
+      long long pending = 0;  // tasks pushed whose records are not in yet
+      bool begun = false;     // a task of it was taken
+    };
+    const size_t np = parts.size();
+    std::vector<Queue> queues(np);
     std::mutex mu;
     std::condition_variable cv;
-    std::deque<Task> queue;
-    uint64_t changes = 0;          // pushes of tasks: a run that found nothing to take looks again after one
-    std::vector<int64_t> running;  // the keys the runs work through
-    // The first of the next kLookAhead queued tasks for which `take` holds, or the queue's end.
-    auto find_queued = [&](auto&& take) {
-      auto it = queue.begin();
-      for (size_t scanned = 0; it != queue.end() && scanned < kLookAhead; ++it, ++scanned)
-        if (take(*it)) return it;
-      return queue.end();
-    };
+    std::vector<std::pair<size_t, int64_t>> running;  // the (part, key)s the runs work through
     int active = 0;
     bool exclusive = false;
-    auto suspect = [&](const Task& t) {
-      return journal_.on() && opt_.isolate.count(std::make_pair(journal_.Name(t.first), t.second)) > 0;
+    auto suspect = [&](size_t p, const Task& t) {
+      const PvJournal& j = parts[p].runner->journal_;
+      return j.on() && opt.isolate.count(std::make_pair(j.Name(t.first), t.second)) > 0;
     };
-    auto push = [&](const std::vector<Task>& tasks) {
+    auto stopped = [&] {  // a checkpoint write failed
+      for (const PoolPart& part : parts)
+        if (part.runner->journal_.failed()) return true;
+      return false;
+    };
+    // The first of part p's next kLookAhead queued tasks for which `take` holds, or its queue's end.
+    auto find_queued = [&](size_t p, auto&& take) {
+      std::deque<Task>& q = queues[p].tasks;
+      auto it = q.begin();
+      for (size_t scanned = 0; it != q.end() && scanned < kLookAhead; ++it, ++scanned)
+        if (take(*it)) return it;
+      return q.end();
+    };
+    auto push = [&](size_t p, const std::vector<Task>& tasks) {
+      Queue& q = queues[p];
       std::vector<Task> first;
-      for (const Task& t : tasks) suspect(t) ? first.push_back(t) : queue.push_back(t);
-      queue.insert(queue.begin(), first.begin(), first.end());
-      if (!tasks.empty()) ++changes;
+      for (const Task& t : tasks) suspect(p, t) ? first.push_back(t) : q.tasks.push_back(t);
+      q.tasks.insert(q.tasks.begin(), first.begin(), first.end());
+      if (!tasks.empty()) ++q.changes;
+      q.pending += static_cast<long long>(tasks.size());
     };
-    push(initial);
-#pragma omp parallel num_threads(Threads(opt_))
+    for (size_t p = 0; p < np; ++p) push(p, parts[p].initial);
+    // Under mu: the task to take (its part and place; `alone`: a suspect), or 0 to wait, -1 to end.
+    auto choose = [&](size_t* part, std::deque<Task>::iterator* it, bool* alone) {
+      size_t first = 0;
+      while (first < np && queues[first].tasks.empty()) ++first;
+      if (first == np || stopped()) return active == 0 ? -1 : 0;
+      if (exclusive) return 0;
+      *alone = false;
+      if (suspect(first, queues[first].tasks.front())) {
+        if (active > 0) return 0;
+        *part = first;
+        *it = queues[first].tasks.begin();
+        *alone = true;
+        return 1;
+      }
+      if (opt.lanes > 1)
+        for (size_t p = first; p < np; ++p) {
+          if (queues[p].tasks.empty()) continue;
+          if (suspect(p, queues[p].tasks.front())) break;  // it waits for the running tasks to end
+          const auto free = find_queued(p, [&](const Task& t) {
+            return !suspect(p, t) &&
+                   std::find(running.begin(), running.end(), std::make_pair(p, parts[p].key(t))) == running.end();
+          });
+          if (free != queues[p].tasks.end()) {
+            *part = p;
+            *it = free;
+            return 1;
+          }
+        }
+      *part = first;
+      *it = queues[first].tasks.begin();
+      return 1;
+    };
+#pragma omp parallel num_threads(Threads(opt))
     {
       std::vector<Task> given;  // the run's tasks, in order (the watch's positions)
       for (;;) {
         Task first;
+        size_t p = 0;
         bool alone = false;
         int64_t k = -1;
         {
           std::unique_lock<std::mutex> lock(mu);
-          cv.wait(lock, [&] {
-            if (queue.empty()) return active == 0;
-            return !exclusive && (!suspect(queue.front()) || active == 0);
-          });
-          if (queue.empty()) break;
-          // The head of the queue; with lanes, the first of the next kLookAhead queued whose
-          // key no other run works through, where there is one (two runs of one key would share
-          // its tasks and step with fewer lanes each).
-          auto it = queue.begin();
-          alone = exclusive = suspect(*it);
-          if (!alone && opt_.lanes > 1) {
-            const auto free = find_queued([&](const Task& t) {
-              return !suspect(t) && std::find(running.begin(), running.end(), key(t)) == running.end();
-            });
-            if (free != queue.end()) it = free;
-            k = key(*it);
-            running.push_back(k);
+          std::deque<Task>::iterator it;
+          int chosen = 0;
+          cv.wait(lock, [&] { return (chosen = choose(&p, &it, &alone)) != 0; });
+          if (chosen < 0) break;
+          exclusive = alone;
+          if (!alone && opt.lanes > 1) {
+            k = parts[p].key(*it);
+            running.emplace_back(p, k);
           }
           first = *it;
-          queue.erase(it);
+          queues[p].tasks.erase(it);
+          if (!queues[p].begun && parts[p].progress != nullptr) parts[p].progress->Begin();
+          queues[p].begun = true;
           ++active;
         }
-        bool stopped = false;
+        PoolPart& part = parts[p];
+        PvJournal& journal = part.runner->journal_;
+        bool failed = false;
 #pragma omp critical(cablepath_checkpoint)
         {
-          journal_.Begin(first.first, first.second);
-          stopped = journal_.failed();
+          journal.Begin(first.first, first.second);
+          failed = journal.failed();
         }
-        if (!stopped) {
+        if (!failed) {
           given.assign(1, first);
-          const std::string watched = journal_.on() ? journal_.Name(first.first) : std::string();
+          const std::string watched = journal.on() ? journal.Name(first.first) : std::string();
           const RunWatch watch = [&](RunPhase, std::span<const size_t> which) {
             WatchPvBegin(watched, given[which.front()].second, static_cast<int>(which.size()));
           };
-          uint64_t looked = ~uint64_t{0};  // the queue's changes when the run last found nothing
+          uint64_t looked = ~uint64_t{0};  // the part's queue's changes when the run last found nothing
           TaskFeed feed;
           bool ended = false;
           feed.next = [&](Task& t) {
             if (k < 0 || ended) return false;
             {
               std::lock_guard<std::mutex> lock(mu);
-              if (exclusive || changes == looked || (!queue.empty() && suspect(queue.front()))) return false;
-              const auto it = find_queued([&](const Task& q) { return key(q) == k && !suspect(q); });
-              if (it == queue.end()) {
-                looked = changes;
+              Queue& q = queues[p];
+              if (exclusive || q.changes == looked || (!q.tasks.empty() && suspect(p, q.tasks.front())) || stopped())
+                return false;
+              const auto it = find_queued(p, [&](const Task& c) { return part.key(c) == k && !suspect(p, c); });
+              if (it == q.tasks.end()) {
+                looked = q.changes;
                 return false;
               }
               t = *it;
-              queue.erase(it);
+              q.tasks.erase(it);
             }
-            bool failed = false;
+            bool begin_failed = false;
 #pragma omp critical(cablepath_checkpoint)
             {
-              journal_.Begin(t.first, t.second);
-              failed = journal_.failed();
+              journal.Begin(t.first, t.second);
+              begin_failed = journal.failed();
             }
-            if (failed) {
+            if (begin_failed) {
               ended = true;  // the study stops: no task is started after it
               return false;
             }
@@ -649,30 +734,31 @@ class CandidateRunner {
           feed.done = [&](const Task& t, const RunRecord& rec) {
 #pragma omp critical(cablepath_checkpoint)
             {
-              journal_.Finish(t.first, t.second, rec);
-              progress.Done(++finished);
+              journal.Finish(t.first, t.second, rec);
+              if (part.progress != nullptr) part.progress->Done(++*part.finished);
             }
             {
               std::lock_guard<std::mutex> lock(mu);
-              if (!journal_.failed()) push(next(t));
+              if (!stopped()) push(p, part.next(t));
+              if (--queues[p].pending == 0 && queues[p].tasks.empty() && part.ended) part.ended();
             }
             cv.notify_all();
           };
           WatchPvBegin(watched, first.second, 1);
-          run(first, k >= 0, feed, watch);
+          part.run(first, k >= 0, feed, watch);
           WatchPvEnd();
         }
         {
           std::lock_guard<std::mutex> lock(mu);
           if (alone) exclusive = false;
-          if (k >= 0) running.erase(std::find(running.begin(), running.end(), k));
+          if (k >= 0) running.erase(std::find(running.begin(), running.end(), std::make_pair(p, k)));
           --active;
         }
         cv.notify_all();
       }
     }
-    journal_.Flush();
-    journal_.Rethrow();
+    for (PoolPart& part : parts) part.runner->journal_.Flush();
+    for (PoolPart& part : parts) part.runner->journal_.Rethrow();
   }
 
  private:
@@ -686,6 +772,19 @@ class CandidateRunner {
 };
 
 }  // namespace
+
+StartState* StartStateCache::Claim(int segment, int64_t index) {
+  std::lock_guard<std::mutex> lock(mu_);
+  char& h = held[segment][index];
+  if (h) return nullptr;
+  h = 1;
+  return &segments[segment][index];
+}
+
+void StartStateCache::Release(int segment, int64_t index) {
+  std::lock_guard<std::mutex> lock(mu_);
+  held[segment][index] = 0;
+}
 
 // Motions' segment runners by motion name.
 struct MotionSetups::Impl {
@@ -756,7 +855,11 @@ std::vector<SegmentResult> NewSegments(const Scenario& sc, const PvJournal& jour
 void PrepareStartCache(const OptimizeOptions& opt, const std::vector<SegmentResult>& segs) {
   if (opt.start_cache == nullptr || !opt.start_cache->segments.empty()) return;
   opt.start_cache->segments.resize(segs.size());
-  for (size_t n = 0; n < segs.size(); ++n) opt.start_cache->segments[n].resize(segs[n].pvs.size());
+  opt.start_cache->held.resize(segs.size());
+  for (size_t n = 0; n < segs.size(); ++n) {
+    opt.start_cache->segments[n].resize(segs[n].pvs.size());
+    opt.start_cache->held[n].assign(segs[n].pvs.size(), 0);
+  }
 }
 
 // Which segment PVs are of one cable build (CandidateRunner::Pool's key): those of one segment
@@ -776,14 +879,26 @@ void RunSegmentPvs(const Scenario& sc, const CandidateRunner& runner, const Opti
   const SegmentSpec& spec = sc.segments[n];
   const GuideSpec& ga = sc.guides[spec.from];
   const GuideSpec& gb = sc.guides[spec.to];
+  // The start states this run holds in the shared cache, each until its PV's record is in (a PV
+  // another run holds, of a motion run beside this one, goes without: its record is the same).
+  std::vector<int64_t> held;
   auto job_of = [&](const Task& t) {
     const PvRecord& pv = segs[n].pvs[t.second];
+    StartState* start = opt.start_cache ? opt.start_cache->Claim(n, t.second) : nullptr;
+    if (start != nullptr) held.push_back(t.second);
     return CableJob{{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
                      {gb.name, gb.link_index, gb.candidates[pv.config_b].ToPose()}},
-                    opt.start_cache ? &opt.start_cache->segments[n][t.second] : nullptr};
+                    start};
+  };
+  auto release = [&](int64_t idx) {
+    const auto it = std::find(held.begin(), held.end(), idx);
+    if (it == held.end()) return;
+    held.erase(it);
+    opt.start_cache->Release(n, idx);
   };
   int count = 0;
   auto store = [&](const Task& t, RunRecord r) -> const RunRecord& {
+    release(t.second);
     PvRecord& pv = segs[n].pvs[t.second];
     pv.run = std::move(r);
     pv.done = true;
@@ -792,6 +907,7 @@ void RunSegmentPvs(const Scenario& sc, const CandidateRunner& runner, const Opti
   };
   const int subs = spec.sub_segments[segs[n].pvs[first.second].s_index];
   runner.SimulateStream(spec.name, {subs}, first, together, feed, job_of, store, watch);
+  while (!held.empty()) release(held.back());  // none left: every task's record is stored
   if (count > 1) {
 #pragma omp atomic
     segs[n].grouped += count;
@@ -878,100 +994,161 @@ std::vector<CheckpointId> StudyCheckpoints(const Scenario& sc, const std::string
   return ids;
 }
 
-MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt) {
-  MotionResult res;
-  res.name = motion.name;
-  std::unique_ptr<CandidateRunner> owned;
-  bool reused = false;
-  CandidateRunner& runner = SegmentRunner(sc, motion, opt,
-                                          std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures), owned,
-                                          &reused);
-  res.segments = NewSegments(sc, runner.journal());
-  PrepareStartCache(opt, res.segments);
-  long long total = 0, finished = 0;
-  for (const SegmentResult& s : res.segments) {
-    total += s.d0;
-    finished += s.restored;
+namespace {
+
+// One motion's segment pipeline around the pool (OptimizeMotions): its runner, its records and
+// its rounds by column. Exhaustive: every PV at once. Pruned: the 2R+1 rounds of RoundCandidates,
+// run by column (segment, j, k) without barriers: a column's windows hold only its own lengths, so
+// its next round is chosen from its own earlier rounds' records once they are all in. The set
+// simulated is that of round-by-round pruning, at any thread count (and a resumed run restores
+// records into the same rounds), beside other motions or alone.
+class MotionRounds {
+ public:
+  // The runner (opt.setups' where it holds one), the records the checkpoint holds, the columns.
+  MotionRounds(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt)
+      : sc_(sc), opt_(opt), rounds_(opt.exhaustive ? 1 : 2 * sc.robustness + 1) {
+    res_.name = motion.name;
+    bool reused = false;
+    runner_ = &SegmentRunner(sc, motion, opt, std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures),
+                             owned_, &reused);
+    res_.segments = NewSegments(sc, runner_->journal());
+    for (const SegmentResult& seg : res_.segments) {
+      total_ += seg.d0;
+      finished_ += seg.restored;
+    }
+    progress_ = std::make_unique<Progress>(motion.name, total_, opt.progress);
+    progress_->SetFirst(finished_);
+    first_column_.assign(res_.segments.size() + 1, 0);
+    for (size_t n = 0; n < res_.segments.size(); ++n) {
+      first_column_[n] = static_cast<int>(columns_.size());
+      for (int j = 0; j < res_.segments[n].num_a; ++j)
+        for (int k = 0; k < res_.segments[n].num_b; ++k) columns_.push_back({static_cast<int>(n), j, k});
+    }
+    first_column_.back() = static_cast<int>(columns_.size());
   }
-  Progress progress(motion.name, total, opt.progress);
-  progress.SetFirst(finished);
-  // Exhaustive: every PV at once. Pruned: the 2R+1 rounds of RoundCandidates, run by column
-  // (segment, j, k) without barriers: a column's windows hold only its own lengths, so its next
-  // round is chosen from its own earlier rounds' records once they are all in. The set simulated
-  // is that of round-by-round pruning, at any thread count (and a resumed run restores records
-  // into the same rounds).
-  const int rounds = opt.exhaustive ? 1 : 2 * sc.robustness + 1;
+
+  const std::vector<SegmentResult>& segments() const { return res_.segments; }
+
+  // Its part of the pool: the first round of every column, the segments of the longest cables
+  // first (the costliest PVs, whose start states may take the damped dynamics against the arm),
+  // so that the threads end on the short ones together: in the default study C4 before C3 took
+  // 4.13-4.14 s instead of 4.33-4.53 on two threads. Only the order of the work changes, never a
+  // record.
+  CandidateRunner::PoolPart Part() {
+    std::vector<size_t> by_length(res_.segments.size());
+    for (size_t n = 0; n < by_length.size(); ++n) by_length[n] = n;
+    auto longest = [&](size_t n) {
+      const std::vector<int>& s = sc_.segments[n].sub_segments;
+      return s.empty() ? 0 : *std::max_element(s.begin(), s.end());
+    };
+    std::stable_sort(by_length.begin(), by_length.end(), [&](size_t a, size_t b) { return longest(a) > longest(b); });
+    CandidateRunner::PoolPart part;
+    part.runner = runner_;
+    for (size_t n : by_length)
+      for (int c = first_column_[n]; c < first_column_[n + 1]; ++c) {
+        const std::vector<Task> t = Advance(columns_[c]);
+        part.initial.insert(part.initial.end(), t.begin(), t.end());
+      }
+    part.run = [this](const Task& first, bool together, const TaskFeed& feed, const RunWatch& watch) {
+      RunSegmentPvs(sc_, *runner_, opt_, first, together, feed, res_.segments, watch);
+    };
+    part.key = [this](const Task& t) { return SegmentBuild(sc_, res_.segments, t); };
+    part.next = [this](const Task& t) {
+      Column& c = ColumnOf(t);
+      return --c.pending == 0 ? Advance(c) : std::vector<Task>{};
+    };
+    part.progress = progress_.get();
+    part.finished = &finished_;
+    part.ended = [this] { progress_->Done(total_); };  // what pruning left out is decided without it
+    return part;
+  }
+
+  // D1 .. d* from the records (after the pool).
+  MotionResult Finish() {
+    for (SegmentResult& seg : res_.segments) {
+      int done = 0;
+      for (const PvRecord& pv : seg.pvs) done += pv.done;
+      seg.simulated = done - seg.restored;
+    }
+    progress_->Done(total_);  // printed again only where its part had no task or did not end
+    Decide(sc_, res_);
+    return std::move(res_);
+  }
+
+ private:
   struct Column {
     int n = 0, j = 0, k = 0;
     int round = -1;   // the round being run
     int pending = 0;  // its tasks not finished yet
   };
-  std::vector<Column> columns;
-  std::vector<int> first_column(res.segments.size() + 1, 0);
-  for (size_t n = 0; n < res.segments.size(); ++n) {
-    first_column[n] = static_cast<int>(columns.size());
-    for (int j = 0; j < res.segments[n].num_a; ++j)
-      for (int k = 0; k < res.segments[n].num_b; ++k) columns.push_back({static_cast<int>(n), j, k});
-  }
-  first_column.back() = static_cast<int>(columns.size());
-  auto column_of = [&](const Task& t) -> Column& {
-    const SegmentResult& seg = res.segments[t.first];
+  Column& ColumnOf(const Task& t) {
+    const SegmentResult& seg = res_.segments[t.first];
     const int jk = static_cast<int>(t.second % (seg.num_a * seg.num_b));
-    return columns[first_column[t.first] + jk];
-  };
+    return columns_[first_column_[t.first] + jk];
+  }
   // The column's next round with candidates (none: the column is decided).
-  auto advance = [&](Column& c) {
+  std::vector<Task> Advance(Column& c) {
     std::vector<Task> tasks;
-    const SegmentResult& seg = res.segments[c.n];
-    while (tasks.empty() && ++c.round < rounds) {
+    const SegmentResult& seg = res_.segments[c.n];
+    while (tasks.empty() && ++c.round < rounds_) {
       std::vector<char> failed(seg.pvs.size(), 0), wanted(seg.pvs.size(), 0);
       for (int i = 0; i < seg.num_s; ++i) {
         const int idx = seg.Index(i, c.j, c.k);
-        failed[idx] = Fails(seg.pvs[idx], sc.thresholds);
+        failed[idx] = Fails(seg.pvs[idx], sc_.thresholds);
         wanted[idx] = !seg.pvs[idx].done;
       }
-      for (int idx : RoundCandidates(seg, failed, wanted, sc.robustness, opt.exhaustive ? -1 : c.round))
+      for (int idx : RoundCandidates(seg, failed, wanted, sc_.robustness, opt_.exhaustive ? -1 : c.round))
         tasks.emplace_back(c.n, idx);
     }
     c.pending = static_cast<int>(tasks.size());
     return tasks;
-  };
-  // The segments of the longest cables first (the costliest PVs, whose start states may take the
-  // damped dynamics against the arm), so that the threads end on the short ones together: in the
-  // default study C4 before C3 took 4.13-4.14 s instead of 4.33-4.53 on two threads. Only the
-  // order of the work changes, never a record.
-  std::vector<size_t> by_length(res.segments.size());
-  for (size_t n = 0; n < by_length.size(); ++n) by_length[n] = n;
-  auto longest = [&](size_t n) {
-    const std::vector<int>& s = sc.segments[n].sub_segments;
-    return s.empty() ? 0 : *std::max_element(s.begin(), s.end());
-  };
-  std::stable_sort(by_length.begin(), by_length.end(), [&](size_t a, size_t b) { return longest(a) > longest(b); });
-  std::vector<Task> initial;
-  for (size_t n : by_length)
-    for (int c = first_column[n]; c < first_column[n + 1]; ++c) {
-      const std::vector<Task> t = advance(columns[c]);
-      initial.insert(initial.end(), t.begin(), t.end());
-    }
-  runner.Pool(
-      initial,
-      [&](const Task& first, bool together, const TaskFeed& feed, const RunWatch& watch) {
-        RunSegmentPvs(sc, runner, opt, first, together, feed, res.segments, watch);
-      },
-      [&](const Task& t) { return SegmentBuild(sc, res.segments, t); },
-      [&](const Task& t) {
-        Column& c = column_of(t);
-        return --c.pending == 0 ? advance(c) : std::vector<Task>{};
-      },
-      progress, finished);
-  for (SegmentResult& seg : res.segments) {
-    int done = 0;
-    for (const PvRecord& pv : seg.pvs) done += pv.done;
-    seg.simulated = done - seg.restored;
   }
-  progress.Done(total);  // what pruning left out is decided without it
-  Decide(sc, res);
-  return res;
+
+  const Scenario& sc_;
+  const OptimizeOptions& opt_;
+  const int rounds_;
+  MotionResult res_;
+  std::unique_ptr<CandidateRunner> owned_;
+  CandidateRunner* runner_ = nullptr;
+  long long total_ = 0, finished_ = 0;
+  std::unique_ptr<Progress> progress_;
+  std::vector<Column> columns_;
+  std::vector<int> first_column_;
+};
+
+}  // namespace
+
+std::vector<MotionResult> OptimizeMotions(const Scenario& sc, const std::vector<const Motion*>& motions,
+                                          const OptimizeOptions& opt) {
+  const int nm = static_cast<int>(motions.size());
+  for (int m = 0; m < nm; ++m)
+    for (int o = 0; o < m; ++o)
+      if (motions[o]->name == motions[m]->name)
+        throw std::invalid_argument("OptimizeMotions: motions " + std::to_string(o) + " and " + std::to_string(m) +
+                                    " are both named '" + motions[m]->name + "' (a name is a motion's checkpoints)");
+  std::vector<std::unique_ptr<MotionRounds>> work(nm);
+  // Made on the study's threads (each reads and rewrites its motion's checkpoints and forms the
+  // links' poses over its motion).
+  std::vector<std::exception_ptr> setup_error(nm);
+#pragma omp parallel for num_threads(Threads(opt)) schedule(dynamic)
+  for (int m = 0; m < nm; ++m) try {
+      work[m] = std::make_unique<MotionRounds>(sc, *motions[m], opt);
+    } catch (...) {
+      setup_error[m] = std::current_exception();
+    }
+  for (const std::exception_ptr& e : setup_error)
+    if (e) std::rethrow_exception(e);
+  if (nm > 0) PrepareStartCache(opt, work.front()->segments());
+  std::vector<CandidateRunner::PoolPart> parts;
+  for (const auto& w : work) parts.push_back(w->Part());
+  CandidateRunner::RunPool(parts);
+  std::vector<MotionResult> out;
+  for (const auto& w : work) out.push_back(w->Finish());
+  return out;
+}
+
+MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt) {
+  return std::move(OptimizeMotions(sc, {&motion}, opt).front());
 }
 
 ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, const std::vector<Motion>& motions,

@@ -9,6 +9,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <mutex>
 #include <optional>
 #include <set>
 #include <string>
@@ -78,9 +79,18 @@ struct MotionResult {
 };
 
 // Start states by segment and PV index, shared by the motions of one run: motions that start at
-// the same Theta(0) settle each PV once (sim/cable_run.h, StartState).
+// the same Theta(0) settle each PV once (sim/cable_run.h, StartState). Motions run side by side
+// (OptimizeMotions) may run one PV at once: a run claims its PV's slot and is the only one to read
+// or write it until it releases it; the other runs that PV without (the same record either way).
 struct StartStateCache {
   std::vector<std::vector<StartState>> segments;
+  std::vector<std::vector<char>> held;  // by segment and PV index: a run holds the slot
+  // The slot, now held by the caller, or null if another run holds it. Thread-safe.
+  StartState* Claim(int segment, int64_t index);
+  void Release(int segment, int64_t index);
+
+ private:
+  std::mutex mu_;
 };
 
 // The segment pipeline's per-motion set-up, made once in a study and shared by OptimizeMotion and
@@ -196,6 +206,13 @@ void JoinSegments(const std::vector<SegmentResult>& segs, const std::vector<int>
 // 2R+1 rounds and a PV is skipped once every D2 window (Eq. 4) holding it has a failure. With a checkpoint folder, finished
 // PVs are appended there as they finish and read back on the next run with the same scenario.
 MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt);
+// OptimizeMotion for several motions at once, their PVs in one pool: a motion's last rounds (few
+// PVs, each round of a column waiting on the one before) run beside the next motion's first, so
+// that no thread idles between motions. The results, in the motions' order, are OptimizeMotion's
+// for each (the same records, bit for bit). Motions of one name (one motion's checkpoints) are
+// refused (std::invalid_argument).
+std::vector<MotionResult> OptimizeMotions(const Scenario& sc, const std::vector<const Motion*>& motions,
+                                          const OptimizeOptions& opt);
 
 // Runs D0..d* for a program over its motions (`motions`: built from the program's motions, in its
 // order), sharing the per-motion checkpoints of OptimizeMotion. A PV that failed in one motion is

@@ -69,9 +69,13 @@ StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions 
     if (it == res.built.end()) it = res.built.emplace(m, sc.BuildMotion(*spec)).first;
     return it->second;
   };
-  for (const MotionSpec* spec : plan.motions)
-    res.motions.push_back(plan.whole_cable ? OptimizeWholeCable(sc, motion(spec), opt)
-                                           : OptimizeMotion(sc, motion(spec), opt));
+  if (plan.whole_cable) {
+    for (const MotionSpec* spec : plan.motions) res.motions.push_back(OptimizeWholeCable(sc, motion(spec), opt));
+  } else {
+    std::vector<const Motion*> built;
+    for (const MotionSpec* spec : plan.motions) built.push_back(&motion(spec));
+    res.motions = OptimizeMotions(sc, built, opt);  // the motions' PVs in one pool
+  }
   for (const ProgramSpec* p : plan.programs) {
     std::vector<Motion> members;
     std::vector<const MotionResult*> own;

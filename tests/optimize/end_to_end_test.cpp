@@ -300,6 +300,47 @@ TEST(EndToEnd, SharedStartStatesChangeNoResult) {
   EXPECT_EQ(records(OptimizeMotion(sc, moved, shared)), records(OptimizeMotion(sc, moved, alone)));
 }
 
+TEST(EndToEnd, MotionsInOnePoolGiveTheRecordsOfEachMotionAlone) {
+  // The cut-down scenario's two motions and the first from another Theta(0), in one pool
+  // (OptimizeMotions, sharing start states: the moved motion's claims overwrite the slots the first
+  // filled, and the motions' PVs run side by side on two threads), pruned and exhaustive, lanes 4
+  // and 1: each motion's records and counts as OptimizeMotion gives them alone, without a cache.
+  const Scenario sc = LoadScenario(kMini);
+  std::vector<Motion> motions;
+  for (const MotionSpec& m : sc.motions) motions.push_back(sc.BuildMotion(m));
+  ASSERT_GE(motions.size(), 2u);
+  Motion moved = motions.front();
+  moved.name = "moved";
+  for (auto& q : moved.q) q[0] += 0.01;
+  motions.push_back(moved);
+  std::vector<const Motion*> all;
+  for (const Motion& m : motions) all.push_back(&m);
+  for (const bool exhaustive : {false, true})
+    for (const int lanes : {kBatchLanes, 1}) {
+      const std::string what = std::string(exhaustive ? "exhaustive" : "pruned") + ", lanes " + std::to_string(lanes);
+      OptimizeOptions alone = Quiet(2);
+      alone.exhaustive = exhaustive;
+      alone.lanes = lanes;
+      StartStateCache cache;
+      OptimizeOptions pooled = alone;
+      pooled.start_cache = &cache;
+      const std::vector<MotionResult> together = OptimizeMotions(sc, all, pooled);
+      ASSERT_EQ(together.size(), motions.size());
+      for (size_t m = 0; m < motions.size(); ++m) {
+        const MotionResult own = OptimizeMotion(sc, motions[m], alone);
+        EXPECT_EQ(together[m].name, motions[m].name);
+        EXPECT_EQ(PvsCsv(sc, together[m]), PvsCsv(sc, own)) << what << ", " << motions[m].name;
+        for (size_t n = 0; n < own.segments.size(); ++n)
+          EXPECT_EQ(together[m].segments[n].simulated, own.segments[n].simulated) << what << ", " << motions[m].name;
+        EXPECT_EQ(together[m].d3, own.d3) << what;
+      }
+      for (const auto& held : cache.held)
+        for (const char h : held) EXPECT_EQ(h, 0) << what << ": a start state left held";
+    }
+  // Two motions of one name would share their checkpoints: refused.
+  EXPECT_THROW(OptimizeMotions(sc, {all[0], all[0]}, Quiet(2)), std::invalid_argument);
+}
+
 }  // namespace
 }  // namespace cablepath
 

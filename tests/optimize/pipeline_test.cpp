@@ -36,6 +36,18 @@ TEST(Conditions, Eq3WithThePapersThresholds) {
   EXPECT_EQ(why, "too_short");
 }
 
+TEST(StartStateCache, ASlotIsHeldByOneRunAtATime) {
+  StartStateCache cache;
+  cache.segments.assign(2, std::vector<StartState>(3));
+  cache.held.assign(2, std::vector<char>(3, 0));
+  StartState* a = cache.Claim(1, 2);
+  ASSERT_EQ(a, &cache.segments[1][2]);
+  EXPECT_EQ(cache.Claim(1, 2), nullptr);                // held: the second run goes without
+  EXPECT_EQ(cache.Claim(0, 2), &cache.segments[0][2]);  // another slot is free
+  cache.Release(1, 2);
+  EXPECT_EQ(cache.Claim(1, 2), a);  // free again
+}
+
 TEST(Robustness, Eqs4And5NeighboursAndBorder) {
   // One guide pair, I = 7 lengths, R = 2. D1 = {1, 2, 3, 4, 5} (0-based): only i = 3 has all of
   // i-2..i+2 in D1; i = 2 would need i = 0; borders i < 2 and i > 4 are never in D2.
