@@ -430,10 +430,10 @@ int Threads(const OptimizeOptions& opt) { return opt.threads > 0 ? opt.threads :
 // and its PV index there.
 using Task = std::pair<int, int64_t>;
 
-// CandidateRunner::Pool's `next` for a batch whose tasks make no other ready.
+// CandidateRunner::RunPool's `next` for a batch whose tasks make no other ready.
 const auto kNoSuccessors = [](const Task&) { return std::vector<Task>{}; };
 
-// What a run of CandidateRunner::Pool works through after its first task: next(task) takes the
+// What a run of CandidateRunner::RunPool works through after its first task: next(task) takes the
 // next queued task of the first's key (false: none for now), and done(task, record) is told of
 // each task's record (stored by the run) as soon as it is made.
 struct TaskFeed {
@@ -461,6 +461,10 @@ class CandidateRunner {
   }
 
   const PvJournal& journal() const { return journal_; }
+  // Whether `m` is the motion it runs over (its name, step and samples).
+  bool SameMotion(const Motion& m) const {
+    return &m == &motion_ || (m.name == motion_.name && m.dt == motion_.dt && m.q == motion_.q);
+  }
 
   // One cable through `guides` over the motion, with the injected faults of docs/RELIABILITY.md:
   // a crash (abort) inside the named PV, a hang, or every contact query of the named PV failing.
@@ -584,8 +588,9 @@ class CandidateRunner {
   // runner's journal; journal appends and progress are serialised, and neither affects any result.
   // The suspects of a crashed worker (opt.isolate) go ahead of their part's queue and each runs
   // alone (after the running tasks end, before any other starts: a run takes no more tasks while a
-  // suspect is at its part's head). After the last task, throws the first failed checkpoint write
-  // (no task starts after it, in any part: those have no record).
+  // suspect is at the head of the first part with tasks queued). After the last task, throws the
+  // failed checkpoint write of the first part (in their order) that had one (no task starts after a
+  // failed write, in any part: those have no record).
   static void RunPool(std::vector<PoolPart>& parts) {
     constexpr size_t kLookAhead = 512;
     if (parts.empty()) return;
@@ -629,6 +634,13 @@ class CandidateRunner {
       q.pending += static_cast<long long>(tasks.size());
     };
     for (size_t p = 0; p < np; ++p) push(p, parts[p].initial);
+    // Under mu: whether the first part with tasks queued has a suspect at its head (it waits for
+    // the running tasks to end, and no run takes more meanwhile).
+    auto suspect_waits = [&] {
+      for (size_t p = 0; p < np; ++p)
+        if (!queues[p].tasks.empty()) return suspect(p, queues[p].tasks.front());
+      return false;
+    };
     // Under mu: the task to take (its part and place; `alone`: a suspect), or 0 to wait, -1 to end.
     auto choose = [&](size_t* part, std::deque<Task>::iterator* it, bool* alone) {
       size_t first = 0;
@@ -692,7 +704,7 @@ class CandidateRunner {
 #pragma omp critical(cablepath_checkpoint)
         {
           journal.Begin(first.first, first.second);
-          failed = journal.failed();
+          failed = stopped();  // any part's: a failed write stops every part
         }
         if (!failed) {
           given.assign(1, first);
@@ -708,8 +720,7 @@ class CandidateRunner {
             {
               std::lock_guard<std::mutex> lock(mu);
               Queue& q = queues[p];
-              if (exclusive || q.changes == looked || (!q.tasks.empty() && suspect(p, q.tasks.front())) || stopped())
-                return false;
+              if (exclusive || q.changes == looked || suspect_waits() || stopped()) return false;
               const auto it = find_queued(p, [&](const Task& c) { return part.key(c) == k && !suspect(p, c); });
               if (it == q.tasks.end()) {
                 looked = q.changes;
@@ -722,7 +733,7 @@ class CandidateRunner {
 #pragma omp critical(cablepath_checkpoint)
             {
               journal.Begin(t.first, t.second);
-              begin_failed = journal.failed();
+              begin_failed = stopped();
             }
             if (begin_failed) {
               ended = true;  // the study stops: no task is started after it
@@ -737,12 +748,17 @@ class CandidateRunner {
               journal.Finish(t.first, t.second, rec);
               if (part.progress != nullptr) part.progress->Done(++*part.finished);
             }
+            bool part_ended = false;
             {
               std::lock_guard<std::mutex> lock(mu);
               if (!stopped()) push(p, part.next(t));
-              if (--queues[p].pending == 0 && queues[p].tasks.empty() && part.ended) part.ended();
+              part_ended = --queues[p].pending == 0 && queues[p].tasks.empty() && part.ended;
             }
             cv.notify_all();
+            if (part_ended) {
+#pragma omp critical(cablepath_checkpoint)
+              part.ended();  // with the progress lines
+            }
           };
           WatchPvBegin(watched, first.second, 1);
           part.run(first, k >= 0, feed, watch);
@@ -796,29 +812,28 @@ MotionSetups::~MotionSetups() = default;
 
 namespace {
 
-// The segment runner of `motion`: the one opt.setups holds (made by an earlier call of the study:
-// *reused set), else a new one, kept in opt.setups when given and in `owned` otherwise. May run
-// on several threads at once for different motions.
+// The segment runner of `motion`: the one opt.setups holds for a motion of its name and samples
+// (made by an earlier call of the study), else a new one, kept in opt.setups with `keep` (the
+// motion then outlives the cache: OptimizeMotions') and in `owned` otherwise (OptimizeProgram's,
+// over copies of the motions). A runner's checkpoint journal holds every record it was given
+// (Checkpoint::finished), so a reused one restores them as a reopened file would. May run on
+// several threads at once for different motions.
 CandidateRunner& SegmentRunner(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt,
                                const std::shared_ptr<const CollisionWorld>& world,
-                               std::unique_ptr<CandidateRunner>& owned, bool* reused) {
-  *reused = false;
-  if (opt.setups == nullptr) {
-    owned = std::make_unique<CandidateRunner>(sc, motion, false, opt, world);
-    return *owned;
-  }
-  MotionSetups::Impl& setups = opt.setups->impl();
-  {
+                               std::unique_ptr<CandidateRunner>& owned, bool keep) {
+  if (opt.setups != nullptr) {
+    MotionSetups::Impl& setups = opt.setups->impl();
     std::lock_guard<std::mutex> lock(setups.mu);
     const auto it = setups.runners.find(motion.name);
-    if (it != setups.runners.end()) {
-      *reused = true;
-      return *it->second;
-    }
+    if (it != setups.runners.end() && it->second->SameMotion(motion)) return *it->second;
   }
-  auto made = std::make_unique<CandidateRunner>(sc, motion, false, opt, world);  // outside the lock
+  owned = std::make_unique<CandidateRunner>(sc, motion, false, opt, world);  // outside the lock
+  if (!keep || opt.setups == nullptr) return *owned;
+  MotionSetups::Impl& setups = opt.setups->impl();
   std::lock_guard<std::mutex> lock(setups.mu);
-  return *setups.runners.emplace(motion.name, std::move(made)).first->second;
+  CandidateRunner& made = *owned;
+  setups.runners[motion.name] = std::move(owned);
+  return made;
 }
 
 // Every segment's D0 (Eq. 2), no PV simulated yet, then the records its checkpoint holds.
@@ -853,16 +868,18 @@ std::vector<SegmentResult> NewSegments(const Scenario& sc, const PvJournal& jour
 }
 
 void PrepareStartCache(const OptimizeOptions& opt, const std::vector<SegmentResult>& segs) {
-  if (opt.start_cache == nullptr || !opt.start_cache->segments.empty()) return;
-  opt.start_cache->segments.resize(segs.size());
-  opt.start_cache->held.resize(segs.size());
-  for (size_t n = 0; n < segs.size(); ++n) {
-    opt.start_cache->segments[n].resize(segs[n].pvs.size());
-    opt.start_cache->held[n].assign(segs[n].pvs.size(), 0);
+  if (opt.start_cache == nullptr) return;
+  StartStateCache& c = *opt.start_cache;
+  if (c.segments.empty()) {
+    c.segments.resize(segs.size());
+    for (size_t n = 0; n < segs.size(); ++n) c.segments[n].resize(segs[n].pvs.size());
   }
+  // A slot's claim, one per slot, however the slots were made (none held: before any pool).
+  c.held.resize(c.segments.size());
+  for (size_t n = 0; n < c.segments.size(); ++n) c.held[n].resize(c.segments[n].size(), 0);
 }
 
-// Which segment PVs are of one cable build (CandidateRunner::Pool's key): those of one segment
+// Which segment PVs are of one cable build (CandidateRunner::RunPool's key): those of one segment
 // with the same number of sub-segments.
 int64_t SegmentBuild(const Scenario& sc, const std::vector<SegmentResult>& segs, const Task& t) {
   const PvRecord& pv = segs[t.first].pvs[t.second];
@@ -872,7 +889,7 @@ int64_t SegmentBuild(const Scenario& sc, const std::vector<SegmentResult>& segs,
 
 // Simulates the PV `first` of a segment build (SegmentBuild; each segment alone between its two
 // guides) into its record in `segs`, with `together` stepped with more of that build from
-// `feed` (CandidateRunner::Pool's run).
+// `feed` (CandidateRunner::RunPool's run).
 void RunSegmentPvs(const Scenario& sc, const CandidateRunner& runner, const OptimizeOptions& opt, const Task& first,
                    bool together, const TaskFeed& feed, std::vector<SegmentResult>& segs, const RunWatch& watch) {
   const int n = first.first;
@@ -884,8 +901,12 @@ void RunSegmentPvs(const Scenario& sc, const CandidateRunner& runner, const Opti
   std::vector<int64_t> held;
   auto job_of = [&](const Task& t) {
     const PvRecord& pv = segs[n].pvs[t.second];
-    StartState* start = opt.start_cache ? opt.start_cache->Claim(n, t.second) : nullptr;
-    if (start != nullptr) held.push_back(t.second);
+    StartState* start = nullptr;
+    if (opt.start_cache != nullptr) {
+      held.push_back(t.second);  // before the claim: nothing is held that the list does not name
+      start = opt.start_cache->Claim(n, t.second);
+      if (start == nullptr) held.pop_back();
+    }
     return CableJob{{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},
                      {gb.name, gb.link_index, gb.candidates[pv.config_b].ToPose()}},
                     start};
@@ -1008,9 +1029,8 @@ class MotionRounds {
   MotionRounds(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt)
       : sc_(sc), opt_(opt), rounds_(opt.exhaustive ? 1 : 2 * sc.robustness + 1) {
     res_.name = motion.name;
-    bool reused = false;
     runner_ = &SegmentRunner(sc, motion, opt, std::make_shared<const CollisionWorld>(sc.robot.get(), sc.fixtures),
-                             owned_, &reused);
+                             owned_, true);
     res_.segments = NewSegments(sc, runner_->journal());
     for (const SegmentResult& seg : res_.segments) {
       total_ += seg.d0;
@@ -1175,8 +1195,7 @@ ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, co
   std::vector<std::exception_ptr> setup_error(nm);
 #pragma omp parallel for num_threads(Threads(opt)) schedule(dynamic)
   for (int m = 0; m < nm; ++m) try {
-      bool reused = false;
-      runners[m] = &SegmentRunner(sc, motions[m], opt, world, owned[m], &reused);
+      runners[m] = &SegmentRunner(sc, motions[m], opt, world, owned[m], false);
       segs[m] = NewSegments(sc, runners[m]->journal());
       if (own.empty() || own[m] == nullptr) continue;
       for (int n = 0; n < nseg; ++n) {
@@ -1186,9 +1205,6 @@ ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, co
           if (!o.done || s.pvs[idx].done) continue;
           s.pvs[idx].run = o.run;
           s.pvs[idx].done = true;
-          // A reused runner's checkpoint holds the records its motion journaled after it was read:
-          // counted as restored, as a reopened checkpoint gives them.
-          if (reused && runners[m]->journal().on()) ++s.restored;
         }
       }
     } catch (...) {

@@ -93,12 +93,13 @@ struct StartStateCache {
   std::mutex mu_;
 };
 
-// The segment pipeline's per-motion set-up, made once in a study and shared by OptimizeMotion and
-// the programs (OptimizeProgram) that follow it: each motion's links' poses over the motion and its
+// The segment pipeline's per-motion set-up, made once in a study by OptimizeMotion(s) and used by
+// the programs (OptimizeProgram) that follow: each motion's links' poses over the motion and its
 // open checkpoints (reopening them read, checked and rewrote every record a second time: 0.18 s
 // of a 4.2 s default study on two threads). Opaque; not copyable. A motion's set-up keeps the
-// options of the call that made it, and the motion it was made for (by reference): one study, one
-// OptimizeOptions, its motions alive for the cache's life (RunStudy).
+// options of the call that made it, and the motion it was made for (by reference): the motions
+// given to OptimizeMotion(s) must outlive the cache (RunStudy's do); a program reuses a set-up only
+// for a motion of the same name and samples, and never adds one.
 class MotionSetups {
  public:
   MotionSetups();

@@ -324,7 +324,32 @@ TEST(EndToEnd, MotionsInOnePoolGiveTheRecordsOfEachMotionAlone) {
       StartStateCache cache;
       OptimizeOptions pooled = alone;
       pooled.start_cache = &cache;
+      // Every third PV's slot held from outside, as by another run: those PVs run without it,
+      // their records unchanged, and the slots are never touched.
+      std::vector<std::pair<int, int64_t>> outside;
+      {
+        std::vector<SegmentResult> shape;
+        for (const SegmentSpec& spec : sc.segments) {
+          SegmentResult seg;
+          seg.pvs.resize(spec.sub_segments.size() * sc.guides[spec.from].candidates.size() *
+                         sc.guides[spec.to].candidates.size());
+          shape.push_back(seg);
+        }
+        cache.segments.resize(shape.size());
+        for (size_t n = 0; n < shape.size(); ++n) cache.segments[n].resize(shape[n].pvs.size());
+        cache.held.resize(shape.size());
+        for (size_t n = 0; n < shape.size(); ++n) cache.held[n].assign(shape[n].pvs.size(), 0);
+        for (size_t n = 0; n < shape.size(); ++n)
+          for (int64_t i = 0; i < static_cast<int64_t>(shape[n].pvs.size()); i += 3) {
+            ASSERT_NE(cache.Claim(static_cast<int>(n), i), nullptr);
+            outside.emplace_back(static_cast<int>(n), i);
+          }
+      }
       const std::vector<MotionResult> together = OptimizeMotions(sc, all, pooled);
+      for (const auto& [n, i] : outside) {
+        EXPECT_FALSE(cache.segments[n][i].valid) << what << ": slot " << n << ":" << i << " was written";
+        cache.Release(n, i);
+      }
       ASSERT_EQ(together.size(), motions.size());
       for (size_t m = 0; m < motions.size(); ++m) {
         const MotionResult own = OptimizeMotion(sc, motions[m], alone);

@@ -163,6 +163,21 @@ TEST(Report, PvsCsvRowPerPvWithEveryColumn) {
   const std::string text2 = Read(path);
   fs::remove(path);
   EXPECT_NE(text2.find("\nm1,C1,0,10,50,GA,0,GB,0,not_simulated,none,,,,,,,,,,,,,0,0,\n"), std::string::npos) << text2;
+  // Values at the edges: NaN (JSON's null, as everywhere), -0, -inf, a negative index, and a
+  // message of commas, quotes, newlines and a carriage return.
+  MotionResult edges = TinyResult(false);
+  RunRecord& e = edges.segments[0].pvs[1].run;
+  e.max_impulse = {NAN, -0.0, -7};
+  e.max_stretch = {-INFINITY, 1e-300, 2147483647};
+  e.min_curvature = {-0.0, NAN, 0};
+  e.settle_iterations = -3;
+  e.settle_residual = -0.0;
+  e.message = ",\"a\"\n\rb,";
+  const std::string edge_text = PvsCsv(sc, {edges});
+  EXPECT_NE(edge_text.find("\nm1,C1,1,12,60,GA,0,GB,0,ok,none,0,null,-0,-7,-1e999,1e-300,2147483647,-0,null,0,-3,-0,1,"
+                           "1,  a  \rb \n"),
+            std::string::npos)
+      << edge_text;
 }
 
 TEST(Report, PvsCsvMotionsFormattedOnThreadsJoinInOrder) {
