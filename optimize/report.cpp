@@ -21,9 +21,10 @@ constexpr double kRad = 180.0 / M_PI;
 std::string Num(double v) {
   if (std::isinf(v)) return v > 0 ? "1e999" : "-1e999";  // JSON has no infinity
   if (std::isnan(v)) return "null";
+  // printf's "%.10g", as std::to_chars gives it (the standard's definition; several times faster
+  // than snprintf, which took most of pvs.csv's 20 ms).
   char b[40];
-  std::snprintf(b, sizeof b, "%.10g", v);
-  return b;
+  return std::string(b, std::to_chars(b, b + sizeof b, v, std::chars_format::general, 10).ptr);
 }
 
 std::string Quote(const std::string& s) {

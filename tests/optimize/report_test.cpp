@@ -3,9 +3,13 @@
 // atomic write.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <random>
 #include <sstream>
 
 #include "optimize/report.h"
@@ -203,6 +207,40 @@ TEST(Report, PvsCsvMotionsFormattedOnThreadsJoinInOrder) {
     joined += alone.substr(header.size());
   }
   EXPECT_EQ(joined, one);
+}
+
+TEST(Report, NumbersAreWrittenAsPrintfsTenDigits) {
+  // Every number of the outputs is printf's "%.10g" (ten significant digits): here 4000
+  // doubles, random bit patterns (every magnitude, subnormals, -0) and decimals of the kind a
+  // study writes, each as a PV's impulse in pvs.csv against snprintf's text.
+  const Scenario sc = Tiny();
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> decimal(-1e3, 1e3);
+  std::vector<double> values = {0.0, -0.0, 5e-324, 1.7976931348623157e308, 9999999999.5, 0.1, 1.0 / 3.0};
+  while (values.size() < 4000) {
+    const uint64_t bits = rng();
+    double v;
+    std::memcpy(&v, &bits, sizeof v);
+    if (std::isfinite(v)) values.push_back(v);
+    values.push_back(std::round(decimal(rng) * 1e6) / 1e6);
+  }
+  MotionResult r = TinyResult(false);
+  SegmentResult& seg = r.segments[0];
+  seg.pvs.assign(values.size(), seg.pvs[1]);
+  for (size_t i = 0; i < values.size(); ++i) seg.pvs[i].run.max_impulse.value = values[i];
+  std::stringstream csv(PvsCsv(sc, {r}));
+  std::string line;
+  std::getline(csv, line);  // the header
+  for (size_t i = 0; i < values.size(); ++i) {
+    ASSERT_TRUE(std::getline(csv, line));
+    std::vector<std::string> cells;
+    std::stringstream row(line);
+    for (std::string c; std::getline(row, c, ',');) cells.push_back(c);
+    ASSERT_GT(cells.size(), 12u) << line;
+    char expected[40];
+    std::snprintf(expected, sizeof expected, "%.10g", values[i]);
+    EXPECT_EQ(cells[12], expected) << "value " << i;
+  }
 }
 
 TEST(Report, PvsCsvWholeCableRowsJoinSegmentsAndConfigurations) {
