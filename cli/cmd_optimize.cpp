@@ -128,7 +128,7 @@ int Study(const Scenario& sc, const StudyPlan& plan, const std::string& scenario
   auto motion = [&](const MotionSpec* spec) -> const Motion& {
     return study_result.built.at(static_cast<int>(spec - sc.motions.data()));
   };
-  WriteResults(out, sc, results, program_results, opt.threads);
+  WriteResults(out, sc, results, program_results);
   PrintSummary(std::cout, sc, results, program_results);
   std::cout << "wrote " << out << "/result.json, " << out << "/pvs.csv and " << out << "/programs.csv\n";
   if (no_view) return 0;

@@ -1,7 +1,5 @@
 #include "optimize/report.h"
 
-#include <omp.h>
-
 #include <algorithm>
 #include <charconv>
 #include <cmath>
@@ -169,13 +167,13 @@ void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<
 }
 
 void WriteResults(const std::string& dir, const Scenario& sc, const std::vector<MotionResult>& results,
-                  const std::vector<ProgramResult>& programs, int threads) {
-  WriteResults(dir, ResultFiles(sc, results, programs, threads));
+                  const std::vector<ProgramResult>& programs) {
+  WriteResults(dir, ResultFiles(sc, results, programs));
 }
 
 ResultTexts ResultFiles(const Scenario& sc, const std::vector<MotionResult>& results,
-                        const std::vector<ProgramResult>& programs, int threads) {
-  return {ResultJson(sc, results, programs), PvsCsv(sc, results, threads), ProgramsCsv(sc, programs)};
+                        const std::vector<ProgramResult>& programs) {
+  return {ResultJson(sc, results, programs), PvsCsv(sc, results), ProgramsCsv(sc, programs)};
 }
 
 void WriteResults(const std::string& dir, const ResultTexts& t) {
@@ -220,8 +218,8 @@ std::string ProgramsCsv(const Scenario& sc, const std::vector<ProgramResult>& pr
 
 namespace {
 
-// pvs.csv's rows of one motion, appended to `o` (std::string appends: the stream's formatting
-// of 57 k rows took 57 ms of the default study's serial end).
+// pvs.csv's rows of one motion, appended to `o` (std::string appends and std::to_chars: the
+// stream's formatting of the default study's 57 k rows took 57 ms of its serial end, this 15).
 void AppendPvRows(std::string& o, const Scenario& sc, const MotionResult& r) {
   auto add = [&o](auto integer) {
     char b[24];
@@ -303,19 +301,13 @@ void AppendPvRows(std::string& o, const Scenario& sc, const MotionResult& r) {
 
 }  // namespace
 
-std::string PvsCsv(const Scenario& sc, const std::vector<MotionResult>& results, int threads) {
-  std::vector<std::string> rows(results.size());  // per motion, formatted on `threads` threads
-#pragma omp parallel for num_threads(threads > 0 ? threads : omp_get_max_threads()) schedule(dynamic)
-  for (size_t m = 0; m < results.size(); ++m) AppendPvRows(rows[m], sc, results[m]);
+std::string PvsCsv(const Scenario& sc, const std::vector<MotionResult>& results) {
   std::string o =
       "motion,segment,index,sub_segments,length_mm,guide_a,config_a,guide_b,config_b,status,violated,"
       "stopped_early,max_impulse_ns,impulse_time_s,impulse_sub_segment,max_stretch_percent,stretch_time_s,"
       "stretch_joint,min_curvature_mm,curvature_time_s,curvature_joint,settle_iterations,settle_residual_n,in_D1,in_D2,"
       "message\n";
-  size_t size = o.size();
-  for (const std::string& r : rows) size += r.size();
-  o.reserve(size);
-  for (const std::string& r : rows) o += r;
+  for (const MotionResult& r : results) AppendPvRows(o, sc, r);
   return o;
 }
 

@@ -106,7 +106,7 @@ ResultTexts Optimize(const Scenario& sc, const std::optional<std::string>& out,
     opt.checkpoint_dir = *out + "/checkpoint";
   }
   const StudyResult r = RunStudy(sc, plan, opt);
-  const ResultTexts texts = ResultFiles(sc, r.motions, r.programs, threads);
+  const ResultTexts texts = ResultFiles(sc, r.motions, r.programs);
   if (out) WriteResults(*out, texts);
   return texts;
 }

@@ -184,9 +184,9 @@ TEST(Report, PvsCsvRowPerPvWithEveryColumn) {
       << edge_text;
 }
 
-TEST(Report, PvsCsvMotionsFormattedOnThreadsJoinInOrder) {
-  // Five motions (one pruned, one a whole cable, names told apart) formatted on 1, 2 and 4
-  // threads: the same text, each motion's rows those it has alone, in the order given.
+TEST(Report, PvsCsvMotionsJoinInOrder) {
+  // Five motions (one pruned, names told apart): each motion's rows those it has alone, in the
+  // order given, under one header.
   const Scenario sc = Tiny();
   std::vector<MotionResult> motions;
   for (int m = 0; m < 5; ++m) {
@@ -195,18 +195,15 @@ TEST(Report, PvsCsvMotionsFormattedOnThreadsJoinInOrder) {
     if (m == 1) r.segments[0].pvs[0].done = false;
     motions.push_back(r);
   }
-  const std::string one = PvsCsv(sc, motions, 1);
-  EXPECT_EQ(PvsCsv(sc, motions, 2), one);
-  EXPECT_EQ(PvsCsv(sc, motions, 4), one);
-  EXPECT_EQ(PvsCsv(sc, motions, 0), one);  // OpenMP's default
-  const std::string header = one.substr(0, one.find('\n') + 1);
+  const std::string all = PvsCsv(sc, motions);
+  const std::string header = all.substr(0, all.find('\n') + 1);
   std::string joined = header;
   for (const MotionResult& r : motions) {
     const std::string alone = PvsCsv(sc, {r});
     ASSERT_EQ(alone.compare(0, header.size(), header), 0);
     joined += alone.substr(header.size());
   }
-  EXPECT_EQ(joined, one);
+  EXPECT_EQ(joined, all);
 }
 
 TEST(Report, NumbersAreWrittenAsPrintfsTenDigits) {
