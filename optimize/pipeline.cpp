@@ -463,7 +463,11 @@ class CandidateRunner {
   const PvJournal& journal() const { return journal_; }
   // Whether `m` is the motion it runs over (its name, step and samples).
   bool SameMotion(const Motion& m) const {
-    return &m == &motion_ || (m.name == motion_.name && m.dt == motion_.dt && m.q == motion_.q);
+    if (&m == &motion_) return true;
+    if (m.name != motion_.name || m.dt != motion_.dt || m.q.size() != motion_.q.size()) return false;
+    for (size_t k = 0; k < m.q.size(); ++k)
+      if (m.q[k].size() != motion_.q[k].size() || m.q[k] != motion_.q[k]) return false;
+    return true;
   }
 
   // One cable through `guides` over the motion, with the injected faults of docs/RELIABILITY.md:
@@ -703,7 +707,7 @@ class CandidateRunner {
         bool failed = false;
 #pragma omp critical(cablepath_checkpoint)
         {
-          journal.Begin(first.first, first.second);
+          if (!stopped()) journal.Begin(first.first, first.second);
           failed = stopped();  // any part's: a failed write stops every part
         }
         if (!failed) {
@@ -732,7 +736,7 @@ class CandidateRunner {
             bool begin_failed = false;
 #pragma omp critical(cablepath_checkpoint)
             {
-              journal.Begin(t.first, t.second);
+              if (!stopped()) journal.Begin(t.first, t.second);
               begin_failed = stopped();
             }
             if (begin_failed) {
@@ -832,7 +836,9 @@ CandidateRunner& SegmentRunner(const Scenario& sc, const Motion& motion, const O
   MotionSetups::Impl& setups = opt.setups->impl();
   std::lock_guard<std::mutex> lock(setups.mu);
   CandidateRunner& made = *owned;
-  setups.runners[motion.name] = std::move(owned);
+  // Kept only where none of its name is (another motion of that name keeps the one made first,
+  // which another call may still run: this one stays the caller's).
+  if (const auto [it, added] = setups.runners.try_emplace(motion.name); added) it->second = std::move(owned);
   return made;
 }
 
@@ -874,7 +880,7 @@ void PrepareStartCache(const OptimizeOptions& opt, const std::vector<SegmentResu
     c.segments.resize(segs.size());
     for (size_t n = 0; n < segs.size(); ++n) c.segments[n].resize(segs[n].pvs.size());
   }
-  // A slot's claim, one per slot, however the slots were made (none held: before any pool).
+  // A slot's claim, one per slot, however the slots were made (claims already made are kept).
   c.held.resize(c.segments.size());
   for (size_t n = 0; n < c.segments.size(); ++n) c.held[n].resize(c.segments[n].size(), 0);
 }

@@ -223,7 +223,8 @@ TEST(Report, NumbersAreWrittenAsPrintfsTenDigits) {
   }
   MotionResult r = TinyResult(false);
   SegmentResult& seg = r.segments[0];
-  seg.pvs.assign(values.size(), seg.pvs[1]);
+  const PvRecord simulated = seg.pvs[1];
+  seg.pvs.assign(values.size(), simulated);
   for (size_t i = 0; i < values.size(); ++i) seg.pvs[i].run.max_impulse.value = values[i];
   std::stringstream csv(PvsCsv(sc, {r}));
   std::string line;
