@@ -1,6 +1,7 @@
 #include "collision/cable_contacts.h"
 
 #include <algorithm>
+#include <mutex>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -78,9 +79,17 @@ struct CableContacts::Impl {
   std::vector<char> moving;                    // attached to a robot link
   std::vector<Box3> aabb;                      // world AABB per obstacle
   std::vector<Vec3> local_centre, local_half;  // obstacle's AABB in its own frame
-  std::vector<char> is_box;                    // boxes get the closed-form distance
-  std::vector<char> is_cylinder;               // cylinders a convex line search
-  std::vector<Vec3> cylinder;                  // (radius, half length, -) of cylinders
+  // The obstacles' local bounds as FCL computed them (CollisionGeometry's aabb_local, aabb_center,
+  // aabb_radius), copied once: the world's geometry is shared by every thread's contacts, and
+  // FCL's CollisionObject constructor recomputes those fields in place (computeLocalAABB, the
+  // radius passing through 0 and its square), so reading them while another thread builds its
+  // objects gave a too-small box now and then, a missed contact and another record.
+  std::vector<fcl::AABBd> fcl_local_aabb;
+  std::vector<fcl::Vector3d> fcl_aabb_center;
+  std::vector<double> fcl_aabb_radius;
+  std::vector<char> is_box;       // boxes get the closed-form distance
+  std::vector<char> is_cylinder;  // cylinders a convex line search
+  std::vector<Vec3> cylinder;     // (radius, half length, -) of cylinders
   double dt = 1e-3;
   fcl::DistanceRequestd distance_request;
   fcl::DistanceResultd distance_result;
@@ -88,10 +97,21 @@ struct CableContacts::Impl {
   fcl::CollisionResultd collision_result;
   Quat q_BG;  // capsule axis (z) onto the body axis (x)
 
+  // The obstacle's pose into its FCL object, and its world box as CollisionObject::computeAABB
+  // forms it (the same operations, on the bounds copied at construction instead of the shared
+  // geometry's; the object's own box is never used by the queries).
   void RefreshAabb(int o) {
-    obstacle_objects[o]->setTransform(ToFcl(X_WG[o]));
-    obstacle_objects[o]->computeAABB();
-    const fcl::AABBd& a = obstacle_objects[o]->getAABB();
+    const fcl::Transform3d t = ToFcl(X_WG[o]);
+    obstacle_objects[o]->setTransform(t);
+    fcl::AABBd a;
+    if (t.linear().isIdentity()) {
+      a = fcl::translate(fcl_local_aabb[o], t.translation());
+    } else {
+      const fcl::Vector3d center = t * fcl_aabb_center[o];
+      const fcl::Vector3d delta = fcl::Vector3d::Constant(fcl_aabb_radius[o]);
+      a.min_ = center - delta;
+      a.max_ = center + delta;
+    }
     aabb[o] = Box3{a.min_, a.max_};
   }
 
@@ -162,9 +182,18 @@ CableContacts::CableContacts(std::shared_ptr<const CollisionWorld> world, const 
   m.axis = std::make_shared<fcl::Capsuled>(kAxisRadius, 2.0 * m.half_length);
   m.axis->computeLocalAABB();
   m.axis_object = std::make_unique<fcl::CollisionObjectd>(m.axis);
-  for (const auto& o : m.world->obstacles()) {
-    m.obstacle_objects.push_back(std::make_unique<fcl::CollisionObjectd>(o.geometry));
-    m.X_WG.push_back(o.X_LG);
+  {
+    // Every thread's contacts over one world rewrite its geometries' local bounds as they make
+    // their FCL objects (above): one at a time, each copying the bounds while it holds the lock.
+    static std::mutex shared_geometry;
+    const std::lock_guard<std::mutex> lock(shared_geometry);
+    for (const auto& o : m.world->obstacles()) {
+      m.obstacle_objects.push_back(std::make_unique<fcl::CollisionObjectd>(o.geometry));
+      m.X_WG.push_back(o.X_LG);
+      m.fcl_local_aabb.push_back(o.geometry->aabb_local);
+      m.fcl_aabb_center.push_back(o.geometry->aabb_center);
+      m.fcl_aabb_radius.push_back(o.geometry->aabb_radius);
+    }
   }
   m.X_WG_prev = m.X_WG;
   for (const auto& o : m.world->obstacles()) {
@@ -177,7 +206,7 @@ CableContacts::CableContacts(std::shared_ptr<const CollisionWorld> world, const 
     } else {
       m.cylinder.push_back(Vec3::Zero());
     }
-    const fcl::AABBd& a = o.geometry->aabb_local;
+    const fcl::AABBd& a = m.fcl_local_aabb[m.local_centre.size()];
     m.local_centre.push_back(0.5 * (a.min_ + a.max_));
     m.local_half.push_back(0.5 * (a.max_ - a.min_));
   }

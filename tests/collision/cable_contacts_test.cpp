@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstring>
 #include <filesystem>
@@ -261,9 +262,8 @@ TEST(Contact, CableDraggedAcrossEdgeDoesNotTunnel) {
   EXPECT_LT(d.state.p[d.cable.BodyOf(18)].z(), top - 0.01);
 }
 
-// A cylinder of radius r along y as a closed triangle mesh (n facets around), centred at c: the
-// cable meets slanted facets and their edges, through FCL's mesh (BVH) path.
-std::shared_ptr<const CollisionWorld> CylinderMeshWorld(double r, double length, int n, const Vec3& c) {
+// A cylinder of radius r along y as a closed triangle mesh (n facets around), centred at its origin.
+std::shared_ptr<const TriangleMesh> CylinderMesh(double r, double length, int n) {
   auto mesh = std::make_shared<TriangleMesh>();
   for (int side = 0; side < 2; ++side)
     for (int k = 0; k < n; ++k) {
@@ -282,10 +282,16 @@ std::shared_ptr<const CollisionWorld> CylinderMeshWorld(double r, double length,
   }
   mesh->aabb_min = Vec3(-r, -0.5 * length, -r);
   mesh->aabb_max = Vec3(r, 0.5 * length, r);
+  return mesh;
+}
+
+// That cylinder as a fixture centred at c: the cable meets slanted facets and their edges,
+// through FCL's mesh (BVH) path.
+std::shared_ptr<const CollisionWorld> CylinderMeshWorld(double r, double length, int n, const Vec3& c) {
   Fixture f;
   f.name = "pipe";
   f.type = GeometryType::kMesh;
-  f.mesh = mesh;
+  f.mesh = CylinderMesh(r, length, n);
   f.X_WF.p = c;
   return std::make_shared<const CollisionWorld>(nullptr, std::vector<Fixture>{f});
 }
@@ -344,6 +350,54 @@ TEST(Determinism, ContactResultsBitIdenticalForOneAndTwoThreads) {
 TEST(Determinism, MeshContactResultsBitIdenticalForOneAndTwoThreads) {
   // A 24-facet pipe of radius 30 mm under the cable's middle, its top at z = 0.
   ExpectDrapedRunsBitIdentical(CylinderMeshWorld(0.03, 0.2, 24, Vec3(0.06, 0, -0.03)));
+}
+
+TEST(Determinism, ContactsMadeOnOtherThreadsLeaveAMovingMeshsBoundsAlone) {
+  // FCL's CollisionObject constructor recomputes its geometry's local bounds in place
+  // (computeLocalAABB: the radius passes through 0 and its square on the way), and a world's
+  // geometry is shared by every thread's contacts. A pipe of 4000 facets (8002 vertices: a long
+  // recomputation) on a robot's link, tilted by a milliradian (so that its world box comes from
+  // that radius) and moved to its pose at every step (SetLinkPoses: its box formed again), under
+  // a draped cable: the planes of 2000 steps on this thread, while another thread keeps making
+  // contacts of its own, are those of contacts made alone.
+  RobotModel robot;
+  robot.name = "pipe_on_a_link";
+  CollisionGeometry pipe;
+  pipe.type = GeometryType::kMesh;
+  pipe.mesh = CylinderMesh(0.03, 0.2, 4000);
+  robot.links.push_back(RobotLink{"base", -1, {pipe}});
+  const auto world = std::make_shared<const CollisionWorld>(&robot, std::vector<Fixture>{});
+  const std::vector<Pose> X_WL{Pose{Vec3(0.06, 0, -0.03), Quat(Eigen::AngleAxisd(1e-3, Vec3::UnitX()))}};
+  Draped d(world, 30, Guide(Vec3(0, 0, 0.04)), Guide(Vec3(0.12, 0, 0.04)));
+  d.contacts.SetLinkPoses(X_WL, 1e-3);
+  d.Run(0.3);
+  auto planes = [&](CableContacts& c) {
+    std::vector<ContactPlane> out;
+    c.SetLinkPoses(X_WL, 1e-3);
+    c.Detect(d.cable.model(), d.state, out);
+    return out;
+  };
+  CableContacts made_alone(world, d.cable, ContactOptions{});
+  const std::vector<ContactPlane> alone = planes(made_alone);
+  ASSERT_FALSE(alone.empty());
+  auto same = [&](const std::vector<ContactPlane>& got) {
+    if (got.size() != alone.size()) return false;
+    for (size_t k = 0; k < got.size(); ++k)
+      if (got[k].body != alone[k].body || got[k].point != alone[k].point || got[k].normal != alone[k].normal ||
+          got[k].r_local != alone[k].r_local)
+        return false;
+    return true;
+  };
+  CableContacts mine(world, d.cable, ContactOptions{});
+  std::atomic<bool> stop{false};
+  std::thread other([&] {
+    while (!stop.load()) CableContacts(world, d.cable, ContactOptions{});
+  });
+  int differ = 0;
+  for (int k = 0; k < 2000; ++k) differ += !same(planes(mine));
+  stop = true;
+  other.join();
+  EXPECT_EQ(differ, 0) << "of 2000 steps";
 }
 
 }  // namespace
