@@ -1,8 +1,8 @@
 #include "collision/cable_contacts.h"
 
 #include <algorithm>
-#include <mutex>
 #include <cmath>
+#include <mutex>
 #include <sstream>
 #include <stdexcept>
 
@@ -81,9 +81,10 @@ struct CableContacts::Impl {
   std::vector<Vec3> local_centre, local_half;  // obstacle's AABB in its own frame
   // The obstacles' local bounds as FCL computed them (CollisionGeometry's aabb_local, aabb_center,
   // aabb_radius), copied once: the world's geometry is shared by every thread's contacts, and
-  // FCL's CollisionObject constructor recomputes those fields in place (computeLocalAABB, the
-  // radius passing through 0 and its square), so reading them while another thread builds its
-  // objects gave a too-small box now and then, a missed contact and another record.
+  // FCL's CollisionObject constructor recomputes those fields in place (computeLocalAABB; for a
+  // mesh the radius passes through 0 and its partial squares), so reading them while another
+  // thread made its objects gave a rotated mesh a too-small box now and then, a missed contact and
+  // another record.
   std::vector<fcl::AABBd> fcl_local_aabb;
   std::vector<fcl::Vector3d> fcl_aabb_center;
   std::vector<double> fcl_aabb_radius;
@@ -206,7 +207,7 @@ CableContacts::CableContacts(std::shared_ptr<const CollisionWorld> world, const 
     } else {
       m.cylinder.push_back(Vec3::Zero());
     }
-    const fcl::AABBd& a = m.fcl_local_aabb[m.local_centre.size()];
+    const fcl::AABBd& a = m.fcl_local_aabb[m.moving.size() - 1];  // this obstacle's
     m.local_centre.push_back(0.5 * (a.min_ + a.max_));
     m.local_half.push_back(0.5 * (a.max_ - a.min_));
   }

@@ -1,5 +1,8 @@
 // cablepath collision: the obstacles a cable can touch (the arm's links and the fixtures), as FCL
-// geometry built once and shared, read-only, by every simulation and thread.
+// geometry built once and shared by every simulation and thread. FCL's CollisionObject
+// constructor rewrites a geometry's local bounds in place (computeLocalAABB), with the same values
+// but, for a mesh, through others on the way: CableContacts makes its objects one at a time and
+// keeps a copy of the bounds (collision/cable_contacts.cpp). Nothing else writes them.
 #pragma once
 
 #include <memory>
@@ -32,7 +35,8 @@ class CollisionWorld {
     std::string owner;  // the link's or the fixture's own name
     int link = -1;      // robot link it moves with, -1 for a fixture
     Pose X_LG;          // geometry pose in the link frame (world frame for fixtures)
-    std::shared_ptr<fcl::CollisionGeometry<double>> geometry;  // immutable once built
+    // Built once; only its local bounds are rewritten, by FCL objects made over it (above).
+    std::shared_ptr<fcl::CollisionGeometry<double>> geometry;
   };
 
   // Every collision geometry of `robot` (may be null) and every fixture. Throws
