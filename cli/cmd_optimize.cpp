@@ -134,32 +134,46 @@ int Study(const Scenario& sc, const StudyPlan& plan, const std::string& scenario
   if (no_view) return 0;
 
   // The view: per motion its d* (or the closest candidate) over the whole motion; per program its
-  // d* (or closest candidate) over each of its motions; then the report.
-  std::filesystem::create_directories(out + "/view");
-  std::vector<PageMotion> pages;
-  auto view = [&](const MotionResult& r, const MotionSpec& spec, const std::string& program,
-                  const CableChoice& choice) {
-    const Motion& m = motion(&spec);
-    const Recording rec = RecordCable(sc, m, choice);
-    std::vector<unsigned char> glb = BuildGlb(sc, spec, m, rec);
-    const std::string name = program.empty() ? spec.name : program + "@" + spec.name;
-    const std::string file = StudyViewFile(out, spec.name, program);
-    WriteBinaryFile(file, glb);
-    std::cout << "wrote " << file << " (" << choice.label << ", " << glb.size() / 1024 << " KiB)\n";
-    PageMotion page = StudyMotion(sc, r, m.duration(), choice.label, std::move(glb));
-    page.name = name;
-    page.motion = spec.name;
-    pages.push_back(std::move(page));
+  // d* (or closest candidate) over each of its motions; then the report. The cables are recorded
+  // on the study's threads, one view per thread (each view's bytes are the same at any count).
+  struct View {
+    const MotionResult* result;
+    const MotionSpec* spec;
+    std::string program;
   };
-  for (size_t k = 0; k < motions.size(); ++k)
-    view(results[k], *motions[k], "", ChoiceFromMotionResult(sc, results[k], motion(motions[k]).duration()));
+  std::vector<View> views;
+  std::vector<ViewJob> jobs;
+  for (size_t k = 0; k < motions.size(); ++k) {
+    const Motion& m = motion(motions[k]);
+    views.push_back({&results[k], motions[k], ""});
+    jobs.push_back({motions[k], &m, ChoiceFromMotionResult(sc, results[k], m.duration())});
+  }
   for (size_t k = 0; k < programs.size(); ++k) {
     // One dress pack for the program: the same choice over each of its motions.
     double duration = 0;
     for (int m : programs[k]->motions) duration = std::max(duration, motion(&sc.motions[m]).duration());
     CableChoice choice = ChoiceFromMotionResult(sc, program_results[k].combined, duration);
     choice.label = "program " + programs[k]->name + ": " + choice.label;
-    for (int m : programs[k]->motions) view(program_results[k].combined, sc.motions[m], programs[k]->name, choice);
+    for (int m : programs[k]->motions) {
+      const Motion& mm = motion(&sc.motions[m]);
+      views.push_back({&program_results[k].combined, &sc.motions[m], programs[k]->name});
+      jobs.push_back({&sc.motions[m], &mm, choice});
+    }
+  }
+  std::vector<ViewGlb> glbs = BuildViewGlbs(sc, jobs, opt.threads);
+  std::filesystem::create_directories(out + "/view");
+  std::vector<PageMotion> pages;
+  for (size_t v = 0; v < views.size(); ++v) {  // in order, up to the first that failed
+    if (glbs[v].error) std::rethrow_exception(glbs[v].error);
+    const View& view = views[v];
+    std::vector<unsigned char>& glb = glbs[v].bytes;
+    const std::string file = StudyViewFile(out, view.spec->name, view.program);
+    WriteBinaryFile(file, glb);
+    std::cout << "wrote " << file << " (" << jobs[v].choice.label << ", " << glb.size() / 1024 << " KiB)\n";
+    PageMotion page = StudyMotion(sc, *view.result, jobs[v].motion->duration(), jobs[v].choice.label, std::move(glb));
+    page.name = view.program.empty() ? view.spec->name : view.program + "@" + view.spec->name;
+    page.motion = view.spec->name;
+    pages.push_back(std::move(page));
   }
   if (!HaveViewer()) {
     std::cout << "report.html not written: " << NoViewerMessage() << "\n";

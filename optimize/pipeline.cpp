@@ -1173,6 +1173,20 @@ std::vector<MotionResult> OptimizeMotions(const Scenario& sc, const std::vector<
   return out;
 }
 
+void ForEachParallel(int n, int threads, const std::function<void(int)>& job) {
+  std::vector<std::exception_ptr> error(static_cast<size_t>(std::max(n, 0)));
+  OptimizeOptions o;
+  o.threads = threads;
+#pragma omp parallel for num_threads(Threads(o)) schedule(dynamic)
+  for (int i = 0; i < n; ++i) try {
+      job(i);
+    } catch (...) {  // no exception crosses the OpenMP region
+      error[i] = std::current_exception();
+    }
+  for (const std::exception_ptr& e : error)
+    if (e) std::rethrow_exception(e);
+}
+
 MotionResult OptimizeMotion(const Scenario& sc, const Motion& motion, const OptimizeOptions& opt) {
   return std::move(OptimizeMotions(sc, {&motion}, opt).front());
 }

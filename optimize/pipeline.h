@@ -132,6 +132,12 @@ struct OptimizeOptions {
   int lanes = kBatchLanes;
 };
 
+// Runs job(0) .. job(n - 1) on `threads` threads (0: OpenMP's default), each once, handed out in
+// index order as threads free up: work across candidates outside the pipeline (the study's views).
+// Each job must write only its own results, so that they are the same at any thread count. Every
+// job runs; then the exception of the first job (by index) that threw, if any, is rethrown.
+void ForEachParallel(int n, int threads, const std::function<void(int)>& job);
+
 // A program (ProgramSpec): its motions optimised as one. A PV is in the program's D1 of a segment
 // only if it meets Conditions 1-3 in every motion; D2 (Eqs. 4-5), D3 (Eq. 6) and d* (Eq. 7)
 // follow unchanged, with each PV's margins the worst over the motions.

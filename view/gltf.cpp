@@ -60,6 +60,19 @@ std::vector<MotionPose> MotionPoses(const MotionSpec& spec, const Motion& motion
   return out;
 }
 
+std::vector<ViewGlb> BuildViewGlbs(const Scenario& sc, const std::vector<ViewJob>& jobs, int threads) {
+  std::vector<ViewGlb> out(jobs.size());
+  ForEachParallel(static_cast<int>(jobs.size()), threads, [&](int i) {
+    const ViewJob& job = jobs[i];
+    try {
+      out[i].bytes = BuildGlb(sc, *job.spec, *job.motion, RecordCable(sc, *job.motion, job.choice));
+    } catch (...) {
+      out[i].error = std::current_exception();
+    }
+  });
+  return out;
+}
+
 void WriteBinaryFile(const std::string& path, const std::vector<unsigned char>& bytes) {
   WriteFileAtomically(path, std::string(bytes.begin(), bytes.end()));
 }

@@ -6,6 +6,7 @@
 // the conditions' trace over time and the motion's poses.
 #pragma once
 
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,22 @@ struct GlbOptions {
 // if the glTF writer fails.
 std::vector<unsigned char> BuildGlb(const Scenario& sc, const MotionSpec& spec, const Motion& motion,
                                     const Recording& rec, const GlbOptions& options = {});
+
+// One view of a study: `choice` recorded over `motion` (RecordCable, default options) and made a
+// .glb (BuildGlb, default options).
+struct ViewJob {
+  const MotionSpec* spec = nullptr;
+  const Motion* motion = nullptr;
+  CableChoice choice;
+};
+struct ViewGlb {
+  std::vector<unsigned char> bytes;
+  std::exception_ptr error;  // what the job threw (then no bytes)
+};
+// Each job's .glb, in order, the jobs run on `threads` threads (0: OpenMP's default), one job per
+// thread at a time: each job's bytes are the ones it gives alone, at any thread count. Every job
+// runs; one that throws fails alone.
+std::vector<ViewGlb> BuildViewGlbs(const Scenario& sc, const std::vector<ViewJob>& jobs, int threads);
 
 // Writes bytes to `path` atomically. Throws std::runtime_error naming the file.
 void WriteBinaryFile(const std::string& path, const std::vector<unsigned char>& bytes);

@@ -150,6 +150,36 @@ TEST(Gltf, SameInputSameBytes) {
   EXPECT_EQ(BuildGlb(f.sc, f.spec, f.motion, again), SharedGlb());
 }
 
+// A study's views made on several threads: each job's bytes are those it gives alone, in the
+// jobs' order, and a job that throws fails alone.
+TEST(Gltf, ViewsOnThreadsAreEachViewAlone) {
+  const Fixture& f = Shared();
+  CableChoice bad = f.choice;
+  bad.configs[0] = 999;  // no such candidate
+  CableChoice other = PvChoice(f.sc, "C4:0");
+  const std::vector<ViewJob> jobs = {{&f.spec, &f.motion, f.choice},
+                                     {&f.spec, &f.motion, bad},
+                                     {&f.spec, &f.motion, other},
+                                     {&f.spec, &f.motion, f.choice}};
+  const std::vector<unsigned char> other_alone = BuildGlb(f.sc, f.spec, f.motion, RecordCable(f.sc, f.motion, other));
+  ASSERT_NE(other_alone, SharedGlb());
+  for (int threads : {1, 3}) {
+    const std::vector<ViewGlb> got = BuildViewGlbs(f.sc, jobs, threads);
+    ASSERT_EQ(got.size(), jobs.size());
+    EXPECT_EQ(got[0].bytes, SharedGlb()) << threads << " threads";
+    EXPECT_EQ(got[2].bytes, other_alone) << threads << " threads";
+    EXPECT_EQ(got[3].bytes, SharedGlb()) << threads << " threads";
+    for (int i : {0, 2, 3}) EXPECT_FALSE(got[i].error) << "job " << i;
+    ASSERT_TRUE(got[1].error);
+    EXPECT_TRUE(got[1].bytes.empty());
+    try {
+      std::rethrow_exception(got[1].error);
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("has no candidate 999"), std::string::npos) << e.what();
+    }
+  }
+}
+
 // The root node turns the scenario's up (against gravity) to glTF's +Y, whatever the gravity.
 TEST(Gltf, RootTurnsTheScenariosUpToGltfY) {
   const Vec3 y = Vec3::UnitY();
