@@ -13,6 +13,7 @@
 #include <map>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 #include "optimize/pipeline.h"
 
@@ -324,7 +325,7 @@ Value Str(const std::string& s) { return Value(s); }
 Value Arr(const std::vector<double>& v, double scale) {
   Value::Array a;
   for (double x : v) a.push_back(Num(x * scale));
-  return Value(a);
+  return Value(std::move(a));
 }
 // Whole numbers of `unit` (compact in JSON); infinite or huge values capped at `cap`.
 Value Quantised(const std::vector<double>& v, double unit, long long cap) {
@@ -333,14 +334,14 @@ Value Quantised(const std::vector<double>& v, double unit, long long cap) {
     const double q = std::isfinite(x) ? std::round(x / unit) : (x > 0 ? cap : -cap);
     a.push_back(Int(static_cast<long long>(std::clamp<double>(q, -cap, cap))));
   }
-  return Value(a);
+  return Value(std::move(a));
 }
 Value ExtremeValue(const Extreme& e, double scale) {
   Value::Object o;
   o["value"] = Num(e.value * scale);
   o["time_s"] = Num(e.time);
   o["index"] = Int(e.index);
-  return Value(o);
+  return Value(std::move(o));
 }
 
 }  // namespace
@@ -542,7 +543,7 @@ std::vector<unsigned char> BuildGlb(const Scenario& sc, const MotionSpec& spec, 
     scales.insert(scales.end(), {0, 0, 0});
     channel(node, "scale", b.Floats(times, 1, 0, true), scales, 3, "STEP");
   }
-  b.model.animations.push_back(anim);
+  b.model.animations.push_back(std::move(anim));
 
   // What a viewer needs besides geometry.
   Value::Object meta;
@@ -565,9 +566,9 @@ std::vector<unsigned char> BuildGlb(const Scenario& sc, const MotionSpec& spec, 
       o["sub_segments"] = Int(rec.choice.sub_segments[n]);
       o["length_mm"] = Num(rec.choice.sub_segments[n] * sc.cable.pitch * 1e3);
       o["first_node"] = Int(sub_node[first_of_segment[n]]);
-      segs.push_back(Value(o));
+      segs.push_back(Value(std::move(o)));
     }
-    meta["segments"] = Value(segs);
+    meta["segments"] = Value(std::move(segs));
     Value::Array guides;
     for (size_t g = 0; g < rec.choice.guides.size(); ++g) {
       const GuideSpec& gs = sc.guides[rec.choice.guides[g]];
@@ -579,16 +580,16 @@ std::vector<unsigned char> BuildGlb(const Scenario& sc, const MotionSpec& spec, 
       o["candidate"] = Int(rec.choice.configs[g]);
       o["xyz_mm"] = Arr({cfg.xyz.x(), cfg.xyz.y(), cfg.xyz.z()}, 1e3);
       o["rpy_deg"] = Arr({cfg.rpy.x(), cfg.rpy.y(), cfg.rpy.z()}, 180.0 / M_PI);
-      guides.push_back(Value(o));
+      guides.push_back(Value(std::move(o)));
     }
-    meta["guides"] = Value(guides);
+    meta["guides"] = Value(std::move(guides));
   }
   {
     Value::Object t;
     t["impulse_ns"] = Num(sc.thresholds.impulse);
     t["stretch_percent"] = Num(sc.thresholds.stretch * 100);
     t["curvature_mm"] = Num(sc.thresholds.curvature * 1e3);
-    meta["thresholds"] = Value(t);
+    meta["thresholds"] = Value(std::move(t));
   }
   {
     Value::Object r;
@@ -601,7 +602,7 @@ std::vector<unsigned char> BuildGlb(const Scenario& sc, const MotionSpec& spec, 
     std::string violated;
     r["conditions_met"] = Value(MeetsConditions(rr, sc.thresholds, &violated));
     r["violated"] = Str(violated);
-    meta["record"] = Value(r);
+    meta["record"] = Value(std::move(r));
   }
   {
     Value::Array poses;
@@ -609,9 +610,9 @@ std::vector<unsigned char> BuildGlb(const Scenario& sc, const MotionSpec& spec, 
       Value::Object o;
       o["name"] = Str(p.name);
       o["time_s"] = Num(p.time);
-      poses.push_back(Value(o));
+      poses.push_back(Value(std::move(o)));
     }
-    meta["poses"] = Value(poses);
+    meta["poses"] = Value(std::move(poses));
   }
   {
     // Per sample: time, then per sub-segment curvature radius (0.1 mm, capped at 10 m), stretch
@@ -628,25 +629,25 @@ std::vector<unsigned char> BuildGlb(const Scenario& sc, const MotionSpec& spec, 
       impulse.push_back(Quantised(c.impulse, 1e-6, 1000000000));
     }
     s["time_s"] = Arr(times, 1.0);
-    s["curvature_0.1mm"] = Value(curv);
-    s["stretch_ppm"] = Value(stretch);
-    s["impulse_uNs"] = Value(impulse);
-    meta["samples"] = Value(s);
+    s["curvature_0.1mm"] = Value(std::move(curv));
+    s["stretch_ppm"] = Value(std::move(stretch));
+    s["impulse_uNs"] = Value(std::move(impulse));
+    meta["samples"] = Value(std::move(s));
     Value::Object tr;
     tr["window_s"] = Num(rec.trace.window);
     tr["time_s"] = Arr(rec.trace.time, 1.0);
     tr["max_impulse_ns"] = Arr(rec.trace.max_impulse, 1.0);
     tr["max_stretch_percent"] = Arr(rec.trace.max_stretch, 100.0);
     tr["min_curvature_mm"] = Arr(rec.trace.min_curvature, 1e3);
-    meta["trace"] = Value(tr);
+    meta["trace"] = Value(std::move(tr));
   }
   tinygltf::Scene scene;
   scene.name = "cablepath " + motion.name + " " + rec.choice.label;
   scene.nodes.push_back(root);
   Value::Object extras;
-  extras["cablepath"] = Value(meta);
-  scene.extras = Value(extras);
-  b.model.scenes.push_back(scene);
+  extras["cablepath"] = Value(std::move(meta));
+  scene.extras = Value(std::move(extras));
+  b.model.scenes.push_back(std::move(scene));
   b.model.defaultScene = 0;
   b.model.buffers[0].name = "cablepath";
   while (b.model.buffers[0].data.size() % 4) b.model.buffers[0].data.push_back(0);
