@@ -1,5 +1,5 @@
 # optimize: scenario files, the D0 -> D1 -> D2 -> D3 -> d* pipeline (paper, Sec. 2), parallel over
-# candidates with OpenMP (the only module that uses it), checkpoints, checked file output, the
+# candidates with OpenMP (the only module that uses it; ForEachParallel serves the view's), checkpoints, checked file output, the
 # supervisor that survives a crashing candidate, and result files.
 find_package(OpenMP REQUIRED)
 find_package(yaml-cpp REQUIRED)
