@@ -1,6 +1,7 @@
 # optimize: scenario files, the D0 -> D1 -> D2 -> D3 -> d* pipeline (paper, Sec. 2), parallel over
-# candidates with OpenMP (the only module that uses it; ForEachParallel serves the view's), checkpoints, checked file output, the
-# supervisor that survives a crashing candidate, and result files.
+# candidates with OpenMP (the only module that uses it; ForEachParallel serves the view's too),
+# checkpoints, checked file output, the supervisor that survives a crashing candidate, and result
+# files.
 find_package(OpenMP REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
