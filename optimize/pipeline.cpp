@@ -461,6 +461,7 @@ class CandidateRunner {
   }
 
   const PvJournal& journal() const { return journal_; }
+  const Motion& motion() const { return motion_; }
   // Whether `m` is the motion it runs over (its name, step and samples).
   bool SameMotion(const Motion& m) const {
     if (&m == &motion_) return true;
@@ -793,17 +794,25 @@ class CandidateRunner {
 
 }  // namespace
 
-StartState* StartStateCache::Claim(int segment, int64_t index) {
+StartState* StartStateCache::Claim(int segment, int64_t index, const Eigen::VectorXd& q0) {
   std::lock_guard<std::mutex> lock(mu_);
-  char& h = held[segment][index];
-  if (h) return nullptr;
-  h = 1;
-  return &segments[segment][index];
+  int& h = held[segment][index];
+  StartState& slot = segments[segment][index];
+  // Computed at q0: Run::StartBegin reuses it and never writes it (a slot is one PV's, so its
+  // cable's body count is the slot's own).
+  if (h >= 0 && slot.valid && slot.q0.size() == q0.size() && slot.q0 == q0) {
+    ++h;
+    return &slot;
+  }
+  if (h != 0) return nullptr;
+  h = -1;
+  return &slot;
 }
 
 void StartStateCache::Release(int segment, int64_t index) {
   std::lock_guard<std::mutex> lock(mu_);
-  held[segment][index] = 0;
+  int& h = held[segment][index];
+  h = h < 0 ? 0 : h - 1;
 }
 
 // Motions' segment runners by motion name.
@@ -902,15 +911,17 @@ void RunSegmentPvs(const Scenario& sc, const CandidateRunner& runner, const Opti
   const SegmentSpec& spec = sc.segments[n];
   const GuideSpec& ga = sc.guides[spec.from];
   const GuideSpec& gb = sc.guides[spec.to];
-  // The start states this run holds in the shared cache, each until its PV's record is in (a PV
-  // another run holds, of a motion run beside this one, goes without: its record is the same).
+  // The start states this run holds in the shared cache (to read, or to write), each until its
+  // PV's record is in (a PV whose slot another run writes, or reads while this one would write it,
+  // goes without: its record is the same).
   std::vector<int64_t> held;
+  const Eigen::VectorXd q0 = runner.motion().q.empty() ? Eigen::VectorXd() : runner.motion().q.front();
   auto job_of = [&](const Task& t) {
     const PvRecord& pv = segs[n].pvs[t.second];
     StartState* start = nullptr;
     if (opt.start_cache != nullptr) {
       held.push_back(t.second);  // before the claim: nothing is held that the list does not name
-      start = opt.start_cache->Claim(n, t.second);
+      start = opt.start_cache->Claim(n, t.second, q0);
       if (start == nullptr) held.pop_back();
     }
     return CableJob{{{ga.name, ga.link_index, ga.candidates[pv.config_a].ToPose()},

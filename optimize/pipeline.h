@@ -80,13 +80,18 @@ struct MotionResult {
 
 // Start states by segment and PV index, shared by the motions of one run: motions that start at
 // the same Theta(0) settle each PV once (sim/cable_run.h, StartState). Motions run side by side
-// (OptimizeMotions) may run one PV at once: a run claims its PV's slot and is the only one to read
-// or write it until it releases it; the other runs that PV without (the same record either way).
+// (OptimizeMotions) may run one PV at once: a run that finds its PV's start state computed at its
+// Theta(0) reads it beside any other such run; a run that would compute (and write) it claims the
+// slot alone; a run that finds the slot written, or read while it would write, runs that PV
+// without it (the same record either way).
 struct StartStateCache {
   std::vector<std::vector<StartState>> segments;
-  std::vector<std::vector<char>> held;  // by segment and PV index: a run holds the slot
-  // The slot, now held by the caller, or null if another run holds it. Thread-safe.
-  StartState* Claim(int segment, int64_t index);
+  // By segment and PV index: 0 free, -1 a run writes the slot, n > 0 that many runs read it.
+  std::vector<std::vector<int>> held;
+  // The slot for a run of its PV at Theta(0) = q0, now the caller's to read (it holds a start
+  // state computed at q0: a run of the PV then only reads it) or to write (alone), or null.
+  // Thread-safe.
+  StartState* Claim(int segment, int64_t index, const Eigen::VectorXd& q0);
   void Release(int segment, int64_t index);
 
  private:

@@ -341,7 +341,7 @@ TEST(EndToEnd, MotionsInOnePoolGiveTheRecordsOfEachMotionAlone) {
         for (size_t n = 0; n < shape.size(); ++n) cache.held[n].assign(shape[n].pvs.size(), 0);
         for (size_t n = 0; n < shape.size(); ++n)
           for (int64_t i = 0; i < static_cast<int64_t>(shape[n].pvs.size()); i += 3) {
-            ASSERT_NE(cache.Claim(static_cast<int>(n), i), nullptr);
+            ASSERT_NE(cache.Claim(static_cast<int>(n), i, motions.front().q.front()), nullptr);
             outside.emplace_back(static_cast<int>(n), i);
           }
       }
@@ -360,7 +360,7 @@ TEST(EndToEnd, MotionsInOnePoolGiveTheRecordsOfEachMotionAlone) {
         EXPECT_EQ(together[m].d3, own.d3) << what;
       }
       for (const auto& held : cache.held)
-        for (const char h : held) EXPECT_EQ(h, 0) << what << ": a start state left held";
+        for (const int h : held) EXPECT_EQ(h, 0) << what << ": a start state left held";
     }
   // Two motions of one name would share their checkpoints: refused.
   EXPECT_THROW(OptimizeMotions(sc, {all[0], all[0]}, Quiet(2)), std::invalid_argument);

@@ -36,16 +36,37 @@ TEST(Conditions, Eq3WithThePapersThresholds) {
   EXPECT_EQ(why, "too_short");
 }
 
-TEST(StartStateCache, ASlotIsHeldByOneRunAtATime) {
+TEST(StartStateCache, ASlotIsWrittenByOneRunAloneAndReadByMany) {
   StartStateCache cache;
   cache.segments.assign(2, std::vector<StartState>(3));
-  cache.held.assign(2, std::vector<char>(3, 0));
-  StartState* a = cache.Claim(1, 2);
+  cache.held.assign(2, std::vector<int>(3, 0));
+  const Eigen::VectorXd q0 = Eigen::VectorXd::LinSpaced(6, 0.1, 0.6);
+  Eigen::VectorXd other = q0;
+  other[5] = 0.7;
+  StartState* a = cache.Claim(1, 2, q0);  // not computed yet: to write, alone
   ASSERT_EQ(a, &cache.segments[1][2]);
-  EXPECT_EQ(cache.Claim(1, 2), nullptr);                // held: the second run goes without
-  EXPECT_EQ(cache.Claim(0, 2), &cache.segments[0][2]);  // another slot is free
+  EXPECT_EQ(cache.held[1][2], -1);
+  EXPECT_EQ(cache.Claim(1, 2, q0), nullptr);                // being written: the second run goes without
+  EXPECT_EQ(cache.Claim(0, 2, q0), &cache.segments[0][2]);  // another slot is free
+  a->valid = true;                                          // the writer's run computed it at q0
+  a->q0 = q0;
+  EXPECT_EQ(cache.Claim(1, 2, q0), nullptr);  // still written until released
   cache.Release(1, 2);
-  EXPECT_EQ(cache.Claim(1, 2), a);  // free again
+  EXPECT_EQ(cache.held[1][2], 0);
+  // Computed at q0: runs at q0 read it side by side; a run at another Theta(0) would rewrite it,
+  // so it goes without while others read, and writes alone once they are done.
+  EXPECT_EQ(cache.Claim(1, 2, q0), a);
+  EXPECT_EQ(cache.Claim(1, 2, q0), a);
+  EXPECT_EQ(cache.held[1][2], 2);
+  EXPECT_EQ(cache.Claim(1, 2, other), nullptr);
+  cache.Release(1, 2);
+  EXPECT_EQ(cache.Claim(1, 2, other), nullptr);
+  cache.Release(1, 2);
+  EXPECT_EQ(cache.Claim(1, 2, other), a);
+  EXPECT_EQ(cache.held[1][2], -1);
+  EXPECT_EQ(cache.Claim(1, 2, q0), nullptr);  // being rewritten: no reader
+  cache.Release(1, 2);
+  EXPECT_EQ(cache.Claim(1, 2, Eigen::VectorXd::Zero(3)), a);  // another size: computed anew
 }
 
 TEST(Robustness, Eqs4And5NeighboursAndBorder) {
