@@ -120,7 +120,9 @@ namespace {
 
 int Study(const Scenario& sc, const StudyPlan& plan, const std::string& scenario_path, const std::string& out,
           bool no_view, const OptimizeOptions& opt) {
-  StudyResult study_result = RunStudy(sc, plan, opt);
+  // The study and its three result files (pvs.csv formed and written beside the programs).
+  const StudyOutput study_output = RunStudyAndWrite(sc, plan, opt, out);
+  const StudyResult& study_result = study_output.result;
   const std::vector<MotionSpec const*>& motions = plan.motions;
   const std::vector<ProgramSpec const*>& programs = plan.programs;
   const std::vector<MotionResult>& results = study_result.motions;
@@ -128,7 +130,6 @@ int Study(const Scenario& sc, const StudyPlan& plan, const std::string& scenario
   auto motion = [&](const MotionSpec* spec) -> const Motion& {
     return study_result.built.at(static_cast<int>(spec - sc.motions.data()));
   };
-  WriteResults(out, sc, results, program_results);
   PrintSummary(std::cout, sc, results, program_results);
   std::cout << "wrote " << out << "/result.json, " << out << "/pvs.csv and " << out << "/programs.csv\n";
   if (no_view) return 0;

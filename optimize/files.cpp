@@ -8,6 +8,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
@@ -95,26 +96,43 @@ void SyncDirectory(const std::string& dir) {
 void WriteFileAtomically(const std::string& path, const std::string& text) { WriteFilesAtomically({{path, text}}); }
 
 void WriteFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files) {
-  for (size_t i = 0; i < files.size(); ++i) {
-    std::error_code ec;
-    if (fs::is_directory(files[i].first, ec))
-      throw std::runtime_error("cannot write '" + files[i].first + "': it is a folder");
-    try {
-      WriteTemp(files[i].first, files[i].second);
-    } catch (...) {
-      for (size_t k = 0; k < i; ++k) ::unlink(TempOf(files[k].first).c_str());
-      throw;
-    }
+  StagedFiles set;
+  for (const auto& [path, text] : files) set.Stage(path, text);
+  set.Commit();
+}
+
+StagedFiles::~StagedFiles() {
+  for (const std::string& path : staged_) ::unlink(TempOf(path).c_str());
+}
+
+void StagedFiles::Stage(const std::string& path, const std::string& text) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) throw std::runtime_error("cannot write '" + path + "': it is a folder");
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (std::find(staged_.begin(), staged_.end(), path) != staged_.end())
+      throw std::logic_error("StagedFiles: '" + path + "' staged twice");
   }
-  for (size_t i = 0; i < files.size(); ++i) {
-    const std::string tmp = TempOf(files[i].first);
-    if (::rename(tmp.c_str(), files[i].first.c_str()) != 0) {
+  WriteTemp(path, text);  // removes its temporary if it throws
+  std::lock_guard<std::mutex> lock(mu_);
+  staged_.push_back(path);
+}
+
+void StagedFiles::Commit() {
+  std::lock_guard<std::mutex> lock(mu_);
+  std::vector<std::string> folders;
+  while (!staged_.empty()) {
+    const std::string path = staged_.front();
+    const std::string tmp = TempOf(path);
+    if (::rename(tmp.c_str(), path.c_str()) != 0) {
       const int err = errno;
-      for (size_t k = i; k < files.size(); ++k) ::unlink(TempOf(files[k].first).c_str());
-      Fail("cannot rename '" + tmp + "' to", files[i].first, err);
+      Fail("cannot rename '" + tmp + "' to", path, err);  // the destructor removes the rest
     }
+    staged_.erase(staged_.begin());
+    const std::string folder = FolderOf(path);
+    if (std::find(folders.begin(), folders.end(), folder) == folders.end()) folders.push_back(folder);
   }
-  for (const auto& f : files) SyncDirectory(FolderOf(f.first));
+  for (const std::string& folder : folders) SyncDirectory(folder);
 }
 
 uint64_t TextDigest(const std::string& text, uint64_t h) {

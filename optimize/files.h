@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <mutex>
 #include <string>
 #include <utility>
 #include <vector>
@@ -18,6 +19,25 @@ void WriteFileAtomically(const std::string& path, const std::string& text);
 // they renamed; if any write fails, none is renamed (the old files stay as they were) and no
 // temporary is left. Throws std::runtime_error naming the file and errno.
 void WriteFilesAtomically(const std::vector<std::pair<std::string, std::string>>& files);
+
+// WriteFilesAtomically in steps, for a set whose texts are ready at different times: Stage writes
+// a file's temporary and syncs it (from any thread); Commit renames the staged files into place, in
+// the order they were staged, and syncs each folder once. A set destroyed before Commit, or whose
+// Stage or Commit threw, leaves no temporary behind and renames nothing more. Throws as
+// WriteFilesAtomically.
+class StagedFiles {
+ public:
+  StagedFiles() = default;
+  ~StagedFiles();
+  StagedFiles(const StagedFiles&) = delete;
+  StagedFiles& operator=(const StagedFiles&) = delete;
+  void Stage(const std::string& path, const std::string& text);
+  void Commit();
+
+ private:
+  std::mutex mu_;
+  std::vector<std::string> staged_;  // paths whose temporaries are written
+};
 
 // Writes `size` bytes to the open descriptor `fd` (retrying short writes and EINTR). Throws
 // std::runtime_error "cannot write '<path>': <reason>".

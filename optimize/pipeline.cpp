@@ -1184,6 +1184,8 @@ std::vector<MotionResult> OptimizeMotions(const Scenario& sc, const std::vector<
   return out;
 }
 
+int ThreadsOf(const OptimizeOptions& opt) { return Threads(opt); }
+
 void ForEachParallel(int n, int threads, const std::function<void(int)>& job) {
   std::vector<std::exception_ptr> error(static_cast<size_t>(std::max(n, 0)));
   OptimizeOptions o;

@@ -137,6 +137,9 @@ struct OptimizeOptions {
   int lanes = kBatchLanes;
 };
 
+// The threads a study runs on: opt.threads, or OpenMP's default where it is 0.
+int ThreadsOf(const OptimizeOptions& opt);
+
 // Runs job(0) .. job(n - 1) on `threads` threads (0: OpenMP's default), each once, handed out in
 // index order as threads free up: work across candidates outside the pipeline (the study's views).
 // Each job must write only its own results, so that they are the same at any thread count. Every

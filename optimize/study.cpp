@@ -2,7 +2,11 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <exception>
+#include <functional>
 #include <stdexcept>
+#include <thread>
+#include <utility>
 
 #include "optimize/files.h"
 
@@ -57,7 +61,13 @@ std::string StudyViewFile(const std::string& out, const std::string& motion, con
   return out + "/view/" + name + ".glb";
 }
 
-StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions opt) {
+namespace {
+
+// RunStudy, with beside_programs(motions) called once the motions are done: on a thread of its own
+// while the programs run where the study has two threads or more and programs to run, else before
+// them. Its exception, if any, is rethrown once the programs are done (theirs first).
+StudyResult RunStudyWith(const Scenario& sc, const StudyPlan& plan, OptimizeOptions opt,
+                         const std::function<void(const std::vector<MotionResult>&)>& beside_programs) {
   StartStateCache start_cache;
   opt.start_cache = &start_cache;
   MotionSetups setups;  // the motions' runners, for the programs after them
@@ -76,6 +86,28 @@ StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions 
     for (const MotionSpec* spec : plan.motions) built.push_back(&motion(spec));
     res.motions = OptimizeMotions(sc, built, opt);  // the motions' PVs in one pool
   }
+  std::exception_ptr beside_error;
+  std::thread beside;
+  if (beside_programs) {
+    auto call = [&] {
+      try {
+        beside_programs(res.motions);
+      } catch (...) {
+        beside_error = std::current_exception();
+      }
+    };
+    if (ThreadsOf(opt) > 1 && !plan.programs.empty())
+      beside = std::thread(call);
+    else
+      call();
+  }
+  // The thread reads res.motions alone; the programs below add to res.programs and res.built.
+  struct Join {
+    std::thread& t;
+    ~Join() {
+      if (t.joinable()) t.join();
+    }
+  } join{beside};
   for (const ProgramSpec* p : plan.programs) {
     std::vector<Motion> members;
     std::vector<const MotionResult*> own;
@@ -89,7 +121,32 @@ StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions 
     if (plan.motions.empty()) own.clear();
     res.programs.push_back(OptimizeProgram(sc, *p, members, opt, own));
   }
+  if (beside.joinable()) beside.join();
+  if (beside_error) std::rethrow_exception(beside_error);
   return res;
+}
+
+}  // namespace
+
+StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions opt) {
+  return RunStudyWith(sc, plan, std::move(opt), nullptr);
+}
+
+StudyOutput RunStudyAndWrite(const Scenario& sc, const StudyPlan& plan, const OptimizeOptions& opt,
+                             const std::string& dir) {
+  StagedFiles files;  // removes what it staged unless committed
+  StudyOutput out;
+  out.result = RunStudyWith(sc, plan, opt, [&](const std::vector<MotionResult>& motions) {
+    out.texts.pvs_csv = PvsCsv(sc, motions);
+    if (!dir.empty()) files.Stage(dir + "/pvs.csv", out.texts.pvs_csv);
+  });
+  out.texts.programs_csv = ProgramsCsv(sc, out.result.programs);
+  out.texts.result_json = ResultJson(sc, out.result.motions, out.result.programs);
+  if (dir.empty()) return out;
+  files.Stage(dir + "/programs.csv", out.texts.programs_csv);
+  files.Stage(dir + "/result.json", out.texts.result_json);
+  files.Commit();
+  return out;
 }
 
 FixedCable SimulateSetup(const Scenario& sc) {

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "optimize/pipeline.h"
+#include "optimize/report.h"
 
 namespace cablepath {
 
@@ -47,6 +48,17 @@ struct StudyResult {
 // Runs the plan (opt.start_cache is set here: motions that start at the same Theta(0) settle each
 // PV once; and opt.setups: the programs use the motions' runners and open checkpoints).
 StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions opt);
+
+// RunStudy and its result files (report.h, ResultFiles): their texts, and where `dir` is not
+// empty the three files written there as one set (WriteResults' guarantees). With two threads or
+// more, pvs.csv, which holds the motions alone, is formed and its temporary written on a thread of
+// its own while the programs run (the texts and files are the same either way).
+struct StudyOutput {
+  StudyResult result;
+  ResultTexts texts;
+};
+StudyOutput RunStudyAndWrite(const Scenario& sc, const StudyPlan& plan, const OptimizeOptions& opt,
+                             const std::string& dir);
 
 // `cablepath simulate`'s set-up: the scenario's fixed cable (its `simulate` section) with its
 // motion, the collision world and the guides' frames at their configurations. Throws

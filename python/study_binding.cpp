@@ -2,7 +2,7 @@
 // calls as `cablepath simulate` and `cablepath optimize --no-view --no-supervisor` (cli/).
 //
 // optimize writes DIR/result.json, DIR/pvs.csv and DIR/programs.csv exactly as the command does
-// (WriteResults) and returns their text; the package (cablepath/__init__.py) reads them into
+// (RunStudyAndWrite) and returns their text; the package (cablepath/__init__.py) reads them into
 // Python objects.
 #include <pybind11/stl.h>
 
@@ -105,10 +105,7 @@ ResultTexts Optimize(const Scenario& sc, const std::optional<std::string>& out,
     lock.emplace(*out);
     opt.checkpoint_dir = *out + "/checkpoint";
   }
-  const StudyResult r = RunStudy(sc, plan, opt);
-  const ResultTexts texts = ResultFiles(sc, r.motions, r.programs);
-  if (out) WriteResults(*out, texts);
-  return texts;
+  return RunStudyAndWrite(sc, plan, opt, out ? *out : std::string()).texts;
 }
 
 template <class T>

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <sstream>
+#include <thread>
 
 #include "optimize/files.h"
 
@@ -76,6 +77,56 @@ TEST(Files, AFailedWriteChangesNothingAndLeavesNoTemporary) {
   WriteFilesAtomically({{a, "new a"}, {b, "new b"}});
   EXPECT_EQ(Read(a), "new a");
   EXPECT_EQ(Read(b), "new b");
+  fs::remove_all(d);
+}
+
+TEST(Files, StagedFilesAreRenamedTogetherOrNotAtAll) {
+  const fs::path d = TempDir("staged");
+  const std::string a = (d / "a.csv").string(), b = (d / "b.json").string(), c = (d / "c.csv").string();
+  WriteFilesAtomically({{a, "old a"}, {b, "old b"}});
+  auto files_in = [&] {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(d)) n += e.is_regular_file() || e.is_directory();
+    return n;
+  };
+  {  // destroyed before Commit: the old files, no temporary
+    StagedFiles set;
+    set.Stage(a, "new a");
+    std::thread other([&] { set.Stage(b, "new b"); });
+    other.join();
+    EXPECT_TRUE(fs::exists(a + ".tmp"));
+    EXPECT_TRUE(fs::exists(b + ".tmp"));
+    EXPECT_EQ(Read(a), "old a");
+  }
+  EXPECT_EQ(Read(a), "old a");
+  EXPECT_EQ(Read(b), "old b");
+  EXPECT_EQ(files_in(), 2);
+  {  // a Stage that fails (a folder in the way) leaves the set as it was; committed, the others
+    fs::create_directories(c);
+    StagedFiles set;
+    std::thread other([&] { set.Stage(b, "new b"); });
+    other.join();
+    EXPECT_THROW(set.Stage(c, "new c"), std::runtime_error);
+    EXPECT_THROW(set.Stage(b, "again"), std::logic_error);
+    set.Stage(a, "new a");
+    set.Commit();
+    fs::remove(c);
+  }
+  EXPECT_EQ(Read(a), "new a");
+  EXPECT_EQ(Read(b), "new b");
+  EXPECT_EQ(files_in(), 2);
+  {  // a rename that fails (the target now a folder): the files before it renamed, no temporary
+    StagedFiles set;
+    set.Stage(a, "newer a");
+    set.Stage(c, "c");
+    set.Stage(b, "newer b");
+    fs::create_directories(c + "/x");  // rename(2) onto a non-empty folder fails
+    EXPECT_THROW(set.Commit(), std::runtime_error);
+  }
+  EXPECT_EQ(Read(a), "newer a");
+  EXPECT_EQ(Read(b), "new b");
+  EXPECT_FALSE(fs::exists(b + ".tmp"));
+  EXPECT_FALSE(fs::exists(c + ".tmp"));
   fs::remove_all(d);
 }
 

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
@@ -388,6 +389,44 @@ TEST(Program, StudyReusesItsMotionsRunnersAsReopenedCheckpointsWouldGiveThem) {
   const ProgramResult again = run(folder("handed-on-moved"), true, moved, &motions2);
   for (const SegmentResult& s : again.combined.segments) EXPECT_EQ(s.simulated, 0) << s.name;
   EXPECT_EQ(ProgramsCsv(k.sc, {again}), ProgramsCsv(k.sc, {ref_moved}));
+  fs::remove_all(base);
+}
+
+TEST(Program, StudyWritesItsFilesAsOneSetAtAnyThreadCount) {
+  // RunStudyAndWrite forms pvs.csv beside the programs (two threads) or before them (one): the
+  // same texts as RunStudy's results give, written as they are; where pvs.csv cannot be written
+  // (a folder in its place), the study throws after its programs and writes none of the three.
+  Case& k = Mini();
+  const fs::path base = fs::temp_directory_path() / ("cablepath_study_write_" + std::to_string(::getpid()));
+  fs::remove_all(base);
+  const StudyPlan plan = PlanStudy(k.sc, "", "", false);
+  ASSERT_FALSE(plan.programs.empty());
+  const StudyResult ref = RunStudy(k.sc, plan, Options(false, 2));
+  const ResultTexts texts = ResultFiles(k.sc, ref.motions, ref.programs);
+  auto read = [](const fs::path& p) {
+    std::ifstream in(p);
+    std::stringstream s;
+    s << in.rdbuf();
+    return s.str();
+  };
+  for (int threads : {1, 2}) {
+    const fs::path dir = base / std::to_string(threads);
+    fs::create_directories(dir);
+    const StudyOutput out = RunStudyAndWrite(k.sc, plan, Options(false, threads), dir.string());
+    EXPECT_EQ(out.texts.pvs_csv, texts.pvs_csv) << threads;
+    EXPECT_EQ(out.texts.programs_csv, texts.programs_csv) << threads;
+    EXPECT_EQ(out.texts.result_json, texts.result_json) << threads;
+    EXPECT_EQ(read(dir / "pvs.csv"), texts.pvs_csv) << threads;
+    EXPECT_EQ(read(dir / "programs.csv"), texts.programs_csv) << threads;
+    EXPECT_EQ(read(dir / "result.json"), texts.result_json) << threads;
+    EXPECT_EQ(RunStudyAndWrite(k.sc, plan, Options(false, threads), "").texts.pvs_csv, texts.pvs_csv);
+    const fs::path blocked = base / ("blocked" + std::to_string(threads));
+    fs::create_directories(blocked / "pvs.csv");
+    EXPECT_THROW(RunStudyAndWrite(k.sc, plan, Options(false, threads), blocked.string()), std::runtime_error);
+    int files = 0;
+    for (const auto& e : fs::directory_iterator(blocked)) files += e.is_regular_file();
+    EXPECT_EQ(files, 0) << threads << " threads: a file or temporary left";
+  }
   fs::remove_all(base);
 }
 
