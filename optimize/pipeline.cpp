@@ -582,10 +582,11 @@ class CandidateRunner {
   // (candidates of one cable build, their motions stepped opt.lanes at a time): run(task,
   // together, feed, watch) takes them from the part's next kLookAhead queued (feed.next) while it
   // has lanes free, simulates them, stores each record and tells feed.done of it at once; watch
-  // (a RunWatch, by the order the run's tasks were given) is told what it works on; with its
-  // lanes full, a run takes no more while fewer tasks are queued, in all parts, than the threads'
-  // runs could hold (threads x kCablesAtOnce), so that a study's last rounds are shared by the
-  // threads as they come free instead of stepped in a second batch on one. A run starts
+  // (a RunWatch, by the order the run's tasks were given) is told what it works on; on two
+  // threads or more, with its lanes full, a run takes no more while fewer tasks are queued, in all
+  // parts, than the threads' runs could hold (threads x kCablesAtOnce), so that a study's last
+  // rounds are shared by the threads as they come free instead of stepped in a second batch on
+  // one. A run starts
   // on the first of the next kLookAhead queued tasks of the first part that has one whose key no
   // other run works through (two runs of one key would share its tasks and step with fewer lanes
   // each); so a part's last tasks run beside the next part's first. After each task, its part's
@@ -733,7 +734,7 @@ class CandidateRunner {
               // Its lanes full while fewer tasks are queued than the threads' runs could hold (a
               // study's last rounds): the rest wait for a thread to come free, rather than for this
               // run's later batches.
-              if (in_flight >= static_cast<size_t>(kBatchLanes)) {
+              if (in_flight >= static_cast<size_t>(kBatchLanes) && Threads(opt) > 1) {
                 size_t queued = 0;
                 for (const Queue& other : queues) queued += other.tasks.size();
                 if (queued < static_cast<size_t>(Threads(opt)) * kCablesAtOnce) return false;
