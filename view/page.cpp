@@ -19,14 +19,22 @@ std::string NoViewerMessage() {
 
 std::string Base64(const std::vector<unsigned char>& in) {
   static const char* kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((in.size() + 2) / 3 * 4);
-  for (size_t i = 0; i < in.size(); i += 3) {
-    const unsigned v = (in[i] << 16) | ((i + 1 < in.size() ? in[i + 1] : 0) << 8) | (i + 2 < in.size() ? in[i + 2] : 0);
-    out += kAlphabet[(v >> 18) & 63];
-    out += kAlphabet[(v >> 12) & 63];
-    out += i + 1 < in.size() ? kAlphabet[(v >> 6) & 63] : '=';
-    out += i + 2 < in.size() ? kAlphabet[v & 63] : '=';
+  std::string out((in.size() + 2) / 3 * 4, '=');
+  char* o = out.data();
+  const unsigned char* p = in.data();
+  const size_t whole = in.size() / 3 * 3;
+  for (size_t i = 0; i < whole; i += 3, o += 4) {  // RFC 4648, Sec. 4: 3 bytes -> 4 characters
+    const unsigned v = (unsigned{p[i]} << 16) | (unsigned{p[i + 1]} << 8) | p[i + 2];
+    o[0] = kAlphabet[v >> 18];
+    o[1] = kAlphabet[(v >> 12) & 63];
+    o[2] = kAlphabet[(v >> 6) & 63];
+    o[3] = kAlphabet[v & 63];
+  }
+  if (const size_t rest = in.size() - whole; rest > 0) {  // one or two bytes: padded with '='
+    const unsigned v = (unsigned{p[whole]} << 16) | (rest == 2 ? unsigned{p[whole + 1]} << 8 : 0u);
+    o[0] = kAlphabet[v >> 18];
+    o[1] = kAlphabet[(v >> 12) & 63];
+    if (rest == 2) o[2] = kAlphabet[(v >> 6) & 63];
   }
   return out;
 }

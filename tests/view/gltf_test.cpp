@@ -9,8 +9,10 @@
 #include <cstring>
 #include <map>
 #include <memory>
+#include <random>
 
 #include "view/choice.h"
+#include "view/page.h"
 #include "view/recording.h"
 
 namespace cablepath {
@@ -177,6 +179,47 @@ TEST(Gltf, ViewsOnThreadsAreEachViewAlone) {
     } catch (const std::invalid_argument& e) {
       EXPECT_NE(std::string(e.what()).find("has no candidate 999"), std::string::npos) << e.what();
     }
+  }
+}
+
+// The report's embedding of the .glb files: RFC 4648's test vectors (Sec. 10), and random bytes of
+// every length mod 3 decoded back by a decoder written here.
+TEST(Page, Base64IsRfc4648) {
+  auto enc = [](const std::string& t) { return Base64(std::vector<unsigned char>(t.begin(), t.end())); };
+  EXPECT_EQ(enc(""), "");
+  EXPECT_EQ(enc("f"), "Zg==");
+  EXPECT_EQ(enc("fo"), "Zm8=");
+  EXPECT_EQ(enc("foo"), "Zm9v");
+  EXPECT_EQ(enc("foob"), "Zm9vYg==");
+  EXPECT_EQ(enc("fooba"), "Zm9vYmE=");
+  EXPECT_EQ(enc("foobar"), "Zm9vYmFy");
+  auto decode = [](const std::string& b64) {
+    std::vector<unsigned char> out;
+    unsigned acc = 0;
+    int bits = 0;
+    for (char c : b64) {
+      if (c == '=') break;
+      const int v = c >= 'A' && c <= 'Z'   ? c - 'A'
+                    : c >= 'a' && c <= 'z' ? c - 'a' + 26
+                    : c >= '0' && c <= '9' ? c - '0' + 52
+                    : c == '+'             ? 62
+                                           : 63;
+      acc = (acc << 6) | static_cast<unsigned>(v);
+      bits += 6;
+      if (bits >= 8) {
+        bits -= 8;
+        out.push_back(static_cast<unsigned char>((acc >> bits) & 0xff));
+      }
+    }
+    return out;
+  };
+  std::mt19937 gen(7);
+  for (size_t n = 0; n < 300; ++n) {
+    std::vector<unsigned char> bytes(n);
+    for (unsigned char& b : bytes) b = static_cast<unsigned char>(gen());
+    const std::string b64 = Base64(bytes);
+    ASSERT_EQ(b64.size(), (n + 2) / 3 * 4) << n;
+    EXPECT_EQ(decode(b64), bytes) << n;
   }
 }
 
