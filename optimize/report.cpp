@@ -182,10 +182,15 @@ void WriteResults(const std::string& dir, const ResultTexts& t) {
 }
 
 std::string ProgramsCsv(const Scenario& sc, const std::vector<ProgramResult>& programs) {
-  std::ostringstream o;
-  o << "program,segment,index,sub_segments,length_mm,guide_a,config_a,guide_b,config_b,status,violated,rejected_in,"
-       "violation_time_s,runs,max_impulse_ns,impulse_motion,max_stretch_percent,stretch_motion,min_curvature_mm,"
-       "curvature_motion,in_D1,in_D2\n";
+  // String appends, as pvs.csv's (AppendPvRows).
+  std::string o =
+      "program,segment,index,sub_segments,length_mm,guide_a,config_a,guide_b,config_b,status,violated,rejected_in,"
+      "violation_time_s,runs,max_impulse_ns,impulse_motion,max_stretch_percent,stretch_motion,min_curvature_mm,"
+      "curvature_motion,in_D1,in_D2\n";
+  auto add = [&o](auto integer) {
+    char b[24];
+    o.append(b, std::to_chars(b, b + sizeof b, integer).ptr);
+  };
   for (const ProgramResult& p : programs)
     for (size_t n = 0; n < p.combined.segments.size(); ++n) {
       const SegmentResult& s = p.combined.segments[n];
@@ -194,26 +199,50 @@ std::string ProgramsCsv(const Scenario& sc, const std::vector<ProgramResult>& pr
         const PvRecord& pv = s.pvs[i];
         const ProgramPv& pp = p.pvs[n][i];
         const int sub = spec.sub_segments[pv.s_index];
-        o << p.name << "," << s.name << "," << i << "," << sub << "," << Num(sub * sc.cable.pitch * 1e3) << ","
-          << sc.guides[spec.from].name << "," << pv.config_a << "," << sc.guides[spec.to].name << "," << pv.config_b
-          << ",";
+        for (const std::string* t : {&p.name, &s.name}) (o += *t) += ',';
+        add(i);
+        o += ',';
+        add(sub);
+        o += ',';
+        (o += Num(sub * sc.cable.pitch * 1e3)) += ',';
+        (o += sc.guides[spec.from].name) += ',';
+        add(pv.config_a);
+        o += ',';
+        (o += sc.guides[spec.to].name) += ',';
+        add(pv.config_b);
+        o += ',';
         if (!pv.done) {  // decided without a record in every motion
-          o << "not_simulated,none,,," << pp.runs << ",,,,,,,0,0\n";
+          o += "not_simulated,none,,,";
+          add(pp.runs);
+          o += ",,,,,,,0,0\n";
           continue;
         }
-        auto motion = [&](int m) { return m >= 0 ? p.motions[m] : std::string(); };
+        auto motion = [&](int m) -> const std::string& {
+          static const std::string none;
+          return m >= 0 ? p.motions[m] : none;
+        };
         const bool rejected = pp.rejected_in >= 0;
         const RunRecord& r = pv.run;
-        o << RunStatusName(r.status) << "," << (pv.violated.empty() ? "none" : pv.violated) << ","
-          << motion(pp.rejected_in) << "," << (rejected ? Num(ViolationTime(r, pv.violated)) : "") << "," << pp.runs
-          << "," << Num(r.max_impulse.value) << "," << (rejected ? motion(pp.rejected_in) : motion(pp.impulse_in))
-          << "," << Num(r.max_stretch.value * 100) << "," << (rejected ? motion(pp.rejected_in) : motion(pp.stretch_in))
-          << "," << Num(r.min_curvature.value * 1e3) << ","
-          << (rejected ? motion(pp.rejected_in) : motion(pp.curvature_in)) << "," << pv.in_d1 << "," << pv.in_d2
-          << "\n";
+        (o += RunStatusName(r.status)) += ',';
+        (o += pv.violated.empty() ? std::string("none") : pv.violated) += ',';
+        (o += motion(pp.rejected_in)) += ',';
+        if (rejected) o += Num(ViolationTime(r, pv.violated));
+        o += ',';
+        add(pp.runs);
+        o += ',';
+        (o += Num(r.max_impulse.value)) += ',';
+        (o += motion(rejected ? pp.rejected_in : pp.impulse_in)) += ',';
+        (o += Num(r.max_stretch.value * 100)) += ',';
+        (o += motion(rejected ? pp.rejected_in : pp.stretch_in)) += ',';
+        (o += Num(r.min_curvature.value * 1e3)) += ',';
+        (o += motion(rejected ? pp.rejected_in : pp.curvature_in)) += ',';
+        o += pv.in_d1 ? '1' : '0';
+        o += ',';
+        o += pv.in_d2 ? '1' : '0';
+        o += '\n';
       }
     }
-  return o.str();
+  return o;
 }
 
 namespace {
