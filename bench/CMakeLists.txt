@@ -8,8 +8,8 @@ target_compile_definitions(contact_bench PRIVATE CABLEPATH_SOURCE_DIR="${PROJECT
 add_executable(optimize_bench optimize_bench.cpp)
 target_link_libraries(optimize_bench PRIVATE cablepath::optimize benchmark::benchmark_main)
 target_compile_definitions(optimize_bench PRIVATE CABLEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-# The same cable in MuJoCo and Bullet beside cablepath (only where those are installed).
 add_executable(view_bench view_bench.cpp)
 target_link_libraries(view_bench PRIVATE cablepath::view benchmark::benchmark_main)
 target_compile_definitions(view_bench PRIVATE CABLEPATH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The same cable in MuJoCo and Bullet beside cablepath (only where those are installed).
 add_subdirectory(peers)

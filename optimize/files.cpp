@@ -110,11 +110,20 @@ void StagedFiles::Stage(const std::string& path, const std::string& text) {
   if (fs::is_directory(path, ec)) throw std::runtime_error("cannot write '" + path + "': it is a folder");
   {
     std::lock_guard<std::mutex> lock(mu_);
-    if (std::find(staged_.begin(), staged_.end(), path) != staged_.end())
+    if (std::find(staged_.begin(), staged_.end(), path) != staged_.end() ||
+        std::find(writing_.begin(), writing_.end(), path) != writing_.end())
       throw std::logic_error("StagedFiles: '" + path + "' staged twice");
+    writing_.push_back(path);
   }
-  WriteTemp(path, text);  // removes its temporary if it throws
+  try {
+    WriteTemp(path, text);  // removes its temporary if it throws
+  } catch (...) {
+    std::lock_guard<std::mutex> lock(mu_);
+    writing_.erase(std::find(writing_.begin(), writing_.end(), path));
+    throw;
+  }
   std::lock_guard<std::mutex> lock(mu_);
+  writing_.erase(std::find(writing_.begin(), writing_.end(), path));
   staged_.push_back(path);
 }
 

@@ -23,8 +23,9 @@ void WriteFilesAtomically(const std::vector<std::pair<std::string, std::string>>
 // WriteFilesAtomically in steps, for a set whose texts are ready at different times: Stage writes
 // a file's temporary and syncs it (from any thread); Commit renames the staged files into place, in
 // the order they were staged, and syncs each folder once. A set destroyed before Commit, or whose
-// Stage or Commit threw, leaves no temporary behind and renames nothing more. Throws as
-// WriteFilesAtomically.
+// Stage or Commit threw, leaves no temporary behind and renames nothing more (a rename that fails
+// leaves the files before it renamed, as WriteFilesAtomically). A path is staged once. Commit
+// must not run beside a Stage. Throws as WriteFilesAtomically.
 class StagedFiles {
  public:
   StagedFiles() = default;
@@ -36,7 +37,8 @@ class StagedFiles {
 
  private:
   std::mutex mu_;
-  std::vector<std::string> staged_;  // paths whose temporaries are written
+  std::vector<std::string> writing_;  // paths whose temporaries are being written
+  std::vector<std::string> staged_;   // paths whose temporaries are written
 };
 
 // Writes `size` bytes to the open descriptor `fd` (retrying short writes and EINTR). Throws

@@ -684,7 +684,8 @@ class CandidateRunner {
     };
 #pragma omp parallel num_threads(Threads(opt))
     {
-      std::vector<Task> given;  // the run's tasks, in order (the watch's positions)
+      const int team = omp_get_num_threads();  // the threads OpenMP gave
+      std::vector<Task> given;                 // the run's tasks, in order (the watch's positions)
       for (;;) {
         Task first;
         size_t p = 0;
@@ -730,15 +731,15 @@ class CandidateRunner {
             {
               std::lock_guard<std::mutex> lock(mu);
               Queue& q = queues[p];
-              if (exclusive || q.changes == looked || suspect_waits() || stopped()) return false;
               // Its lanes full while fewer tasks are queued than the threads' runs could hold (a
               // study's last rounds): the rest wait for a thread to come free, rather than for this
               // run's later batches.
-              if (in_flight >= static_cast<size_t>(kBatchLanes) && Threads(opt) > 1) {
+              if (in_flight >= static_cast<size_t>(kBatchLanes) && team > 1) {
                 size_t queued = 0;
                 for (const Queue& other : queues) queued += other.tasks.size();
-                if (queued < static_cast<size_t>(Threads(opt)) * kCablesAtOnce) return false;
+                if (queued < static_cast<size_t>(team) * kCablesAtOnce) return false;
               }
+              if (exclusive || q.changes == looked || suspect_waits() || stopped()) return false;
               const auto it = find_queued(p, [&](const Task& c) { return part.key(c) == k && !suspect(p, c); });
               if (it == q.tasks.end()) {
                 looked = q.changes;
@@ -827,7 +828,10 @@ StartState* StartStateCache::Claim(int segment, int64_t index, const Eigen::Vect
 void StartStateCache::Release(int segment, int64_t index) {
   std::lock_guard<std::mutex> lock(mu_);
   int& h = held[segment][index];
-  h = h < 0 ? 0 : h - 1;
+  if (h < 0)
+    h = 0;  // the writer
+  else if (h > 0)
+    --h;  // a reader
 }
 
 // Motions' segment runners by motion name.

@@ -64,7 +64,7 @@ std::string StudyViewFile(const std::string& out, const std::string& motion, con
 namespace {
 
 // RunStudy, with beside_programs(motions) called once the motions are done: on a thread of its own
-// while the programs run where the study has two threads or more and programs to run, else before
+// while the programs run where the study has two threads or more and programs to run, else after
 // them. Its exception, if any, is rethrown once the programs are done (theirs first).
 StudyResult RunStudyWith(const Scenario& sc, const StudyPlan& plan, OptimizeOptions opt,
                          const std::function<void(const std::vector<MotionResult>&)>& beside_programs) {
@@ -96,10 +96,7 @@ StudyResult RunStudyWith(const Scenario& sc, const StudyPlan& plan, OptimizeOpti
         beside_error = std::current_exception();
       }
     };
-    if (ThreadsOf(opt) > 1 && !plan.programs.empty())
-      beside = std::thread(call);
-    else
-      call();
+    if (ThreadsOf(opt) > 1 && !plan.programs.empty()) beside = std::thread(call);
   }
   // The thread reads res.motions alone; the programs below add to res.programs and res.built.
   struct Join {
@@ -121,7 +118,10 @@ StudyResult RunStudyWith(const Scenario& sc, const StudyPlan& plan, OptimizeOpti
     if (plan.motions.empty()) own.clear();
     res.programs.push_back(OptimizeProgram(sc, *p, members, opt, own));
   }
-  if (beside.joinable()) beside.join();
+  if (beside.joinable())
+    beside.join();
+  else if (beside_programs)
+    beside_programs(res.motions);
   if (beside_error) std::rethrow_exception(beside_error);
   return res;
 }

@@ -52,7 +52,7 @@ StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions 
 // RunStudy and its result files (report.h, ResultFiles): their texts, and where `dir` is not
 // empty the three files written there as one set (WriteResults' guarantees). With two threads or
 // more, pvs.csv, which holds the motions alone, is formed and its temporary written on a thread of
-// its own while the programs run (the texts and files are the same either way).
+// its own while the programs run, else after them (the texts and files are the same either way).
 struct StudyOutput {
   StudyResult result;
   ResultTexts texts;

@@ -80,7 +80,7 @@ TEST(Files, AFailedWriteChangesNothingAndLeavesNoTemporary) {
   fs::remove_all(d);
 }
 
-TEST(Files, StagedFilesAreRenamedTogetherOrNotAtAll) {
+TEST(Files, StagedFilesFromThreadsCommitInOrderAndLeaveNoTemporary) {
   const fs::path d = TempDir("staged");
   const std::string a = (d / "a.csv").string(), b = (d / "b.json").string(), c = (d / "c.csv").string();
   WriteFilesAtomically({{a, "old a"}, {b, "old b"}});
@@ -91,8 +91,9 @@ TEST(Files, StagedFilesAreRenamedTogetherOrNotAtAll) {
   };
   {  // destroyed before Commit: the old files, no temporary
     StagedFiles set;
-    set.Stage(a, "new a");
+    std::thread one([&] { set.Stage(a, "new a"); });
     std::thread other([&] { set.Stage(b, "new b"); });
+    one.join();
     other.join();
     EXPECT_TRUE(fs::exists(a + ".tmp"));
     EXPECT_TRUE(fs::exists(b + ".tmp"));

@@ -394,8 +394,9 @@ TEST(Program, StudyReusesItsMotionsRunnersAsReopenedCheckpointsWouldGiveThem) {
 
 TEST(Program, StudyWritesItsFilesAsOneSetAtAnyThreadCount) {
   // RunStudyAndWrite forms pvs.csv beside the programs (two threads) or before them (one): the
-  // same texts as RunStudy's results give, written as they are; where pvs.csv cannot be written
-  // (a folder in its place), the study throws after its programs and writes none of the three.
+  // same texts as RunStudy's results give, written as they are; where pvs.csv, or after it
+  // result.json, cannot be written (a folder in its place), the study throws after its programs and
+  // leaves none of the three files nor a temporary.
   Case& k = Mini();
   const fs::path base = fs::temp_directory_path() / ("cablepath_study_write_" + std::to_string(::getpid()));
   fs::remove_all(base);
@@ -420,12 +421,14 @@ TEST(Program, StudyWritesItsFilesAsOneSetAtAnyThreadCount) {
     EXPECT_EQ(read(dir / "programs.csv"), texts.programs_csv) << threads;
     EXPECT_EQ(read(dir / "result.json"), texts.result_json) << threads;
     EXPECT_EQ(RunStudyAndWrite(k.sc, plan, Options(false, threads), "").texts.pvs_csv, texts.pvs_csv);
-    const fs::path blocked = base / ("blocked" + std::to_string(threads));
-    fs::create_directories(blocked / "pvs.csv");
-    EXPECT_THROW(RunStudyAndWrite(k.sc, plan, Options(false, threads), blocked.string()), std::runtime_error);
-    int files = 0;
-    for (const auto& e : fs::directory_iterator(blocked)) files += e.is_regular_file();
-    EXPECT_EQ(files, 0) << threads << " threads: a file or temporary left";
+    for (const char* in_the_way : {"pvs.csv", "result.json"}) {
+      const fs::path blocked = base / (std::string("blocked-") + in_the_way + std::to_string(threads));
+      fs::create_directories(blocked / in_the_way);
+      EXPECT_THROW(RunStudyAndWrite(k.sc, plan, Options(false, threads), blocked.string()), std::runtime_error);
+      int files = 0;
+      for (const auto& e : fs::directory_iterator(blocked)) files += e.is_regular_file();
+      EXPECT_EQ(files, 0) << threads << " threads, " << in_the_way << " in the way: a file or temporary left";
+    }
   }
   fs::remove_all(base);
 }

@@ -193,6 +193,8 @@ TEST(Page, Base64IsRfc4648) {
   EXPECT_EQ(enc("foob"), "Zm9vYg==");
   EXPECT_EQ(enc("fooba"), "Zm9vYmE=");
   EXPECT_EQ(enc("foobar"), "Zm9vYmFy");
+  EXPECT_EQ(Base64({0xfb, 0xef, 0xff}), "++//");  // the alphabet's last two (62, 63)
+  EXPECT_EQ(Base64({0xfb, 0xf0}), "+/A=");
   auto decode = [](const std::string& b64) {
     std::vector<unsigned char> out;
     unsigned acc = 0;
@@ -203,7 +205,12 @@ TEST(Page, Base64IsRfc4648) {
                     : c >= 'a' && c <= 'z' ? c - 'a' + 26
                     : c >= '0' && c <= '9' ? c - '0' + 52
                     : c == '+'             ? 62
-                                           : 63;
+                    : c == '/'             ? 63
+                                           : -1;
+      if (v < 0) {
+        ADD_FAILURE() << "not in RFC 4648's alphabet: '" << c << "'";
+        break;
+      }
       acc = (acc << 6) | static_cast<unsigned>(v);
       bits += 6;
       if (bits >= 8) {
