@@ -18,10 +18,10 @@ option(CABLEPATH_FUZZ "Build the libFuzzer targets (clang)" OFF)
 
 # Determinism contract (docs/DETERMINISM.md): no FMA contraction, no fast-math.
 add_compile_options(-ffp-contract=off -fno-fast-math -Wall -Wextra -Wshadow -Wmissing-declarations)
-# Every function on a cache line of its own, so that a change elsewhere in the link does not move
-# the hot loops across fetch boundaries: with 16-byte starts an unrelated change once made the
-# default study's one-thread run take 2.6 % more CPU (7.54 s against 7.35; docs/PERFORMANCE.md).
-# No effect on any result.
+# Each of the project's functions starts on a 64-byte line, so that a change elsewhere in the link
+# does not move the hot loops across fetch boundaries: with 16-byte starts an unrelated change once
+# made the default study's one-thread run take 2.6 % more CPU (7.54 s against 7.35;
+# docs/PERFORMANCE.md). No effect on any result.
 add_compile_options(-falign-functions=64)
 # GCC 12 reports a false -Wrestrict inside libstdc++ for some string concatenations (GCC bug 105329).
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

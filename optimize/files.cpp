@@ -129,6 +129,7 @@ void StagedFiles::Stage(const std::string& path, const std::string& text) {
 
 void StagedFiles::Commit() {
   std::lock_guard<std::mutex> lock(mu_);
+  if (!writing_.empty()) throw std::logic_error("StagedFiles: Commit while '" + writing_.front() + "' is staged");
   std::vector<std::string> folders;
   while (!staged_.empty()) {
     const std::string path = staged_.front();

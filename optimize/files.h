@@ -24,8 +24,8 @@ void WriteFilesAtomically(const std::vector<std::pair<std::string, std::string>>
 // a file's temporary and syncs it (from any thread); Commit renames the staged files into place, in
 // the order they were staged, and syncs each folder once. A set destroyed before Commit, or whose
 // Stage or Commit threw, leaves no temporary behind and renames nothing more (a rename that fails
-// leaves the files before it renamed, as WriteFilesAtomically). A path is staged once. Commit
-// must not run beside a Stage. Throws as WriteFilesAtomically.
+// leaves the files before it renamed, as WriteFilesAtomically). A path is staged once; Commit
+// beside a Stage still writing is refused (std::logic_error). Throws as WriteFilesAtomically.
 class StagedFiles {
  public:
   StagedFiles() = default;

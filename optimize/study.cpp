@@ -65,7 +65,8 @@ namespace {
 
 // RunStudy, with beside_programs(motions) called once the motions are done: on a thread of its own
 // while the programs run where the study has two threads or more and programs to run, else after
-// them. Its exception, if any, is rethrown once the programs are done (theirs first).
+// the programs (not at all if one throws). Its exception, if any, is rethrown once the programs
+// are done (theirs first).
 StudyResult RunStudyWith(const Scenario& sc, const StudyPlan& plan, OptimizeOptions opt,
                          const std::function<void(const std::vector<MotionResult>&)>& beside_programs) {
   StartStateCache start_cache;

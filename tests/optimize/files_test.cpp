@@ -6,6 +6,7 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <csignal>
 #include <filesystem>
 #include <fstream>
@@ -116,6 +117,25 @@ TEST(Files, StagedFilesFromThreadsCommitInOrderAndLeaveNoTemporary) {
   EXPECT_EQ(Read(a), "new a");
   EXPECT_EQ(Read(b), "new b");
   EXPECT_EQ(files_in(), 2);
+  {  // one path staged by two threads at once: one writes it, the other is refused
+    StagedFiles set;
+    std::atomic<int> refused{0};
+    auto stage = [&](const std::string& text) {
+      try {
+        set.Stage(a, text);
+      } catch (const std::logic_error&) {
+        ++refused;
+      }
+    };
+    std::thread one(stage, std::string(1 << 20, 'x')), other(stage, std::string(1 << 20, 'y'));
+    one.join();
+    other.join();
+    EXPECT_EQ(refused.load(), 1);
+    set.Commit();
+    const std::string got = Read(a);
+    EXPECT_TRUE(got == std::string(1 << 20, 'x') || got == std::string(1 << 20, 'y'));
+    WriteFileAtomically(a, "new a");
+  }
   {  // a rename that fails (the target now a folder): the files before it renamed, no temporary
     StagedFiles set;
     set.Stage(a, "newer a");

@@ -67,6 +67,10 @@ TEST(StartStateCache, ASlotIsWrittenByOneRunAloneAndReadByMany) {
   EXPECT_EQ(cache.Claim(1, 2, q0), nullptr);  // being rewritten: no reader
   cache.Release(1, 2);
   EXPECT_EQ(cache.Claim(1, 2, Eigen::VectorXd::Zero(3)), a);  // another size: computed anew
+  cache.Release(1, 2);
+  cache.Release(1, 2);  // released twice: still free, not taken for a writer
+  EXPECT_EQ(cache.held[1][2], 0);
+  EXPECT_EQ(cache.Claim(1, 2, Eigen::VectorXd::Zero(3)), a);
 }
 
 TEST(Robustness, Eqs4And5NeighboursAndBorder) {

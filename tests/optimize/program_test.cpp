@@ -393,7 +393,7 @@ TEST(Program, StudyReusesItsMotionsRunnersAsReopenedCheckpointsWouldGiveThem) {
 }
 
 TEST(Program, StudyWritesItsFilesAsOneSetAtAnyThreadCount) {
-  // RunStudyAndWrite forms pvs.csv beside the programs (two threads) or before them (one): the
+  // RunStudyAndWrite forms pvs.csv beside the programs (two threads) or after them (one): the
   // same texts as RunStudy's results give, written as they are; where pvs.csv, or after it
   // result.json, cannot be written (a folder in its place), the study throws after its programs and
   // leaves none of the three files nor a temporary.
