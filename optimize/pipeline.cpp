@@ -424,8 +424,6 @@ std::vector<int> RoundCandidates(const SegmentResult& seg, const std::vector<cha
   return out;
 }
 
-int Threads(const OptimizeOptions& opt) { return opt.threads > 0 ? opt.threads : omp_get_max_threads(); }
-
 // One candidate to simulate: its checkpoint part (a segment's index, or 0 for the whole cable)
 // and its PV index there.
 using Task = std::pair<int, int64_t>;
@@ -682,7 +680,7 @@ class CandidateRunner {
       *it = queues[first].tasks.begin();
       return 1;
     };
-#pragma omp parallel num_threads(Threads(opt))
+#pragma omp parallel num_threads(ThreadsOf(opt))
     {
       const int team = omp_get_num_threads();  // the threads OpenMP gave
       std::vector<Task> given;                 // the run's tasks, in order (the watch's positions)
@@ -1186,7 +1184,7 @@ std::vector<MotionResult> OptimizeMotions(const Scenario& sc, const std::vector<
   // Made on the study's threads (each reads and rewrites its motion's checkpoints and forms the
   // links' poses over its motion).
   std::vector<std::exception_ptr> setup_error(nm);
-#pragma omp parallel for num_threads(Threads(opt)) schedule(dynamic)
+#pragma omp parallel for num_threads(ThreadsOf(opt)) schedule(dynamic)
   for (int m = 0; m < nm; ++m) try {
       work[m] = std::make_unique<MotionRounds>(sc, *motions[m], opt);
     } catch (...) {
@@ -1203,13 +1201,11 @@ std::vector<MotionResult> OptimizeMotions(const Scenario& sc, const std::vector<
   return out;
 }
 
-int ThreadsOf(const OptimizeOptions& opt) { return Threads(opt); }
+int ThreadsOf(const OptimizeOptions& opt) { return opt.threads > 0 ? opt.threads : omp_get_max_threads(); }
 
 void ForEachParallel(int n, int threads, const std::function<void(int)>& job) {
   std::vector<std::exception_ptr> error(static_cast<size_t>(std::max(n, 0)));
-  OptimizeOptions o;
-  o.threads = threads;
-#pragma omp parallel for num_threads(Threads(o)) schedule(dynamic)
+#pragma omp parallel for num_threads(threads > 0 ? threads : omp_get_max_threads()) schedule(dynamic)
   for (int i = 0; i < n; ++i) try {
       job(i);
     } catch (...) {  // no exception crosses the OpenMP region
@@ -1245,7 +1241,7 @@ ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, co
   // checkpoints and forms the links' poses over its motion: 0.3 s of a 4.8 s default study, serial),
   // and the motions' own records merged there.
   std::vector<std::exception_ptr> setup_error(nm);
-#pragma omp parallel for num_threads(Threads(opt)) schedule(dynamic)
+#pragma omp parallel for num_threads(ThreadsOf(opt)) schedule(dynamic)
   for (int m = 0; m < nm; ++m) try {
       runners[m] = &SegmentRunner(sc, motions[m], opt, world, owned[m], false);
       segs[m] = NewSegments(sc, runners[m]->journal());

@@ -166,19 +166,9 @@ void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<
   WriteFileAtomically(path, PvsCsv(sc, results));
 }
 
-void WriteResults(const std::string& dir, const Scenario& sc, const std::vector<MotionResult>& results,
-                  const std::vector<ProgramResult>& programs) {
-  WriteResults(dir, ResultFiles(sc, results, programs));
-}
-
 ResultTexts ResultFiles(const Scenario& sc, const std::vector<MotionResult>& results,
                         const std::vector<ProgramResult>& programs) {
   return {ResultJson(sc, results, programs), PvsCsv(sc, results), ProgramsCsv(sc, programs)};
-}
-
-void WriteResults(const std::string& dir, const ResultTexts& t) {
-  WriteFilesAtomically(
-      {{dir + "/pvs.csv", t.pvs_csv}, {dir + "/programs.csv", t.programs_csv}, {dir + "/result.json", t.result_json}});
 }
 
 std::string ProgramsCsv(const Scenario& sc, const std::vector<ProgramResult>& programs) {

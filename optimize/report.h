@@ -16,17 +16,13 @@ namespace cablepath {
 void WritePvsCsv(const std::string& path, const Scenario& sc, const std::vector<MotionResult>& results);
 std::string PvsCsv(const Scenario& sc, const std::vector<MotionResult>& results);
 std::string ProgramsCsv(const Scenario& sc, const std::vector<ProgramResult>& programs);
-// result.json, pvs.csv and programs.csv written as one (optimize/files.h, WriteFilesAtomically):
-// all new or all old.
-void WriteResults(const std::string& dir, const Scenario& sc, const std::vector<MotionResult>& results,
-                  const std::vector<ProgramResult>& programs = {});
-// The three texts WriteResults writes, for callers that also keep them (the Python module).
+// The texts of result.json, pvs.csv and programs.csv (a study writes them as one set:
+// optimize/study.h, RunStudyAndWrite).
 struct ResultTexts {
   std::string result_json, pvs_csv, programs_csv;
 };
 ResultTexts ResultFiles(const Scenario& sc, const std::vector<MotionResult>& results,
                         const std::vector<ProgramResult>& programs);
-void WriteResults(const std::string& dir, const ResultTexts& texts);
 // Written to a temporary file in the same folder and renamed: never a half-written file.
 void WriteResultJson(const std::string& path, const Scenario& sc, const std::vector<MotionResult>& results);
 std::string ResultJson(const Scenario& sc, const std::vector<MotionResult>& results,

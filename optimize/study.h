@@ -49,8 +49,8 @@ struct StudyResult {
 // PV once; and opt.setups: the programs use the motions' runners and open checkpoints).
 StudyResult RunStudy(const Scenario& sc, const StudyPlan& plan, OptimizeOptions opt);
 
-// RunStudy and its result files (report.h, ResultFiles): their texts, and where `dir` is not
-// empty the three files written there as one set (WriteResults' guarantees). With two threads or
+// RunStudy and its result files (report.h, ResultFiles' texts), and where `dir` is not empty the
+// three files written there as one set (StagedFiles: all new, or all as they were). With two threads or
 // more, pvs.csv, which holds the motions alone, is formed and its temporary written on a thread of
 // its own while the programs run, else after them (the texts and files are the same either way).
 struct StudyOutput {
