@@ -3,6 +3,11 @@
 // per motion), and the same without stopping.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <tuple>
+
 #include "optimize/pipeline.h"
 
 namespace cablepath {
@@ -29,12 +34,19 @@ struct Segment {
   const GuideSpec& gb;
   RunOptions opt;
   Segment(const Study& s, const benchmark::State& st)
-      : seg(s.sc.segments[st.range(0)]), ga(s.sc.guides[seg.from]), gb(s.sc.guides[seg.to]), opt(s.sc.run) {
-    if (st.range(1)) {
-      opt.stop_impulse = s.sc.thresholds.impulse;
-      opt.stop_stretch = s.sc.thresholds.stretch;
-      opt.stop_curvature = s.sc.thresholds.curvature;
+      : seg(s.sc.segments[st.range(0)]),
+        ga(s.sc.guides[seg.from]),
+        gb(s.sc.guides[seg.to]),
+        opt(RunOptionsOf(s, st.range(1) != 0)) {}
+  // The study's run options; `stop`: stop at the first violation, as the optimizer does.
+  static RunOptions RunOptionsOf(const Study& s, bool stop) {
+    RunOptions o = s.sc.run;
+    if (stop) {
+      o.stop_impulse = s.sc.thresholds.impulse;
+      o.stop_stretch = s.sc.thresholds.stretch;
+      o.stop_curvature = s.sc.thresholds.curvature;
     }
+    return o;
   }
 };
 
@@ -127,6 +139,66 @@ BENCHMARK(BM_PvTogether)
     ->ArgNames({"segment", "stop", "lanes", "group"})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(2);
+
+// What the C4 figure costs in joint solves: C4 (lying on the arm; range(1) = 1 stops at the
+// first violation, 0 runs the whole motion) with `contact_iterations` = range(0) (the step's
+// default is 4: while a contact pushes, a substep alternates four joint solves with the contact
+// pass and ends with a fifth). The same 64 PVs each iteration, fed to runs of 16 in four lanes
+// (BM_PvTogether/segment:1/.../group:64). `verdicts_changed`: of the 64 PVs, how many take
+// another verdict (status, or any of the three conditions at the scenario's thresholds) than
+// with the default 4, the run that the study makes; `stretch_change_pct` and
+// `curvature_change_mm`: the largest change in a PV's max stretch (percentage points) and in its
+// least bend radius, where both runs have one.
+void BM_ContactIterations(benchmark::State& st) {
+  Study& s = TheStudy();
+  const SegmentSpec& seg = s.sc.segments[1];
+  const GuideSpec& ga = s.sc.guides[seg.from];
+  const GuideSpec& gb = s.sc.guides[seg.to];
+  RunOptions opt = Segment::RunOptionsOf(s, st.range(1) != 0);
+  std::vector<CableJob> jobs;
+  for (int p = 0; p < 16 * kBatchLanes; ++p)
+    jobs.push_back({{{ga.name, ga.link_index, ga.candidates[(7 * p) % ga.candidates.size()].ToPose()},
+                     {gb.name, gb.link_index, gb.candidates[(11 * p) % gb.candidates.size()].ToPose()}},
+                    nullptr});
+  const std::vector<int> subs{seg.sub_segments[seg.sub_segments.size() / 2]};
+  const Thresholds& th = s.sc.thresholds;
+  auto verdict = [&](const RunRecord& r) {
+    return std::tuple(r.status, r.max_impulse.value > th.impulse, !(r.max_stretch.value < th.stretch),
+                      !(r.min_curvature.value >= th.curvature));
+  };
+  // The default's records, formed once for each stop setting.
+  static std::map<int64_t, std::vector<RunRecord>> references;
+  if (!references.count(st.range(1)))
+    references[st.range(1)] = RunCables(*s.sc.robot, s.world, s.sc.cable, jobs, subs, s.motion, opt, &s.link_poses);
+  const std::vector<RunRecord>& reference = references[st.range(1)];
+  opt.step.contact_iterations = static_cast<int>(st.range(0));
+  int64_t steps = 0;
+  int changed = 0;
+  double stretch_change = 0.0, curvature_change = 0.0;
+  for (auto _ : st) {
+    const std::vector<RunRecord> records = RunCables(*s.sc.robot, s.world, s.sc.cable, jobs, subs, s.motion, opt,
+                                                     &s.link_poses);
+    changed = 0;
+    for (size_t k = 0; k < records.size(); ++k) {
+      const RunRecord &r = records[k], &ref = reference[k];
+      steps += r.steps;
+      changed += verdict(r) != verdict(ref);
+      if (r.steps > 0 && ref.steps > 0) {
+        stretch_change = std::max(stretch_change, 100.0 * std::abs(r.max_stretch.value - ref.max_stretch.value));
+        curvature_change = std::max(curvature_change, 1e3 * std::abs(r.min_curvature.value - ref.min_curvature.value));
+      }
+    }
+  }
+  st.counters["verdicts_changed"] = changed;
+  st.counters["stretch_change_pct"] = stretch_change;
+  st.counters["curvature_change_mm"] = curvature_change;
+  WholeMotionCounter(st, s, steps);
+}
+BENCHMARK(BM_ContactIterations)
+    ->ArgsProduct({{1, 2, 3, 4, 6, 8}, {0, 1}})
+    ->ArgNames({"contact_iterations", "stop"})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 }  // namespace
 }  // namespace cablepath
