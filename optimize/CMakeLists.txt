@@ -5,7 +5,7 @@
 find_package(OpenMP REQUIRED)
 find_package(yaml-cpp REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-cablepath_module(optimize scenario.cpp pipeline.cpp study.cpp checkpoint.cpp report.cpp files.cpp supervisor.cpp)
+cablepath_module(optimize scenario.cpp pipeline.cpp study.cpp checkpoint.cpp journal.cpp report.cpp files.cpp supervisor.cpp)
 target_link_libraries(cablepath_optimize PUBLIC cablepath::sim cablepath::calibrate PRIVATE yaml-cpp OpenMP::OpenMP_CXX
   nlohmann_json::nlohmann_json)
 # The build's identity for checkpoint fingerprints (docs/RELIABILITY.md): the version and the

@@ -22,6 +22,7 @@
 
 #include "optimize/checkpoint.h"
 #include "optimize/files.h"
+#include "optimize/journal.h"
 #include "optimize/supervisor.h"
 
 namespace cablepath {
@@ -215,103 +216,6 @@ void InjectedProcessFaults(const std::string& motion, const std::string& part, l
     for (;;) ::pause();
 }
 
-// The checkpoints of one motion's PVs: Begin before a PV is simulated, Finish after. The first
-// write that fails stops the study (no PV is started after it) and is thrown by Rethrow, naming
-// the file and errno. Calls are serialised by the caller. A record is written before Finish
-// returns (a crashed or killed worker leaves it in the page cache, where the supervisor and the
-// rerun read it) and synced to the disk by a thread of the journal's own every kSyncDelay, one
-// fdatasync for every record that came in meanwhile: a sync per record in the caller's critical
-// section took 2.0 s (10 164 syncs) of a 9.4 s pruned default study on one thread, and stalled
-// the other thread's journal. Flush syncs at once.
-class PvJournal {
- public:
-  static constexpr std::chrono::milliseconds kSyncDelay{50};
-
-  PvJournal(const Scenario& sc, const std::string& motion, bool whole_cable, const std::string& dir) {
-    if (dir.empty()) return;
-    for (const CheckpointId& id : StudyCheckpoints(sc, motion, whole_cable)) {
-      files_.push_back(std::make_unique<Checkpoint>(dir, id.name, id.fingerprint, id.num_pvs));
-      for (const std::string& w : files_.back()->warnings())
-        std::fprintf(stderr, "cablepath: warning: %s\n", w.c_str());
-      names_.push_back(id.name);
-    }
-    syncer_ = std::thread([this] {
-      std::unique_lock<std::mutex> lock(sync_mu_);
-      while (!stop_) {
-        sync_cv_.wait_for(lock, kSyncDelay, [this] { return stop_; });
-        SyncAll();
-      }
-    });
-  }
-  ~PvJournal() {
-    if (!syncer_.joinable()) return;
-    {
-      std::lock_guard<std::mutex> lock(sync_mu_);
-      stop_ = true;
-    }
-    sync_cv_.notify_all();
-    syncer_.join();  // its last round synced what was left
-  }
-  PvJournal(const PvJournal&) = delete;
-  PvJournal& operator=(const PvJournal&) = delete;
-
-  bool on() const { return !files_.empty(); }
-  const std::map<int64_t, RunRecord>& Finished(int part) const { return files_[part]->finished(); }
-  const std::string& Name(int part) const { return names_[part]; }
-  bool failed() const { return failed_.load(); }
-  void Begin(int part, int64_t index) {
-    Guard([&] { files_[part]->Begin(index); });
-  }
-  void Finish(int part, int64_t index, const RunRecord& r) {
-    Guard([&] { files_[part]->Append(index, r, false); });
-  }
-  // Every record written so far synced (a failed sync stops the study, as a failed write).
-  void Flush() {
-    if (!on()) return;
-    std::lock_guard<std::mutex> lock(sync_mu_);
-    SyncAll();
-  }
-  void Rethrow() const {
-    if (!failed()) return;
-    std::lock_guard<std::mutex> lock(error_mu_);
-    throw std::runtime_error(error_ + " (the study stopped; the PVs written so far are kept)");
-  }
-
- private:
-  template <typename F>
-  void Guard(F&& f) {
-    if (!on() || failed()) return;
-    try {
-      f();
-    } catch (const std::exception& e) {
-      Fail(e.what());
-    }
-  }
-  void Fail(const std::string& why) {
-    std::lock_guard<std::mutex> lock(error_mu_);
-    if (failed_) return;
-    error_ = why;
-    failed_ = true;
-  }
-  // Under sync_mu_.
-  void SyncAll() {
-    for (const auto& f : files_) try {
-        f->Sync();
-      } catch (const std::exception& e) {
-        Fail(e.what());
-      }
-  }
-  std::vector<std::unique_ptr<Checkpoint>> files_;
-  std::vector<std::string> names_;
-  mutable std::mutex error_mu_;
-  std::string error_;  // the first failure; set once, before failed_
-  std::atomic<bool> failed_{false};
-  mutable std::mutex sync_mu_;
-  std::condition_variable sync_cv_;
-  bool stop_ = false;
-  std::thread syncer_;
-};
-
 RunOptions PvRunOptions(const Scenario& sc) {
   RunOptions o = sc.run;
   if (sc.stop_at_first_violation) {
@@ -452,7 +356,9 @@ class CandidateRunner {
         world_(std::move(world)),
         link_poses_(LinkPosesOverMotion(*sc.robot, motion)),
         run_opt_(PvRunOptions(sc)),
-        journal_(sc, motion.name, whole_cable, opt.checkpoint_dir) {
+        journal_(opt.checkpoint_dir.empty() ? std::vector<CheckpointId>{}
+                                            : StudyCheckpoints(sc, motion.name, whole_cable),
+                 opt.checkpoint_dir) {
     if (opt.lanes != 1 && opt.lanes != kBatchLanes)
       throw std::invalid_argument("optimize: lanes = " + std::to_string(opt.lanes) + ", expected 1 or " +
                                   std::to_string(kBatchLanes));
@@ -1351,7 +1257,7 @@ ProgramResult OptimizeProgram(const Scenario& sc, const ProgramSpec& program, co
   // The program's records: the first (as listed) failing motion's, else the worst over all.
   MotionResult& c = res.combined;
   c.name = program.name;
-  c.segments = NewSegments(sc, PvJournal(sc, "", false, ""));
+  c.segments = NewSegments(sc, PvJournal({}, ""));
   res.pvs.resize(nseg);
   res.runs.assign(nm, 0);
   res.rejected.assign(nm, 0);

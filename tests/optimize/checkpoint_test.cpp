@@ -6,6 +6,8 @@
 #include <unistd.h>
 
 #include <atomic>
+#include <chrono>
+#include <mutex>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -13,6 +15,8 @@
 #include <thread>
 
 #include "optimize/checkpoint.h"
+#include "optimize/journal.h"
+#include "tests/optimize/file_size_limit.h"
 
 namespace cablepath {
 namespace {
@@ -261,6 +265,92 @@ TEST(Checkpoint, ReadsTheFormatAsWrittenIndependently) {
   EXPECT_EQ(r.status, RunStatus::kCrashed);
   EXPECT_EQ(r.message, "why, \"quoted\" \u00e9");
   EXPECT_TRUE(std::isinf(r.min_curvature.value));
+}
+
+// The optimizer's journal of a motion's PVs (PvJournal): records finished on two threads (calls
+// serialised, as the pool does) are all in their checkpoints, bit for bit, and the journal's own
+// thread syncs them without a Flush, one fdatasync for many records.
+TEST(Journal, RecordsFromTwoThreadsReachTheirCheckpointsAndAreSyncedWithoutAFlush) {
+  const fs::path dir = TempDir("journal");
+  const std::vector<CheckpointId> ids{{"m.C3", kFingerprint, 300}, {"m.C4", kFingerprint + 1, 300}};
+  constexpr int kPerPart = 200;
+  {
+    PvJournal journal(ids, dir.string());
+    ASSERT_TRUE(journal.on());
+    std::mutex calls;
+    auto finish = [&](int part) {
+      for (int i = 0; i < kPerPart; ++i) {
+        {
+          std::lock_guard<std::mutex> lock(calls);
+          journal.Begin(part, i);
+        }
+        std::lock_guard<std::mutex> lock(calls);
+        journal.Finish(part, i, Sample(i + part));
+      }
+    };
+    std::thread other(finish, 1);
+    finish(0);
+    other.join();
+    EXPECT_FALSE(journal.failed());
+    EXPECT_NO_THROW(journal.Rethrow());
+    // The journal's thread syncs every PvJournal::kSyncDelay: within seconds, with no Flush.
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    while ((journal.Syncs(0) == 0 || journal.Syncs(1) == 0) && std::chrono::steady_clock::now() < until)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    EXPECT_GT(journal.Syncs(0), 0);
+    EXPECT_GT(journal.Syncs(1), 0);
+    EXPECT_LT(journal.Syncs(0), kPerPart);  // not a sync per record
+    ASSERT_EQ(journal.Finished(1).size(), static_cast<size_t>(kPerPart));
+  }
+  for (int part = 0; part < 2; ++part) {
+    Checkpoint c(dir.string(), ids[part].name, ids[part].fingerprint, ids[part].num_pvs);
+    EXPECT_TRUE(c.warnings().empty());
+    ASSERT_EQ(c.finished().size(), static_cast<size_t>(kPerPart));
+    for (int i = 0; i < kPerPart; ++i) ExpectSame(c.finished().at(i), Sample(i + part));
+  }
+  fs::remove_all(dir);
+}
+
+// The first write that fails (a full disk) stops the journal: later records are not written,
+// Rethrow names the file, and what was written before is kept.
+TEST(Journal, AFailedWriteStopsTheJournalAndIsRethrownNamingTheFile) {
+  const fs::path dir = TempDir("journal-full");
+  const std::vector<CheckpointId> ids{{"m.C3", kFingerprint, 10}};
+  const std::string path = Checkpoint::PathOf(dir.string(), "m.C3");
+  {
+    PvJournal journal(ids, dir.string());
+    journal.Finish(0, 0, Sample(0));
+    EXPECT_FALSE(journal.failed());
+    {
+      const FileSizeLimit full(fs::file_size(path));
+      journal.Finish(0, 1, Sample(1));
+    }
+    EXPECT_TRUE(journal.failed());
+    journal.Finish(0, 2, Sample(2));  // after the failure: not written
+    try {
+      journal.Rethrow();
+      ADD_FAILURE() << "Rethrow did not throw";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(path), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("the study stopped"), std::string::npos) << e.what();
+    }
+    journal.Flush();
+  }
+  Checkpoint c(dir.string(), "m.C3", kFingerprint, 10);
+  ASSERT_EQ(c.finished().size(), 1u);
+  ExpectSame(c.finished().at(0), Sample(0));
+  fs::remove_all(dir);
+}
+
+// No folder: no checkpoint and no thread; every call does nothing.
+TEST(Journal, WithoutAFolderEveryCallDoesNothing) {
+  PvJournal journal({{"m.C3", kFingerprint, 10}}, "");
+  EXPECT_FALSE(journal.on());
+  journal.Begin(0, 1);
+  journal.Finish(0, 1, Sample(1));
+  journal.Flush();
+  EXPECT_FALSE(journal.failed());
+  EXPECT_NO_THROW(journal.Rethrow());
 }
 
 }  // namespace

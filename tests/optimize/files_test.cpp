@@ -14,6 +14,7 @@
 #include <thread>
 
 #include "optimize/files.h"
+#include "tests/optimize/file_size_limit.h"
 
 namespace cablepath {
 namespace {
@@ -33,26 +34,6 @@ std::string Read(const fs::path& p) {
   s << in.rdbuf();
   return s.str();
 }
-
-// Sets RLIMIT_FSIZE for the scope (SIGXFSZ ignored, so that a write past it fails with EFBIG).
-class FileSizeLimit {
- public:
-  explicit FileSizeLimit(rlim_t bytes) {
-    getrlimit(RLIMIT_FSIZE, &old_);
-    old_handler_ = std::signal(SIGXFSZ, SIG_IGN);
-    rlimit l = old_;
-    l.rlim_cur = bytes;
-    setrlimit(RLIMIT_FSIZE, &l);
-  }
-  ~FileSizeLimit() {
-    setrlimit(RLIMIT_FSIZE, &old_);
-    std::signal(SIGXFSZ, old_handler_);
-  }
-
- private:
-  rlimit old_{};
-  void (*old_handler_)(int) = nullptr;
-};
 
 TEST(Files, AFailedWriteChangesNothingAndLeavesNoTemporary) {
   const fs::path d = TempDir("limit");
