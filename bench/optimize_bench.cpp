@@ -91,11 +91,12 @@ BENCHMARK(BM_Pv)
     ->Iterations(12);
 
 // range(0), range(1) as for BM_Pv; range(3) PVs of one length (one cable build) with as many
-// guide configurations per iteration (16: as many as RunCables runs at once, kCablesAtOnce; 64:
-// the next starting as others end, as the optimizer's pool feeds them): range(2) = 1 runs each
-// alone (RunCable), 4 runs them together (RunCables: the motions of those that get past t = 0
-// stepped four at a time in the lanes of StepBatch). The records are the same; ms_per_pv is one
-// PV's share.
+// guide configurations per iteration (16 or 64, RunCables running at most kCablesAtOnce of them at
+// once, the next starting as others end, as the optimizer's pool feeds them): range(2) = 1 runs
+// each alone (RunCable), 4 runs them together (RunCables: the motions of those that get past
+// t = 0 stepped four at a time in the lanes of StepBatch). Iteration k takes the segment's k-th
+// length (two iterations: its two shortest). The records are the same; ms_per_pv is one PV's
+// share.
 void BM_PvTogether(benchmark::State& st) {
   Study& s = TheStudy();
   const Segment g(s, st);
@@ -143,12 +144,14 @@ BENCHMARK(BM_PvTogether)
 // What the C4 figure costs in joint solves: C4 (lying on the arm; range(1) = 1 stops at the
 // first violation, 0 runs the whole motion) with `contact_iterations` = range(0) (the step's
 // default is 4: while a contact pushes, a substep alternates four joint solves with the contact
-// pass and ends with a fifth). The same 64 PVs each iteration, fed to runs of 16 in four lanes
-// (BM_PvTogether/segment:1/.../group:64). `verdicts_changed`: of the 64 PVs, how many take
-// another verdict (status, or any of the three conditions at the scenario's thresholds) than
-// with the default 4, the run that the study makes; `stretch_change_pct` and
-// `curvature_change_mm`: the largest change in a PV's max stretch (percentage points) and in its
-// least bend radius, where both runs have one.
+// pass and ends with a fifth). The same 64 PVs each iteration: C4's middle length (64
+// sub-segments) at the guide configurations of BM_PvTogether's group:64 rotation, run at most
+// kCablesAtOnce at once in four lanes. `verdicts_changed`: of the 64 PVs, how many take another
+// verdict (status, or any of the three conditions at the scenario's thresholds) than with the
+// default 4, the run that the study makes; `stretch_change_pct` and `curvature_change_mm`: the
+// largest change in a PV's max stretch (percentage points) and in its least bend radius, over the
+// PVs where both runs stepped and both values are finite (with stop = 1 the two runs may have
+// stopped at different steps). About a minute in all (the whole-motion runs).
 void BM_ContactIterations(benchmark::State& st) {
   Study& s = TheStudy();
   const SegmentSpec& seg = s.sc.segments[1];
@@ -183,7 +186,9 @@ void BM_ContactIterations(benchmark::State& st) {
       const RunRecord &r = records[k], &ref = reference[k];
       steps += r.steps;
       changed += verdict(r) != verdict(ref);
-      if (r.steps > 0 && ref.steps > 0) {
+      const bool finite = std::isfinite(r.max_stretch.value) && std::isfinite(ref.max_stretch.value) &&
+                          std::isfinite(r.min_curvature.value) && std::isfinite(ref.min_curvature.value);
+      if (r.steps > 0 && ref.steps > 0 && finite) {
         stretch_change = std::max(stretch_change, 100.0 * std::abs(r.max_stretch.value - ref.max_stretch.value));
         curvature_change = std::max(curvature_change, 1e3 * std::abs(r.min_curvature.value - ref.min_curvature.value));
       }

@@ -267,11 +267,18 @@ TEST(Checkpoint, ReadsTheFormatAsWrittenIndependently) {
   EXPECT_TRUE(std::isinf(r.min_curvature.value));
 }
 
+// A test's folder, removed when the test ends, also where an assertion ends it early.
+struct RemovedAtEnd {
+  fs::path dir;
+  ~RemovedAtEnd() { fs::remove_all(dir); }
+};
+
 // The optimizer's journal of a motion's PVs (PvJournal): records finished on two threads (calls
 // serialised, as the pool does) are all in their checkpoints, bit for bit, and the journal's own
 // thread syncs them without a Flush, one fdatasync for many records.
 TEST(Journal, RecordsFromTwoThreadsReachTheirCheckpointsAndAreSyncedWithoutAFlush) {
   const fs::path dir = TempDir("journal");
+  const RemovedAtEnd cleanup{dir};
   const std::vector<CheckpointId> ids{{"m.C3", kFingerprint, 300}, {"m.C4", kFingerprint + 1, 300}};
   constexpr int kPerPart = 200;
   {
@@ -308,13 +315,13 @@ TEST(Journal, RecordsFromTwoThreadsReachTheirCheckpointsAndAreSyncedWithoutAFlus
     ASSERT_EQ(c.finished().size(), static_cast<size_t>(kPerPart));
     for (int i = 0; i < kPerPart; ++i) ExpectSame(c.finished().at(i), Sample(i + part));
   }
-  fs::remove_all(dir);
 }
 
 // The first write that fails (a full disk) stops the journal: later records are not written,
 // Rethrow names the file, and what was written before is kept.
 TEST(Journal, AFailedWriteStopsTheJournalAndIsRethrownNamingTheFile) {
   const fs::path dir = TempDir("journal-full");
+  const RemovedAtEnd cleanup{dir};
   const std::vector<CheckpointId> ids{{"m.C3", kFingerprint, 10}};
   const std::string path = Checkpoint::PathOf(dir.string(), "m.C3");
   {
@@ -339,11 +346,10 @@ TEST(Journal, AFailedWriteStopsTheJournalAndIsRethrownNamingTheFile) {
   Checkpoint c(dir.string(), "m.C3", kFingerprint, 10);
   ASSERT_EQ(c.finished().size(), 1u);
   ExpectSame(c.finished().at(0), Sample(0));
-  fs::remove_all(dir);
 }
 
-// No folder: no checkpoint and no thread; every call does nothing.
-TEST(Journal, WithoutAFolderEveryCallDoesNothing) {
+// No folder, or no checkpoints: the journal is off, writes no file, and every call does nothing.
+TEST(Journal, WithoutAFolderOrCheckpointsEveryCallDoesNothing) {
   PvJournal journal({{"m.C3", kFingerprint, 10}}, "");
   EXPECT_FALSE(journal.on());
   journal.Begin(0, 1);
@@ -351,6 +357,11 @@ TEST(Journal, WithoutAFolderEveryCallDoesNothing) {
   journal.Flush();
   EXPECT_FALSE(journal.failed());
   EXPECT_NO_THROW(journal.Rethrow());
+  const fs::path dir = TempDir("journal-none");
+  const RemovedAtEnd cleanup{dir};
+  const PvJournal none({}, dir.string());
+  EXPECT_FALSE(none.on());
+  EXPECT_FALSE(fs::exists(dir) && !fs::is_empty(dir));
 }
 
 }  // namespace
