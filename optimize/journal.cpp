@@ -32,6 +32,16 @@ PvJournal::~PvJournal() {
   syncer_.join();  // its last round synced what was left
 }
 
+template <typename F>
+void PvJournal::Guard(F&& f) {
+  if (!on() || failed()) return;
+  try {
+    f();
+  } catch (const std::exception& e) {
+    Fail(e.what());
+  }
+}
+
 void PvJournal::Begin(int part, int64_t index) {
   Guard([&] { files_[part]->Begin(index); });
 }
@@ -50,16 +60,6 @@ void PvJournal::Rethrow() const {
   if (!failed()) return;
   std::lock_guard<std::mutex> lock(error_mu_);
   throw std::runtime_error(error_ + " (the study stopped; the PVs written so far are kept)");
-}
-
-template <typename F>
-void PvJournal::Guard(F&& f) {
-  if (!on() || failed()) return;
-  try {
-    f();
-  } catch (const std::exception& e) {
-    Fail(e.what());
-  }
 }
 
 void PvJournal::Fail(const std::string& why) {
