@@ -6,7 +6,8 @@
 #include <algorithm>
 #include <cmath>
 #include <map>
-#include <tuple>
+#include <string>
+#include <vector>
 
 #include "optimize/pipeline.h"
 
@@ -90,6 +91,19 @@ BENCHMARK(BM_Pv)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(12);
 
+// Group k of `group` PVs between guides ga and gb, in the benchmarks' fixed rotation through the
+// candidates: PV p = group k + l takes ga's candidate 7 p and gb's 11 p.
+std::vector<CableJob> RotatedJobs(const GuideSpec& ga, const GuideSpec& gb, int group, int k) {
+  std::vector<CableJob> jobs;
+  for (int l = 0; l < group; ++l) {
+    const int p = group * k + l;
+    jobs.push_back({{{ga.name, ga.link_index, ga.candidates[(7 * p) % ga.candidates.size()].ToPose()},
+                     {gb.name, gb.link_index, gb.candidates[(11 * p) % gb.candidates.size()].ToPose()}},
+                    nullptr});
+  }
+  return jobs;
+}
+
 // range(0), range(1) as for BM_Pv; range(3) PVs of one length (one cable build) with as many
 // guide configurations per iteration (16 or 64, RunCables running at most kCablesAtOnce of them at
 // once, the next starting as others end, as the optimizer's pool feeds them): range(2) = 1 runs
@@ -107,13 +121,7 @@ void BM_PvTogether(benchmark::State& st) {
   int64_t steps = 0;
   for (auto _ : st) {
     const std::vector<int> subs{seg.sub_segments[k % static_cast<int>(seg.sub_segments.size())]};
-    std::vector<CableJob> jobs;
-    for (int l = 0; l < group; ++l) {
-      const int p = group * k + l;
-      jobs.push_back({{{ga.name, ga.link_index, ga.candidates[(7 * p) % ga.candidates.size()].ToPose()},
-                       {gb.name, gb.link_index, gb.candidates[(11 * p) % gb.candidates.size()].ToPose()}},
-                      nullptr});
-    }
+    const std::vector<CableJob> jobs = RotatedJobs(ga, gb, group, k);
     ++k;
     if (together) {
       for (const RunRecord& r : RunCables(*s.sc.robot, s.world, s.sc.cable, jobs, subs, s.motion, opt, &s.link_poses))
@@ -158,16 +166,13 @@ void BM_ContactIterations(benchmark::State& st) {
   const GuideSpec& ga = s.sc.guides[seg.from];
   const GuideSpec& gb = s.sc.guides[seg.to];
   RunOptions opt = Segment::RunOptionsOf(s, st.range(1) != 0);
-  std::vector<CableJob> jobs;
-  for (int p = 0; p < 16 * kBatchLanes; ++p)
-    jobs.push_back({{{ga.name, ga.link_index, ga.candidates[(7 * p) % ga.candidates.size()].ToPose()},
-                     {gb.name, gb.link_index, gb.candidates[(11 * p) % gb.candidates.size()].ToPose()}},
-                    nullptr});
+  const std::vector<CableJob> jobs = RotatedJobs(ga, gb, 16 * kBatchLanes, 0);
   const std::vector<int> subs{seg.sub_segments[seg.sub_segments.size() / 2]};
-  const Thresholds& th = s.sc.thresholds;
+  // A PV's verdict as pvs.csv's `violated` gives it: its status and the conditions it fails.
   auto verdict = [&](const RunRecord& r) {
-    return std::tuple(r.status, r.max_impulse.value > th.impulse, !(r.max_stretch.value < th.stretch),
-                      !(r.min_curvature.value >= th.curvature));
+    std::string violated;
+    MeetsConditions(r, s.sc.thresholds, &violated);
+    return violated;
   };
   // The default's records, formed once for each stop setting.
   static std::map<int64_t, std::vector<RunRecord>> references;

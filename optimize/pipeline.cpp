@@ -1107,11 +1107,16 @@ std::vector<MotionResult> OptimizeMotions(const Scenario& sc, const std::vector<
   return out;
 }
 
-int ThreadsOf(const OptimizeOptions& opt) { return opt.threads > 0 ? opt.threads : omp_get_max_threads(); }
+namespace {
+// Threads asked for (0: OpenMP's default).
+int ThreadCount(int asked) { return asked > 0 ? asked : omp_get_max_threads(); }
+}  // namespace
+
+int ThreadsOf(const OptimizeOptions& opt) { return ThreadCount(opt.threads); }
 
 void ForEachParallel(int n, int threads, const std::function<void(int)>& job) {
   std::vector<std::exception_ptr> error(static_cast<size_t>(std::max(n, 0)));
-#pragma omp parallel for num_threads(threads > 0 ? threads : omp_get_max_threads()) schedule(dynamic)
+#pragma omp parallel for num_threads(ThreadCount(threads)) schedule(dynamic)
   for (int i = 0; i < n; ++i) try {
       job(i);
     } catch (...) {  // no exception crosses the OpenMP region

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 #include <stdexcept>
+#include <string_view>
 #include <type_traits>
 
 namespace cablepath {
@@ -214,7 +215,7 @@ std::string ProgramsCsv(const Scenario& sc, const std::vector<ProgramResult>& pr
         const bool rejected = pp.rejected_in >= 0;
         const RunRecord& r = pv.run;
         (o += RunStatusName(r.status)) += ',';
-        (o += pv.violated.empty() ? std::string("none") : pv.violated) += ',';
+        (o += pv.violated.empty() ? std::string_view("none") : std::string_view(pv.violated)) += ',';
         (o += motion(pp.rejected_in)) += ',';
         if (rejected) o += Num(ViolationTime(r, pv.violated));
         o += ',';

@@ -89,16 +89,14 @@ StudyResult RunStudyWith(const Scenario& sc, const StudyPlan& plan, OptimizeOpti
   }
   std::exception_ptr beside_error;
   std::thread beside;
-  if (beside_programs) {
-    auto call = [&] {
+  if (beside_programs && ThreadsOf(opt) > 1 && !plan.programs.empty())
+    beside = std::thread([&] {
       try {
         beside_programs(res.motions);
       } catch (...) {
         beside_error = std::current_exception();
       }
-    };
-    if (ThreadsOf(opt) > 1 && !plan.programs.empty()) beside = std::thread(call);
-  }
+    });
   // The thread reads res.motions alone; the programs below add to res.programs and res.built.
   struct Join {
     std::thread& t;
