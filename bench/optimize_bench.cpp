@@ -210,5 +210,58 @@ BENCHMARK(BM_ContactIterations)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 
+// What a PV costs over the whole motion where the study runs one that far: clear of the arm and
+// the fixtures throughout. With the paper's Impulse_th = 0, a PV stops at its first contact
+// (Condition 1), so every PV the study steps to the motion's end never touches; BM_PvTogether's
+// whole-motion runs instead step PVs pressed against the arm, which the study never does with
+// that threshold. range(0) segment (0 = C3, 1 = C4), range(1) its length by index in the
+// segment's list. The PVs: the first 16 of the benchmarks' rotation through the guide candidates
+// (RotatedJobs: up to 1024 PVs, searched in groups of 64) that get through the whole motion
+// without a contact's push (found once, in a run that stops at a PV's first push), stepped over
+// the whole motion as the optimizer does (RunCables, four lanes). `pvs`: how many were found
+// (fewer than 16 where the rotation holds fewer); ms_per_motion as for BM_PvTogether.
+void BM_PvClear(benchmark::State& st) {
+  Study& s = TheStudy();
+  const SegmentSpec& seg = s.sc.segments[st.range(0)];
+  const GuideSpec& ga = s.sc.guides[seg.from];
+  const GuideSpec& gb = s.sc.guides[seg.to];
+  const std::vector<int> subs{seg.sub_segments[st.range(1)]};
+  const RunOptions opt = Segment::RunOptionsOf(s, false);
+  RunOptions search = opt;
+  search.stop_impulse = 0.0;  // stop at the first push
+  constexpr size_t kWanted = 4 * kBatchLanes;
+  const int64_t motion_steps = static_cast<int64_t>(s.motion.q.size()) - 1;
+  std::vector<CableJob> clear;
+  for (int k = 0; k < 16 && clear.size() < kWanted; ++k) {
+    const std::vector<CableJob> jobs = RotatedJobs(ga, gb, 64, k);
+    const std::vector<RunRecord> records = RunCables(*s.sc.robot, s.world, s.sc.cable, jobs, subs, s.motion, search,
+                                                     &s.link_poses);
+    for (size_t p = 0; p < jobs.size() && clear.size() < kWanted; ++p)
+      if (records[p].status == RunStatus::kOk && records[p].steps == motion_steps &&
+          records[p].max_impulse.value == 0.0)
+        clear.push_back(jobs[p]);
+  }
+  if (clear.empty()) {
+    st.SkipWithError("no PV of the rotation is clear of the arm over the whole motion");
+    return;
+  }
+  int64_t steps = 0;
+  for (auto _ : st)
+    for (const RunRecord& r : RunCables(*s.sc.robot, s.world, s.sc.cable, clear, subs, s.motion, opt, &s.link_poses))
+      steps += r.steps;
+  st.counters["pvs"] = static_cast<double>(clear.size());
+  st.counters["sub_segments"] = subs[0];
+  WholeMotionCounter(st, s, steps);
+}
+BENCHMARK(BM_PvClear)
+    ->Args({0, 1})
+    ->Args({0, 10})
+    ->Args({1, 4})
+    ->Args({1, 8})
+    ->Args({1, 12})
+    ->ArgNames({"segment", "length"})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(2);
+
 }  // namespace
 }  // namespace cablepath
