@@ -210,16 +210,18 @@ BENCHMARK(BM_ContactIterations)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 
-// What a PV costs over the whole motion where the study runs one that far: clear of the arm and
-// the fixtures throughout. With the paper's Impulse_th = 0, a PV stops at its first contact
-// (Condition 1), so every PV the study steps to the motion's end never touches; BM_PvTogether's
-// whole-motion runs instead step PVs pressed against the arm, which the study never does with
-// that threshold. range(0) segment (0 = C3, 1 = C4), range(1) its length by index in the
-// segment's list. The PVs: the first 16 of the benchmarks' rotation through the guide candidates
-// (RotatedJobs: up to 1024 PVs, searched in groups of 64) that get through the whole motion
-// without a contact's push (found once, in a run that stops at a PV's first push), stepped over
-// the whole motion as the optimizer does (RunCables, four lanes). `pvs`: how many were found
-// (fewer than 16 where the rotation holds fewer); ms_per_motion as for BM_PvTogether.
+// What a PV costs over the whole motion clear of the arm and the fixtures: no contact's push at
+// any step (Condition 1 holds throughout; Conditions 2 and 3 are not applied). With the paper's
+// Impulse_th = 0 a PV stops at its first push (Eq. 3), so every PV that the study steps to the
+// motion's end is of this kind (and also passes Conditions 2 and 3: the study steps fewer of
+// them that far); BM_PvTogether's whole-motion runs instead step PVs pressed against the arm,
+// which the study never does at that threshold. range(0) segment (0 = C3, 1 = C4), range(1) its
+// length by index in the segment's list. The PVs: the first 16 distinct guide configurations of
+// the segment's grid, in order (guide a's candidate, then guide b's), that get through the whole
+// motion without a push (searched once, 64 at a time, in runs that stop at a PV's first push),
+// stepped over the whole motion as the optimizer does (RunCables, four lanes). `pvs`: how many
+// were found (fewer than 16 where the grid holds fewer); ms_per_motion as for BM_PvTogether:
+// the mean over them.
 void BM_PvClear(benchmark::State& st) {
   Study& s = TheStudy();
   const SegmentSpec& seg = s.sc.segments[st.range(0)];
@@ -231,9 +233,16 @@ void BM_PvClear(benchmark::State& st) {
   search.stop_impulse = 0.0;  // stop at the first push
   constexpr size_t kWanted = 4 * kBatchLanes;
   const int64_t motion_steps = static_cast<int64_t>(s.motion.q.size()) - 1;
+  const size_t grid = ga.candidates.size() * gb.candidates.size();
   std::vector<CableJob> clear;
-  for (int k = 0; k < 16 && clear.size() < kWanted; ++k) {
-    const std::vector<CableJob> jobs = RotatedJobs(ga, gb, 64, k);
+  for (size_t first = 0; first < grid && clear.size() < kWanted; first += 64) {
+    std::vector<CableJob> jobs;
+    for (size_t p = first; p < std::min(grid, first + 64); ++p) {
+      const size_t a = p / gb.candidates.size(), b = p % gb.candidates.size();
+      jobs.push_back(
+          {{{ga.name, ga.link_index, ga.candidates[a].ToPose()}, {gb.name, gb.link_index, gb.candidates[b].ToPose()}},
+           nullptr});
+    }
     const std::vector<RunRecord> records = RunCables(*s.sc.robot, s.world, s.sc.cable, jobs, subs, s.motion, search,
                                                      &s.link_poses);
     for (size_t p = 0; p < jobs.size() && clear.size() < kWanted; ++p)
@@ -242,7 +251,7 @@ void BM_PvClear(benchmark::State& st) {
         clear.push_back(jobs[p]);
   }
   if (clear.empty()) {
-    st.SkipWithError("no PV of the rotation is clear of the arm over the whole motion");
+    st.SkipWithError("no PV of the segment's grid is clear of the arm over the whole motion");
     return;
   }
   int64_t steps = 0;
@@ -257,6 +266,8 @@ BENCHMARK(BM_PvClear)
     ->Args({0, 1})
     ->Args({0, 10})
     ->Args({1, 4})
+    ->Args({1, 5})
+    ->Args({1, 6})
     ->Args({1, 8})
     ->Args({1, 12})
     ->ArgNames({"segment", "length"})

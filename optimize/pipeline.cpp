@@ -937,13 +937,19 @@ std::vector<CheckpointId> StudyCheckpoints(const Scenario& sc, const std::string
   auto add = [&](const std::string& part, int64_t num_pvs) {
     ids.push_back({CheckpointName(motion, part), TextDigest(inputs + motion + "\n" + part), num_pvs});
   };
+  // The whole cable's file, `<motion>+whole.ckpt`, and its fingerprint are the mode's own: a '+'
+  // is in no segment's file name (FileSafe makes it '_'), so a segment named "whole" keeps its
+  // records apart from the whole-cable mode's in one folder.
+  auto add_whole = [&](int64_t num_pvs) {
+    ids.push_back({FileSafePair(motion, "+", "whole"), TextDigest(inputs + motion + "\n+whole cable"), num_pvs});
+  };
   if (whole_cable) {
     int64_t total = 1;  // saturates past the limit (OptimizeWholeCable refuses such a study)
     for (const auto& s : sc.segments)
       total = std::min<int64_t>(total * static_cast<int64_t>(s.sub_segments.size()), ScenarioLimits::kMaxPvs + 1);
     for (const auto& g : sc.guides)
       total = std::min<int64_t>(total * static_cast<int64_t>(g.candidates.size()), ScenarioLimits::kMaxPvs + 1);
-    add("whole", total);
+    add_whole(total);
   } else {
     for (size_t n = 0; n < sc.segments.size(); ++n) {
       const SegmentSpec& spec = sc.segments[n];

@@ -32,7 +32,13 @@ class Node {
   const std::string& path() const { return path_; }
   bool IsMap() const { return n_.IsMap(); }
   bool IsSequence() const { return n_.IsSequence(); }
-  bool Has(const std::string& key) const { return n_.IsMap() && n_[key].IsDefined() && !n_[key].IsNull(); }
+  // Whether the key is given. A key given with no value (`key:` or `key: ~`) is refused rather
+  // than read as absent: an emptied value would silently become the key's default.
+  bool Has(const std::string& key) const {
+    if (!n_.IsMap() || !n_[key].IsDefined()) return false;
+    if (n_[key].IsNull()) Child(key).Fail("no value given (empty or null); remove the key for its default");
+    return true;
+  }
 
   // Fails on any key not in `allowed`.
   void Keys(const std::set<std::string>& allowed) const {
@@ -102,6 +108,15 @@ class Node {
   }
   std::string String(const std::string& key, const std::string& def) const {
     return Has(key) ? Child(key).String() : def;
+  }
+  // A name that the output files carry as a CSV cell (pvs.csv, programs.csv, the markers' CSV):
+  // non-empty, without commas, double quotes or control characters (line breaks).
+  std::string Name() const {
+    const std::string s = String();
+    bool ok = !s.empty();
+    for (char c : s) ok = ok && c != ',' && c != '"' && static_cast<unsigned char>(c) >= 0x20 && c != 0x7f;
+    if (!ok) Fail("must be non-empty and without commas, double quotes or control characters, got '" + s + "'");
+    return s;
   }
   std::vector<double> Numbers(size_t expected = 0) const {
     std::vector<double> out;
@@ -216,9 +231,7 @@ void ParseSimulateMarkers(const Node& s, Scenario& sc) {
         m.Child("arc_mm").Fail("must be in [0, " + Node::Str(length_mm) + "] (the length of " + seg + " here), got " +
                                Node::Str(arc_mm));
       spec.arc = arc_mm * 1e-3;
-      spec.name = m.String("name", seg + "_" + Node::Str(arc_mm) + "mm");
-      if (spec.name.empty() || spec.name.find(',') != std::string::npos)
-        m.Child("name").Fail("must be non-empty and without commas, got '" + spec.name + "'");
+      spec.name = m.Has("name") ? m.Child("name").Name() : seg + "_" + Node::Str(arc_mm) + "mm";
       for (const MarkerSpec& o : sim.markers)
         if (o.name == spec.name) m.Child("name").Fail("duplicate marker name '" + spec.name + "'");
       sim.markers.push_back(spec);
@@ -447,7 +460,7 @@ class ScenarioLoader {
       for (const Node& f : root.Child("fixtures").Items()) {
         f.Keys({"name", "box_mm", "mesh", "scale", "xyz_mm", "rpy_deg"});
         Fixture fx;
-        fx.name = f.Required("name").String();
+        fx.name = f.Required("name").Name();
         const Vec3 rpy = f.Vector3("rpy_deg", Vec3::Zero()) * kDeg;
         fx.X_WF = Pose{f.Vector3("xyz_mm", Vec3::Zero()) * 1e-3, QuatFromRpy(rpy.x(), rpy.y(), rpy.z())};
         if (f.Has("box_mm") == f.Has("mesh")) f.Fail("give exactly one of 'box_mm' and 'mesh'");
@@ -533,7 +546,7 @@ class ScenarioLoader {
     for (const Node& m : root.Required("motions").Items()) {
       m.Keys({"name", "csv", "poses", "seed_deg", "pick_and_place"});
       MotionSpec ms;
-      ms.name = m.Required("name").String();
+      ms.name = m.Required("name").Name();
       for (const MotionSpec& o : sc.motions)
         if (o.name == ms.name) m.Child("name").Fail("duplicate motion name '" + ms.name + "'");
       const int kinds = m.Has("csv") + m.Has("poses") + m.Has("pick_and_place");
@@ -630,7 +643,7 @@ class ScenarioLoader {
     for (const Node& g : root.Required("guides").Items()) {
       g.Keys({"name", "link", "candidates", "fixed"});
       GuideSpec gs;
-      gs.name = g.Required("name").String();
+      gs.name = g.Required("name").Name();
       for (const GuideSpec& o : sc.guides)
         if (o.name == gs.name) g.Child("name").Fail("duplicate guide name '" + gs.name + "'");
       gs.link = g.Required("link").String();
@@ -687,7 +700,7 @@ class ScenarioLoader {
       const Node& s = segs[i];
       s.Keys({"name", "from", "to", "sub_segments"});
       SegmentSpec ss;
-      ss.name = s.Required("name").String();
+      ss.name = s.Required("name").Name();
       for (const SegmentSpec& o : sc.segments)
         if (o.name == ss.name) s.Child("name").Fail("duplicate segment name '" + ss.name + "'");
       ss.from = static_cast<int>(i);
@@ -735,8 +748,7 @@ class ScenarioLoader {
     for (const Node& p : root.Child("programs").Items()) {
       p.Keys({"name", "motions"});
       ProgramSpec ps;
-      ps.name = p.Required("name").String();
-      if (ps.name.empty()) p.Child("name").Fail("empty name");
+      ps.name = p.Required("name").Name();
       for (const ProgramSpec& o : sc.programs)
         if (o.name == ps.name) p.Child("name").Fail("duplicate program name '" + ps.name + "'");
       for (const Node& m : p.Required("motions").Items()) {
@@ -775,6 +787,9 @@ class ScenarioLoader {
       for (const SegmentSpec& seg : sc.segments) {
         const int v = subs.Required(seg.name).Integer();
         if (v < 2) subs.Child(seg.name).Fail("must be >= 2");
+        if (v > ScenarioLimits::kMaxSubSegments)
+          subs.Child(seg.name).Fail("must be <= " + std::to_string(ScenarioLimits::kMaxSubSegments) + ", got " +
+                                    std::to_string(v));
         sim.sub_segments.push_back(v);
       }
       const Node gs = s.Child("guides");
@@ -837,12 +852,19 @@ class ScenarioLoader {
 
 Scenario LoadScenario(const std::string& path) {
   if (!fs::is_regular_file(path)) throw std::runtime_error("scenario '" + path + "': file not found");
-  YAML::Node root_yaml;
+  std::vector<YAML::Node> docs;
   try {
-    root_yaml = YAML::LoadFile(path);
+    docs = YAML::LoadAllFromFile(path);
   } catch (const YAML::Exception& e) {
     throw std::runtime_error("scenario '" + path + "': not valid YAML: " + e.what());
   }
+  // A second document (after '---' or '...') would be read by nothing: refused, not ignored.
+  if (docs.empty() || (docs.size() == 1 && docs[0].IsNull()))
+    throw std::runtime_error("scenario '" + path + "': empty (no YAML document)");
+  if (docs.size() > 1)
+    throw std::runtime_error("scenario '" + path + "': " + std::to_string(docs.size()) +
+                             " YAML documents (separated by '---' or '...'); a scenario is one");
+  const YAML::Node root_yaml = docs[0];
   Scenario sc;
   sc.file = path;
   sc.input_files.push_back(path);

@@ -69,12 +69,14 @@ Motion LoadMotionCsv(const std::string& path, const RobotModel& robot, double dt
     }
     const int dof = robot.joints[ji].dof;
     if (dof < 0) fail(lineno, "column '" + h + "': joint '" + joint + "' is fixed");
-    if (unit == "deg")
-      scale[dof] = kDeg;
-    else if (unit == "rad" || unit == "m")
-      scale[dof] = 1.0;
-    else
+    if (unit != "deg" && unit != "rad" && unit != "m")
       fail(lineno, "column '" + h + "': unit '" + unit + "' (use deg, rad or m)");
+    // An angle for a revolute or continuous joint, a length for a prismatic one.
+    const bool prismatic = robot.joints[ji].type == JointType::kPrismatic;
+    if (prismatic != (unit == "m"))
+      fail(lineno, "column '" + h + "': unit '" + unit + "' for the " + (prismatic ? "prismatic" : "revolute") +
+                       " joint '" + joint + "' (use " + (prismatic ? "m" : "deg or rad") + ")");
+    scale[dof] = unit == "deg" ? kDeg : 1.0;
     if (col_of_dof[dof] >= 0) fail(lineno, "column '" + h + "': joint given twice");
     col_of_dof[dof] = static_cast<int>(c);
   }

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -154,6 +155,9 @@ std::vector<std::vector<PvSummary>> ReadPvsCsv(const Scenario& sc, const std::st
     for (size_t n = 0; n < sc.segments.size(); ++n)
       if (sc.segments[n].name == cells[c_seg]) seg = static_cast<int>(n);
     if (seg < 0) continue;  // "whole" rows of the whole-cable mode
+    // A PV the pruned run decided without simulating it has no record (its numbers are empty):
+    // not a candidate to show, as in Summaries.
+    if (cells[c_status] == "not_simulated") continue;
     auto num = [&](size_t c) {
       double v = 0;
       if (!ParseWholeDouble(cells[c], &v))
@@ -307,6 +311,24 @@ CableChoice ChoiceFromResult(const Scenario& sc, const std::string& result_json,
         throw std::runtime_error("'" + result_json + "': motion '" + motion + "': best.guides[" + std::to_string(g) +
                                  "].candidate = " + std::to_string(cand) + " is not a candidate of guide " +
                                  sc.guides[g].name);
+      // The pose result.json gives for it must be the scenario's (to result.json's ten digits): a
+      // result of an edited grid would otherwise show another guide pose, still labelled d*.
+      const GuideConfig& gc = sc.guides[g].candidates[cand];
+      const std::array<std::pair<const char*, Vec3>, 2> poses{
+          {{"xyz_mm", gc.xyz * 1e3}, {"rpy_deg", gc.rpy * (180.0 / M_PI)}}};
+      for (const auto& [key, want] : poses) {
+        const auto& got = guides[g].contains(key) ? guides[g][key] : nlohmann::json();
+        bool same = got.is_array() && got.size() == 3;
+        for (int k = 0; same && k < 3; ++k)
+          same = got[k].is_number() &&
+                 std::abs(got[k].get<double>() - want[k]) <= 1e-9 * std::max(1.0, std::abs(want[k]));
+        if (!same)
+          throw std::runtime_error("'" + result_json + "': motion '" + motion + "': best.guides[" + std::to_string(g) +
+                                   "] (" + sc.guides[g].name + " candidate " + std::to_string(cand) + ") has " + key +
+                                   " " + got.dump() + ", the scenario's candidate " + std::to_string(cand) + " [" +
+                                   std::to_string(want[0]) + ", " + std::to_string(want[1]) + ", " +
+                                   std::to_string(want[2]) + "]: the result was written for another scenario");
+      }
       c.config.push_back(cand);
     }
     return BestChoice(sc, c);

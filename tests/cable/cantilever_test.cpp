@@ -136,6 +136,16 @@ TEST(Cantilever, RejectsLengthNotMultipleOfPitch) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("length [m] = 0.1012"), std::string::npos) << e.what();
   }
+  // 10^6 km of cable: refused before any of it is allocated (it once grew by 200 MB/s).
+  run.length = 1e6;
+  try {
+    RunCantilever(CableProperties{}, run);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("at most 10 000 sub-segment pitches"), std::string::npos) << e.what();
+  }
+  run.length = 10000 * CableProperties{}.pitch;  // the bound itself is valid
+  EXPECT_NO_THROW(run.Validate(CableProperties{}));
 }
 
 }  // namespace

@@ -39,5 +39,5 @@ ls "$tmp"/study/checkpoint/nod.C3.ckpt.*.stale.1 >/dev/null || fail "the second 
 run --whole-cable --out "$tmp/whole" >/dev/null
 cp "$scenario" "$copy"
 run --whole-cable --out "$tmp/whole" --restart-stale >/dev/null 2>"$tmp/err3" || fail "whole: $(cat "$tmp/err3")"
-ls "$tmp"/whole/checkpoint/nod.whole.ckpt.*.stale >/dev/null || fail "whole-cable checkpoint not set aside"
+ls "$tmp"/whole/checkpoint/nod+whole.ckpt.*.stale >/dev/null || fail "whole-cable checkpoint not set aside"
 echo "ok"

@@ -168,6 +168,14 @@ TEST(HostileScenario, CheckpointNamesNeverShared) {
   const auto ids = StudyCheckpoints(renamed, "nod", false);
   EXPECT_NE(ids[0].name, ids[1].name);
   EXPECT_NE(ids[0].fingerprint, ids[1].fingerprint);
+  // A segment named "whole" and the whole-cable mode: each its own file and fingerprint (they
+  // once shared `<motion>.whole.ckpt`, and a whole-cable run took the segment's records).
+  renamed.segments[1].name = "whole";
+  const auto segment_ids = StudyCheckpoints(renamed, "nod", false);
+  const auto whole_ids = StudyCheckpoints(renamed, "nod", true);
+  ASSERT_EQ(whole_ids.size(), 1u);
+  EXPECT_NE(whole_ids[0].name, segment_ids[1].name);
+  EXPECT_NE(whole_ids[0].fingerprint, segment_ids[1].fingerprint);
 }
 
 }  // namespace

@@ -88,6 +88,37 @@ TEST(Scenario, NegativeAndEmptyRangesNamed) {
   EXPECT_NE(e.find("key 'simulation.settle_s': must be >= 0, got -1"), std::string::npos) << e;
 }
 
+TEST(Scenario, EmptyValueRefusedNotDefaulted) {
+  // `impulse_ns:` with nothing after it once ran with the default 0.
+  std::string e = ErrorOfVariant("impulse_ns: 1.0", "impulse_ns: ");
+  EXPECT_NE(e.find("key 'thresholds.impulse_ns': no value given (empty or null)"), std::string::npos) << e;
+  e = ErrorOfVariant("robustness_r: 1", "robustness_r: ~");
+  EXPECT_NE(e.find("key 'robustness_r': no value given"), std::string::npos) << e;
+  e = ErrorOfVariant("dt_s: 0.002", "dt_s:");
+  EXPECT_NE(e.find("key 'simulation.dt_s': no value given"), std::string::npos) << e;
+}
+
+TEST(Scenario, ASecondYamlDocumentRefused) {
+  std::string e = ErrorOfVariant("robustness_r: 1", "robustness_r: 1\n---\nthresholds: {impulse_ns: 0}");
+  EXPECT_NE(e.find("2 YAML documents"), std::string::npos) << e;
+  e = ErrorOfVariant("robustness_r: 1", "robustness_r: 1\n...\ngarbage: [unclosed");
+  EXPECT_NE(e.find("not valid YAML"), std::string::npos) << e;
+}
+
+TEST(Scenario, NamesThatWouldBreakTheCsvFilesRefused) {
+  // pvs.csv and programs.csv carry motion, guide, segment and program names as cells.
+  std::string e = ErrorOfVariant("- name: turn-j4", "- name: 'turn,j4'");
+  EXPECT_NE(e.find("key 'motions[1].name': must be non-empty and without commas, double quotes or control"),
+            std::string::npos)
+      << e;
+  e = ErrorOfVariant("- name: G4", "- name: 'G\"4'");
+  EXPECT_NE(e.find("key 'guides[1].name': must be non-empty"), std::string::npos) << e;
+  e = ErrorOfVariant("{name: C3,", "{name: \"C\\n3\",");
+  EXPECT_NE(e.find("key 'segments[0].name': must be non-empty"), std::string::npos) << e;
+  e = ErrorOfVariant("{name: both,", "{name: '',");
+  EXPECT_NE(e.find("key 'programs[0].name': must be non-empty"), std::string::npos) << e;
+}
+
 TEST(Scenario, MissingFileNamed) {
   const std::string e = ErrorOfVariant("viper850/viper850.urdf", "viper850/nope.urdf");
   EXPECT_NE(e.find("key 'robot.urdf': file not found"), std::string::npos) << e;

@@ -168,6 +168,9 @@ TEST(Motion, CsvErrorsNameLineColumnAndValue) {
   EXPECT_NE(e.find("joint 'J2' = 60 deg"), std::string::npos) << e;
   e = CsvError(r, "time_s,J1_deg,J9_deg\n0,0,0\n");
   EXPECT_NE(e.find("no joint 'J9'"), std::string::npos) << e;
+  // A length for a revolute joint (once read as radians: 0.00282 m became 0.16 deg).
+  e = CsvError(r, "time_s,J1_m,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n0,0,-90,180,0,90,0\n0.1,0.00282,-90,180,0,90,0\n");
+  EXPECT_NE(e.find("column 'J1_m': unit 'm' for the revolute joint 'J1' (use deg or rad)"), std::string::npos) << e;
 }
 
 }  // namespace

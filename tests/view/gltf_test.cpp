@@ -5,8 +5,12 @@
 #include <gtest/gtest.h>
 #include <tiny_gltf.h>
 
+#include <nlohmann/json.hpp>
+
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <map>
 #include <memory>
 #include <random>
@@ -319,6 +323,70 @@ TEST(Choice, PvIndexAsInPvsCsv) {
   } catch (const std::invalid_argument& e) {
     EXPECT_NE(std::string(e.what()).find("0.." + std::to_string(11 * na * nb - 1)), std::string::npos) << e.what();
   }
+}
+
+TEST(Choice, PvsCsvOfAPrunedRunSkipsThePvsItDidNotSimulate) {
+  // A pruned run's pvs.csv: its not_simulated rows have empty numbers (once refused as "not a
+  // number" by `view --best` where a motion had no d*).
+  const Scenario sc = LoadScenario(kScenario);
+  const std::string path = ::testing::TempDir() + "choice_pvs.csv";
+  {
+    std::ofstream out(path);
+    out << "motion,segment,index,sub_segments,length_mm,guide_a,config_a,guide_b,config_b,status,violated,"
+           "stopped_early,max_impulse_ns,impulse_time_s,impulse_sub_segment,max_stretch_percent,stretch_time_s,"
+           "stretch_joint,min_curvature_mm,curvature_time_s,curvature_joint,settle_iterations,settle_residual_n,"
+           "in_D1,in_D2,message\n"
+        << "yaw0,C3,0,20,100,G3,0,G4,0,not_simulated,none,,,,,,,,,,,,,0,0,\n"
+        << "yaw0,C3,75,20,100,G3,1,G4,3,ok,curvature,1,0,0,0,99.99992307,0,7,28.29797108,0.5,21,15,1e-10,0,0,\n";
+  }
+  const auto pvs = ReadPvsCsv(sc, path, "yaw0", 2.49);
+  std::remove(path.c_str());
+  ASSERT_EQ(pvs.size(), sc.segments.size());
+  ASSERT_EQ(pvs[0].size(), 1u);
+  EXPECT_EQ(pvs[0][0].index, 75);
+  EXPECT_EQ(pvs[0][0].config_a, 1);
+  EXPECT_EQ(pvs[0][0].config_b, 3);
+  EXPECT_TRUE(pvs[1].empty());
+}
+
+TEST(Choice, ResultOfAnotherGuideGridIsRefused) {
+  // result.json names each guide's candidate by index and gives its pose: an index into an edited
+  // grid is another pose, refused rather than shown as d*.
+  const Scenario sc = LoadScenario(kScenario);
+  const std::string path = ::testing::TempDir() + "choice_result.json";
+  auto write = [&](double g1_y_mm) {
+    nlohmann::json guides = nlohmann::json::array();
+    for (size_t g = 0; g < sc.guides.size(); ++g) {
+      const int cand = static_cast<int>(sc.guides[g].candidates.size()) - 1;
+      const GuideConfig& gc = sc.guides[g].candidates[cand];
+      const double deg = 180.0 / M_PI;
+      nlohmann::json xyz = {gc.xyz[0] * 1e3, gc.xyz[1] * 1e3, gc.xyz[2] * 1e3};
+      if (g == 1) xyz[1] = g1_y_mm;
+      guides.push_back({{"name", sc.guides[g].name},
+                        {"candidate", cand},
+                        {"xyz_mm", xyz},
+                        {"rpy_deg", {gc.rpy[0] * deg, gc.rpy[1] * deg, gc.rpy[2] * deg}}});
+    }
+    nlohmann::json segs = nlohmann::json::array();
+    for (const SegmentSpec& seg : sc.segments) segs.push_back({{"sub_segments", seg.sub_segments.front()}});
+    const nlohmann::json j = {{"motions", {{{"name", "yaw0"}, {"best", {{"segments", segs}, {"guides", guides}}}}}}};
+    std::ofstream(path) << j.dump();
+  };
+  const GuideConfig& last = sc.guides[1].candidates.back();
+  write(last.xyz[1] * 1e3);
+  const CableChoice c = ChoiceFromResult(sc, path, "yaw0", 2.49);
+  EXPECT_EQ(c.label, "d*");
+  EXPECT_EQ(c.configs[1], static_cast<int>(sc.guides[1].candidates.size()) - 1);
+  write(last.xyz[1] * 1e3 + 40.0);
+  try {
+    ChoiceFromResult(sc, path, "yaw0", 2.49);
+    ADD_FAILURE() << "a result of another grid was shown";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("best.guides[1] (" + sc.guides[1].name + " candidate"), std::string::npos)
+        << e.what();
+    EXPECT_NE(std::string(e.what()).find("written for another scenario"), std::string::npos) << e.what();
+  }
+  std::remove(path.c_str());
 }
 
 TEST(Choice, ClosestJoinsOnASharedGuideConfiguration) {
