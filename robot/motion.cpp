@@ -110,7 +110,9 @@ Motion LoadMotionCsv(const std::string& path, const RobotModel& robot, double dt
   m.name = path;
   m.dt = dt;
   const double t0 = times.front();
-  const double samples = std::floor((times.back() - t0) / dt + 1e-9) + 1;
+  // Sample k at t0 + k dt, the last at or after the last row (which it then holds): the motion
+  // always reaches its last row, however coarse dt.
+  const double samples = std::ceil((times.back() - t0) / dt - 1e-9) + 1;
   if (!(samples <= static_cast<double>(kMaxMotionSamplesOfAnyMotion))) {
     std::ostringstream os;
     os << "motion CSV '" << path << "': " << times.back() - t0 << " s at the step dt_s = " << dt << " s is " << samples
@@ -227,6 +229,14 @@ Motion PlanMotion(const std::string& name, const RobotModel& robot, const LinkFr
       T = std::max({T, delta / (limits.max_velocity[d] * (1 - f)),
                     std::sqrt(delta / (limits.max_acceleration[d] * f * (1 - f)))});
     }
+    // A move shorter than a step would be skipped (sampled only before and after it).
+    if (T > 0 && T < dt) {
+      std::ostringstream os;
+      os << "motion '" << name << "': the move from pose " << i << " to pose " << i + 1 << " takes " << T
+         << " s at the velocity and acceleration limits, less than one step of simulation.dt_s = " << dt
+         << " s: the motion would skip it";
+      throw std::runtime_error(os.str());
+    }
     if (T > 0) {
       pieces.push_back({t, T, qs[i], qs[i + 1], true});
       t += T;
@@ -244,7 +254,9 @@ Motion PlanMotion(const std::string& name, const RobotModel& robot, const LinkFr
   m.name = name;
   m.dt = dt;
   m.visits = std::move(visits);
-  const double num_samples = std::floor(t / dt + 1e-9) + 1;
+  // Sample k at k dt, the last at or after t (where the last pose holds): the motion always
+  // reaches its last pose, however coarse dt.
+  const double num_samples = std::ceil(t / dt - 1e-9) + 1;
   if (!(num_samples <= static_cast<double>(kMaxMotionSamplesOfAnyMotion))) {
     std::ostringstream os;
     os << "motion '" << name << "': " << t << " s (the dwells dwell_s and the moves at the velocity and acceleration "

@@ -138,6 +138,40 @@ TEST(Motion, CsvResampledAtTheStepInRadiansOrDegrees) {
   EXPECT_NEAR(m.q[2][5], 5 * kDeg, 1e-12);  // degrees converted
 }
 
+TEST(Motion, ACoarseStepStillEndsAtTheLastPoseOrRow) {
+  // Sampled up to the first step at or after the end, which holds the last pose: a step that
+  // does not divide the motion once cut it short (a last pose never reached, J1 1.6 deg off).
+  const RobotModel r = LoadUrdf(kViper);
+  const std::string path = Temp("coarse.csv");
+  std::ofstream(path) << "time_s,J1_deg,J2_deg,J3_deg,J4_deg,J5_deg,J6_deg\n"
+                         "0,0,-90,180,0,90,0\n"
+                         "0.25,20,-90,180,0,90,0\n";
+  const Motion csv = LoadMotionCsv(path, r, 0.1);
+  std::filesystem::remove(path);
+  ASSERT_EQ(csv.q.size(), 4u);  // 0, 0.1, 0.2, 0.3 s
+  EXPECT_NEAR(csv.q[2][0], 16 * kDeg, 1e-12);
+  EXPECT_EQ(csv.q[3][0], 20 * kDeg);  // the last row itself
+  // Transit poses: the same step ends at the planned motion's last pose, past its planned end.
+  const LinkFrame tool{r.LinkIndex("tcp"), Pose{}};
+  const std::vector<TransitPose> poses = PickAndPlacePoses(Start(), 0);
+  const Motion fine = PlanMotion("yaw0", r, tool, poses, Start() * kDeg, ViperLimits(), 1e-3);
+  for (double dt : {0.07, 0.3}) {
+    const Motion m = PlanMotion("yaw0", r, tool, poses, Start() * kDeg, ViperLimits(), dt);
+    EXPECT_GE(m.duration(), fine.duration() - 1e-3) << dt;
+    EXPECT_LT(m.duration(), fine.duration() + dt) << dt;
+    EXPECT_LT((m.q.back() - fine.q.back()).norm(), 1e-12) << dt;
+  }
+  // A step longer than a move would skip the move (a 10 s step once sampled only the start pose,
+  // twice): refused.
+  try {
+    PlanMotion("yaw0", r, tool, poses, Start() * kDeg, ViperLimits(), 10.0);
+    ADD_FAILURE() << "a 10 s step was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("less than one step of simulation.dt_s = 10 s"), std::string::npos)
+        << e.what();
+  }
+}
+
 // The error LoadMotionCsv gives for a CSV with this text ("" if none).
 std::string CsvError(const RobotModel& r, const std::string& text) {
   const std::string path = Temp("bad.csv");
