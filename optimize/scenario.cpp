@@ -353,13 +353,24 @@ int Scenario::MotionIndex(const std::string& name) const {
 }
 
 Motion Scenario::BuildMotion(const MotionSpec& spec) const {
-  if (spec.kind == MotionSpec::Kind::kCsv) {
-    Motion m = LoadMotionCsv(spec.csv, *robot, run.step.dt);
-    m.name = spec.name;
-    return m;
+  // Its errors (a pose out of reach or outside the limits, a CSV's bad row) name the scenario and
+  // the motion's key, as the loader's do.
+  std::string key = "motion '" + spec.name + "'";
+  for (size_t i = 0; i < motions.size(); ++i)
+    if (&motions[i] == &spec) key = "motions[" + std::to_string(i) + "]";
+  try {
+    if (spec.kind == MotionSpec::Kind::kCsv) {
+      Motion m = LoadMotionCsv(spec.csv, *robot, run.step.dt);
+      m.name = spec.name;
+      return m;
+    }
+    const LinkFrame tool{robot->LinkIndex(tool_link), Pose{}};
+    return PlanMotion(spec.name, *robot, tool, spec.poses, spec.seed_deg * kDeg, limits, run.step.dt);
+  } catch (const std::invalid_argument& e) {
+    throw std::invalid_argument("scenario '" + file + "': key '" + key + "': " + e.what());
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error("scenario '" + file + "': key '" + key + "': " + e.what());
   }
-  const LinkFrame tool{robot->LinkIndex(tool_link), Pose{}};
-  return PlanMotion(spec.name, *robot, tool, spec.poses, spec.seed_deg * kDeg, limits, run.step.dt);
 }
 
 namespace {

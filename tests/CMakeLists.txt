@@ -90,6 +90,10 @@ add_test(NAME cli.fk_json
 add_test(NAME cli.fk_wrong_count
   COMMAND ${EXPECT_ERROR} "--joints-deg: 2 values" $<TARGET_FILE:cablepath> fk
           ${PROJECT_SOURCE_DIR}/data/robots/viper850/viper850.urdf --joints-deg 0,1)
+# A motion pose outside the joint limits: refused, naming the scenario and key, with no folder made.
+add_test(NAME cli.optimize_bad_motion
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/optimize_bad_motion.sh $<TARGET_FILE:cablepath>
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml ${PROJECT_SOURCE_DIR})
 add_test(NAME cli.optimize_missing_out
   COMMAND ${EXPECT_ERROR} "usage: cablepath optimize" $<TARGET_FILE:cablepath> optimize
           ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)
