@@ -36,8 +36,9 @@ SagTable ReadSagCsv(const std::string& path) {
   for (const CsvTable::Row& r : t.rows) {
     const double length_mm = t.Number(r, cl), drop_mm = t.Number(r, cd);
     if (!(length_mm > 0)) throw std::runtime_error(t.Where(r) + ", column length_mm: must be > 0, got " + r.cells[cl]);
-    if (drop_mm < 0)
-      throw std::runtime_error(t.Where(r) + ", column drop_mm: must be >= 0 (downwards), got " + r.cells[cd]);
+    // No drop at all is no measure of the bending stiffness (it would take an infinite one).
+    if (!(drop_mm > 0))
+      throw std::runtime_error(t.Where(r) + ", column drop_mm: must be > 0 (downwards), got " + r.cells[cd]);
     if (drop_mm > length_mm)
       throw std::runtime_error(t.Where(r) + ", column drop_mm: " + r.cells[cd] + " is larger than the length " +
                                r.cells[cl] + " (a cable cannot drop further)");

@@ -76,6 +76,7 @@ int View(const std::vector<std::string>& argv) {
                                              : SimulateChoice(sc);
   RecordOptions ro;
   ro.sample_rate = NumberOr("--rate-hz", rate, 50.0);
+  if (!(ro.sample_rate > 0)) throw std::invalid_argument("option --rate-hz: must be > 0, got " + rate);
   ro.stop_at_first_violation = stop;
   const Recording rec = RecordCable(sc, motion, choice, ro);
   const std::vector<unsigned char> glb = BuildGlb(sc, spec, motion, rec);

@@ -167,6 +167,7 @@ void CheckDuplicateKeys(const YAML::Node& n, const std::string& path, const std:
 std::string ResolveFile(const Node& n, const std::string& base_dir) {
   const std::string rel = n.String();
   const fs::path p = fs::path(rel).is_absolute() ? fs::path(rel) : fs::path(base_dir) / rel;
+  if (fs::is_directory(p)) n.Fail("a folder, not a file: '" + p.string() + "'");
   if (!fs::is_regular_file(p)) n.Fail("file not found: '" + p.string() + "'");
   return p.string();
 }
@@ -192,6 +193,10 @@ std::vector<GuideConfig> GuideCandidates(const Node& g) {
   for (const char* k : {"x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"}) {
     std::vector<double> v = c.Has(k) ? c.Child(k).Numbers() : std::vector<double>{0.0};
     if (v.empty()) c.Child(k).Fail("empty list");
+    // A value given twice would make every configuration with it a PV twice over.
+    for (size_t i = 0; i < v.size(); ++i)
+      for (size_t j = 0; j < i; ++j)
+        if (v[i] == v[j]) c.Child(k).Fail(Node::Str(v[i]) + " given twice");
     axes.push_back(v);
   }
   long long count = 1;
@@ -694,6 +699,8 @@ class ScenarioLoader {
           sc.tie_break.push_back(Margin::kCurvature);
         else
           t.Fail("expected impulse, stretch or curvature, got '" + s + "'");
+        if (std::count(sc.tie_break.begin(), sc.tie_break.end(), sc.tie_break.back()) > 1)
+          t.Fail("'" + s + "' given twice");
       }
     }
   }

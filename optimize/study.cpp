@@ -53,7 +53,9 @@ void PrepareStudyFolder(const Scenario& sc, const StudyPlan& plan, const std::st
     for (int m : p->motions) CheckOutputPath(option, StudyViewFile(out, sc.motions[m].name, p->name), inputs);
   if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
     throw std::invalid_argument("option " + option + ": '" + out + "' exists and is not a folder");
-  std::filesystem::create_directories(out);
+  std::error_code ec;
+  std::filesystem::create_directories(out, ec);
+  if (ec) throw std::invalid_argument("option " + option + ": cannot make the folder '" + out + "': " + ec.message());
 }
 
 std::string StudyViewFile(const std::string& out, const std::string& motion, const std::string& program) {

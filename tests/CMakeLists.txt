@@ -97,6 +97,14 @@ add_test(NAME cli.optimize_bad_motion
 add_test(NAME cli.optimize_missing_out
   COMMAND ${EXPECT_ERROR} "usage: cablepath optimize" $<TARGET_FILE:cablepath> optimize
           ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)
+add_test(NAME cli.view_bad_rate
+  COMMAND ${EXPECT_ERROR} "option --rate-hz: must be > 0, got 0" $<TARGET_FILE:cablepath> view
+          ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml --motion yaw0 --rate-hz 0 --out /dev/null)
+# --out below a file: the option named, not a raw filesystem error.
+add_test(NAME cli.optimize_out_below_a_file
+  COMMAND ${EXPECT_ERROR} "option --out: cannot make the folder" $<TARGET_FILE:cablepath> optimize
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml --motion nod --out
+          ${CMAKE_CURRENT_SOURCE_DIR}/CMakeLists.txt/sub)
 
 add_test(NAME cli.simulate_writes_metrics
   COMMAND bash -c "d=$(mktemp -d) && $<TARGET_FILE:cablepath> simulate ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml --out $d && test $(wc -l < $d/metrics.csv) -gt 100 && head -1 $d/metrics.csv | grep -q max_impulse_ns && rm -rf $d")

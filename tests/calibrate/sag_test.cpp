@@ -201,8 +201,12 @@ TEST(SagCsv, BadTablesNameFileLineColumnAndValue) {
             std::string::npos);
   EXPECT_NE(SagError("length_mm,drop_mm\n100,20\n120,nan\n").find("line 3, column drop_mm: not a finite number: 'nan'"),
             std::string::npos);
-  EXPECT_NE(SagError("length_mm,drop_mm\n100,-2\n120,30\n").find("line 2, column drop_mm: must be >= 0"),
+  EXPECT_NE(SagError("length_mm,drop_mm\n100,-2\n120,30\n").find("line 2, column drop_mm: must be > 0"),
             std::string::npos);
+  // No drop: once reported as "a drop of -nan mm".
+  EXPECT_NE(
+      SagError("length_mm,drop_mm\n100,20\n120,0\n").find("line 3, column drop_mm: must be > 0 (downwards), got 0"),
+      std::string::npos);
   EXPECT_NE(SagError("length_mm,drop_mm\n-100,2\n120,30\n").find("line 2, column length_mm: must be > 0, got -100"),
             std::string::npos);
   EXPECT_NE(SagError("# a comment\nlength_mm,drop_mm\n100,20\n120,130\n")

@@ -119,6 +119,19 @@ TEST(Scenario, NamesThatWouldBreakTheCsvFilesRefused) {
   EXPECT_NE(e.find("key 'programs[0].name': must be non-empty"), std::string::npos) << e;
 }
 
+TEST(Scenario, ACandidateValueOrTieBreakGivenTwiceRefused) {
+  std::string e = ErrorOfVariant("candidates: {y_mm: [0, 40], z_mm: [20]}",
+                                 "candidates: {y_mm: [0, 40, 0], z_mm: [20]}");
+  EXPECT_NE(e.find("candidates.y_mm': 0 given twice"), std::string::npos) << e;
+  e = ErrorOfVariant("robustness_r: 1", "robustness_r: 1\ntie_break: [impulse, impulse, stretch]");
+  EXPECT_NE(e.find("key 'tie_break[1]': 'impulse' given twice"), std::string::npos) << e;
+}
+
+TEST(Scenario, AFolderGivenAsAFileNamed) {
+  const std::string e = ErrorOfVariant("viper850/viper850.urdf", "viper850");
+  EXPECT_NE(e.find("key 'robot.urdf': a folder, not a file"), std::string::npos) << e;
+}
+
 TEST(Scenario, MissingFileNamed) {
   const std::string e = ErrorOfVariant("viper850/viper850.urdf", "viper850/nope.urdf");
   EXPECT_NE(e.find("key 'robot.urdf': file not found"), std::string::npos) << e;
