@@ -1,6 +1,7 @@
 #include "optimize/scenario.h"
 
 #include <algorithm>
+#include <cstdlib>
 #include <cmath>
 #include <filesystem>
 #include <map>
@@ -74,7 +75,14 @@ class Node {
     if (lower == ".nan" || lower == ".inf" || lower == "+.inf" || lower == "-.inf")
       Fail("expected a finite number, got '" + s + "'");
     double v = 0;
-    if (!ParseWholeDouble(s, &v)) Fail("expected a number, got '" + s + "'");
+    if (!ParseWholeDouble(s, &v)) {
+      // std::stod refuses a number beyond the doubles' range (1e400) as it refuses a word.
+      char* end = nullptr;
+      const double big = std::strtod(s.c_str(), &end);
+      if (!s.empty() && end == s.c_str() + s.size() && std::isinf(big))
+        Fail("expected a finite number, got '" + s + "' (beyond the range of a double)");
+      Fail("expected a number, got '" + s + "'");
+    }
     if (!std::isfinite(v)) Fail("expected a finite number, got '" + s + "'");
     return v;
   }
@@ -91,7 +99,8 @@ class Node {
   }
   int Integer() const {
     const double v = Number();
-    if (v != std::floor(v) || std::abs(v) > 1e9) Fail("expected an integer, got " + n_.Scalar());
+    if (v != std::floor(v)) Fail("expected an integer, got " + n_.Scalar());
+    if (std::abs(v) > 1e9) Fail("expected an integer of at most 10^9 in size, got " + n_.Scalar());
     return static_cast<int>(v);
   }
   int Integer(const std::string& key, int def) const { return Has(key) ? Child(key).Integer() : def; }

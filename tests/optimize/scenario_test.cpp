@@ -132,6 +132,17 @@ TEST(Scenario, AFolderGivenAsAFileNamed) {
   EXPECT_NE(e.find("key 'robot.urdf': a folder, not a file"), std::string::npos) << e;
 }
 
+TEST(Scenario, NumbersBeyondRangeNamedAsSuch) {
+  std::string e = ErrorOfVariant("curvature_mm: 5", "curvature_mm: 1e400");
+  EXPECT_NE(e.find("key 'thresholds.curvature_mm': expected a finite number, got '1e400' (beyond the range"),
+            std::string::npos)
+      << e;
+  e = ErrorOfVariant("robustness_r: 1", "robustness_r: 10000000000");
+  EXPECT_NE(e.find("key 'robustness_r': expected an integer of at most 10^9 in size, got 10000000000"),
+            std::string::npos)
+      << e;
+}
+
 TEST(Scenario, MissingFileNamed) {
   const std::string e = ErrorOfVariant("viper850/viper850.urdf", "viper850/nope.urdf");
   EXPECT_NE(e.find("key 'robot.urdf': file not found"), std::string::npos) << e;
