@@ -32,6 +32,9 @@ void CantileverRun::Validate(const CableProperties& props) const {
 
 CantileverResult RunCantilever(const CableProperties& props, const CantileverRun& run) {
   run.Validate(props);
+  // The reference first: loads it cannot resolve are refused before the settling is run.
+  const ElasticaSolution ref = SolveCantileverElastica(run.length, props.BendingRigidity(),
+                                                       props.mass_per_length * run.gravity, run.tip_load);
   CantileverResult r;
   r.sub_segments = static_cast<int>(std::lround(run.length / props.pitch));
   const Cable seg = Cable::Cantilever(props, r.sub_segments, Vec3(0, 0, -run.gravity), Vec3(0, 0, -run.tip_load));
@@ -44,8 +47,6 @@ CantileverResult RunCantilever(const CableProperties& props, const CantileverRun
   const Vec3 tip = state.p[last] + state.q[last] * Vec3(0.5 * props.pitch, 0, 0);
   r.tip_drop = -tip.z();
   r.tip_reach = tip.x();
-  const ElasticaSolution ref = SolveCantileverElastica(run.length, props.BendingRigidity(),
-                                                       props.mass_per_length * run.gravity, run.tip_load);
   r.reference_drop = ref.tip_drop;
   r.reference_reach = ref.tip_reach;
   return r;

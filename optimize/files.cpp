@@ -108,6 +108,13 @@ StagedFiles::~StagedFiles() {
 void StagedFiles::Stage(const std::string& path, const std::string& text) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) throw std::runtime_error("cannot write '" + path + "': it is a folder");
+  // The rename would put a regular file in place of whatever is there: a device (/dev/null), a
+  // pipe or a symbolic link is refused, not replaced.
+  const fs::file_status st = fs::symlink_status(path, ec);
+  if (!ec && fs::exists(st) && !fs::is_regular_file(st))
+    throw std::runtime_error("cannot write '" + path + "': it exists and is not a regular file (" +
+                             (fs::is_symlink(st) ? "a symbolic link" : "a device, pipe or socket") +
+                             "); name a new file or a regular one");
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (std::find(staged_.begin(), staged_.end(), path) != staged_.end() ||

@@ -3,6 +3,7 @@
 #include "robot/parse.h"
 
 #include <algorithm>
+#include <filesystem>
 #include <cstdio>
 #include <cmath>
 #include <fstream>
@@ -131,6 +132,14 @@ Motion LoadMotionCsv(const std::string& path, const RobotModel& robot, double dt
 }
 
 void SaveMotionCsv(const std::string& path, const RobotModel& robot, const Motion& motion) {
+  // The rename below would put a regular file in place of a device (/dev/null), a pipe or a
+  // symbolic link: refused instead.
+  std::error_code ec;
+  const std::filesystem::file_status st = std::filesystem::symlink_status(path, ec);
+  if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st) && !std::filesystem::is_directory(st))
+    throw std::runtime_error("motion CSV '" + path + "': it exists and is not a regular file (" +
+                             (std::filesystem::is_symlink(st) ? "a symbolic link" : "a device, pipe or socket") +
+                             "); name a new file or a regular one");
   const std::string text = MotionCsvText(robot, motion);
   const std::string tmp = path + ".tmp";
   {

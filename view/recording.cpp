@@ -85,7 +85,9 @@ Recording RecordCable(const Scenario& sc, const Motion& motion, const CableChoic
   rec.choice = choice;
   rec.guides = FramesOf(sc, choice);
   rec.dt = motion.dt;
-  rec.sample_rate = options.sample_rate;
+  // A rate above the step rate samples every step (and no more: the grid below once counted up
+  // to rate x duration, and --rate-hz 1e9 ran for minutes).
+  rec.sample_rate = std::min(options.sample_rate, 1.0 / motion.dt);
   for (size_t n = 0; n < choice.sub_segments.size(); ++n)
     rec.segment_of.insert(rec.segment_of.end(), choice.sub_segments[n], static_cast<int>(n));
 
@@ -104,7 +106,7 @@ Recording RecordCable(const Scenario& sc, const Motion& motion, const CableChoic
   const long long last = static_cast<long long>(motion.q.size()) - 1;
   std::set<long long> grid;
   for (long long s = 0;; ++s) {
-    const long long k = std::llround(static_cast<double>(s) / options.sample_rate / motion.dt);
+    const long long k = std::llround(static_cast<double>(s) / rec.sample_rate / motion.dt);
     if (k > last) break;
     grid.insert(k);
   }

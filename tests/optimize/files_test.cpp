@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/resource.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -137,6 +138,32 @@ TEST(Files, AFolderIsNotOverwritten) {
   fs::create_directories(d / "out.csv");
   EXPECT_THROW(WriteFileAtomically((d / "out.csv").string(), "x"), std::runtime_error);
   EXPECT_FALSE(fs::exists(d / "out.csv.tmp"));
+  fs::remove_all(d);
+}
+
+TEST(Files, APipeOrALinkIsNotReplaced) {
+  // The rename once put a regular file in place of whatever was at the path: `motion --out
+  // /dev/full` turned the device into a file.
+  const fs::path d = TempDir("special");
+  const fs::path fifo = d / "pipe.csv", target = d / "target.csv", link = d / "link.csv";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0644), 0);
+  std::ofstream(target) << "kept\n";
+  fs::create_symlink(target, link);
+  for (const fs::path& p : {fifo, link}) {
+    try {
+      WriteFileAtomically(p.string(), "x");
+      ADD_FAILURE() << p << " was written";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find("exists and is not a regular file"), std::string::npos) << e.what();
+    }
+    EXPECT_FALSE(fs::exists(p.string() + ".tmp"));
+  }
+  EXPECT_TRUE(fs::is_fifo(fs::symlink_status(fifo)));
+  EXPECT_TRUE(fs::is_symlink(fs::symlink_status(link)));
+  std::ifstream in(target);
+  std::string kept;
+  std::getline(in, kept);
+  EXPECT_EQ(kept, "kept");
   fs::remove_all(d);
 }
 

@@ -156,6 +156,17 @@ TEST(Gltf, SameInputSameBytes) {
   EXPECT_EQ(BuildGlb(f.sc, f.spec, f.motion, again), SharedGlb());
 }
 
+TEST(Recording, ARateAboveTheStepRateSamplesEveryStepOnce) {
+  // --rate-hz 1e9 once counted its sample grid up to rate x duration (minutes, gigabytes).
+  const Fixture& f = Shared();
+  RecordOptions o;
+  o.sample_rate = 1e9;
+  const Recording r = RecordCable(f.sc, f.motion, f.choice, o);
+  EXPECT_EQ(r.sample_rate, 1.0 / f.motion.dt);
+  ASSERT_EQ(r.samples.size(), f.motion.q.size());  // the whole motion (a member of D2), each step once
+  for (size_t k = 0; k < r.samples.size(); ++k) ASSERT_EQ(r.samples[k].step, static_cast<long long>(k));
+}
+
 // A study's views made on several threads: each job's bytes are those it gives alone, in the
 // jobs' order, and a job that throws fails alone.
 TEST(Gltf, ViewsOnThreadsAreEachViewAlone) {
