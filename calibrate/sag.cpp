@@ -19,10 +19,12 @@ std::string Mm(double metres) {
   return os.str();
 }
 
-// Sub-segments of a cantilever `length` long, or 0 when it is not a whole number (>= 2) of pitches.
+// Sub-segments of a cantilever `length` long, or 0 when it is not a whole number of pitches from 2
+// to the scenario's 10 000 of a segment (each row's chain is built and solved: a 1e-9 mm pitch
+// once ran out of memory).
 int SubSegments(double length, double pitch) {
   const double n = length / pitch;
-  if (std::abs(n - std::round(n)) > 1e-6 * std::max(1.0, n) || std::round(n) < 2) return 0;
+  if (!(std::abs(n - std::round(n)) <= 1e-6 * std::max(1.0, n)) || std::round(n) < 2 || std::round(n) > 10000) return 0;
   return static_cast<int>(std::lround(n));
 }
 
@@ -144,7 +146,7 @@ SagResult IdentifyBendStiffness(const SagTable& table, const SagOptions& options
   };
   for (const SagRow& r : table.rows) {
     if (SubSegments(r.length, options.pitch) == 0)
-      throw std::runtime_error(where(r) + ": the length is not a whole number (>= 2) of sub-segments of " +
+      throw std::runtime_error(where(r) + ": the length is not a whole number from 2 to 10 000 of sub-segments of " +
                                Mm(options.pitch) + " mm (--segment-mm)");
   }
   // Per row: the root of ln(drop(kappa)) - ln(d) in u = ln(kappa). The drop falls monotonically

@@ -26,10 +26,13 @@ TwistTable ReadTwistCsv(const std::string& path) {
 
 int TwistJointCount(double length, double pitch) {
   const double n = length / pitch;
-  if (!(std::isfinite(n) && std::abs(n - std::round(n)) <= 1e-6 * std::max(1.0, n) && std::round(n) >= 2)) {
+  // At most the scenario's 10 000 sub-segments of a segment (optimize/scenario.h): beyond, N
+  // overflowed an int (a 10^12 mm cable gave N = -1863462912 and a negative kappa_phi).
+  if (!(std::isfinite(n) && std::abs(n - std::round(n)) <= 1e-6 * std::max(1.0, n) && std::round(n) >= 2 &&
+        std::round(n) <= 10000)) {
     std::ostringstream os;
-    os << "twist test length " << length * 1e3 << " mm is not a whole number (>= 2) of sub-segments of " << pitch * 1e3
-       << " mm";
+    os << "twist test length " << length * 1e3 << " mm is not a whole number from 2 to 10 000 of sub-segments of "
+       << pitch * 1e3 << " mm";
     throw std::invalid_argument(os.str());
   }
   return static_cast<int>(std::lround(n));
@@ -64,6 +67,12 @@ TwistResult IdentifyTwistStiffness(const TwistTable& table, double length, doubl
     ss += e * e;
   }
   r.rms = std::sqrt(ss / n);
+  if (!std::isfinite(r.whole_cable) || !std::isfinite(r.rms)) {
+    std::ostringstream os;
+    os << "file '" << table.file << "': the fit overflows (least-squares slope " << r.whole_cable
+       << " N m/rad): the moments are beyond what a double can square";
+    throw std::runtime_error(os.str());
+  }
   // Appendix: kappa'_phi = kappa_phi / N.
   r.joint = r.whole_cable * r.joints;
   return r;

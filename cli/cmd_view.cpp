@@ -2,6 +2,7 @@
 //  [--out FILE.glb] [--html FILE.html]`: one cable simulated over one motion, written as glTF
 // (docs/VIEW.md) and, with --html, as a self-contained viewer page.
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 #include "cli/commands.h"
@@ -55,6 +56,19 @@ int View(const std::vector<std::string>& argv) {
     if (!best.empty()) inputs.push_back(best);
     if (!out.empty()) CheckOutputPath("--out", out, inputs);
     if (!html.empty()) CheckOutputPath("--html", html, inputs);
+    // Where the files go is checked before the cable is simulated: a folder that is not there, or
+    // a path that is a folder, once failed only after the run, with the .glb already written.
+    for (const auto& [option, path] : {std::pair<const char*, std::string>{"--out", out}, {"--html", html}}) {
+      if (path.empty()) continue;
+      const std::filesystem::path p(path), parent = p.parent_path().empty() ? "." : p.parent_path();
+      if (std::filesystem::is_directory(p))
+        throw std::invalid_argument(std::string("option ") + option + ": '" + path + "' is a folder");
+      if (!std::filesystem::is_directory(parent))
+        throw std::invalid_argument(std::string("option ") + option + ": no folder '" + parent.string() + "'");
+    }
+    if (!out.empty() && !html.empty() &&
+        std::filesystem::weakly_canonical(out) == std::filesystem::weakly_canonical(html))
+      throw std::invalid_argument("options --out and --html: the same file '" + out + "'");
   }
   if (motion_name.empty()) {
     if (sc.simulate.present && pv.empty() && best.empty()) {
@@ -89,20 +103,19 @@ int View(const std::vector<std::string>& argv) {
       rec.record.max_stretch.value * 100, rec.record.max_stretch.time, rec.record.min_curvature.value * 1e3,
       rec.record.min_curvature.time);
   if (rec.record.status != RunStatus::kOk) std::printf("  status: %s\n", rec.record.message.c_str());
-  if (!out.empty()) {
-    WriteBinaryFile(out, glb);
-    std::printf("  wrote %s (%zu bytes)\n", out.c_str(), glb.size());
-  }
+  // Both files staged and renamed together: one that cannot be written leaves neither.
+  std::vector<std::pair<std::string, std::string>> files;
+  if (!out.empty()) files.emplace_back(out, std::string(glb.begin(), glb.end()));
   if (!html.empty()) {
     PageMotion pm;
     pm.name = motion.name;
     pm.cable = choice.label;
     pm.glb = glb;
-    const std::string page = ViewerHtml("cablepath view: " + motion.name + ", " + choice.label,
-                                        sc.file + " — " + choice.detail, {pm}, nullptr);
-    WriteFileAtomically(html, page);
-    std::printf("  wrote %s (%zu bytes)\n", html.c_str(), page.size());
+    files.emplace_back(html, ViewerHtml("cablepath view: " + motion.name + ", " + choice.label,
+                                        sc.file + " — " + choice.detail, {pm}, nullptr));
   }
+  WriteFilesAtomically(files);
+  for (const auto& [path, text] : files) std::printf("  wrote %s (%zu bytes)\n", path.c_str(), text.size());
   return 0;
 }
 

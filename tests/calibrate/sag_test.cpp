@@ -179,6 +179,20 @@ TEST(Unreachable, LengthNotAWholeNumberOfPitchesNamesTheRow) {
               std::string::npos)
         << e.what();
   }
+  // A pitch of 1e-9 mm: 10^11 sub-segments once ran out of memory; bounded as a segment is.
+  SagOptions tiny = Options(0.08);
+  tiny.pitch = 1e-12;
+  t.rows = {{0.1, 0.02, 2}, {0.12, 0.03, 3}};
+  try {
+    IdentifyBendStiffness(t, tiny);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find(
+                  "line 2 (length_mm 100, drop_mm 20): the length is not a whole number from 2 to "
+                  "10 000"),
+              std::string::npos)
+        << e.what();
+  }
 }
 
 // Writes `text` to a temporary file and returns the error ReadSagCsv gives for it.

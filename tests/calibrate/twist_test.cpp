@@ -43,6 +43,10 @@ TEST(Twist, JointCountIsLengthOverPitch) {
   EXPECT_EQ(TwistJointCount(0.1, 0.0025), 40);
   EXPECT_THROW(TwistJointCount(0.302, 0.005), std::invalid_argument);
   EXPECT_THROW(TwistJointCount(0.005, 0.005), std::invalid_argument);
+  // 10^12 mm once overflowed N (-1863462912 joints, a negative kappa_phi): bounded as a segment.
+  EXPECT_EQ(TwistJointCount(50.0, 0.005), 10000);
+  EXPECT_THROW(TwistJointCount(1e9, 0.005), std::invalid_argument);
+  EXPECT_THROW(TwistJointCount(50.005, 0.005), std::invalid_argument);
 }
 
 TEST(Twist, FallingMomentIsAnErrorNamingTheFile) {
