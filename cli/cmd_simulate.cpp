@@ -3,6 +3,7 @@
 // poses at the chosen times) and DIR/markers.csv (the markers at the marker times, for
 // `cablepath compare-markers`); DIR defaults to out/simulate.
 #include <cmath>
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <sstream>
@@ -46,6 +47,7 @@ int Simulate(const std::vector<std::string>& argv) {
              "curvature_joint\n";
   snaps << "time_s,sub_segment,x_mm,y_mm,z_mm,qw,qx,qy,qz\n";
   const std::vector<double>& pending = sc.simulate.snapshot_times;
+  sc.CheckSnapshotTimes(motion);
   // Markers: at the step nearest each marker time (docs/SCENARIO.md).
   const std::vector<double> marker_times = sc.MarkerTimes(motion);
   std::vector<bool> marker_written(marker_times.size(), false);
@@ -95,9 +97,12 @@ int Simulate(const std::vector<std::string>& argv) {
     if (!marker_written[i])
       std::printf("  markers: none at %s (%.3f s): the run ended before it\n",
                   sc.simulate.marker_times[i].label.c_str(), marker_times[i]);
+  const size_t times_written = static_cast<size_t>(std::count(marker_written.begin(), marker_written.end(), true));
   std::printf("  wrote %s/metrics.csv, %s/snapshots.csv and %s/markers.csv (%zu markers at %zu times)\n", out.c_str(),
-              out.c_str(), out.c_str(), sc.simulate.markers.size(), marker_times.size());
-  return 0;
+              out.c_str(), out.c_str(), sc.simulate.markers.size(), times_written);
+  // A cable that could not be simulated through the motion (too short, not settled, diverged): its
+  // files are written (what was measured is kept) and the exit status says so, as cantilever's.
+  return r.status == RunStatus::kOk ? 0 : 3;
 }
 
 }  // namespace cablepath::cli

@@ -345,7 +345,9 @@ std::vector<double> Scenario::MarkerTimes(const Motion& motion) const {
       t = mt.pose_to < 0 ? std::floor(a.leave / motion.dt + 1e-9) * motion.dt
                          : 0.5 * (a.leave + motion.visits[mt.pose_to].arrive);
     }
-    if (t > motion.duration() + 0.5 * motion.dt) {
+    // Written at the step nearest to it (round half away, as the writers take it): that step must
+    // be one of the motion's (2.4915 s on a 2.491 s motion once passed, and was never written).
+    if (!(std::round(t / motion.dt) <= static_cast<double>(motion.q.size() - 1))) {
       std::ostringstream os;
       os << "scenario '" << file << "': key '" << mt.key << "': " << mt.label << " is at " << t
          << " s, after the end of motion '" << motion.name << "' (" << motion.duration() << " s)";
@@ -354,6 +356,19 @@ std::vector<double> Scenario::MarkerTimes(const Motion& motion) const {
     out.push_back(t);
   }
   return out;
+}
+
+void Scenario::CheckSnapshotTimes(const Motion& motion) const {
+  for (size_t i = 0; i < simulate.snapshot_times.size(); ++i) {
+    const double t = simulate.snapshot_times[i];
+    // A snapshot is taken at the steps within half a step of it.
+    if (!(t <= motion.duration() + 0.5 * motion.dt)) {
+      std::ostringstream os;
+      os << "scenario '" << file << "': key 'simulate.snapshot_times_s[" << i << "]': " << t
+         << " s is after the end of motion '" << motion.name << "' (" << motion.duration() << " s)";
+      throw std::runtime_error(os.str());
+    }
+  }
 }
 
 Pose GuideConfig::ToPose() const { return Pose{xyz, QuatFromRpy(rpy.x(), rpy.y(), rpy.z())}; }
@@ -841,6 +856,8 @@ class ScenarioLoader {
         for (const Node& t : s.Child("snapshot_times_s").Items()) {
           const double v = t.Number();
           if (v < 0) t.Fail("must be >= 0");
+          if (std::find(sim.snapshot_times.begin(), sim.snapshot_times.end(), v) != sim.snapshot_times.end())
+            t.Fail(Node::Str(v) + " given twice");
           sim.snapshot_times.push_back(v);
         }
       ParseSimulateMarkers(s, sc);

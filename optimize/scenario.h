@@ -134,6 +134,9 @@ struct Scenario {
   // The simulate section's marker times in seconds on `motion` (built from simulate.motion).
   // Throws std::runtime_error naming the file, the key and the value for a time after the end.
   std::vector<double> MarkerTimes(const Motion& motion) const;
+  // Throws std::runtime_error naming the key for a simulate.snapshot_times_s entry that no step
+  // of `motion` is nearest to (after its end).
+  void CheckSnapshotTimes(const Motion& motion) const;
 };
 
 // Loads and validates. Throws std::runtime_error naming the file, the key path and the value.

@@ -53,6 +53,7 @@ SimulateResult Simulate(const Scenario& sc) {
   out.duration = motion.duration();
   const double dt = sc.run.step.dt;
   const std::vector<double> marker_times = sc.MarkerTimes(motion);
+  sc.CheckSnapshotTimes(motion);
   std::vector<bool> marker_written(marker_times.size(), false);
   auto observer = [&](double t, const Cable& cable, const ChainState& s, const StepResult&, const CableMetrics& m) {
     out.time.push_back(t);

@@ -117,6 +117,9 @@ add_test(NAME cli.optimize_out_below_a_file
 add_test(NAME cli.simulate_writes_metrics
   COMMAND bash -c "d=$(mktemp -d) && $<TARGET_FILE:cablepath> simulate ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml --out $d && test $(wc -l < $d/metrics.csv) -gt 100 && head -1 $d/metrics.csv | grep -q max_impulse_ns && rm -rf $d")
 set_tests_properties(cli.simulate_writes_metrics PROPERTIES TIMEOUT 300)
+add_test(NAME cli.simulate_failed_run
+  COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/simulate_failed_run.sh $<TARGET_FILE:cablepath>
+          ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml ${PROJECT_SOURCE_DIR})
 add_test(NAME cli.simulate_markers_compare
   COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli/markers_roundtrip.sh $<TARGET_FILE:cablepath>
           ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml)

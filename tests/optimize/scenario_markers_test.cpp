@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -133,6 +134,36 @@ TEST(ScenarioMarkers, BadKeysNamedWithTheirValues) {
   EXPECT_NE(err("  marker_times: [1000]")
                 .find("simulate.marker_times[0]': 1000s is at 1000 s, after the end of motion 'yaw0'"),
             std::string::npos);
+  // Half a step past the end: its nearest step (rounding half away) is past the last one, so it
+  // was never written; refused as after the end. Half a step before it is the last step's.
+  const Scenario sc = LoadScenario(kDefault);
+  const Motion motion = sc.BuildMotion(sc.motions[sc.MotionIndex(sc.simulate.motion)]);
+  const double end = motion.duration();
+  char late[64], last[64];
+  std::snprintf(late, sizeof late, "  marker_times: [%.17g]", end + 0.5 * motion.dt);
+  std::snprintf(last, sizeof last, "  marker_times: [%.17g]", end + 0.49 * motion.dt);
+  EXPECT_NE(err(late).find("after the end of motion 'yaw0'"), std::string::npos) << late;
+  const std::string ok_path = Variant(kTimes, kTimes + "\n" + last);
+  const Scenario ok = LoadScenario(ok_path);
+  std::filesystem::remove(ok_path);
+  EXPECT_NO_THROW(ok.MarkerTimes(motion)) << last;
+}
+
+TEST(ScenarioMarkers, SnapshotTimesTwiceOrAfterTheMotionRefused) {
+  // Once: [1.0, 1.0] wrote every row twice, [100] none, both silently.
+  std::string e = ErrorOf(kTimes, "  snapshot_times_s: [0, 1.0, 1.0]");
+  EXPECT_NE(e.find("key 'simulate.snapshot_times_s[2]': 1 given twice"), std::string::npos) << e;
+  const std::string path = Variant(kTimes, "  snapshot_times_s: [0, 100]");
+  e.clear();
+  try {
+    const Scenario sc = LoadScenario(path);
+    sc.CheckSnapshotTimes(sc.BuildMotion(sc.motions[sc.MotionIndex(sc.simulate.motion)]));
+  } catch (const std::runtime_error& x) {
+    e = x.what();
+  }
+  std::filesystem::remove(path);
+  EXPECT_NE(e.find("key 'simulate.snapshot_times_s[1]': 100 s is after the end of motion 'yaw0'"), std::string::npos)
+      << e;
 }
 
 }  // namespace
