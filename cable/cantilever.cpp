@@ -1,5 +1,6 @@
 #include "cable/cantilever.h"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 #include <stdexcept>
@@ -28,6 +29,7 @@ void CantileverRun::Validate(const CableProperties& props) const {
   if (!(std::isfinite(tip_load) && tip_load >= 0)) bad("tip load [N]", tip_load, "must be >= 0");
   if (!(std::isfinite(gravity) && gravity >= 0)) bad("gravity [m/s^2]", gravity, "must be >= 0");
   if (!(std::isfinite(max_time) && max_time > 0)) bad("max_time [s]", max_time, "must be > 0");
+  if (!(max_time / step.dt <= 1e7)) bad("max_time [s]", max_time, "at most 10^7 steps of dt");
 }
 
 CantileverResult RunCantilever(const CableProperties& props, const CantileverRun& run) {
@@ -40,7 +42,10 @@ CantileverResult RunCantilever(const CableProperties& props, const CantileverRun
   const Cable seg = Cable::Cantilever(props, r.sub_segments, Vec3(0, 0, -run.gravity), Vec3(0, 0, -run.tip_load));
   ChainState state = ChainState::AtRest(seg.StraightPoses(Pose{}));
   ChainWorkspace ws(seg.model());
-  r.settled = Settle(seg.model(), state, run.step, ws, run.max_time, run.speed_tol);
+  // Settled once every body is slower than speed_tol over 40 ms (20 steps of the default 2 ms):
+  // counted in steps, a step of 1e-8 s once "settled" after 0.2 us, before the cable had sagged.
+  const int calm_steps = std::max(20, static_cast<int>(std::ceil(0.04 / run.step.dt - 1e-9)));
+  r.settled = Settle(seg.model(), state, run.step, ws, run.max_time, run.speed_tol, calm_steps);
   r.settle_time = state.time;
   r.status = state.status;
   const int last = seg.BodyOf(r.sub_segments - 1);

@@ -12,7 +12,7 @@ struct CantileverRun {
   double tip_load = 0.0;    // N, downwards, at the free end
   double gravity = 9.8;     // m/s^2 (the Appendix uses 9.8)
   double max_time = 30.0;   // s, simulated time allowed to settle
-  double speed_tol = 1e-5;  // m/s, settled when every body is slower for 20 steps
+  double speed_tol = 1e-5;  // m/s, settled when every body is slower for 40 ms (and 20 steps)
   StepOptions step;         // solver options for the settling run
   // Throws std::invalid_argument naming the field and value.
   void Validate(const CableProperties& props) const;

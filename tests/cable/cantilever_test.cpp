@@ -146,6 +146,22 @@ TEST(Cantilever, RejectsLengthNotMultipleOfPitch) {
   }
   run.length = 10000 * CableProperties{}.pitch;  // the bound itself is valid
   EXPECT_NO_THROW(run.Validate(CableProperties{}));
+  // Steps bounded: 10^6 s at 1 us once ran without end.
+  run.length = 0.1;
+  run.step.dt = 1e-6;
+  run.max_time = 1e6;
+  EXPECT_THROW(run.Validate(CableProperties{}), std::invalid_argument);
+}
+
+TEST(Cantilever, ATinyStepDoesNotSettleBeforeTheCableSags) {
+  // Calm is counted over 40 ms, not 20 steps: at dt = 1e-8 s twenty steps are 0.2 us, and the
+  // cable, still straight, was reported settled with no drop (the elastica: 26 mm).
+  CantileverRun run;
+  run.step.dt = 1e-8;
+  run.max_time = 1e-3;
+  const CantileverResult r = RunCantilever(CableProperties{}, run);
+  EXPECT_FALSE(r.settled);
+  EXPECT_TRUE(r.status.ok());
 }
 
 }  // namespace
