@@ -109,7 +109,9 @@ void BindCable(py::module_& m) {
           },
           py::arg("properties"), py::arg("sub_segments"), py::arg("gravity") = std::vector<double>{0, 0, -9.8},
           "Segment m of sub_segments[m] sub-segments from guide m to guide m + 1 (the whole cable, Sec. 5.2).")
-      .def_property_readonly("properties", &Cable::properties)
+      // A copy: the cable's properties are fixed at its build (a reference let Python change them
+      // under the cable, unchecked).
+      .def_property_readonly("properties", [](const Cable& c) { return c.properties(); })
       .def_property_readonly("sub_segments", &Cable::sub_segments, "total over all segments")
       .def_property_readonly("num_segments", &Cable::num_segments)
       .def_property_readonly("num_guides", &Cable::num_guides)

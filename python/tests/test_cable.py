@@ -90,6 +90,21 @@ class CableBetweenGuides(unittest.TestCase):
         self.assertEqual(sim.steps, 1)  # the steps after the failing one did nothing
         self.assertEqual(sim.poses.shape, before.shape)
 
+    def test_a_non_finite_bulge_roll_is_named(self):
+        # Once accepted: NaN poses and an ok status until the first step failed.
+        cable = cablepath.Cable.between_guides(cablepath.CableProperties(), 20)
+        with self.assertRaisesRegex(ValueError, r"^invalid bulge_roll\[0\]: nan \(must be finite, rad\)$"):
+            cablepath.CableSimulation(cable, guides(0), cablepath.StepOptions(), bulge_roll=[math.nan])
+
+    def test_properties_are_a_copy(self):
+        # Once a reference: setting a field changed the built cable's initial curve, unchecked.
+        cable = cablepath.Cable.between_guides(cablepath.CableProperties(), 20)
+        before = cable.initial_poses(guides(0))
+        props = cable.properties
+        props.pitch = 1.0
+        self.assertEqual(cable.properties.pitch, cablepath.CableProperties().pitch)
+        np.testing.assert_array_equal(cable.initial_poses(guides(0)), before)
+
     def test_bad_options_are_named(self):
         cable = cablepath.Cable.between_guides(cablepath.CableProperties(), 20)
         with self.assertRaisesRegex(ValueError, r"^invalid step option dt \[s\] = -1$"):
