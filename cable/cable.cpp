@@ -322,13 +322,6 @@ std::vector<Pose> Cable::InitialPoses(const std::vector<Pose>& X_WG, const std::
   if (!bulge_roll.empty() && static_cast<int>(bulge_roll.size()) != num_segments())
     throw std::invalid_argument("invalid bulge_roll: " + std::to_string(bulge_roll.size()) + " given, cable has " +
                                 std::to_string(num_segments()) + " segments");
-  for (size_t m = 0; m < bulge_roll.size(); ++m)
-    if (!std::isfinite(bulge_roll[m]))
-      throw std::invalid_argument("invalid bulge_roll[" + std::to_string(m) + "]: " + std::to_string(bulge_roll[m]) +
-                                  " (must be finite, rad)");
-  for (int g = 0; g < num_guides(); ++g)
-    if (!X_WG[g].p.allFinite() || !X_WG[g].q.coeffs().allFinite())
-      throw std::invalid_argument("invalid guide pose " + std::to_string(g) + ": not finite");
   bool any = false;
   for (int m = 0; m < num_segments(); ++m)
     any = LaySegment(X_WG[m], X_WG[m + 1], segment_sizes_[m], bulge_roll.empty() ? 0.0 : bulge_roll[m],

@@ -92,7 +92,9 @@ MarkerComparison CompareMarkers(const std::vector<MarkerSample>& simulated, cons
       continue;
     }
     matched[it->first] = true;
-    c.pairs.push_back({s.pose, s.marker, s.p, it->second->p, (s.p - it->second->p).norm()});
+    // hypot: the distance of coordinates as large as 1e200 m without squaring them to infinity.
+    const Vec3 d = s.p - it->second->p;
+    c.pairs.push_back({s.pose, s.marker, s.p, it->second->p, std::hypot(d.x(), d.y(), d.z())});
   }
   for (const MarkerSample& s : measured)
     if (!matched.count({s.pose, s.marker})) c.extra.push_back(s);

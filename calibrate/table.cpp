@@ -61,6 +61,9 @@ CsvTable ReadCsv(const std::string& path) {
   bool have_header = false;
   while (std::getline(in, line)) {
     ++lineno;
+    // A UTF-8 byte order mark (spreadsheet exports) is not part of the first column's name, as in
+    // the motion CSVs.
+    if (lineno == 1 && line.rfind("\xEF\xBB\xBF", 0) == 0) line.erase(0, 3);
     const std::string trimmed = Trim(line);
     if (trimmed.empty() || trimmed[0] == '#') continue;
     std::vector<std::string> cells = SplitCells(trimmed);

@@ -16,6 +16,15 @@ namespace cablepath::python {
 namespace {
 
 // One simulation of a cable: the shared immutable cable, its state and its workspace.
+// A simulation starts from a finite curve: a NaN roll (the library lays it, NaN poses and all,
+// for the step to report) is refused here, where Python gives it.
+inline void CheckBulgeRoll(const std::vector<double>& bulge_roll) {
+  for (size_t m = 0; m < bulge_roll.size(); ++m)
+    if (!std::isfinite(bulge_roll[m]))
+      throw std::invalid_argument("invalid bulge_roll[" + std::to_string(m) + "]: " + std::to_string(bulge_roll[m]) +
+                                  " (must be finite, rad)");
+}
+
 class CableSimulation {
  public:
   // The cable laid between `X_WG` (one pose per guide, Cable::InitialPoses) at rest.
@@ -26,6 +35,7 @@ class CableSimulation {
     if (!bulge_roll.empty() && static_cast<int>(bulge_roll.size()) != cable_->num_segments())
       throw std::invalid_argument("bulge_roll: expected " + std::to_string(cable_->num_segments()) +
                                   " values (one per segment), got " + std::to_string(bulge_roll.size()));
+    CheckBulgeRoll(bulge_roll);
     const std::vector<Pose> guides = PosesFromArray(X_WG, "X_WG", cable_->num_guides());
     state_ = ChainState::AtRest(cable_->InitialPoses(guides, bulge_roll));
     for (int k = 0; k < cable_->sub_segments(); ++k) sub_body_.push_back(cable_->BodyOf(k));
@@ -120,6 +130,7 @@ void BindCable(py::module_& m) {
       .def(
           "initial_poses",
           [](const Cable& c, const DoubleArray& X_WG, const std::vector<double>& bulge_roll) {
+            CheckBulgeRoll(bulge_roll);
             const std::vector<Pose> guides = PosesFromArray(X_WG, "X_WG", c.num_guides());
             std::vector<int> subs;
             for (int k = 0; k < c.sub_segments(); ++k) subs.push_back(c.BodyOf(k));

@@ -155,6 +155,23 @@ std::string MarkerError(const std::string& text) {
   return e;
 }
 
+TEST(MarkerCsv, AByteOrderMarkIsNotPartOfTheHeader) {
+  // A spreadsheet's UTF-8 export once failed with "no column 'pose'".
+  const std::string path = TempFile("bom-markers", "\xEF\xBB\xBFpose,marker,x_mm,y_mm,z_mm\npick,m1,1,2,3\n");
+  const std::vector<MarkerSample> m = ReadMarkerCsv(path);
+  std::filesystem::remove(path);
+  ASSERT_EQ(m.size(), 1u);
+  EXPECT_EQ(m[0].pose, "pick");
+}
+
+TEST(CompareMarkers, HugeFiniteCoordinatesGiveAFiniteError) {
+  // 1e200 m apart once squared to infinity (error_mm null in the JSON).
+  std::vector<MarkerSample> a = {{"pick", "m1", Vec3(1e200, 0, 0), 2}}, b = {{"pick", "m1", Vec3::Zero(), 2}};
+  const MarkerComparison c = CompareMarkers(a, "sim.csv", b, "meas.csv");
+  ASSERT_EQ(c.pairs.size(), 1u);
+  EXPECT_EQ(c.pairs[0].error, 1e200);
+}
+
 TEST(MarkerCsv, BadRowsNamed) {
   EXPECT_NE(MarkerError("pose,marker,x_mm,y_mm,z_mm\npick,m1,1,2,3\npick,m1,1,2,4\n")
                 .find("line 3: marker 'm1' at pose 'pick' given twice (also line 2)"),
