@@ -27,10 +27,16 @@ void StepOptions::Validate() const {
     os << "invalid step option " << name << " = " << v;
     throw std::invalid_argument(os.str());
   };
+  auto fail_count = [](const char* name, int v) {
+    throw std::invalid_argument(std::string("invalid step option ") + name + " = " + std::to_string(v));
+  };
   if (!(std::isfinite(dt) && dt > 0.0)) fail("dt [s]", dt);
-  if (substeps < 1) fail("substeps", substeps);
-  if (iterations < 1) fail("iterations", iterations);
-  if (contact_iterations < iterations) fail("contact_iterations (must be >= iterations)", contact_iterations);
+  // At most 1000 each (as a scenario's, optimize/scenario.h): a step is at most 10^6 joint solves
+  // (substeps=10^9 once made one step run for minutes, deaf to Ctrl-C).
+  if (substeps < 1 || substeps > 1000) fail_count("substeps (1 to 1000)", substeps);
+  if (iterations < 1 || iterations > 1000) fail_count("iterations (1 to 1000)", iterations);
+  if (contact_iterations < iterations) fail_count("contact_iterations (must be >= iterations)", contact_iterations);
+  if (contact_iterations > 1000) fail_count("contact_iterations (at most 1000)", contact_iterations);
   if (!(std::isfinite(max_speed) && max_speed > 0.0)) fail("max_speed [m/s]", max_speed);
   if (!(std::isfinite(max_distance) && max_distance > 0.0)) fail("max_distance [m]", max_distance);
   if (!(std::isfinite(max_depenetration_speed) && max_depenetration_speed > 0.0))

@@ -28,11 +28,11 @@ namespace cablepath {
 // Options of a step. Units in comments; Validate() throws std::invalid_argument naming the field.
 struct StepOptions {
   double dt = 1e-3;    // s, one step
-  int substeps = 1;    // substeps per step, >= 1
-  int iterations = 1;  // joint+contact iterations per substep, >= 1
+  int substeps = 1;    // substeps per step, 1 to 1000
+  int iterations = 1;  // joint+contact iterations per substep, 1 to 1000
   // Iterations per substep while any contact is active, >= iterations: joints and contacts are
   // alternated this many times and the substep ends with a joint solve, so that contact pushes
-  // do not leave the stiff joints stretched.
+  // do not leave the stiff joints stretched. At most 1000.
   int contact_iterations = 4;
   double max_speed = 50.0;      // m/s, a body faster than this is reported as diverged
   double max_distance = 100.0;  // m, a body farther than this from the origin is diverged

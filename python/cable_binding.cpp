@@ -16,6 +16,15 @@ namespace cablepath::python {
 namespace {
 
 // One simulation of a cable: the shared immutable cable, its state and its workspace.
+// At most a scenario's 10 000 sub-segments per segment (optimize/scenario.h, as the command line):
+// 10^9 once allocated without end.
+inline void CheckSubSegments(const std::vector<int>& sub_segments) {
+  for (size_t m = 0; m < sub_segments.size(); ++m)
+    if (sub_segments[m] > 10000)
+      throw std::invalid_argument("sub_segments[" + std::to_string(m) + "] = " + std::to_string(sub_segments[m]) +
+                                  " (at most 10 000)");
+}
+
 // A simulation starts from a finite curve: a NaN roll (the library lays it, NaN poses and all,
 // for the step to report) is refused here, where Python gives it.
 inline void CheckBulgeRoll(const std::vector<double>& bulge_roll) {
@@ -106,6 +115,7 @@ void BindCable(py::module_& m) {
       .def_static(
           "between_guides",
           [](const CableProperties& props, int sub_segments, const DoubleArray& gravity) {
+            CheckSubSegments({sub_segments});
             return std::make_shared<Cable>(
                 Cable::BetweenGuides(props, sub_segments, Vec3FromArray(gravity, "gravity")));
           },
@@ -114,6 +124,7 @@ void BindCable(py::module_& m) {
       .def_static(
           "through_guides",
           [](const CableProperties& props, const std::vector<int>& sub_segments, const DoubleArray& gravity) {
+            CheckSubSegments(sub_segments);
             return std::make_shared<Cable>(
                 Cable::ThroughGuides(props, sub_segments, Vec3FromArray(gravity, "gravity")));
           },

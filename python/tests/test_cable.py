@@ -109,6 +109,13 @@ class CableBetweenGuides(unittest.TestCase):
         cable = cablepath.Cable.between_guides(cablepath.CableProperties(), 20)
         with self.assertRaisesRegex(ValueError, r"^invalid step option dt \[s\] = -1$"):
             cablepath.CableSimulation(cable, guides(0), cablepath.StepOptions(dt=-1.0))
+        # Bounded as a scenario's: 10^9 substeps once made one step run for minutes, deaf to Ctrl-C.
+        with self.assertRaisesRegex(ValueError, r"^invalid step option substeps \(1 to 1000\) = 1000000000$"):
+            cablepath.CableSimulation(cable, guides(0), cablepath.StepOptions(substeps=10**9))
+
+    def test_too_many_sub_segments_refused(self):
+        with self.assertRaisesRegex(ValueError, r"^sub_segments\[0\] = 1000000000 \(at most 10 000\)$"):
+            cablepath.Cable.between_guides(cablepath.CableProperties(), 10**9)
 
     def test_too_few_sub_segments_raises_the_librarys_message(self):
         with self.assertRaises(ValueError) as e:

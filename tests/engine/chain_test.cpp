@@ -71,7 +71,11 @@ TEST(StepOptions, RejectsBadStepNamingField) {
   o = StepOptions{};
   o.iterations = 0;
   e = ErrorOf([&] { o.Validate(); });
-  EXPECT_NE(e.find("iterations = 0"), std::string::npos) << e;
+  EXPECT_NE(e.find("iterations (1 to 1000) = 0"), std::string::npos) << e;
+  o.iterations = 1;
+  o.substeps = 1001;
+  e = ErrorOf([&] { o.Validate(); });
+  EXPECT_NE(e.find("substeps (1 to 1000) = 1001"), std::string::npos) << e;
 }
 
 }  // namespace
