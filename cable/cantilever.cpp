@@ -44,7 +44,9 @@ CantileverResult RunCantilever(const CableProperties& props, const CantileverRun
   ChainWorkspace ws(seg.model());
   // Settled once every body is slower than speed_tol over 40 ms (20 steps of the default 2 ms):
   // counted in steps, a step of 1e-8 s once "settled" after 0.2 us, before the cable had sagged.
-  const int calm_steps = std::max(20, static_cast<int>(std::ceil(0.04 / run.step.dt - 1e-9)));
+  // (Formed in double and capped at the run's own steps, past which it cannot settle anyway.)
+  const double calm = std::min(std::ceil(0.04 / run.step.dt - 1e-9), run.max_time / run.step.dt + 1.0);
+  const int calm_steps = std::max(20, static_cast<int>(calm));
   r.settled = Settle(seg.model(), state, run.step, ws, run.max_time, run.speed_tol, calm_steps);
   r.settle_time = state.time;
   r.status = state.status;

@@ -91,8 +91,8 @@ int Optimize(const std::vector<std::string>& argv) {
   const StudyPlan plan = PlanStudy(sc, motion_name, program_name, whole_cable);
   if (whole_cable && motion_name.empty() && !sc.programs.empty())
     std::cout << "programs are not optimised with --whole-cable (they are by segments)\n";
-  // Every motion to simulate is built once before the folder is made: a pose out of reach or a
-  // bad CSV row is refused with nothing written.
+  // Every motion to simulate is built before the folder is made (and again by the study: a few
+  // milliseconds each): a pose out of reach or a bad CSV row is refused with nothing written.
   for (const MotionSpec* m : plan.Simulated(sc)) (void)sc.BuildMotion(*m);
   // The outputs never overwrite an input; one run at a time per folder.
   PrepareStudyFolder(sc, plan, out, "--out");

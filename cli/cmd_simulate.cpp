@@ -36,6 +36,7 @@ int Simulate(const std::vector<std::string>& argv) {
   const std::vector<std::string> inputs = sc.Inputs();
   for (const char* f : {"", "/metrics.csv", "/snapshots.csv", "/markers.csv"})
     CheckOutputPath("--out", out + f, inputs);
+  for (const char* f : {"/metrics.csv", "/snapshots.csv", "/markers.csv"}) CheckOutputFile("--out", out + f);
   if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
     throw std::invalid_argument("option --out: '" + out + "' exists and is not a folder");
   const FixedCable fixed = SimulateSetup(sc);

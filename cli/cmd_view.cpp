@@ -61,8 +61,7 @@ int View(const std::vector<std::string>& argv) {
     for (const auto& [option, path] : {std::pair<const char*, std::string>{"--out", out}, {"--html", html}}) {
       if (path.empty()) continue;
       const std::filesystem::path p(path), parent = p.parent_path().empty() ? "." : p.parent_path();
-      if (std::filesystem::is_directory(p))
-        throw std::invalid_argument(std::string("option ") + option + ": '" + path + "' is a folder");
+      CheckOutputFile(option, path);
       if (!std::filesystem::is_directory(parent))
         throw std::invalid_argument(std::string("option ") + option + ": no folder '" + parent.string() + "'");
     }

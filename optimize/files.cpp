@@ -60,6 +60,17 @@ fs::path Resolved(const std::string& p) {
   return ec ? fs::absolute(p).lexically_normal() : r;
 }
 
+// Why the atomic rename may not put a file at `path` ("" where it may): a folder, or what the
+// rename would replace rather than write, a device (/dev/null), a pipe or a symbolic link.
+std::string NotAFileToReplace(const std::string& path) {
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(path, ec);
+  if (ec || !fs::exists(st) || fs::is_regular_file(st)) return "";
+  if (fs::is_directory(st)) return "it is a folder";
+  return std::string("it exists and is not a regular file (") +
+         (fs::is_symlink(st) ? "a symbolic link" : "a device, pipe or socket") + "); name a new file or a regular one";
+}
+
 bool IsInside(const fs::path& inner, const fs::path& outer) {
   auto i = inner.begin();
   for (auto o = outer.begin(); o != outer.end(); ++o, ++i) {
@@ -106,15 +117,8 @@ StagedFiles::~StagedFiles() {
 }
 
 void StagedFiles::Stage(const std::string& path, const std::string& text) {
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) throw std::runtime_error("cannot write '" + path + "': it is a folder");
-  // The rename would put a regular file in place of whatever is there: a device (/dev/null), a
-  // pipe or a symbolic link is refused, not replaced.
-  const fs::file_status st = fs::symlink_status(path, ec);
-  if (!ec && fs::exists(st) && !fs::is_regular_file(st))
-    throw std::runtime_error("cannot write '" + path + "': it exists and is not a regular file (" +
-                             (fs::is_symlink(st) ? "a symbolic link" : "a device, pipe or socket") +
-                             "); name a new file or a regular one");
+  if (const std::string why = NotAFileToReplace(path); !why.empty())
+    throw std::runtime_error("cannot write '" + path + "': " + why);
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (std::find(staged_.begin(), staged_.end(), path) != staged_.end() ||
@@ -215,6 +219,11 @@ DirectoryLock::DirectoryLock(const std::string& dir) {
 
 DirectoryLock::~DirectoryLock() {
   if (fd_ >= 0) ::close(fd_);
+}
+
+void CheckOutputFile(const std::string& what, const std::string& path) {
+  if (const std::string why = NotAFileToReplace(path); !why.empty())
+    throw std::invalid_argument("option " + what + ": '" + path + "': " + why);
 }
 
 void CheckOutputPath(const std::string& what, const std::string& output, const std::vector<std::string>& inputs) {

@@ -81,4 +81,9 @@ class DirectoryLock {
 // option (e.g. "--out"). Throws std::invalid_argument naming both paths.
 void CheckOutputPath(const std::string& what, const std::string& output, const std::vector<std::string>& inputs);
 
+// Refuses, before any work, a file to write that the atomic write would refuse at its end (a
+// folder, a device, a pipe, a symbolic link: StagedFiles::Stage). `what` names the option.
+// Throws std::invalid_argument.
+void CheckOutputFile(const std::string& what, const std::string& path);
+
 }  // namespace cablepath

@@ -57,6 +57,7 @@ class Node {
     return Node(n_.IsMap() ? n_[key] : YAML::Node(), path_.empty() ? key : path_ + "." + key, file_);
   }
   Node Required(const std::string& key) const {
+    if (n_.IsMap() && n_[key].IsDefined() && n_[key].IsNull()) Child(key).Fail("no value given (empty or null)");
     if (!Has(key)) Child(key).Fail("missing");
     return Child(key);
   }
@@ -202,10 +203,14 @@ std::vector<GuideConfig> GuideCandidates(const Node& g) {
   for (const char* k : {"x_mm", "y_mm", "z_mm", "roll_deg", "pitch_deg", "yaw_deg"}) {
     std::vector<double> v = c.Has(k) ? c.Child(k).Numbers() : std::vector<double>{0.0};
     if (v.empty()) c.Child(k).Fail("empty list");
+    if (v.size() > static_cast<size_t>(ScenarioLimits::kMaxGuideCandidates))
+      c.Child(k).Fail(std::to_string(v.size()) + " values, more than the limit " +
+                      std::to_string(ScenarioLimits::kMaxGuideCandidates));
     // A value given twice would make every configuration with it a PV twice over.
-    for (size_t i = 0; i < v.size(); ++i)
-      for (size_t j = 0; j < i; ++j)
-        if (v[i] == v[j]) c.Child(k).Fail(Node::Str(v[i]) + " given twice");
+    std::vector<double> sorted = v;
+    std::sort(sorted.begin(), sorted.end());
+    if (const auto twice = std::adjacent_find(sorted.begin(), sorted.end()); twice != sorted.end())
+      c.Child(k).Fail(Node::Str(*twice) + " given twice");
     axes.push_back(v);
   }
   long long count = 1;
@@ -384,9 +389,9 @@ int Scenario::MotionIndex(const std::string& name) const {
 Motion Scenario::BuildMotion(const MotionSpec& spec) const {
   // Its errors (a pose out of reach or outside the limits, a CSV's bad row) name the scenario and
   // the motion's key, as the loader's do.
-  std::string key = "motion '" + spec.name + "'";
+  std::string key = "motion '" + spec.name + "'";  // a spec not of this scenario's list
   for (size_t i = 0; i < motions.size(); ++i)
-    if (&motions[i] == &spec) key = "motions[" + std::to_string(i) + "]";
+    if (motions[i].name == spec.name) key = "motions[" + std::to_string(i) + "]";
   try {
     if (spec.kind == MotionSpec::Kind::kCsv) {
       Motion m = LoadMotionCsv(spec.csv, *robot, run.step.dt);
@@ -745,6 +750,10 @@ class ScenarioLoader {
       ss.name = s.Required("name").Name();
       for (const SegmentSpec& o : sc.segments)
         if (o.name == ss.name) s.Child("name").Fail("duplicate segment name '" + ss.name + "'");
+      // "whole" names the whole-cable mode's part in pvs.csv, its checkpoint and the fault
+      // injection's MOTION:PART:INDEX: no segment takes it.
+      if (ss.name == "whole")
+        s.Child("name").Fail("'whole' is the whole-cable mode's name; call the segment otherwise");
       ss.from = static_cast<int>(i);
       ss.to = static_cast<int>(i) + 1;
       if (s.Has("from") && s.Child("from").String() != sc.guides[i].name)
@@ -856,10 +865,14 @@ class ScenarioLoader {
         for (const Node& t : s.Child("snapshot_times_s").Items()) {
           const double v = t.Number();
           if (v < 0) t.Fail("must be >= 0");
-          if (std::find(sim.snapshot_times.begin(), sim.snapshot_times.end(), v) != sim.snapshot_times.end())
-            t.Fail(Node::Str(v) + " given twice");
           sim.snapshot_times.push_back(v);
         }
+      {
+        std::vector<double> sorted = sim.snapshot_times;
+        std::sort(sorted.begin(), sorted.end());
+        if (const auto twice = std::adjacent_find(sorted.begin(), sorted.end()); twice != sorted.end())
+          s.Child("snapshot_times_s").Fail(Node::Str(*twice) + " given twice");
+      }
       ParseSimulateMarkers(s, sc);
     }
   }
@@ -902,7 +915,9 @@ Scenario LoadScenario(const std::string& path) {
   } catch (const YAML::Exception& e) {
     throw std::runtime_error("scenario '" + path + "': not valid YAML: " + e.what());
   }
-  // A second document (after '---' or '...') would be read by nothing: refused, not ignored.
+  // A second document (after '---' or '...') would be read by nothing: refused, not ignored (a
+  // trailing empty one, from a closing '---', is no document).
+  while (docs.size() > 1 && docs.back().IsNull()) docs.pop_back();
   if (docs.empty() || (docs.size() == 1 && docs[0].IsNull()))
     throw std::runtime_error("scenario '" + path + "': empty (no YAML document)");
   if (docs.size() > 1)

@@ -48,9 +48,18 @@ void PrepareStudyFolder(const Scenario& sc, const StudyPlan& plan, const std::st
   CheckOutputPath(option, out, inputs);
   for (const char* f : {"result.json", "pvs.csv", "programs.csv", "report.html", "checkpoint", "view"})
     CheckOutputPath(option, out + "/" + f, inputs);
-  for (const MotionSpec* m : plan.motions) CheckOutputPath(option, StudyViewFile(out, m->name), inputs);
+  // The files the study writes at its end, checked before it runs.
+  for (const char* f : {"result.json", "pvs.csv", "programs.csv", "report.html"})
+    CheckOutputFile(option, out + "/" + f);
+  for (const MotionSpec* m : plan.motions) {
+    CheckOutputPath(option, StudyViewFile(out, m->name), inputs);
+    CheckOutputFile(option, StudyViewFile(out, m->name));
+  }
   for (const ProgramSpec* p : plan.programs)
-    for (int m : p->motions) CheckOutputPath(option, StudyViewFile(out, sc.motions[m].name, p->name), inputs);
+    for (int m : p->motions) {
+      CheckOutputPath(option, StudyViewFile(out, sc.motions[m].name, p->name), inputs);
+      CheckOutputFile(option, StudyViewFile(out, sc.motions[m].name, p->name));
+    }
   if (std::filesystem::exists(out) && !std::filesystem::is_directory(out))
     throw std::invalid_argument("option " + option + ": '" + out + "' exists and is not a folder");
   std::error_code ec;

@@ -15,7 +15,6 @@
 namespace cablepath::python {
 namespace {
 
-// One simulation of a cable: the shared immutable cable, its state and its workspace.
 // At most a scenario's 10 000 sub-segments per segment (optimize/scenario.h, as the command line):
 // 10^9 once allocated without end.
 inline void CheckSubSegments(const std::vector<int>& sub_segments) {
@@ -34,6 +33,7 @@ inline void CheckBulgeRoll(const std::vector<double>& bulge_roll) {
                                   " (must be finite, rad)");
 }
 
+// One simulation of a cable: the shared immutable cable, its state and its workspace.
 class CableSimulation {
  public:
   // The cable laid between `X_WG` (one pose per guide, Cable::InitialPoses) at rest.

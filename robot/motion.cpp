@@ -3,7 +3,6 @@
 #include "robot/parse.h"
 
 #include <algorithm>
-#include <filesystem>
 #include <cstdio>
 #include <cmath>
 #include <fstream>
@@ -132,14 +131,6 @@ Motion LoadMotionCsv(const std::string& path, const RobotModel& robot, double dt
 }
 
 void SaveMotionCsv(const std::string& path, const RobotModel& robot, const Motion& motion) {
-  // The rename below would put a regular file in place of a device (/dev/null), a pipe or a
-  // symbolic link: refused instead.
-  std::error_code ec;
-  const std::filesystem::file_status st = std::filesystem::symlink_status(path, ec);
-  if (!ec && std::filesystem::exists(st) && !std::filesystem::is_regular_file(st) && !std::filesystem::is_directory(st))
-    throw std::runtime_error("motion CSV '" + path + "': it exists and is not a regular file (" +
-                             (std::filesystem::is_symlink(st) ? "a symbolic link" : "a device, pipe or socket") +
-                             "); name a new file or a regular one");
   const std::string text = MotionCsvText(robot, motion);
   const std::string tmp = path + ".tmp";
   {
@@ -238,14 +229,9 @@ Motion PlanMotion(const std::string& name, const RobotModel& robot, const LinkFr
       T = std::max({T, delta / (limits.max_velocity[d] * (1 - f)),
                     std::sqrt(delta / (limits.max_acceleration[d] * f * (1 - f)))});
     }
-    // A move shorter than a step would be skipped (sampled only before and after it).
-    if (T > 0 && T < dt) {
-      std::ostringstream os;
-      os << "motion '" << name << "': the move from pose " << i << " to pose " << i + 1 << " takes " << T
-         << " s at the velocity and acceleration limits, less than one step of simulation.dt_s = " << dt
-         << " s: the motion would skip it";
-      throw std::runtime_error(os.str());
-    }
+    // A move shorter than a step takes one step (slower, so within the limits): else it could fall
+    // between two samples and be skipped.
+    if (T > 0) T = std::max(T, dt);
     if (T > 0) {
       pieces.push_back({t, T, qs[i], qs[i + 1], true});
       t += T;

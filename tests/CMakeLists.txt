@@ -99,15 +99,22 @@ add_test(NAME cli.optimize_missing_out
           ${CMAKE_CURRENT_SOURCE_DIR}/data/mini-scenario.yaml)
 add_test(NAME cli.view_bad_rate
   COMMAND ${EXPECT_ERROR} "option --rate-hz: must be > 0, got 0" $<TARGET_FILE:cablepath> view
-          ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml --motion yaw0 --rate-hz 0 --out /dev/null)
-# view's output paths, checked before the cable is simulated (once after, with the .glb written).
-add_test(NAME cli.view_html_into_no_folder
-  COMMAND ${EXPECT_ERROR} "option --html: no folder" $<TARGET_FILE:cablepath> view
-          ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml --motion yaw0 --html /nonexistent-folder/a.html)
-add_test(NAME cli.view_out_and_html_one_file
-  COMMAND ${EXPECT_ERROR} "options --out and --html: the same file" $<TARGET_FILE:cablepath> view
-          ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml --motion yaw0 --out /tmp/cablepath-view-same
-          --html /tmp/cablepath-view-same)
+          ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml --motion yaw0 --rate-hz 0 --out /tmp/cablepath-view-rate.glb)
+# view's output paths, checked before the cable is simulated (once after, with the .glb written);
+# --html needs the viewer page (npm at build time).
+if(CABLEPATH_HAVE_VIEWER)
+  add_test(NAME cli.view_html_into_no_folder
+    COMMAND ${EXPECT_ERROR} "option --html: no folder" $<TARGET_FILE:cablepath> view
+            ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml --motion yaw0 --html /nonexistent-folder/a.html)
+  add_test(NAME cli.view_out_and_html_one_file
+    COMMAND ${EXPECT_ERROR} "options --out and --html: the same file" $<TARGET_FILE:cablepath> view
+            ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml --motion yaw0 --out /tmp/cablepath-view-same
+            --html /tmp/cablepath-view-same)
+endif()
+# An output that is a device: refused before the cable is simulated.
+add_test(NAME cli.view_out_is_a_device
+  COMMAND ${EXPECT_ERROR} "option --out: '/dev/null': it exists and is not a regular file" $<TARGET_FILE:cablepath>
+          view ${PROJECT_SOURCE_DIR}/data/scenarios/viper850-pick-place.yaml --motion yaw0 --out /dev/null)
 # --out below a file: the option named, not a raw filesystem error.
 add_test(NAME cli.optimize_out_below_a_file
   COMMAND ${EXPECT_ERROR} "option --out: cannot make the folder" $<TARGET_FILE:cablepath> optimize

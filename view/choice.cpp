@@ -168,7 +168,14 @@ std::vector<std::vector<PvSummary>> ReadPvsCsv(const Scenario& sc, const std::st
     const SegmentSpec& spec = sc.segments[seg];
     const int na = static_cast<int>(sc.guides[spec.from].candidates.size());
     const int nb = static_cast<int>(sc.guides[spec.to].candidates.size());
-    const int index = static_cast<int>(num(c_index));
+    const double index_value = num(c_index);
+    const double pvs_of_segment = static_cast<double>(spec.sub_segments.size()) * na * nb;
+    if (!(index_value >= 0 && index_value < pvs_of_segment && index_value == std::floor(index_value)))
+      throw std::runtime_error("'" + path + "' line " + std::to_string(line_no) + ": " + spec.name + " index " +
+                               cells[c_index] + " is not one of the scenario's " +
+                               std::to_string(static_cast<long long>(pvs_of_segment)) +
+                               " PVs: the file was written for another scenario");
+    const int index = static_cast<int>(index_value);
     RunRecord r;
     const std::string& st = cells[c_status];
     if (!ParseRunStatus(st, &r.status)) r.status = RunStatus::kFailed;

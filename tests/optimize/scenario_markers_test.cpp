@@ -152,7 +152,7 @@ TEST(ScenarioMarkers, BadKeysNamedWithTheirValues) {
 TEST(ScenarioMarkers, SnapshotTimesTwiceOrAfterTheMotionRefused) {
   // Once: [1.0, 1.0] wrote every row twice, [100] none, both silently.
   std::string e = ErrorOf(kTimes, "  snapshot_times_s: [0, 1.0, 1.0]");
-  EXPECT_NE(e.find("key 'simulate.snapshot_times_s[2]': 1 given twice"), std::string::npos) << e;
+  EXPECT_NE(e.find("key 'simulate.snapshot_times_s': 1 given twice"), std::string::npos) << e;
   const std::string path = Variant(kTimes, "  snapshot_times_s: [0, 100]");
   e.clear();
   try {

@@ -102,7 +102,13 @@ TEST(Scenario, ASecondYamlDocumentRefused) {
   std::string e = ErrorOfVariant("robustness_r: 1", "robustness_r: 1\n---\nthresholds: {impulse_ns: 0}");
   EXPECT_NE(e.find("2 YAML documents"), std::string::npos) << e;
   e = ErrorOfVariant("robustness_r: 1", "robustness_r: 1\n...\ngarbage: [unclosed");
-  EXPECT_NE(e.find("not valid YAML"), std::string::npos) << e;
+  EXPECT_NE(e.find("not valid YAML"), std::string::npos) << e;  // the second document is read, and refused
+  // A closing '---' with nothing after it is no second document.
+  const std::string path = std::string(CABLEPATH_SOURCE_DIR) + "/tests/data/closed-" + std::to_string(::getpid()) +
+                           ".yaml";
+  std::ofstream(path) << ReadMini() << "\n---\n";
+  EXPECT_NO_THROW(LoadScenario(path));
+  std::filesystem::remove(path);
 }
 
 TEST(Scenario, NamesThatWouldBreakTheCsvFilesRefused) {
@@ -117,6 +123,9 @@ TEST(Scenario, NamesThatWouldBreakTheCsvFilesRefused) {
   EXPECT_NE(e.find("key 'segments[0].name': must be non-empty"), std::string::npos) << e;
   e = ErrorOfVariant("{name: both,", "{name: '',");
   EXPECT_NE(e.find("key 'programs[0].name': must be non-empty"), std::string::npos) << e;
+  // "whole" is the whole-cable mode's part in pvs.csv and the checkpoints.
+  e = ErrorOfVariant("{name: C4,", "{name: whole,");
+  EXPECT_NE(e.find("key 'segments[1].name': 'whole' is the whole-cable mode's name"), std::string::npos) << e;
 }
 
 TEST(Scenario, ACandidateValueOrTieBreakGivenTwiceRefused) {

@@ -2,6 +2,7 @@
 // pick-and-place reaching its poses, an unreachable pose named.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -161,15 +162,14 @@ TEST(Motion, ACoarseStepStillEndsAtTheLastPoseOrRow) {
     EXPECT_LT(m.duration(), fine.duration() + dt) << dt;
     EXPECT_LT((m.q.back() - fine.q.back()).norm(), 1e-12) << dt;
   }
-  // A step longer than a move would skip the move (a 10 s step once sampled only the start pose,
-  // twice): refused.
-  try {
-    PlanMotion("yaw0", r, tool, poses, Start() * kDeg, ViperLimits(), 10.0);
-    ADD_FAILURE() << "a 10 s step was accepted";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("less than one step of simulation.dt_s = 10 s"), std::string::npos)
-        << e.what();
-  }
+  // A step longer than a move: each move takes at least one step (a 10 s step once sampled only
+  // the start pose, twice, and the motion never moved).
+  const Motion coarse = PlanMotion("yaw0", r, tool, poses, Start() * kDeg, ViperLimits(), 10.0);
+  ASSERT_GE(coarse.q.size(), 4u);
+  double farthest = 0.0;
+  for (const Eigen::VectorXd& q : coarse.q) farthest = std::max(farthest, (q - coarse.q.front()).norm());
+  EXPECT_GT(farthest, 0.5);  // it reaches out to pick and place (rad)
+  EXPECT_LT((coarse.q.back() - fine.q.back()).norm(), 1e-12);
 }
 
 // The error LoadMotionCsv gives for a CSV with this text ("" if none).

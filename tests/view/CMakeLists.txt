@@ -34,13 +34,13 @@ endif()
 set(EXPECT_ERROR bash ${PROJECT_SOURCE_DIR}/tests/cli/expect_error.sh)
 add_test(NAME cli.view_bad_segment
   COMMAND ${EXPECT_ERROR} "--pv: no segment 'C9' (segments: C3, C4)" $<TARGET_FILE:cablepath> view ${scenario}
-          --motion yaw0 --pv C9:0 --out /dev/null)
+          --motion yaw0 --pv C9:0 --out /tmp/cablepath-view-refused.glb)
 add_test(NAME cli.view_bad_index
   COMMAND ${EXPECT_ERROR} "--pv: index '99999999' of segment C3 is not a whole number in 0.." $<TARGET_FILE:cablepath>
-          view ${scenario} --motion yaw0 --pv C3:99999999 --out /dev/null)
+          view ${scenario} --motion yaw0 --pv C3:99999999 --out /tmp/cablepath-view-refused.glb)
 add_test(NAME cli.view_needs_motion
   COMMAND ${EXPECT_ERROR} "--motion: missing; scenario '${scenario}' has 10 motions (yaw-90, yaw-75," $<TARGET_FILE:cablepath>
-          view ${scenario} --pv C3:0 --out /dev/null)
+          view ${scenario} --pv C3:0 --out /tmp/cablepath-view-refused.glb)
 add_test(NAME cli.view_needs_output
   COMMAND ${EXPECT_ERROR} "usage: cablepath view" $<TARGET_FILE:cablepath> view ${scenario})
 # Every command answers --help with its own usage; --version names the project's version.

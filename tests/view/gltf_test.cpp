@@ -351,6 +351,16 @@ TEST(Choice, PvsCsvOfAPrunedRunSkipsThePvsItDidNotSimulate) {
         << "yaw0,C3,75,20,100,G3,1,G4,3,ok,curvature,1,0,0,0,99.99992307,0,7,28.29797108,0.5,21,15,1e-10,0,0,\n";
   }
   const auto pvs = ReadPvsCsv(sc, path, "yaw0", 2.49);
+  // A PV index beyond the scenario's grid (a file of another scenario): refused, not read past it.
+  std::ofstream(path, std::ios::app)
+      << "yaw0,C3,999999,20,100,G3,1,G4,3,ok,curvature,1,0,0,0,99.9,0,7,28.2,0.5,21,15,1e-10,0,0,\n";
+  try {
+    ReadPvsCsv(sc, path, "yaw0", 2.49);
+    ADD_FAILURE() << "an index past the grid was read";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("C3 index 999999 is not one of the scenario's"), std::string::npos)
+        << e.what();
+  }
   std::remove(path.c_str());
   ASSERT_EQ(pvs.size(), sc.segments.size());
   ASSERT_EQ(pvs[0].size(), 1u);
