@@ -25,7 +25,7 @@ void CantileverRun::Validate(const CableProperties& props) const {
     bad("length [m]", length, "must be a multiple of the sub-segment pitch, at least 2 pitches");
   // The scenario's bound on a segment (optimize/scenario.h, ScenarioLimits): the cable is
   // allocated before it is stepped.
-  if (n > 10000.5) bad("length [m]", length, "at most 10 000 sub-segment pitches");
+  if (n > kMaxSubSegmentsPerSegment + 0.5) bad("length [m]", length, "at most 10 000 sub-segment pitches");
   if (!(std::isfinite(tip_load) && tip_load >= 0)) bad("tip load [N]", tip_load, "must be >= 0");
   if (!(std::isfinite(gravity) && gravity >= 0)) bad("gravity [m/s^2]", gravity, "must be >= 0");
   if (!(std::isfinite(max_time) && max_time > 0)) bad("max_time [s]", max_time, "must be > 0");

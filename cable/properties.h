@@ -7,6 +7,11 @@
 
 namespace cablepath {
 
+// The most sub-segments one segment of a cable may have (50 m at the 5 mm pitch): the scenario's
+// bound (optimize/scenario.h, ScenarioLimits::kMaxSubSegments), and the cantilever's, the
+// calibration's sag and twist cables' and Python's.
+inline constexpr int kMaxSubSegmentsPerSegment = 10000;
+
 struct CableProperties {
   double pitch = 0.005;             // m, sub-segment pitch l_ss (Sec. 3.3: 3.5 mm cylinder + 1.5 mm joint)
   double cylinder_length = 0.0035;  // m, rigid cylinder of a sub-segment (collision geometry)

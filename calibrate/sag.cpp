@@ -24,7 +24,9 @@ std::string Mm(double metres) {
 // once ran out of memory).
 int SubSegments(double length, double pitch) {
   const double n = length / pitch;
-  if (!(std::abs(n - std::round(n)) <= 1e-6 * std::max(1.0, n)) || std::round(n) < 2 || std::round(n) > 10000) return 0;
+  if (!(std::abs(n - std::round(n)) <= 1e-6 * std::max(1.0, n)) || std::round(n) < 2 ||
+      std::round(n) > kMaxSubSegmentsPerSegment)
+    return 0;
   return static_cast<int>(std::lround(n));
 }
 

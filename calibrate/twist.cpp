@@ -4,6 +4,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "cable/properties.h"
 #include "calibrate/table.h"
 
 namespace cablepath {
@@ -29,7 +30,7 @@ int TwistJointCount(double length, double pitch) {
   // At most the scenario's 10 000 sub-segments of a segment (optimize/scenario.h): beyond, N
   // overflowed an int (a 10^12 mm cable gave N = -1863462912 and a negative kappa_phi).
   if (!(std::isfinite(n) && std::abs(n - std::round(n)) <= 1e-6 * std::max(1.0, n) && std::round(n) >= 2 &&
-        std::round(n) <= 10000)) {
+        std::round(n) <= kMaxSubSegmentsPerSegment)) {
     std::ostringstream os;
     os << "twist test length " << length * 1e3 << " mm is not a whole number from 2 to 10 000 of sub-segments of "
        << pitch * 1e3 << " mm";

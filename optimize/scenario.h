@@ -85,10 +85,10 @@ struct SimulateSpec {
 // Limits on every count derived from a scenario, checked at load before anything is allocated
 // or run (docs/RELIABILITY.md, "Limits"); an input beyond one is refused naming its key.
 struct ScenarioLimits {
-  static constexpr int kMaxSubSegments = 10000;             // per segment (50 m at the 5 mm pitch)
-  static constexpr int kMaxSubSegmentCandidates = 1000;     // S candidates per segment
-  static constexpr long long kMaxGuideCandidates = 100000;  // configurations per guide
-  static constexpr long long kMaxPvs = 10000000;            // PVs per segment, and whole cables per motion
+  static constexpr int kMaxSubSegments = kMaxSubSegmentsPerSegment;  // cable/properties.h
+  static constexpr int kMaxSubSegmentCandidates = 1000;              // S candidates per segment
+  static constexpr long long kMaxGuideCandidates = 100000;           // configurations per guide
+  static constexpr long long kMaxPvs = 10000000;                     // PVs per segment, and whole cables per motion
   static constexpr int kMaxSubsteps = 1000;
   static constexpr int kMaxThreads = 256;                                       // --threads (docs/RELIABILITY.md)
   static constexpr int kMaxIterations = 1000;                                   // iterations per substep

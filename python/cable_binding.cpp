@@ -19,7 +19,7 @@ namespace {
 // 10^9 once allocated without end.
 inline void CheckSubSegments(const std::vector<int>& sub_segments) {
   for (size_t m = 0; m < sub_segments.size(); ++m)
-    if (sub_segments[m] > 10000)
+    if (sub_segments[m] > kMaxSubSegmentsPerSegment)
       throw std::invalid_argument("sub_segments[" + std::to_string(m) + "] = " + std::to_string(sub_segments[m]) +
                                   " (at most 10 000)");
 }

@@ -1,5 +1,5 @@
-// The simulate section's markers and marker times (optimize/scenario.cpp, ParseSimulateMarkers,
-// and Scenario::MarkerTimes): defaults, explicit keys, and errors naming the key and the value.
+// The simulate section's markers, marker times and snapshot times (optimize/scenario.cpp,
+// ParseSimulateMarkers, Scenario::MarkerTimes and CheckSnapshotTimes): defaults, explicit keys, and errors naming the key and the value.
 #include <gtest/gtest.h>
 
 #include <unistd.h>
@@ -41,7 +41,9 @@ std::string ErrorOf(const std::string& from, const std::string& to) {
   std::string e;
   try {
     const Scenario sc = LoadScenario(path);
-    sc.MarkerTimes(sc.BuildMotion(sc.motions[sc.MotionIndex(sc.simulate.motion)]));
+    const Motion motion = sc.BuildMotion(sc.motions[sc.MotionIndex(sc.simulate.motion)]);
+    sc.MarkerTimes(motion);
+    sc.CheckSnapshotTimes(motion);
   } catch (const std::exception& x) {
     e = x.what();
   }
@@ -153,15 +155,7 @@ TEST(ScenarioMarkers, SnapshotTimesTwiceOrAfterTheMotionRefused) {
   // Once: [1.0, 1.0] wrote every row twice, [100] none, both silently.
   std::string e = ErrorOf(kTimes, "  snapshot_times_s: [0, 1.0, 1.0]");
   EXPECT_NE(e.find("key 'simulate.snapshot_times_s': 1 given twice"), std::string::npos) << e;
-  const std::string path = Variant(kTimes, "  snapshot_times_s: [0, 100]");
-  e.clear();
-  try {
-    const Scenario sc = LoadScenario(path);
-    sc.CheckSnapshotTimes(sc.BuildMotion(sc.motions[sc.MotionIndex(sc.simulate.motion)]));
-  } catch (const std::runtime_error& x) {
-    e = x.what();
-  }
-  std::filesystem::remove(path);
+  e = ErrorOf(kTimes, "  snapshot_times_s: [0, 100]");
   EXPECT_NE(e.find("key 'simulate.snapshot_times_s[1]': 100 s is after the end of motion 'yaw0'"), std::string::npos)
       << e;
 }
